@@ -1,0 +1,370 @@
+//! Floor plans: locations (rooms and a corridor) as polygons, doors between them, and walls.
+//!
+//! They live in `protocol` because both sides need them: the world simulates the plan and the agent
+//! looks up "which location am I in" from its own pose without depending on the simulator.
+//!
+//! A plan is data (`FloorPlanFile`, e.g. TOML). Walls are derived: every polygon edge is a wall
+//! except where a door segment lies on it; extra walls (furniture, pillars) may be listed too.
+
+use crate::geometry::{point_in_polygon, polygon_area, polygon_edges, Segment, P2};
+use crate::ids::LocationId;
+use nalgebra::Point2;
+use serde::{Deserialize, Serialize};
+use std::collections::HashSet;
+use thiserror::Error;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LocationKind {
+    Room,
+    Corridor,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Location {
+    pub id: LocationId,
+    pub name: String,
+    pub kind: LocationKind,
+    pub polygon: Vec<P2>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Door {
+    pub between: (LocationId, LocationId),
+    pub segment: Segment,
+}
+
+/// The on-disk shape of a plan.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FloorPlanFile {
+    pub name: String,
+    pub locations: Vec<LocationFile>,
+    #[serde(default)]
+    pub doors: Vec<DoorFile>,
+    #[serde(default)]
+    pub walls: Vec<[[f64; 2]; 2]>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LocationFile {
+    pub name: String,
+    pub kind: LocationKind,
+    pub polygon: Vec<[f64; 2]>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DoorFile {
+    pub between: [String; 2],
+    pub segment: [[f64; 2]; 2],
+}
+
+#[derive(Debug, Error, PartialEq)]
+pub enum FloorPlanError {
+    #[error("floor plan has no locations")]
+    Empty,
+    #[error("floor plan has {0} locations; at most 65535 are supported")]
+    TooMany(usize),
+    #[error("location {0:?} appears twice")]
+    DuplicateName(String),
+    #[error("location {0:?} needs a polygon of at least 3 finite points with non-zero area")]
+    BadPolygon(String),
+    #[error("door between {0:?} and {1:?} names an unknown location")]
+    UnknownDoorLocation(String, String),
+    #[error("door between {0:?} and {1:?} does not lie on an edge of both locations")]
+    DoorOffEdge(String, String),
+    #[error("a wall or door coordinate is not finite")]
+    NonFinite,
+}
+
+/// A validated plan with derived walls and adjacency.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FloorPlan {
+    pub name: String,
+    pub locations: Vec<Location>,
+    pub doors: Vec<Door>,
+    pub walls: Vec<Segment>,
+    /// `adjacency[l]`: locations reachable from `l` through one door, ascending.
+    pub adjacency: Vec<Vec<LocationId>>,
+}
+
+const EPS: f64 = 1e-6;
+
+fn pt(a: [f64; 2]) -> P2 {
+    Point2::new(a[0], a[1])
+}
+
+impl FloorPlan {
+    pub fn from_file(file: FloorPlanFile) -> Result<FloorPlan, FloorPlanError> {
+        if file.locations.is_empty() {
+            return Err(FloorPlanError::Empty);
+        }
+        if file.locations.len() > u16::MAX as usize {
+            return Err(FloorPlanError::TooMany(file.locations.len()));
+        }
+        let mut names = HashSet::new();
+        let mut locations = Vec::new();
+        for (i, l) in file.locations.iter().enumerate() {
+            if !names.insert(l.name.clone()) {
+                return Err(FloorPlanError::DuplicateName(l.name.clone()));
+            }
+            let polygon: Vec<P2> = l.polygon.iter().copied().map(pt).collect();
+            let finite = polygon.iter().all(|p| p.x.is_finite() && p.y.is_finite());
+            if polygon.len() < 3 || !finite || polygon_area(&polygon) < EPS {
+                return Err(FloorPlanError::BadPolygon(l.name.clone()));
+            }
+            locations.push(Location {
+                id: LocationId(i as u16),
+                name: l.name.clone(),
+                kind: l.kind,
+                polygon,
+            });
+        }
+        let find = |n: &str| locations.iter().find(|l| l.name == n).map(|l| l.id);
+        let mut doors = Vec::new();
+        for d in &file.doors {
+            let [na, nb] = &d.between;
+            let (Some(a), Some(b)) = (find(na), find(nb)) else {
+                return Err(FloorPlanError::UnknownDoorLocation(na.clone(), nb.clone()));
+            };
+            let segment = Segment::new(pt(d.segment[0]), pt(d.segment[1]));
+            if !finite_seg(&segment) {
+                return Err(FloorPlanError::NonFinite);
+            }
+            let on = |id: LocationId| {
+                polygon_edges(&locations[id.0 as usize].polygon).any(|e| covers(&e, &segment))
+            };
+            if !on(a) || !on(b) {
+                return Err(FloorPlanError::DoorOffEdge(na.clone(), nb.clone()));
+            }
+            doors.push(Door {
+                between: (a, b),
+                segment,
+            });
+        }
+        let mut walls = derive_walls(&locations, &doors);
+        for w in &file.walls {
+            let s = Segment::new(pt(w[0]), pt(w[1]));
+            if !finite_seg(&s) {
+                return Err(FloorPlanError::NonFinite);
+            }
+            walls.push(s);
+        }
+        let mut adjacency = vec![Vec::new(); locations.len()];
+        for d in &doors {
+            let (a, b) = d.between;
+            adjacency[a.0 as usize].push(b);
+            adjacency[b.0 as usize].push(a);
+        }
+        for adj in &mut adjacency {
+            adj.sort();
+            adj.dedup();
+        }
+        Ok(FloorPlan {
+            name: file.name,
+            locations,
+            doors,
+            walls,
+            adjacency,
+        })
+    }
+
+    pub fn location(&self, id: LocationId) -> Option<&Location> {
+        self.locations.get(id.0 as usize)
+    }
+
+    pub fn location_by_name(&self, name: &str) -> Option<&Location> {
+        self.locations.iter().find(|l| l.name == name)
+    }
+
+    pub fn rooms(&self) -> impl Iterator<Item = &Location> {
+        self.locations
+            .iter()
+            .filter(|l| l.kind == LocationKind::Room)
+    }
+
+    pub fn is_room(&self, id: LocationId) -> bool {
+        self.location(id)
+            .is_some_and(|l| l.kind == LocationKind::Room)
+    }
+
+    /// The location containing `p`, if any (first match on shared edges).
+    pub fn locate(&self, p: &P2) -> Option<LocationId> {
+        self.locations
+            .iter()
+            .find(|l| point_in_polygon(p, &l.polygon))
+            .map(|l| l.id)
+    }
+
+    /// The location containing `p`, or the one whose boundary is nearest within `tolerance`
+    /// (a robot standing in a door gap is on the boundary of two polygons).
+    pub fn locate_near(&self, p: &P2, tolerance: f64) -> Option<LocationId> {
+        self.locate(p).or_else(|| {
+            self.locations
+                .iter()
+                .map(|l| {
+                    (
+                        l.id,
+                        crate::geometry::distance_to_polygon_boundary(p, &l.polygon),
+                    )
+                })
+                .filter(|(_, d)| *d <= tolerance)
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .map(|(id, _)| id)
+        })
+    }
+
+    /// Axis-aligned bounds `(min, max)` of all locations.
+    pub fn bounds(&self) -> (P2, P2) {
+        let mut lo = Point2::new(f64::INFINITY, f64::INFINITY);
+        let mut hi = Point2::new(f64::NEG_INFINITY, f64::NEG_INFINITY);
+        for p in self.locations.iter().flat_map(|l| &l.polygon) {
+            lo = Point2::new(lo.x.min(p.x), lo.y.min(p.y));
+            hi = Point2::new(hi.x.max(p.x), hi.y.max(p.y));
+        }
+        (lo, hi)
+    }
+}
+
+fn finite_seg(s: &Segment) -> bool {
+    [s.a.x, s.a.y, s.b.x, s.b.y].iter().all(|v| v.is_finite())
+}
+
+/// Whether `inner` lies on the line of `edge` and within its extent.
+fn covers(edge: &Segment, inner: &Segment) -> bool {
+    let tol = 1e-6;
+    edge.distance_to(&inner.a) < tol && edge.distance_to(&inner.b) < tol
+}
+
+/// Walls = polygon edges minus the door gaps on them, with exact duplicates (edges shared by two
+/// locations) removed.
+fn derive_walls(locations: &[Location], doors: &[Door]) -> Vec<Segment> {
+    let mut walls = Vec::new();
+    let mut seen = HashSet::new();
+    for l in locations {
+        for edge in polygon_edges(&l.polygon) {
+            let len = edge.length();
+            if len < EPS {
+                continue;
+            }
+            let dir = (edge.b - edge.a) / len;
+            // Door intervals along this edge, in edge coordinates.
+            let mut gaps: Vec<(f64, f64)> = doors
+                .iter()
+                .filter(|d| covers(&edge, &d.segment))
+                .map(|d| {
+                    let t0 = (d.segment.a - edge.a).dot(&dir);
+                    let t1 = (d.segment.b - edge.a).dot(&dir);
+                    (t0.min(t1), t0.max(t1))
+                })
+                .collect();
+            gaps.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let mut start = 0.0;
+            let mut pieces = Vec::new();
+            for (g0, g1) in gaps {
+                if g0 > start + EPS {
+                    pieces.push((start, g0));
+                }
+                start = start.max(g1);
+            }
+            if len > start + EPS {
+                pieces.push((start, len));
+            }
+            for (t0, t1) in pieces {
+                let s = Segment::new(edge.a + dir * t0, edge.a + dir * t1);
+                if seen.insert(canonical(&s)) {
+                    walls.push(s);
+                }
+            }
+        }
+    }
+    walls
+}
+
+/// Endpoints rounded to 0.1 mm and ordered, so a shared edge seen from both sides dedups.
+fn canonical(s: &Segment) -> [i64; 4] {
+    let r = |v: f64| (v * 1e4).round() as i64;
+    let (a, b) = ((r(s.a.x), r(s.a.y)), (r(s.b.x), r(s.b.y)));
+    let (a, b) = if a <= b { (a, b) } else { (b, a) };
+    [a.0, a.1, b.0, b.1]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn two_rooms() -> FloorPlanFile {
+        FloorPlanFile {
+            name: "t".into(),
+            locations: vec![
+                LocationFile {
+                    name: "corridor".into(),
+                    kind: LocationKind::Corridor,
+                    polygon: vec![[0.0, 0.0], [4.0, 0.0], [4.0, 2.0], [0.0, 2.0]],
+                },
+                LocationFile {
+                    name: "room".into(),
+                    kind: LocationKind::Room,
+                    polygon: vec![[0.0, 2.0], [4.0, 2.0], [4.0, 5.0], [0.0, 5.0]],
+                },
+            ],
+            doors: vec![DoorFile {
+                between: ["corridor".into(), "room".into()],
+                segment: [[1.5, 2.0], [2.5, 2.0]],
+            }],
+            walls: vec![],
+        }
+    }
+
+    #[test]
+    fn walls_leave_a_gap_at_the_door_and_dedupe_shared_edges() {
+        let plan = FloorPlan::from_file(two_rooms()).unwrap();
+        let on_shared: Vec<_> = plan
+            .walls
+            .iter()
+            .filter(|w| (w.a.y - 2.0).abs() < 1e-9 && (w.b.y - 2.0).abs() < 1e-9)
+            .collect();
+        assert_eq!(
+            on_shared.len(),
+            2,
+            "shared edge minus the door = two pieces, once each"
+        );
+        let total: f64 = on_shared.iter().map(|w| w.length()).sum();
+        assert!((total - 3.0).abs() < 1e-9);
+        assert_eq!(plan.walls.len(), 2 + 3 + 3);
+        assert_eq!(plan.adjacency[0], vec![LocationId(1)]);
+    }
+
+    #[test]
+    fn lookup_and_validation() {
+        let plan = FloorPlan::from_file(two_rooms()).unwrap();
+        assert_eq!(plan.locate(&Point2::new(1.0, 1.0)), Some(LocationId(0)));
+        assert_eq!(plan.locate(&Point2::new(1.0, 3.0)), Some(LocationId(1)));
+        assert_eq!(plan.locate(&Point2::new(9.0, 3.0)), None);
+        assert_eq!(
+            plan.locate_near(&Point2::new(4.05, 3.0), 0.1),
+            Some(LocationId(1))
+        );
+
+        let mut bad = two_rooms();
+        bad.doors[0].segment = [[1.5, 2.5], [2.5, 2.5]];
+        assert!(matches!(
+            FloorPlan::from_file(bad),
+            Err(FloorPlanError::DoorOffEdge(..))
+        ));
+        let mut bad = two_rooms();
+        bad.locations[1].name = "corridor".into();
+        assert!(matches!(
+            FloorPlan::from_file(bad),
+            Err(FloorPlanError::DuplicateName(_))
+        ));
+        let mut bad = two_rooms();
+        bad.locations[1].polygon = vec![[0.0, 0.0], [1.0, f64::NAN], [2.0, 2.0]];
+        assert!(matches!(
+            FloorPlan::from_file(bad),
+            Err(FloorPlanError::BadPolygon(_))
+        ));
+    }
+}
