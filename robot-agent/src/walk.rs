@@ -1,0 +1,155 @@
+//! Ballistic motion (Kegeleirs et al.): drive straight at cruise speed; when the LIDAR shows an
+//! obstacle ahead closer than a threshold, turn in place by a random angle away from it, then
+//! drive straight again.
+
+use protocol::{LidarScan, Pose, Velocity};
+use rand::Rng;
+use std::f64::consts::{FRAC_PI_2, PI};
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct WalkConfig {
+    /// Forward speed, m/s (*: 0.2 m/s, just under a TurtleBot3's 0.22 m/s limit).
+    pub cruise_speed: f64,
+    /// Turn rate while turning in place, rad/s (*).
+    pub turn_speed: f64,
+    /// An obstacle closer than this (from the robot's centre, m) within the front arc triggers a
+    /// turn (*: 0.35 m = robot radius + ~0.25 m of braking room).
+    pub avoid_distance: f64,
+    /// Half-width of the front arc, rad (*: 45 degrees each side).
+    pub front_half_angle: f64,
+}
+
+impl Default for WalkConfig {
+    fn default() -> Self {
+        WalkConfig {
+            cruise_speed: 0.2,
+            turn_speed: 1.5,
+            avoid_distance: 0.35,
+            front_half_angle: PI / 4.0,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Mode {
+    Cruise,
+    Turn { target: f64 },
+}
+
+#[derive(Debug, Clone)]
+pub struct BallisticWalk {
+    cfg: WalkConfig,
+    mode: Mode,
+    turns: u64,
+}
+
+/// Angle in (-pi, pi].
+fn wrap(a: f64) -> f64 {
+    let a = (a + PI).rem_euclid(2.0 * PI) - PI;
+    if a == -PI {
+        PI
+    } else {
+        a
+    }
+}
+
+impl BallisticWalk {
+    pub fn new(cfg: WalkConfig) -> Self {
+        BallisticWalk {
+            cfg,
+            mode: Mode::Cruise,
+            turns: 0,
+        }
+    }
+
+    /// Number of avoidance turns started so far.
+    pub fn turns(&self) -> u64 {
+        self.turns
+    }
+
+    pub fn is_turning(&self) -> bool {
+        matches!(self.mode, Mode::Turn { .. })
+    }
+
+    /// The nearest return within the front arc: (range, bearing relative to heading).
+    fn nearest_ahead(&self, scan: &LidarScan) -> Option<(f64, f64)> {
+        scan.ranges
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| r.is_finite())
+            .map(|(i, r)| (*r as f64, wrap(scan.bearing(i) as f64)))
+            .filter(|(_, b)| b.abs() <= self.cfg.front_half_angle)
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+    }
+
+    /// One control step from the latest pose and scan.
+    pub fn control(&mut self, pose: &Pose, scan: &LidarScan, rng: &mut impl Rng) -> Velocity {
+        if let Mode::Turn { target } = self.mode {
+            let err = wrap(target - pose.theta);
+            if err.abs() > 0.05 {
+                // Slow down near the target so one control step does not overshoot it.
+                let w = (3.0 * err.abs()).min(self.cfg.turn_speed);
+                return Velocity {
+                    linear: 0.0,
+                    angular: w.copysign(err),
+                };
+            }
+            self.mode = Mode::Cruise;
+        }
+        match self.nearest_ahead(scan) {
+            Some((range, bearing)) if range < self.cfg.avoid_distance => {
+                // Away from the obstacle: its opposite direction, give or take a quarter turn.
+                let away = bearing + PI + rng.gen_range(-FRAC_PI_2..FRAC_PI_2);
+                self.mode = Mode::Turn {
+                    target: wrap(pose.theta + away),
+                };
+                self.turns += 1;
+                self.control(pose, scan, rng)
+            }
+            _ => Velocity {
+                linear: self.cfg.cruise_speed,
+                angular: 0.0,
+            },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    fn scan_with(ahead: f32) -> LidarScan {
+        let n = 36;
+        let mut ranges = vec![3.5; n];
+        ranges[18] = ahead; // straight ahead
+        LidarScan {
+            angle_min: -std::f32::consts::PI,
+            angle_increment: std::f32::consts::TAU / n as f32,
+            range_max: 3.5,
+            ranges,
+        }
+    }
+
+    #[test]
+    fn cruises_when_clear_and_turns_away_from_an_obstacle() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut w = BallisticWalk::new(WalkConfig::default());
+        let pose = Pose::new(0.0, 0.0, 0.0);
+        let v = w.control(&pose, &scan_with(2.0), &mut rng);
+        assert_eq!(v.linear, 0.2);
+        let v = w.control(&pose, &scan_with(0.2), &mut rng);
+        assert_eq!(v.linear, 0.0);
+        assert!(v.angular != 0.0);
+        let Mode::Turn { target } = w.mode else {
+            panic!()
+        };
+        // The new heading points into the half-plane away from the obstacle (which is at 0 rad).
+        assert!(target.abs() >= FRAC_PI_2 - 1e-9, "{target}");
+        // Once turned, it cruises again.
+        let v = w.control(&Pose::new(0.0, 0.0, target), &scan_with(3.5), &mut rng);
+        assert_eq!(v.linear, 0.2);
+        assert_eq!(w.turns(), 1);
+    }
+}

@@ -1,0 +1,189 @@
+//! The brain driven by hand-made events, no world and no network.
+
+use protocol::*;
+use robot_agent::{Action, Brain, BrainConfig, Event};
+use std::sync::Arc;
+
+fn plan() -> Arc<FloorPlan> {
+    let file = FloorPlanFile {
+        name: "t".into(),
+        locations: vec![
+            LocationFile {
+                name: "corridor".into(),
+                kind: LocationKind::Corridor,
+                polygon: vec![[0.0, 0.0], [10.0, 0.0], [10.0, 2.0], [0.0, 2.0]],
+            },
+            LocationFile {
+                name: "room".into(),
+                kind: LocationKind::Room,
+                polygon: vec![[0.0, 2.0], [10.0, 2.0], [10.0, 6.0], [0.0, 6.0]],
+            },
+        ],
+        doors: vec![DoorFile {
+            between: ["corridor".into(), "room".into()],
+            segment: [[4.0, 2.0], [5.0, 2.0]],
+        }],
+        walls: vec![],
+    };
+    Arc::new(FloorPlan::from_file(file).unwrap())
+}
+
+fn sensors(x: f64, y: f64, at: u64) -> Event {
+    Event::Sensors(SensorReading {
+        robot: RobotId(0),
+        at: SimTime(at),
+        pose: Pose::new(x, y, 0.0),
+        lidar: LidarScan {
+            angle_min: -std::f32::consts::PI,
+            angle_increment: std::f32::consts::TAU / 36.0,
+            range_max: 3.5,
+            ranges: vec![3.5; 36],
+        },
+        imu: Imu::default(),
+    })
+}
+
+fn rec(p: &str, loc: u16, at: u64, by: u32) -> Record {
+    Record {
+        person: p.into(),
+        location: LocationId(loc),
+        seen_at: SimTime(at),
+        seen_by: RobotId(by),
+    }
+}
+
+fn run(brain: &mut Brain, e: Event, now: u64) -> Vec<Action> {
+    let mut out = Vec::new();
+    brain.handle(e, SimTime(now), &mut out);
+    out
+}
+
+#[test]
+fn a_sighting_is_stamped_with_the_photo_time_and_place() {
+    let mut b = Brain::new(RobotId(0), plan(), BrainConfig::default(), 1);
+    run(&mut b, sensors(2.0, 4.0, 1000), 1000); // in the room
+    let a = run(
+        &mut b,
+        Event::CameraFrame {
+            frame_id: 7,
+            taken_at: SimTime(1000),
+        },
+        1000,
+    );
+    assert_eq!(a, vec![Action::Identify { frame_id: 7 }]);
+    run(&mut b, sensors(2.0, 1.0, 1500), 1500); // walked into the corridor meanwhile
+    let a = run(
+        &mut b,
+        Event::Identified {
+            frame_id: 7,
+            people: vec!["ann".into()],
+        },
+        1600,
+    );
+    assert!(matches!(&a[..], [Action::BeliefChanged(_)]));
+    assert_eq!(b.table().get(&"ann".into()), Some(&rec("ann", 1, 1000, 0)));
+    // An answer for a frame the brain never asked about changes nothing.
+    let a = run(
+        &mut b,
+        Event::Identified {
+            frame_id: 99,
+            people: vec!["bob".into()],
+        },
+        1700,
+    );
+    assert!(a.is_empty());
+    assert_eq!(b.stats().identified_unknown_frame, 1);
+}
+
+#[test]
+fn gossip_merges_in_range_and_drops_the_rest() {
+    let mut b = Brain::new(RobotId(0), plan(), BrainConfig::default(), 1);
+    run(&mut b, sensors(2.0, 4.0, 0), 0);
+    let gossip = |x: f64, records: Vec<Record>| {
+        Event::Gossip(Gossip {
+            sender: RobotId(5),
+            sender_pose: Pose::new(x, 4.0, 0.0),
+            sent_at: SimTime(10_000),
+            records,
+        })
+    };
+    // 3 m away: beyond the 2.5 m range.
+    assert!(run(&mut b, gossip(5.0, vec![rec("ann", 1, 9000, 5)]), 10_000).is_empty());
+    assert_eq!(b.stats().gossip_out_of_range, 1);
+    // In range: merged; a record from the future and one for a location that does not exist are
+    // refused without touching the table.
+    let a = run(
+        &mut b,
+        gossip(
+            4.0,
+            vec![
+                rec("ann", 1, 9000, 5),
+                rec("bob", 0, 60_000, 5),
+                rec("eve", 9, 9000, 5),
+            ],
+        ),
+        10_000,
+    );
+    assert!(matches!(&a[..], [Action::BeliefChanged(bel)] if bel.records.len() == 1));
+    assert_eq!(b.stats().records_rejected_future, 1);
+    assert_eq!(b.stats().records_rejected_location, 1);
+    // An older record never overwrites a newer one.
+    let a = run(&mut b, gossip(4.0, vec![rec("ann", 0, 8000, 9)]), 10_100);
+    assert!(a.is_empty());
+    assert_eq!(
+        b.table().get(&"ann".into()).unwrap().location,
+        LocationId(1)
+    );
+    // NaN poses are dropped.
+    let mut bad = Gossip {
+        sender: RobotId(6),
+        sender_pose: Pose::new(f64::NAN, 0.0, 0.0),
+        sent_at: SimTime(0),
+        records: vec![rec("zed", 0, 1, 6)],
+    };
+    assert!(run(&mut b, Event::Gossip(bad.clone()), 10_200).is_empty());
+    bad.sender_pose = Pose::new(2.0, 4.0, f64::INFINITY);
+    assert!(run(&mut b, Event::Gossip(bad), 10_200).is_empty());
+    assert_eq!(b.stats().gossip_bad_pose, 2);
+}
+
+#[test]
+fn gossips_all_records_once_per_period() {
+    let mut b = Brain::new(RobotId(0), plan(), BrainConfig::default(), 1);
+    run(&mut b, sensors(2.0, 4.0, 0), 0);
+    run(
+        &mut b,
+        Event::CameraFrame {
+            frame_id: 1,
+            taken_at: SimTime(0),
+        },
+        0,
+    );
+    run(
+        &mut b,
+        Event::Identified {
+            frame_id: 1,
+            people: vec!["ann".into(), "bob".into()],
+        },
+        0,
+    );
+    let mut sent = Vec::new();
+    for t in (0..10_000).step_by(100) {
+        for a in run(&mut b, Event::Timer, t) {
+            if let Action::Broadcast(g) = a {
+                assert_eq!(g.records.len(), 2);
+                sent.push(t);
+            }
+        }
+    }
+    assert_eq!(sent.len(), 10, "{sent:?}");
+    assert!(sent.windows(2).all(|w| w[1] - w[0] == 1000));
+}
+
+#[test]
+fn nan_pose_stops_the_robot() {
+    let mut b = Brain::new(RobotId(0), plan(), BrainConfig::default(), 1);
+    let a = run(&mut b, sensors(f64::NAN, 1.0, 0), 0);
+    assert_eq!(a, vec![Action::Drive(Velocity::STOP)]);
+    assert!(b.pose().is_none());
+}

@@ -1,0 +1,87 @@
+//! A uniform bucket grid over the floor for "which robots are near this point" queries, so
+//! collisions and lidar stay near-linear in the number of robots.
+
+use protocol::P2;
+
+#[derive(Debug, Clone)]
+pub struct Grid {
+    origin: P2,
+    cell: f64,
+    cols: usize,
+    rows: usize,
+    buckets: Vec<Vec<usize>>,
+}
+
+impl Grid {
+    /// A grid covering `[lo, hi]` (points outside are clamped to the border cells).
+    pub fn new(lo: P2, hi: P2, cell: f64) -> Grid {
+        let cols = (((hi.x - lo.x) / cell).ceil() as usize).max(1);
+        let rows = (((hi.y - lo.y) / cell).ceil() as usize).max(1);
+        Grid {
+            origin: lo,
+            cell,
+            cols,
+            rows,
+            buckets: vec![Vec::new(); cols * rows],
+        }
+    }
+
+    fn coords(&self, p: &P2) -> (usize, usize) {
+        let c = ((p.x - self.origin.x) / self.cell).floor();
+        let r = ((p.y - self.origin.y) / self.cell).floor();
+        let clamp = |v: f64, n: usize| {
+            if v.is_finite() {
+                v.clamp(0.0, (n - 1) as f64) as usize
+            } else {
+                0
+            }
+        };
+        (clamp(c, self.cols), clamp(r, self.rows))
+    }
+
+    pub fn rebuild(&mut self, points: impl Iterator<Item = P2>) {
+        for b in &mut self.buckets {
+            b.clear();
+        }
+        for (i, p) in points.enumerate() {
+            let (c, r) = self.coords(&p);
+            self.buckets[r * self.cols + c].push(i);
+        }
+    }
+
+    /// Calls `f` with every index whose bucket overlaps the square of half-side `radius` around
+    /// `p` (a superset of the points within `radius`; callers check the distance).
+    pub fn for_each_near(&self, p: &P2, radius: f64, mut f: impl FnMut(usize)) {
+        let (c0, r0) = self.coords(&P2::new(p.x - radius, p.y - radius));
+        let (c1, r1) = self.coords(&P2::new(p.x + radius, p.y + radius));
+        for r in r0..=r1 {
+            for c in c0..=c1 {
+                for &i in &self.buckets[r * self.cols + c] {
+                    f(i);
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn finds_every_point_within_radius() {
+        let pts: Vec<P2> = (0..200)
+            .map(|i| P2::new((i * 37 % 101) as f64 / 10.0, (i * 53 % 97) as f64 / 10.0))
+            .collect();
+        let mut g = Grid::new(P2::new(0.0, 0.0), P2::new(10.0, 10.0), 0.7);
+        g.rebuild(pts.iter().copied());
+        let q = P2::new(4.2, 5.1);
+        let mut near = Vec::new();
+        g.for_each_near(&q, 1.5, |i| near.push(i));
+        for (i, p) in pts.iter().enumerate() {
+            if (p - q).norm() <= 1.5 {
+                assert!(near.contains(&i));
+            }
+        }
+    }
+}

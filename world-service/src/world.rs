@@ -1,0 +1,275 @@
+//! The world model: robots, people, physics and truth, stepped on simulated time.
+
+use crate::camera::FrameTruth;
+use crate::config::WorldConfig;
+use crate::grid::Grid;
+use crate::kinematics::{clamp_velocity, hits_wall, integrate};
+use crate::lidar;
+use crate::people::People;
+use protocol::{
+    FloorPlan, Imu, MoveEvent, PersonState, Pose, RobotId, Segment, SensorReading, SimTime,
+    Velocity, P2,
+};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::sync::Arc;
+use thiserror::Error;
+
+#[derive(Debug, Error, PartialEq)]
+pub enum WorldError {
+    #[error("could not place {wanted} robots of radius {radius} m on floor plan {plan:?}: only {placed} fit")]
+    NoRoom {
+        wanted: usize,
+        placed: usize,
+        radius: f64,
+        plan: String,
+    },
+    #[error("robot {0} does not exist")]
+    UnknownRobot(RobotId),
+}
+
+#[derive(Debug, Clone)]
+struct Body {
+    pose: Pose,
+    cmd: Velocity,
+    cmd_at: Option<SimTime>,
+    /// What the wheels actually did in the last step (zero linear if blocked).
+    applied: Velocity,
+    accel: f64,
+    frames: u64,
+    bumps: u64,
+}
+
+pub struct World {
+    plan: Arc<FloorPlan>,
+    cfg: WorldConfig,
+    bodies: Vec<Body>,
+    people: People,
+    now: SimTime,
+    rng: ChaCha8Rng,
+    grid: Grid,
+    truth: Vec<MoveEvent>,
+}
+
+/// Clearance kept from walls and other robots when placing robots.
+const PLACEMENT_MARGIN: f64 = 0.05;
+
+impl World {
+    /// A world with `robots` robots at random free positions and the people in their start rooms.
+    pub fn new(
+        plan: Arc<FloorPlan>,
+        cfg: WorldConfig,
+        robots: usize,
+        seed: u64,
+    ) -> Result<World, WorldError> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let people = People::new(&plan, &cfg.people, &mut rng);
+        let (lo, hi) = plan.bounds();
+        let r = cfg.robot.radius;
+        // Cells as large as the lidar range: a 3x3 query covers everything a beam can hit.
+        let mut grid = Grid::new(lo, hi, cfg.robot.lidar_range.max(4.0 * r));
+        let mut bodies: Vec<Body> = Vec::with_capacity(robots);
+        let mut positions: Vec<P2> = Vec::with_capacity(robots);
+        let mut attempts = 0usize;
+        let max_attempts = 2000 + robots * 2000;
+        while bodies.len() < robots && attempts < max_attempts {
+            attempts += 1;
+            let p = P2::new(rng.gen_range(lo.x..hi.x), rng.gen_range(lo.y..hi.y));
+            if plan.locate(&p).is_none() || hits_wall(&p, r + PLACEMENT_MARGIN, &plan.walls) {
+                continue;
+            }
+            grid.rebuild(positions.iter().copied());
+            let mut free = true;
+            grid.for_each_near(&p, 2.0 * r + PLACEMENT_MARGIN, |j| {
+                free &= (positions[j] - p).norm() >= 2.0 * r + PLACEMENT_MARGIN;
+            });
+            if !free {
+                continue;
+            }
+            positions.push(p);
+            bodies.push(Body {
+                pose: Pose::new(
+                    p.x,
+                    p.y,
+                    rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI),
+                ),
+                cmd: Velocity::STOP,
+                cmd_at: None,
+                applied: Velocity::STOP,
+                accel: 0.0,
+                frames: 0,
+                bumps: 0,
+            });
+        }
+        if bodies.len() < robots {
+            return Err(WorldError::NoRoom {
+                wanted: robots,
+                placed: bodies.len(),
+                radius: r,
+                plan: plan.name.clone(),
+            });
+        }
+        grid.rebuild(positions.iter().copied());
+        Ok(World {
+            plan,
+            cfg,
+            bodies,
+            people,
+            now: SimTime::ZERO,
+            rng,
+            grid,
+            truth: Vec::new(),
+        })
+    }
+
+    pub fn plan(&self) -> &Arc<FloorPlan> {
+        &self.plan
+    }
+    pub fn config(&self) -> &WorldConfig {
+        &self.cfg
+    }
+    pub fn now(&self) -> SimTime {
+        self.now
+    }
+    pub fn robot_count(&self) -> usize {
+        self.bodies.len()
+    }
+    pub fn robot_ids(&self) -> impl Iterator<Item = RobotId> {
+        (0..self.bodies.len() as u32).map(RobotId)
+    }
+    pub fn pose(&self, id: RobotId) -> Option<Pose> {
+        self.bodies.get(id.0 as usize).map(|b| b.pose)
+    }
+    pub fn people(&self) -> &[PersonState] {
+        &self.people.states
+    }
+    /// Every move of every person so far, in time order.
+    pub fn truth(&self) -> &[MoveEvent] {
+        &self.truth
+    }
+    /// Times any robot's motion was blocked by a wall or another robot.
+    pub fn bumps(&self, id: RobotId) -> u64 {
+        self.bodies.get(id.0 as usize).map_or(0, |b| b.bumps)
+    }
+
+    /// Latest command of a robot; it holds until replaced or until it is older than the timeout.
+    pub fn set_command(&mut self, id: RobotId, v: Velocity) -> Result<(), WorldError> {
+        let now = self.now;
+        let b = self
+            .bodies
+            .get_mut(id.0 as usize)
+            .ok_or(WorldError::UnknownRobot(id))?;
+        b.cmd = v;
+        b.cmd_at = Some(now);
+        Ok(())
+    }
+
+    /// Advance physics and people by one step of `dt_ms`; returns the people's moves in it.
+    pub fn step(&mut self) -> Vec<MoveEvent> {
+        let dt = self.cfg.dt_ms as f64 / 1000.0;
+        let rc = &self.cfg.robot;
+        let r = rc.radius;
+        self.grid
+            .rebuild(self.bodies.iter().map(|b| b.pose.position()));
+        // Robots move one after another in id order: deterministic, and each sees the others'
+        // latest positions so two robots cannot step into the same spot.
+        for i in 0..self.bodies.len() {
+            let b = &self.bodies[i];
+            let fresh = b
+                .cmd_at
+                .is_some_and(|t| self.now.saturating_sub(t).0 <= rc.command_timeout_ms);
+            let v = if fresh {
+                clamp_velocity(b.cmd, rc.max_linear, rc.max_angular)
+            } else {
+                Velocity::STOP
+            };
+            let next = integrate(&b.pose, v, dt);
+            let p = next.position();
+            let mut blocked = hits_wall(&p, r, &self.plan.walls);
+            if !blocked {
+                let bodies = &self.bodies;
+                // Grid positions are from the start of the step; robots move < 0.1 m per step.
+                self.grid.for_each_near(&p, 2.0 * r + 0.1, |j| {
+                    blocked |= j != i && (bodies[j].pose.position() - p).norm() < 2.0 * r;
+                });
+            }
+            let b = &mut self.bodies[i];
+            let prev_linear = b.applied.linear;
+            if blocked {
+                b.pose.theta = next.theta;
+                b.applied = Velocity {
+                    linear: 0.0,
+                    angular: v.angular,
+                };
+                b.bumps += u64::from(v.linear != 0.0);
+            } else {
+                b.pose = next;
+                b.applied = v;
+            }
+            b.accel = (b.applied.linear - prev_linear) / dt;
+        }
+        self.now = self.now.plus_ms(self.cfg.dt_ms);
+        let moves = self
+            .people
+            .advance(&self.plan, &self.cfg.people, self.now, &mut self.rng);
+        self.truth.extend(moves.iter().cloned());
+        moves
+    }
+
+    /// The robot's sensors now: exact pose, lidar and IMU.
+    pub fn sensors(&self, id: RobotId) -> Result<SensorReading, WorldError> {
+        let i = id.0 as usize;
+        let b = self.bodies.get(i).ok_or(WorldError::UnknownRobot(id))?;
+        let rc = &self.cfg.robot;
+        let p = b.pose.position();
+        let walls: Vec<Segment> = self
+            .plan
+            .walls
+            .iter()
+            .filter(|w| w.distance_to(&p) <= rc.lidar_range)
+            .copied()
+            .collect();
+        let mut bodies = Vec::new();
+        self.grid
+            .for_each_near(&p, rc.lidar_range + rc.radius, |j| {
+                if j != i {
+                    bodies.push((self.bodies[j].pose.position(), rc.radius));
+                }
+            });
+        Ok(SensorReading {
+            robot: id,
+            at: self.now,
+            pose: b.pose,
+            lidar: lidar::scan(&b.pose, rc.lidar_beams, rc.lidar_range, &walls, &bodies),
+            imu: Imu {
+                yaw_rate: b.applied.angular,
+                linear_acceleration: b.accel,
+            },
+        })
+    }
+
+    /// A camera frame of robot `id` now: its location and who is there.
+    pub fn camera(&mut self, id: RobotId) -> Result<FrameTruth, WorldError> {
+        let r = self.cfg.robot.radius;
+        let b = self
+            .bodies
+            .get_mut(id.0 as usize)
+            .ok_or(WorldError::UnknownRobot(id))?;
+        b.frames += 1;
+        let location = self.plan.locate_near(&b.pose.position(), r);
+        let present = self
+            .people
+            .states
+            .iter()
+            .filter(|s| Some(s.location) == location)
+            .map(|s| s.person.clone())
+            .collect();
+        Ok(FrameTruth {
+            robot: id,
+            frame_id: b.frames,
+            taken_at: self.now,
+            location,
+            present,
+        })
+    }
+}
