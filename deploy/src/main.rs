@@ -1,1 +1,112 @@
-fn main() {}
+//! `swarm`: the command-line entry point.
+
+use clap::Parser;
+use deploy::cli::{parameter_table, BenchCommand, Cli, Command, ExperimentArgs};
+use deploy::perception::Perception;
+use deploy::{bench, experiment, report};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::process::ExitCode;
+use std::time::Instant;
+
+fn main() -> ExitCode {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Experiment(args) => run_experiment(args),
+        Command::Bench(BenchCommand::Sim(args)) => bench::run(args).map(|rows| {
+            if args.json {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&rows).expect("plain data")
+                );
+            } else {
+                print!("{}", bench::table(&rows));
+            }
+        }),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run_experiment(args: &ExperimentArgs) -> anyhow::Result<()> {
+    let spec = args.spec()?;
+    if let Some(jobs) = args.jobs {
+        anyhow::ensure!(jobs > 0, "--jobs must be at least 1");
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(jobs)
+            .build_global()
+            .map_err(|e| anyhow::anyhow!("thread pool: {e}"))?;
+    }
+    let jobs = spec.jobs().len();
+    tracing::info!(
+        runs = jobs,
+        sim_seconds = spec.sim_seconds(),
+        out = %args.out.display(),
+        "experiment starting"
+    );
+    let bar = ProgressBar::new(jobs as u64).with_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} runs ({eta} left)")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    let start = Instant::now();
+    let results = experiment::run(&spec, || bar.inc(1))?;
+    bar.finish_and_clear();
+    let wall = start.elapsed().as_secs_f64();
+    let ctx = report::ReportContext {
+        title: "Collective perception for tracking people: in-process reproduction".into(),
+        perception: spec.perception.describe(),
+        parameters: parameter_table(&spec),
+        wall_seconds: wall,
+        sim_seconds: spec.sim_seconds(),
+    };
+    let summaries = report::write_all(&args.out, &results, &ctx)?;
+    println!(
+        "{jobs} runs, {:.0} simulated s in {wall:.1} s wall",
+        spec.sim_seconds()
+    );
+    println!("robots  events  detected  reach25  reach50  reach75  median_detect");
+    for s in &summaries {
+        println!(
+            "{:>6}  {:>6}  {:>7.0}%  {:>6.0}%  {:>6.0}%  {:>6.0}%  {:>12}",
+            s.robots,
+            s.events,
+            100.0 * s.detected,
+            100.0 * s.reach[0],
+            100.0 * s.reach[1],
+            100.0 * s.reach[2],
+            s.median_detect_s
+                .map(|v| format!("{v:.0} s"))
+                .unwrap_or("-".into())
+        );
+    }
+    let robot_hours: f64 = results
+        .iter()
+        .map(|r| r.robots as f64 * spec.duration_ms as f64 / 3.6e6)
+        .sum();
+    let changes: u64 = results.iter().map(|r| r.stats.location_changes).sum();
+    let bumps: u64 = results.iter().map(|r| r.stats.bumps).sum();
+    let turns: u64 = results.iter().map(|r| r.stats.turns).sum();
+    println!(
+        "mixing: {:.1} location changes, {:.0} turns, {:.0} bumps per robot-hour",
+        changes as f64 / robot_hours,
+        turns as f64 / robot_hours,
+        bumps as f64 / robot_hours
+    );
+    println!(
+        "wrote {}/{{events.csv,summary.json,report.md,ecdf.svg,ecdf.png}}",
+        args.out.display()
+    );
+    Ok(())
+}

@@ -49,6 +49,12 @@ impl Grid {
         }
     }
 
+    /// Add one point with index `i` (for incremental building).
+    pub fn insert(&mut self, i: usize, p: P2) {
+        let (c, r) = self.coords(&p);
+        self.buckets[r * self.cols + c].push(i);
+    }
+
     /// Calls `f` with every index whose bucket overlaps the square of half-side `radius` around
     /// `p` (a superset of the points within `radius`; callers check the distance).
     pub fn for_each_near(&self, p: &P2, radius: f64, mut f: impl FnMut(usize)) {
@@ -61,6 +67,37 @@ impl Grid {
                 }
             }
         }
+    }
+}
+
+/// Static walls bucketed by the cells their bounding boxes overlap, so a robot checks only the
+/// walls near it (a big floor has thousands).
+#[derive(Debug, Clone)]
+pub struct WallIndex {
+    grid: Grid,
+}
+
+impl WallIndex {
+    pub fn new(lo: P2, hi: P2, cell: f64, walls: &[protocol::Segment]) -> WallIndex {
+        let mut grid = Grid::new(lo, hi, cell);
+        for (i, w) in walls.iter().enumerate() {
+            let (c0, r0) = grid.coords(&P2::new(w.a.x.min(w.b.x), w.a.y.min(w.b.y)));
+            let (c1, r1) = grid.coords(&P2::new(w.a.x.max(w.b.x), w.a.y.max(w.b.y)));
+            for r in r0..=r1 {
+                for c in c0..=c1 {
+                    grid.buckets[r * grid.cols + c].push(i);
+                }
+            }
+        }
+        WallIndex { grid }
+    }
+
+    /// Indices of walls that may come within `radius` of `p`, ascending and without repeats.
+    pub fn near(&self, p: &P2, radius: f64, out: &mut Vec<usize>) {
+        out.clear();
+        self.grid.for_each_near(p, radius, |i| out.push(i));
+        out.sort_unstable();
+        out.dedup();
     }
 }
 
@@ -83,5 +120,20 @@ mod tests {
                 assert!(near.contains(&i));
             }
         }
+    }
+
+    #[test]
+    fn wall_index_finds_long_walls_from_any_cell_they_cross() {
+        use protocol::Segment;
+        let walls = vec![
+            Segment::new(P2::new(0.0, 5.0), P2::new(10.0, 5.0)),
+            Segment::new(P2::new(9.0, 0.0), P2::new(9.0, 1.0)),
+        ];
+        let idx = WallIndex::new(P2::new(0.0, 0.0), P2::new(10.0, 10.0), 1.0, &walls);
+        let mut out = Vec::new();
+        idx.near(&P2::new(5.5, 5.2), 0.3, &mut out);
+        assert_eq!(out, vec![0]);
+        idx.near(&P2::new(9.5, 0.5), 0.3, &mut out);
+        assert_eq!(out, vec![1]);
     }
 }

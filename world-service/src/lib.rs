@@ -15,5 +15,8 @@ pub mod world;
 
 pub use camera::FrameTruth;
 pub use config::{PeopleConfig, RobotConfig, WorldConfig};
-pub use plans::{builtin_environment, load_plan_file, parse_plan, BUILTIN_ENVIRONMENTS};
+pub use plans::{
+    builtin_environment, builtin_source, load_plan_file, parse_plan, parse_plan_file, tiled,
+    BUILTIN_ENVIRONMENTS,
+};
 pub use world::{World, WorldError};

@@ -2,7 +2,7 @@
 
 use crate::camera::FrameTruth;
 use crate::config::WorldConfig;
-use crate::grid::Grid;
+use crate::grid::{Grid, WallIndex};
 use crate::kinematics::{clamp_velocity, hits_wall, integrate};
 use crate::lidar;
 use crate::people::People;
@@ -22,6 +22,12 @@ pub enum WorldError {
         wanted: usize,
         placed: usize,
         radius: f64,
+        plan: String,
+    },
+    #[error("{wanted} robots would cover {percent:.0} % of floor plan {plan:?}; random placement needs under 50 %")]
+    TooDense {
+        wanted: usize,
+        percent: f64,
         plan: String,
     },
     #[error("robot {0} does not exist")]
@@ -48,7 +54,10 @@ pub struct World {
     now: SimTime,
     rng: ChaCha8Rng,
     grid: Grid,
+    walls: WallIndex,
     truth: Vec<MoveEvent>,
+    /// Scratch buffer for wall queries.
+    near_walls: Vec<usize>,
 }
 
 /// Clearance kept from walls and other robots when placing robots.
@@ -70,15 +79,29 @@ impl World {
         let mut grid = Grid::new(lo, hi, cfg.robot.lidar_range.max(4.0 * r));
         let mut bodies: Vec<Body> = Vec::with_capacity(robots);
         let mut positions: Vec<P2> = Vec::with_capacity(robots);
+        // Random sequential placement of discs jams near 55 % cover; past half the floor it
+        // would spin for ages, so refuse at once.
+        let floor: f64 = plan
+            .locations
+            .iter()
+            .map(|l| protocol::geometry::polygon_area(&l.polygon))
+            .sum();
+        let cover = robots as f64 * std::f64::consts::PI * (r + PLACEMENT_MARGIN).powi(2) / floor;
+        if cover > 0.5 {
+            return Err(WorldError::TooDense {
+                wanted: robots,
+                percent: 100.0 * cover,
+                plan: plan.name.clone(),
+            });
+        }
         let mut attempts = 0usize;
-        let max_attempts = 2000 + robots * 2000;
+        let max_attempts = 10_000 + robots * 1000;
         while bodies.len() < robots && attempts < max_attempts {
             attempts += 1;
             let p = P2::new(rng.gen_range(lo.x..hi.x), rng.gen_range(lo.y..hi.y));
             if plan.locate(&p).is_none() || hits_wall(&p, r + PLACEMENT_MARGIN, &plan.walls) {
                 continue;
             }
-            grid.rebuild(positions.iter().copied());
             let mut free = true;
             grid.for_each_near(&p, 2.0 * r + PLACEMENT_MARGIN, |j| {
                 free &= (positions[j] - p).norm() >= 2.0 * r + PLACEMENT_MARGIN;
@@ -86,6 +109,7 @@ impl World {
             if !free {
                 continue;
             }
+            grid.insert(positions.len(), p);
             positions.push(p);
             bodies.push(Body {
                 pose: Pose::new(
@@ -110,7 +134,10 @@ impl World {
             });
         }
         grid.rebuild(positions.iter().copied());
+        let walls = WallIndex::new(lo, hi, cfg.robot.lidar_range.max(1.0), &plan.walls);
         Ok(World {
+            walls,
+            near_walls: Vec::new(),
             plan,
             cfg,
             bodies,
@@ -152,6 +179,18 @@ impl World {
         self.bodies.get(id.0 as usize).map_or(0, |b| b.bumps)
     }
 
+    /// Robots whose centre is within `radius` of `p` now, ascending by id.
+    pub fn robots_within(&self, p: &P2, radius: f64, out: &mut Vec<RobotId>) {
+        out.clear();
+        // The grid holds positions from the start of the step; robots move < 0.1 m per step.
+        self.grid.for_each_near(p, radius + 0.1, |j| {
+            if (self.bodies[j].pose.position() - p).norm() <= radius {
+                out.push(RobotId(j as u32));
+            }
+        });
+        out.sort_unstable();
+    }
+
     /// Latest command of a robot; it holds until replaced or until it is older than the timeout.
     pub fn set_command(&mut self, id: RobotId, v: Velocity) -> Result<(), WorldError> {
         let now = self.now;
@@ -185,7 +224,11 @@ impl World {
             };
             let next = integrate(&b.pose, v, dt);
             let p = next.position();
-            let mut blocked = hits_wall(&p, r, &self.plan.walls);
+            self.walls.near(&p, r, &mut self.near_walls);
+            let mut blocked = self
+                .near_walls
+                .iter()
+                .any(|&w| self.plan.walls[w].distance_to(&p) < r);
             if !blocked {
                 let bodies = &self.bodies;
                 // Grid positions are from the start of the step; robots move < 0.1 m per step.
@@ -222,12 +265,12 @@ impl World {
         let b = self.bodies.get(i).ok_or(WorldError::UnknownRobot(id))?;
         let rc = &self.cfg.robot;
         let p = b.pose.position();
-        let walls: Vec<Segment> = self
-            .plan
-            .walls
+        let mut near = Vec::new();
+        self.walls.near(&p, rc.lidar_range, &mut near);
+        let walls: Vec<Segment> = near
             .iter()
+            .map(|&w| self.plan.walls[w])
             .filter(|w| w.distance_to(&p) <= rc.lidar_range)
-            .copied()
             .collect();
         let mut bodies = Vec::new();
         self.grid

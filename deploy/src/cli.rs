@@ -1,0 +1,359 @@
+//! Command-line definitions of `swarm`, and turning flags into an experiment.
+
+use crate::experiment::ExperimentSpec;
+use crate::metrics::DEFAULT_EXCLUDED_TAIL_MS;
+use crate::perception::{ParametricPerception, Perception};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use protocol::FloorPlanFile;
+use robot_agent::BrainConfig;
+use std::path::PathBuf;
+use std::sync::Arc;
+use world_service::{
+    builtin_environment, builtin_source, load_plan_file, parse_plan_file, WorldConfig,
+};
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "swarm",
+    version,
+    about = "Robot-swarm people tracking: run the paper's experiment, benchmark the simulation",
+    long_about = "Robot-swarm people tracking (Kegeleirs et al., \"Collective perception for tracking \
+people with a robot swarm\").\n\nLogs go to stderr; set RUST_LOG (e.g. RUST_LOG=debug) for more."
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run the paper's experiment in one process and write events.csv, summary.json, report.md
+    /// and ecdf.svg/.png.
+    Experiment(ExperimentArgs),
+    /// Benchmarks.
+    #[command(subcommand)]
+    Bench(BenchCommand),
+}
+
+#[derive(Debug, Subcommand)]
+pub enum BenchCommand {
+    /// Simulated seconds per wall second of the in-process simulation, by swarm size.
+    Sim(BenchSimArgs),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Preset {
+    /// 4 environments x 4/8/12 robots x 5 runs x 600 s (the paper).
+    Paper,
+    /// Environment A, 4 and 12 robots, 2 runs x 600 s: a smoke test in a second or two.
+    Quick,
+}
+
+#[derive(Debug, Args)]
+pub struct ExperimentArgs {
+    /// Base configuration; the other flags override it.
+    #[arg(long, value_enum, default_value_t = Preset::Paper)]
+    pub preset: Preset,
+    /// Output directory.
+    #[arg(long, default_value = "out/experiment")]
+    pub out: PathBuf,
+    /// Runs per (environment, swarm size).
+    #[arg(long)]
+    pub runs: Option<usize>,
+    /// Run length, simulated seconds.
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Swarm sizes, comma-separated.
+    #[arg(long, value_delimiter = ',')]
+    pub robots: Option<Vec<usize>>,
+    /// Built-in environments (A, B, C, D), comma-separated.
+    #[arg(long, value_delimiter = ',')]
+    pub env: Option<Vec<String>>,
+    /// Floor plans from TOML files instead of built-in environments (repeatable).
+    #[arg(long = "floor-plan")]
+    pub floor_plans: Vec<PathBuf>,
+    /// Base seed; every run's seed derives from it.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+}
+
+/// Model parameters shared by every command that simulates.
+#[derive(Debug, Args, Clone)]
+pub struct ModelArgs {
+    /// Radio range, m.
+    #[arg(long, default_value_t = 2.5)]
+    pub range: f64,
+    /// Robots' cruise speed, m/s.
+    #[arg(long = "speed-cruise", default_value_t = 0.2)]
+    pub speed_cruise: f64,
+    /// Ballistic motion: turn when an obstacle ahead is closer than this, m.
+    #[arg(long = "avoid-distance", default_value_t = 0.35)]
+    pub avoid_distance: f64,
+    /// Ballistic motion: half-width of the front arc watched for obstacles, degrees.
+    #[arg(long = "front-angle", default_value_t = 45.0)]
+    pub front_angle: f64,
+    /// Gossip period, s.
+    #[arg(long = "gossip-period", default_value_t = 1.0)]
+    pub gossip_period: f64,
+    /// Camera period, s.
+    #[arg(long = "camera-period", default_value_t = 1.0)]
+    pub camera_period: f64,
+    /// Parametric perception: probability that a present person is identified in a frame.
+    #[arg(long = "p-detect", default_value_t = 0.5)]
+    pub p_detect: f64,
+    /// Parametric perception: probability that an identified face gets a wrong identity.
+    #[arg(long = "p-wrong", default_value_t = 0.02)]
+    pub p_wrong: f64,
+    /// People: probability of leaving a room at each 20 s step.
+    #[arg(long = "p-leave-room", default_value_t = 0.1)]
+    pub p_leave_room: f64,
+    /// People: probability of leaving the corridor at each 20 s step.
+    #[arg(long = "p-leave-corridor", default_value_t = 0.8)]
+    pub p_leave_corridor: f64,
+}
+
+#[derive(Debug, Args)]
+pub struct BenchSimArgs {
+    /// Swarm sizes to time, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "4,12,100,1000")]
+    pub robots: Vec<usize>,
+    /// Simulated seconds per size.
+    #[arg(long = "sim-seconds", default_value_t = 120.0)]
+    pub sim_seconds: f64,
+    /// Built-in environment or floor-plan file.
+    #[arg(long, default_value = "A")]
+    pub env: String,
+    /// Robots per copy of the environment: bigger swarms get copies side by side, joined at the
+    /// corridor, so the density stays that of the paper's largest swarm.
+    #[arg(long = "robots-per-copy", default_value_t = 12)]
+    pub robots_per_copy: usize,
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn check_probability(name: &str, p: f64) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        (0.0..=1.0).contains(&p),
+        "--{name} must be within [0, 1], got {p}"
+    );
+    Ok(())
+}
+
+fn check_positive(name: &str, v: f64) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        v.is_finite() && v > 0.0,
+        "--{name} must be a positive number, got {v}"
+    );
+    Ok(())
+}
+
+impl ModelArgs {
+    pub fn validate(&self) -> anyhow::Result<()> {
+        check_positive("range", self.range)?;
+        check_positive("speed-cruise", self.speed_cruise)?;
+        check_positive("gossip-period", self.gossip_period)?;
+        check_positive("avoid-distance", self.avoid_distance)?;
+        anyhow::ensure!(
+            self.front_angle > 0.0 && self.front_angle <= 180.0,
+            "--front-angle must be within (0, 180] degrees, got {}",
+            self.front_angle
+        );
+        check_positive("camera-period", self.camera_period)?;
+        check_probability("p-detect", self.p_detect)?;
+        check_probability("p-wrong", self.p_wrong)?;
+        check_probability("p-leave-room", self.p_leave_room)?;
+        check_probability("p-leave-corridor", self.p_leave_corridor)?;
+        Ok(())
+    }
+
+    pub fn world(&self) -> WorldConfig {
+        let mut w = WorldConfig::default();
+        w.people.p_leave_room = self.p_leave_room;
+        w.people.p_leave_corridor = self.p_leave_corridor;
+        w
+    }
+
+    pub fn brain(&self) -> BrainConfig {
+        let mut b = BrainConfig {
+            range: self.range,
+            gossip_period_ms: (self.gossip_period * 1000.0).round() as u64,
+            ..BrainConfig::default()
+        };
+        b.walk.cruise_speed = self.speed_cruise;
+        b.walk.avoid_distance = self.avoid_distance;
+        b.walk.front_half_angle = self.front_angle.to_radians();
+        b
+    }
+
+    pub fn perception(&self, world: &WorldConfig) -> ParametricPerception {
+        ParametricPerception {
+            p_detect: self.p_detect,
+            p_wrong: self.p_wrong,
+            roster: world.people.names.clone(),
+        }
+    }
+}
+
+/// A built-in environment name or a path to a TOML plan, as a plan file (not yet validated).
+pub fn load_environment_file(name_or_path: &str) -> anyhow::Result<FloorPlanFile> {
+    let path = std::path::Path::new(name_or_path);
+    let text = if path.exists() {
+        std::fs::read_to_string(path)
+            .map_err(|e| anyhow::anyhow!("cannot read floor plan {}: {e}", path.display()))?
+    } else {
+        builtin_source(name_or_path)
+            .map_err(anyhow::Error::msg)?
+            .to_string()
+    };
+    parse_plan_file(&text).map_err(anyhow::Error::msg)
+}
+
+impl ExperimentArgs {
+    pub fn spec(&self) -> anyhow::Result<ExperimentSpec> {
+        self.model.validate()?;
+        let (envs, sizes, runs, duration) = match self.preset {
+            Preset::Paper => (vec!["A", "B", "C", "D"], vec![4, 8, 12], 5, 600.0),
+            Preset::Quick => (vec!["A"], vec![4, 12], 2, 600.0),
+        };
+        let environments = if !self.floor_plans.is_empty() {
+            self.floor_plans
+                .iter()
+                .map(|p| load_plan_file(p).map(Arc::new).map_err(anyhow::Error::msg))
+                .collect::<anyhow::Result<Vec<_>>>()?
+        } else {
+            let names: Vec<String> = self
+                .env
+                .clone()
+                .unwrap_or_else(|| envs.iter().map(|s| s.to_string()).collect());
+            names
+                .iter()
+                .map(|n| {
+                    builtin_environment(n)
+                        .map(Arc::new)
+                        .map_err(anyhow::Error::msg)
+                })
+                .collect::<anyhow::Result<Vec<_>>>()?
+        };
+        let sizes = self.robots.clone().unwrap_or(sizes);
+        anyhow::ensure!(
+            !sizes.is_empty() && sizes.iter().all(|s| *s > 0),
+            "--robots needs positive swarm sizes"
+        );
+        let runs = self.runs.unwrap_or(runs);
+        anyhow::ensure!(runs > 0, "--runs must be at least 1");
+        let duration = self.duration.unwrap_or(duration);
+        check_positive("duration", duration)?;
+        let world = self.model.world();
+        Ok(ExperimentSpec {
+            perception: self.model.perception(&world),
+            environments,
+            sizes,
+            runs,
+            duration_ms: (duration * 1000.0).round() as u64,
+            base_seed: self.seed,
+            brain: self.model.brain(),
+            camera_period_ms: (self.model.camera_period * 1000.0).round() as u64,
+            world,
+            excluded_tail_ms: DEFAULT_EXCLUDED_TAIL_MS,
+        })
+    }
+}
+
+/// Every parameter with its value and the reason for it, for the report.
+pub fn parameter_table(spec: &ExperimentSpec) -> Vec<(String, String, String)> {
+    let w = &spec.world;
+    let b = &spec.brain;
+    let row = |n: &str, v: String, why: &str| (n.to_string(), v, why.to_string());
+    vec![
+        row(
+            "environments",
+            spec.environments
+                .iter()
+                .map(|e| e.name.clone())
+                .collect::<Vec<_>>()
+                .join(", "),
+            "paper: corridor + four of five rooms each",
+        ),
+        row("swarm sizes", format!("{:?}", spec.sizes), "paper"),
+        row("runs per configuration", spec.runs.to_string(), "paper: 5"),
+        row(
+            "run length",
+            format!("{} s", spec.duration_ms / 1000),
+            "paper: 600 s",
+        ),
+        row(
+            "excluded tail",
+            format!("{} s", spec.excluded_tail_ms / 1000),
+            "paper: 180 s",
+        ),
+        row(
+            "base seed",
+            spec.base_seed.to_string(),
+            "every run's seed derives from it",
+        ),
+        row("radio range", format!("{} m", b.range), "paper: 2.5 m"),
+        row(
+            "gossip period",
+            format!("{} s", b.gossip_period_ms as f64 / 1000.0),
+            "not in the paper: robots send all their records every second",
+        ),
+        row(
+            "people step",
+            format!("{} s", w.people.step_ms / 1000),
+            "paper: 20 s",
+        ),
+        row(
+            "p(leave room) per step",
+            w.people.p_leave_room.to_string(),
+            "paper: mean stay 200 s = 20 s / 0.1",
+        ),
+        row(
+            "p(leave corridor) per step",
+            w.people.p_leave_corridor.to_string(),
+            "not in the paper: mean corridor stay 25 s",
+        ),
+        row(
+            "robot radius",
+            format!("{} m", w.robot.radius),
+            "not in the paper: TurtleBot3 Burger",
+        ),
+        row(
+            "cruise speed",
+            format!("{} m/s", b.walk.cruise_speed),
+            "not in the paper: TurtleBot3 max 0.22 m/s",
+        ),
+        row(
+            "avoidance distance",
+            format!("{} m", b.walk.avoid_distance),
+            "not in the paper: radius + braking room",
+        ),
+        row(
+            "lidar",
+            format!("{} beams, {} m", w.robot.lidar_beams, w.robot.lidar_range),
+            "not in the paper: LDS-01 range",
+        ),
+        row(
+            "control step",
+            format!("{} s", w.dt_ms as f64 / 1000.0),
+            "not in the paper: 10 Hz",
+        ),
+        row(
+            "camera period",
+            format!("{} s", spec.camera_period_ms as f64 / 1000.0),
+            "not in the paper: 1 frame/s",
+        ),
+        row(
+            "perception",
+            spec.perception.describe(),
+            "stand-in until the face pipeline's recorded outcomes",
+        ),
+    ]
+}

@@ -1,0 +1,92 @@
+//! The paper's experiment in one process: environments x swarm sizes x runs, in parallel.
+
+use crate::metrics::{self, EventOutcome};
+use crate::perception::ParametricPerception;
+use crate::seeds;
+use crate::sim::{self, SimConfig, SimStats};
+use protocol::FloorPlan;
+use rayon::prelude::*;
+use robot_agent::BrainConfig;
+use std::sync::Arc;
+use world_service::WorldConfig;
+
+#[derive(Debug, Clone)]
+pub struct ExperimentSpec {
+    pub environments: Vec<Arc<FloorPlan>>,
+    pub sizes: Vec<usize>,
+    pub runs: usize,
+    pub duration_ms: u64,
+    pub base_seed: u64,
+    pub world: WorldConfig,
+    pub brain: BrainConfig,
+    pub camera_period_ms: u64,
+    pub perception: ParametricPerception,
+    pub excluded_tail_ms: u64,
+}
+
+/// One (environment, size, run) cell of the experiment.
+#[derive(Debug, Clone)]
+pub struct RunResult {
+    pub environment: String,
+    pub robots: usize,
+    pub run: usize,
+    pub seed: u64,
+    pub location_names: Vec<String>,
+    pub outcomes: Vec<EventOutcome>,
+    pub stats: SimStats,
+}
+
+impl ExperimentSpec {
+    /// Every run's coordinates and seed, in output order.
+    pub fn jobs(&self) -> Vec<(usize, usize, usize, u64)> {
+        let mut jobs = Vec::new();
+        for (e, _) in self.environments.iter().enumerate() {
+            for &size in &self.sizes {
+                for run in 0..self.runs {
+                    let seed = seeds::derive(self.base_seed, &[e as u64, size as u64, run as u64]);
+                    jobs.push((e, size, run, seed));
+                }
+            }
+        }
+        jobs
+    }
+
+    pub fn sim_seconds(&self) -> f64 {
+        self.jobs().len() as f64 * self.duration_ms as f64 / 1000.0
+    }
+}
+
+/// Run every cell (in parallel on rayon's pool), calling `on_done` after each; results come back
+/// in `jobs()` order whatever the scheduling, so output files are deterministic.
+pub fn run(spec: &ExperimentSpec, on_done: impl Fn() + Sync) -> anyhow::Result<Vec<RunResult>> {
+    spec.jobs()
+        .into_par_iter()
+        .map(|(e, robots, run, seed)| {
+            let plan = spec.environments[e].clone();
+            let cfg = SimConfig {
+                plan: plan.clone(),
+                robots,
+                duration_ms: spec.duration_ms,
+                seed,
+                world: spec.world.clone(),
+                brain: spec.brain.clone(),
+                camera_period_ms: spec.camera_period_ms,
+            };
+            let mut perception = spec.perception.clone();
+            let (trace, stats) = sim::run(&cfg, &mut perception).map_err(|err| {
+                anyhow::anyhow!("environment {}, {robots} robots: {err}", plan.name)
+            })?;
+            let outcomes = metrics::evaluate(&trace, |l| plan.is_room(l), spec.excluded_tail_ms);
+            on_done();
+            Ok(RunResult {
+                environment: plan.name.clone(),
+                robots,
+                run,
+                seed,
+                location_names: plan.locations.iter().map(|l| l.name.clone()).collect(),
+                outcomes,
+                stats,
+            })
+        })
+        .collect()
+}

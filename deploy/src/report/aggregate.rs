@@ -1,0 +1,172 @@
+//! Per swarm size: fractions of events detected / propagated, aggregated over environments (as
+//! the paper does), with 95 % bootstrap confidence intervals over runs.
+
+use crate::experiment::RunResult;
+use crate::seeds;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::collections::BTreeMap;
+
+/// Resamples for the bootstrap.
+const BOOTSTRAP_RESAMPLES: usize = 2000;
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct SizeSummary {
+    pub robots: usize,
+    pub runs: usize,
+    pub events: usize,
+    /// Fractions of all events: detected, then reached 25 / 50 / 75 %.
+    pub detected: f64,
+    pub reach: [f64; 3],
+    /// 95 % percentile-bootstrap intervals over runs, same order.
+    pub detected_ci: (f64, f64),
+    pub reach_ci: [(f64, f64); 3],
+    /// Median delay over the events that got there (None if none did).
+    pub median_detect_s: Option<f64>,
+    pub median_reach_s: [Option<f64>; 3],
+}
+
+/// Per-run counts: events, detected, reached at each level.
+#[derive(Clone, Copy, Default)]
+struct Counts([usize; 5]);
+
+fn counts(r: &RunResult) -> Counts {
+    let mut c = Counts::default();
+    for o in &r.outcomes {
+        c.0[0] += 1;
+        c.0[1] += usize::from(o.detect.is_some());
+        for (i, v) in o.reach.iter().enumerate() {
+            c.0[2 + i] += usize::from(v.is_some());
+        }
+    }
+    c
+}
+
+fn fraction(num: usize, den: usize) -> f64 {
+    if den == 0 {
+        0.0
+    } else {
+        num as f64 / den as f64
+    }
+}
+
+pub fn median(mut v: Vec<f64>) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    Some(if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    })
+}
+
+/// Percentile bootstrap over runs (runs are the independent units, events within a run are not).
+fn bootstrap(runs: &[Counts], column: usize, rng: &mut ChaCha8Rng) -> (f64, f64) {
+    if runs.is_empty() {
+        return (0.0, 0.0);
+    }
+    let mut stats: Vec<f64> = (0..BOOTSTRAP_RESAMPLES)
+        .map(|_| {
+            let (mut num, mut den) = (0, 0);
+            for _ in 0..runs.len() {
+                let c = runs[rng.gen_range(0..runs.len())];
+                num += c.0[column];
+                den += c.0[0];
+            }
+            fraction(num, den)
+        })
+        .collect();
+    stats.sort_by(f64::total_cmp);
+    let at = |q: f64| stats[((q * (stats.len() - 1) as f64).round() as usize).min(stats.len() - 1)];
+    (at(0.025), at(0.975))
+}
+
+/// Summaries by swarm size, ascending.
+pub fn summarize(results: &[RunResult]) -> Vec<SizeSummary> {
+    let mut by_size: BTreeMap<usize, Vec<&RunResult>> = BTreeMap::new();
+    for r in results {
+        by_size.entry(r.robots).or_default().push(r);
+    }
+    by_size
+        .into_iter()
+        .map(|(robots, runs)| {
+            let per_run: Vec<Counts> = runs.iter().map(|r| counts(r)).collect();
+            let mut total = Counts::default();
+            for c in &per_run {
+                for i in 0..5 {
+                    total.0[i] += c.0[i];
+                }
+            }
+            // A fixed seed per size: the intervals are reproducible too.
+            let mut rng = ChaCha8Rng::seed_from_u64(seeds::derive(0xB007, &[robots as u64]));
+            let outcomes = || runs.iter().flat_map(|r| r.outcomes.iter());
+            let events = total.0[0];
+            SizeSummary {
+                robots,
+                runs: runs.len(),
+                events,
+                detected: fraction(total.0[1], events),
+                reach: [0, 1, 2].map(|i| fraction(total.0[2 + i], events)),
+                detected_ci: bootstrap(&per_run, 1, &mut rng),
+                reach_ci: [0, 1, 2].map(|i| bootstrap(&per_run, 2 + i, &mut rng)),
+                median_detect_s: median(outcomes().filter_map(|o| o.detect).collect()),
+                median_reach_s: [0, 1, 2]
+                    .map(|i| median(outcomes().filter_map(|o| o.reach[i]).collect())),
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::metrics::EventOutcome;
+    use crate::sim::SimStats;
+    use protocol::{LocationId, SimTime};
+
+    fn run_with(robots: usize, detected: &[Option<f64>]) -> RunResult {
+        RunResult {
+            environment: "A".into(),
+            robots,
+            run: 0,
+            seed: 0,
+            location_names: vec![],
+            outcomes: detected
+                .iter()
+                .map(|d| EventOutcome {
+                    person: "a".into(),
+                    location: LocationId(1),
+                    t_event: SimTime(0),
+                    detect: *d,
+                    reach: [*d, None, None],
+                })
+                .collect(),
+            stats: SimStats::default(),
+        }
+    }
+
+    #[test]
+    fn fractions_medians_and_intervals() {
+        let results = vec![
+            run_with(4, &[Some(10.0), None]),
+            run_with(4, &[Some(30.0), Some(20.0)]),
+            run_with(8, &[Some(5.0)]),
+        ];
+        let s = summarize(&results);
+        assert_eq!(s.len(), 2);
+        assert_eq!(s[0].robots, 4);
+        assert_eq!(s[0].events, 4);
+        assert_eq!(s[0].detected, 0.75);
+        assert_eq!(s[0].median_detect_s, Some(20.0));
+        assert!(s[0].detected_ci.0 <= 0.75 && s[0].detected_ci.1 >= 0.75);
+        assert!(
+            s[0].detected_ci.0 >= 0.5,
+            "resampling runs: worst case is run 0 twice"
+        );
+        assert_eq!(s[1].detected_ci, (1.0, 1.0));
+        assert_eq!(s[0].reach[1], 0.0);
+    }
+}

@@ -1,0 +1,113 @@
+//! Writing the output files of an experiment or a run.
+
+use super::aggregate::{summarize, SizeSummary};
+use super::{ecdf_plot, markdown};
+use crate::experiment::RunResult;
+use anyhow::Context;
+use serde_json::{json, Value};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// What the report says about how the results were produced.
+#[derive(Debug, Clone)]
+pub struct ReportContext {
+    pub title: String,
+    pub perception: String,
+    /// `(name, value, why)` for every parameter.
+    pub parameters: Vec<(String, String, String)>,
+    pub wall_seconds: f64,
+    pub sim_seconds: f64,
+}
+
+fn secs(v: Option<f64>) -> String {
+    v.map(|s| format!("{s:.1}")).unwrap_or_default()
+}
+
+/// `events.csv`: one row per (run, event). `t_event` is seconds since the start of the run; the
+/// other times are seconds after the event, empty when never reached.
+pub fn events_csv(results: &[RunResult]) -> String {
+    let mut out = String::from(
+        "environment,robots,run,seed,person,location,t_event,t_detect,t_25,t_50,t_75\n",
+    );
+    for r in results {
+        for o in &r.outcomes {
+            let loc = r
+                .location_names
+                .get(o.location.0 as usize)
+                .cloned()
+                .unwrap_or_else(|| o.location.0.to_string());
+            let _ = writeln!(
+                out,
+                "{},{},{},{},{},{},{:.1},{},{},{},{}",
+                r.environment,
+                r.robots,
+                r.run,
+                r.seed,
+                o.person,
+                loc,
+                o.t_event.as_secs_f64(),
+                secs(o.detect),
+                secs(o.reach[0]),
+                secs(o.reach[1]),
+                secs(o.reach[2]),
+            );
+        }
+    }
+    out
+}
+
+fn size_json(s: &SizeSummary) -> Value {
+    let ci = |c: (f64, f64)| json!([c.0, c.1]);
+    json!({
+        "runs": s.runs,
+        "events": s.events,
+        "detected": s.detected,
+        "reach25": s.reach[0],
+        "reach50": s.reach[1],
+        "reach75": s.reach[2],
+        "median_detect_s": s.median_detect_s,
+        "median_reach25_s": s.median_reach_s[0],
+        "median_reach50_s": s.median_reach_s[1],
+        "median_reach75_s": s.median_reach_s[2],
+        "detected_ci95": ci(s.detected_ci),
+        "reach25_ci95": ci(s.reach_ci[0]),
+        "reach50_ci95": ci(s.reach_ci[1]),
+        "reach75_ci95": ci(s.reach_ci[2]),
+    })
+}
+
+pub fn summary_json(summaries: &[SizeSummary], ctx: &ReportContext) -> Value {
+    let by_size: serde_json::Map<String, Value> = summaries
+        .iter()
+        .map(|s| (s.robots.to_string(), size_json(s)))
+        .collect();
+    json!({
+        "wall_seconds": ctx.wall_seconds,
+        "sim_seconds": ctx.sim_seconds,
+        "perception": ctx.perception,
+        "by_size": by_size,
+    })
+}
+
+/// Write `events.csv`, `summary.json`, `report.md`, `ecdf.svg` and `ecdf.png` into `dir`.
+pub fn write_all(
+    dir: &Path,
+    results: &[RunResult],
+    ctx: &ReportContext,
+) -> anyhow::Result<Vec<SizeSummary>> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let summaries = summarize(results);
+    let write = |name: &str, text: String| {
+        let path = dir.join(name);
+        std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))
+    };
+    write("events.csv", events_csv(results))?;
+    write(
+        "summary.json",
+        serde_json::to_string_pretty(&summary_json(&summaries, ctx))? + "\n",
+    )?;
+    write("report.md", markdown::render(&summaries, ctx))?;
+    ecdf_plot::write(results, &dir.join("ecdf.svg"), &dir.join("ecdf.png"))
+        .map_err(anyhow::Error::msg)?;
+    Ok(summaries)
+}

@@ -1,0 +1,90 @@
+//! `report.md`: our numbers beside the paper's headline results.
+
+use super::aggregate::SizeSummary;
+use super::files::ReportContext;
+use std::fmt::Write as _;
+
+/// The paper's headline figures (read off its text; it gives no confidence intervals).
+fn paper(robots: usize, column: usize) -> &'static str {
+    match (robots, column) {
+        (12, 0) => "90 %",
+        (_, 0) => "> 65 %",
+        (8 | 12, 1) => "~70 %",
+        (12, 2) => "65 %",
+        (12, 3) => "> 50 %",
+        _ => "n/a",
+    }
+}
+
+fn pct(v: f64) -> String {
+    format!("{:.0} %", 100.0 * v)
+}
+
+fn with_ci(v: f64, ci: (f64, f64)) -> String {
+    format!("{} [{:.0}-{:.0}]", pct(v), 100.0 * ci.0, 100.0 * ci.1)
+}
+
+fn secs(v: Option<f64>) -> String {
+    v.map(|s| format!("{s:.0} s")).unwrap_or_else(|| "-".into())
+}
+
+pub fn render(summaries: &[SizeSummary], ctx: &ReportContext) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# {}\n", ctx.title);
+    let _ = writeln!(
+        s,
+        "Fractions of all events (a person entering a room, excluding the last 180 s of each run), \
+         aggregated over environments, with 95 % percentile-bootstrap intervals over runs in \
+         brackets. \"paper\" is the headline figure of Kegeleirs et al. where the paper states one.\n"
+    );
+    let _ = writeln!(
+        s,
+        "| robots | runs | events | detected | paper | reached 25 % | paper | reached 50 % | paper | reached 75 % | paper |"
+    );
+    let _ = writeln!(s, "|---:|---:|---:|---|---|---|---|---|---|---|---|");
+    for m in summaries {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            m.robots,
+            m.runs,
+            m.events,
+            with_ci(m.detected, m.detected_ci),
+            paper(m.robots, 0),
+            with_ci(m.reach[0], m.reach_ci[0]),
+            paper(m.robots, 1),
+            with_ci(m.reach[1], m.reach_ci[1]),
+            paper(m.robots, 2),
+            with_ci(m.reach[2], m.reach_ci[2]),
+            paper(m.robots, 3),
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nMedian delays over the events that got there (paper: most detections within 50 s; \
+        50 % and 75 % typically ~250 s):\n"
+    );
+    let _ = writeln!(s, "| robots | detect | 25 % | 50 % | 75 % |");
+    let _ = writeln!(s, "|---:|---:|---:|---:|---:|");
+    for m in summaries {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} |",
+            m.robots,
+            secs(m.median_detect_s),
+            secs(m.median_reach_s[0]),
+            secs(m.median_reach_s[1]),
+            secs(m.median_reach_s[2]),
+        );
+    }
+    let _ = writeln!(s, "\n![ECDF](ecdf.png)\n");
+    let _ = writeln!(s, "## How these numbers were produced\n");
+    let _ = writeln!(s, "- Perception: {}", ctx.perception);
+    let _ = writeln!(s, "- Simulated time: {:.0} s in all\n", ctx.sim_seconds);
+    let _ = writeln!(s, "| parameter | value | why |");
+    let _ = writeln!(s, "|---|---|---|");
+    for (name, value, why) in &ctx.parameters {
+        let _ = writeln!(s, "| {name} | {value} | {why} |");
+    }
+    s
+}

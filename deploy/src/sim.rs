@@ -1,0 +1,159 @@
+//! The in-process simulation: N brains + the world model + a perception model + an in-memory
+//! radio, stepped on simulated time. Deterministic: the same seed gives the same trace.
+
+use crate::perception::Perception;
+use crate::seeds;
+use crate::trace::{BeliefUpdate, Trace};
+use protocol::{FloorPlan, Gossip, RobotId, SimTime};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use robot_agent::{Action, Brain, BrainConfig, Event};
+use std::sync::Arc;
+use world_service::{World, WorldConfig, WorldError};
+
+#[derive(Debug, Clone)]
+pub struct SimConfig {
+    pub plan: Arc<FloorPlan>,
+    pub robots: usize,
+    pub duration_ms: u64,
+    pub seed: u64,
+    pub world: WorldConfig,
+    pub brain: BrainConfig,
+    /// Camera period, ms (*: 1 frame/s per robot).
+    pub camera_period_ms: u64,
+}
+
+/// Counters summed over a run's robots.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct SimStats {
+    pub frames: u64,
+    pub sightings: u64,
+    pub gossip_sent: u64,
+    pub gossip_delivered: u64,
+    pub records_merged: u64,
+    pub bumps: u64,
+    pub turns: u64,
+    /// Times a robot's location (room or corridor) changed: how well the swarm mixes.
+    pub location_changes: u64,
+}
+
+/// Run one simulation to the end; returns what the metrics need.
+pub fn run(
+    cfg: &SimConfig,
+    perception: &mut dyn Perception,
+) -> Result<(Trace, SimStats), WorldError> {
+    run_observed(cfg, perception, &mut |_| {})
+}
+
+/// [`run`], calling `observe` with the world after every physics step (for tests and viewers).
+pub fn run_observed(
+    cfg: &SimConfig,
+    perception: &mut dyn Perception,
+    observe: &mut dyn FnMut(&World),
+) -> Result<(Trace, SimStats), WorldError> {
+    let mut world = World::new(cfg.plan.clone(), cfg.world.clone(), cfg.robots, cfg.seed)?;
+    let mut brains: Vec<Brain> = world
+        .robot_ids()
+        .map(|id| {
+            let seed = seeds::derive(cfg.seed, &[1, u64::from(id.0)]);
+            Brain::new(id, cfg.plan.clone(), cfg.brain.clone(), seed)
+        })
+        .collect();
+    let mut perception_rng = ChaCha8Rng::seed_from_u64(seeds::derive(cfg.seed, &[2]));
+    let mut trace = Trace {
+        robots: cfg.robots,
+        duration: SimTime(cfg.duration_ms),
+        moves: Vec::new(),
+        beliefs: Vec::new(),
+    };
+    let n = brains.len().max(1) as u64;
+    let dt = cfg.world.dt_ms.max(1);
+    let cam = cfg.camera_period_ms.max(dt);
+    let mut actions = Vec::new();
+    let mut outbox: Vec<Gossip> = Vec::new();
+    let mut stats = SimStats::default();
+    let mut last_location: Vec<_> = brains.iter().map(|_| None).collect();
+    let mut hearers = Vec::new();
+
+    // Sense -> think -> act, then physics. Every robot's camera fires once per period, the robots
+    // spread evenly over the period so the face pipeline sees a steady load.
+    loop {
+        let now = world.now();
+        for i in 0..brains.len() {
+            let id = RobotId(i as u32);
+            let reading = world.sensors(id)?;
+            actions.clear();
+            brains[i].handle(Event::Sensors(reading), now, &mut actions);
+            let offset = (i as u64 * cam) / n;
+            if now.0 % cam == offset - offset % dt {
+                let frame = world.camera(id)?;
+                // Mixing, sampled at the camera rate: how often robots change location.
+                if frame.location.is_some() && frame.location != last_location[i] {
+                    stats.location_changes += u64::from(last_location[i].is_some());
+                    last_location[i] = frame.location;
+                }
+                brains[i].handle(
+                    Event::CameraFrame {
+                        frame_id: frame.frame_id,
+                        taken_at: frame.taken_at,
+                    },
+                    now,
+                    &mut actions,
+                );
+                if actions.iter().any(|a| matches!(a, Action::Identify { .. })) {
+                    let people = perception.identify(&frame, &mut perception_rng);
+                    brains[i].handle(
+                        Event::Identified {
+                            frame_id: frame.frame_id,
+                            people,
+                        },
+                        now,
+                        &mut actions,
+                    );
+                }
+            }
+            brains[i].handle(Event::Timer, now, &mut actions);
+            for a in actions.drain(..) {
+                match a {
+                    Action::Drive(v) => world.set_command(id, v)?,
+                    Action::Broadcast(g) => outbox.push(g),
+                    Action::BeliefChanged(b) => trace.beliefs.push(BeliefUpdate::from(b)),
+                    Action::Identify { .. } => {}
+                }
+            }
+        }
+        // The radio: every broadcast of this step reaches every robot within range now.
+        for g in outbox.drain(..) {
+            stats.gossip_sent += 1;
+            world.robots_within(&g.sender_pose.position(), cfg.brain.range, &mut hearers);
+            for &j in &hearers {
+                if j == g.sender {
+                    continue;
+                }
+                let brain = &mut brains[j.0 as usize];
+                stats.gossip_delivered += 1;
+                actions.clear();
+                brain.handle(Event::Gossip(g.clone()), now, &mut actions);
+                for a in actions.drain(..) {
+                    if let Action::BeliefChanged(b) = a {
+                        trace.beliefs.push(BeliefUpdate::from(b));
+                    }
+                }
+            }
+        }
+        if now.0 >= cfg.duration_ms {
+            break;
+        }
+        trace.moves.extend(world.step());
+        observe(&world);
+    }
+    for (i, b) in brains.iter().enumerate() {
+        let s = b.stats();
+        stats.frames += s.frames;
+        stats.sightings += s.sightings;
+        stats.records_merged += s.records_merged;
+        stats.turns += b.walk().turns();
+        stats.bumps += world.bumps(RobotId(i as u32));
+    }
+    Ok((trace, stats))
+}

@@ -1,0 +1,143 @@
+//! The `swarm` binary as users run it.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn swarm(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_swarm"))
+        .args(args)
+        .env("RUST_LOG", "warn")
+        .output()
+        .expect("swarm binary runs")
+}
+
+/// A fresh directory under the system temp dir, removed on drop.
+struct TempDir(PathBuf);
+impl TempDir {
+    fn new(tag: &str) -> TempDir {
+        let p = std::env::temp_dir().join(format!("swarm-cli-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&p);
+        TempDir(p)
+    }
+    fn path(&self) -> &str {
+        self.0.to_str().unwrap()
+    }
+}
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn quick(out: &str, seed: &str) -> Output {
+    swarm(&[
+        "experiment",
+        "--preset",
+        "quick",
+        "--duration",
+        "300",
+        "--seed",
+        seed,
+        "--out",
+        out,
+    ])
+}
+
+#[test]
+fn experiment_writes_every_file_deterministically() {
+    let (a, b) = (TempDir::new("a"), TempDir::new("b"));
+    for d in [&a, &b] {
+        let o = quick(d.path(), "9");
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    for f in ["events.csv", "report.md", "ecdf.svg", "ecdf.png"] {
+        let x = std::fs::read(a.0.join(f)).unwrap();
+        let y = std::fs::read(b.0.join(f)).unwrap();
+        assert!(!x.is_empty(), "{f} is empty");
+        assert!(x == y, "{f} differs between two runs with the same seed");
+    }
+    let csv = std::fs::read_to_string(a.0.join("events.csv")).unwrap();
+    assert!(csv.starts_with(
+        "environment,robots,run,seed,person,location,t_event,t_detect,t_25,t_50,t_75\n"
+    ));
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(a.0.join("summary.json")).unwrap()).unwrap();
+    assert!(summary["wall_seconds"].as_f64().unwrap() > 0.0);
+    assert_eq!(summary["sim_seconds"].as_f64().unwrap(), 2.0 * 2.0 * 300.0);
+    for size in ["4", "12"] {
+        let s = &summary["by_size"][size];
+        for k in [
+            "events",
+            "detected",
+            "reach25",
+            "reach50",
+            "reach75",
+            "median_detect_s",
+        ] {
+            assert!(!s[k].is_null(), "by_size.{size}.{k} missing: {s}");
+        }
+        let events = s["events"].as_u64().unwrap();
+        let rows = csv
+            .lines()
+            .filter(|l| l.split(',').nth(1) == Some(size))
+            .count();
+        assert_eq!(events as usize, rows, "summary and events.csv agree");
+    }
+    let png = std::fs::read(a.0.join("ecdf.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+}
+
+#[test]
+fn bad_input_is_a_clear_error_not_a_panic() {
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["experiment", "--p-detect", "2"],
+            "--p-detect must be within [0, 1]",
+        ),
+        (&["experiment", "--env", "Z"], "unknown environment \"Z\""),
+        (
+            &["experiment", "--floor-plan", "/nonexistent/plan.toml"],
+            "cannot read floor plan",
+        ),
+        (&["experiment", "--runs", "0"], "--runs must be at least 1"),
+        (
+            &["experiment", "--range=-1"],
+            "--range must be a positive number",
+        ),
+        (
+            &["bench", "sim", "--robots", "100000", "--sim-seconds", "1"],
+            "100000 robots would cover",
+        ),
+    ];
+    for (args, expected) in cases {
+        let o = swarm(args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{args:?} should fail");
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert!(
+            err.contains(expected),
+            "{args:?}: expected {expected:?} in {err}"
+        );
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn bench_reports_simulation_speed() {
+    let o = swarm(&[
+        "bench",
+        "sim",
+        "--robots",
+        "4,12",
+        "--sim-seconds",
+        "20",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rows: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let rows = rows.as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    for r in rows {
+        assert!(r["sim_seconds_per_wall_second"].as_f64().unwrap() > 0.0);
+    }
+}
