@@ -30,9 +30,45 @@ pub enum Command {
     /// Run the paper's experiment in one process and write events.csv, summary.json, report.md
     /// and ecdf.svg/.png.
     Experiment(ExperimentArgs),
+    /// One distributed run: a Zenoh router, the world-service and one robot-agent process per
+    /// robot; writes the same report files as `experiment`, plus beliefs.csv and processes.json.
+    Run(RunArgs),
     /// Benchmarks.
     #[command(subcommand)]
     Bench(BenchCommand),
+}
+
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// Built-in environment (A, B, C, D) or a floor-plan file.
+    #[arg(long, default_value = "A")]
+    pub env: String,
+    #[arg(long, default_value_t = 12)]
+    pub robots: usize,
+    /// Run length, simulated seconds.
+    #[arg(long, default_value_t = 600.0)]
+    pub duration: f64,
+    /// Simulated seconds per real second.
+    #[arg(long, default_value_t = 20.0)]
+    pub speed: f64,
+    #[arg(long, default_value = "out/run")]
+    pub out: PathBuf,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Run name (keys live under swarm/<run>/); default: unique per invocation.
+    #[arg(long = "run-name")]
+    pub run_name: Option<String>,
+    /// Port of the router inside `swarm` on 127.0.0.1 (0: pick a free one).
+    #[arg(long = "router-port", default_value_t = 0)]
+    pub router_port: u16,
+    /// Directory holding world-service and robot-agent (default: beside swarm).
+    #[arg(long = "bin-dir")]
+    pub bin_dir: Option<PathBuf>,
+    /// Gossip cell side, m (default: the range).
+    #[arg(long = "cell-size")]
+    pub cell_size: Option<f64>,
+    #[command(flatten)]
+    pub model: ModelArgs,
 }
 
 #[derive(Debug, Subcommand)]
@@ -80,6 +116,15 @@ pub struct ExperimentArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub jobs: Option<usize>,
+    /// Run every configuration as real processes over Zenoh (`swarm run`), one after another.
+    #[arg(long)]
+    pub distributed: bool,
+    /// With --distributed: simulated seconds per real second.
+    #[arg(long, default_value_t = 20.0)]
+    pub speed: f64,
+    /// With --distributed: directory holding world-service and robot-agent.
+    #[arg(long = "bin-dir")]
+    pub bin_dir: Option<PathBuf>,
 }
 
 /// Model parameters shared by every command that simulates.
@@ -162,8 +207,8 @@ impl ModelArgs {
         check_positive("gossip-period", self.gossip_period)?;
         check_positive("avoid-distance", self.avoid_distance)?;
         anyhow::ensure!(
-            self.front_angle > 0.0 && self.front_angle <= 180.0,
-            "--front-angle must be within (0, 180] degrees, got {}",
+            self.front_angle > 0.0 && self.front_angle <= 90.0,
+            "--front-angle must be within (0, 90] degrees, got {}",
             self.front_angle
         );
         check_positive("camera-period", self.camera_period)?;
@@ -356,4 +401,38 @@ pub fn parameter_table(spec: &ExperimentSpec) -> Vec<(String, String, String)> {
             "stand-in until the face pipeline's recorded outcomes",
         ),
     ]
+}
+
+impl ModelArgs {
+    /// Flags for the world-service that carry these parameters.
+    pub fn world_flags(&self) -> Vec<String> {
+        let mut v = Vec::new();
+        for (k, x) in [
+            ("--camera-period", self.camera_period),
+            ("--p-detect", self.p_detect),
+            ("--p-wrong", self.p_wrong),
+            ("--p-leave-room", self.p_leave_room),
+            ("--p-leave-corridor", self.p_leave_corridor),
+        ] {
+            v.push(k.to_string());
+            v.push(x.to_string());
+        }
+        v
+    }
+
+    /// Flags for every robot-agent.
+    pub fn agent_flags(&self) -> Vec<String> {
+        let mut v = Vec::new();
+        for (k, x) in [
+            ("--range", self.range),
+            ("--speed-cruise", self.speed_cruise),
+            ("--gossip-period", self.gossip_period),
+            ("--avoid-distance", self.avoid_distance),
+            ("--front-angle", self.front_angle),
+        ] {
+            v.push(k.to_string());
+            v.push(x.to_string());
+        }
+        v
+    }
 }

@@ -3,10 +3,14 @@
 
 pub mod bench;
 pub mod cli;
+pub mod distributed;
 pub mod experiment;
+pub mod launch;
 pub mod metrics;
-pub mod perception;
+/// Perception models live with the world they simulate.
+pub use world_service::perception;
 pub mod report;
+pub mod run_command;
 pub mod seeds;
 pub mod sim;
 pub mod trace;

@@ -18,7 +18,9 @@ fn main() -> ExitCode {
         .init();
     let cli = Cli::parse();
     let result = match &cli.command {
+        Command::Experiment(args) if args.distributed => deploy::run_command::experiment(args),
         Command::Experiment(args) => run_experiment(args),
+        Command::Run(args) => deploy::run_command::run(args),
         Command::Bench(BenchCommand::Sim(args)) => bench::run(args).map(|rows| {
             if args.json {
                 println!(
@@ -76,21 +78,7 @@ fn run_experiment(args: &ExperimentArgs) -> anyhow::Result<()> {
         "{jobs} runs, {:.0} simulated s in {wall:.1} s wall",
         spec.sim_seconds()
     );
-    println!("robots  events  detected  reach25  reach50  reach75  median_detect");
-    for s in &summaries {
-        println!(
-            "{:>6}  {:>6}  {:>7.0}%  {:>6.0}%  {:>6.0}%  {:>6.0}%  {:>12}",
-            s.robots,
-            s.events,
-            100.0 * s.detected,
-            100.0 * s.reach[0],
-            100.0 * s.reach[1],
-            100.0 * s.reach[2],
-            s.median_detect_s
-                .map(|v| format!("{v:.0} s"))
-                .unwrap_or("-".into())
-        );
-    }
+    deploy::run_command::print_summary(&summaries);
     let robot_hours: f64 = results
         .iter()
         .map(|r| r.robots as f64 * spec.duration_ms as f64 / 3.6e6)
@@ -98,10 +86,12 @@ fn run_experiment(args: &ExperimentArgs) -> anyhow::Result<()> {
     let changes: u64 = results.iter().map(|r| r.stats.location_changes).sum();
     let bumps: u64 = results.iter().map(|r| r.stats.bumps).sum();
     let turns: u64 = results.iter().map(|r| r.stats.turns).sum();
+    let stalls: u64 = results.iter().map(|r| r.stats.stalls).sum();
     println!(
-        "mixing: {:.1} location changes, {:.0} turns, {:.0} bumps per robot-hour",
+        "mixing: {:.1} location changes, {:.0} turns ({:.0} unsticking), {:.0} bumps per robot-hour",
         changes as f64 / robot_hours,
         turns as f64 / robot_hours,
+        stalls as f64 / robot_hours,
         bumps as f64 / robot_hours
     );
     println!(

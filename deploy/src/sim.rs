@@ -9,7 +9,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use robot_agent::{Action, Brain, BrainConfig, Event};
 use std::sync::Arc;
-use world_service::{World, WorldConfig, WorldError};
+use world_service::{CameraSchedule, World, WorldConfig, WorldError};
 
 #[derive(Debug, Clone)]
 pub struct SimConfig {
@@ -33,6 +33,8 @@ pub struct SimStats {
     pub records_merged: u64,
     pub bumps: u64,
     pub turns: u64,
+    /// Times a robot found itself stuck (no progress while cruising) and turned.
+    pub stalls: u64,
     /// Times a robot's location (room or corridor) changed: how well the swarm mixes.
     pub location_changes: u64,
 }
@@ -66,17 +68,14 @@ pub fn run_observed(
         moves: Vec::new(),
         beliefs: Vec::new(),
     };
-    let n = brains.len().max(1) as u64;
-    let dt = cfg.world.dt_ms.max(1);
-    let cam = cfg.camera_period_ms.max(dt);
+    let mut camera = CameraSchedule::new(brains.len(), cfg.camera_period_ms);
     let mut actions = Vec::new();
     let mut outbox: Vec<Gossip> = Vec::new();
     let mut stats = SimStats::default();
     let mut last_location: Vec<_> = brains.iter().map(|_| None).collect();
     let mut hearers = Vec::new();
 
-    // Sense -> think -> act, then physics. Every robot's camera fires once per period, the robots
-    // spread evenly over the period so the face pipeline sees a steady load.
+    // Sense -> think -> act, then physics.
     loop {
         let now = world.now();
         for i in 0..brains.len() {
@@ -84,8 +83,7 @@ pub fn run_observed(
             let reading = world.sensors(id)?;
             actions.clear();
             brains[i].handle(Event::Sensors(reading), now, &mut actions);
-            let offset = (i as u64 * cam) / n;
-            if now.0 % cam == offset - offset % dt {
+            if camera.due(i, now) {
                 let frame = world.camera(id)?;
                 // Mixing, sampled at the camera rate: how often robots change location.
                 if frame.location.is_some() && frame.location != last_location[i] {
@@ -153,6 +151,7 @@ pub fn run_observed(
         stats.sightings += s.sightings;
         stats.records_merged += s.records_merged;
         stats.turns += b.walk().turns();
+        stats.stalls += b.walk().stalls();
         stats.bumps += world.bumps(RobotId(i as u32));
     }
     Ok((trace, stats))

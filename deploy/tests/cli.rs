@@ -105,8 +105,17 @@ fn bad_input_is_a_clear_error_not_a_panic() {
             "--range must be a positive number",
         ),
         (
-            &["bench", "sim", "--robots", "100000", "--sim-seconds", "1"],
-            "100000 robots would cover",
+            &[
+                "bench",
+                "sim",
+                "--robots",
+                "1000",
+                "--robots-per-copy",
+                "1000",
+                "--sim-seconds",
+                "1",
+            ],
+            "1000 robots would cover",
         ),
     ];
     for (args, expected) in cases {

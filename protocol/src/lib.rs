@@ -10,6 +10,7 @@ pub mod geometry;
 pub mod ids;
 pub mod keys;
 pub mod messages;
+pub mod plans;
 pub mod records;
 
 pub use envelope::{decode, encode, DecodeError, MAX_PAYLOAD_BYTES, PROTOCOL_VERSION};
@@ -19,4 +20,7 @@ pub use geometry::{Segment, P2};
 pub use ids::{LocationId, PersonId, RobotId, SimTime};
 pub use keys::{Cell, KeySpace};
 pub use messages::*;
+pub use plans::{
+    builtin_environment, builtin_source, parse_plan, parse_plan_file, tiled, BUILTIN_ENVIRONMENTS,
+};
 pub use records::{MergeOutcome, Record, RecordTable, RejectReason};

@@ -87,6 +87,10 @@ pub struct CameraFrame {
     pub frame_id: u64,
     pub taken_at: SimTime,
     pub jpeg: Vec<u8>,
+    /// Set only by a simulator that models the identification pipeline itself (the parametric
+    /// or recorded perception): the identities the pipeline would report. `None` means: identify
+    /// the JPEG through the face service, as a real robot does.
+    pub identities: Option<Vec<PersonId>>,
 }
 
 /// `robot/<id>/cmd`.

@@ -21,6 +21,11 @@ pub struct BrainConfig {
     pub future_tolerance_ms: u64,
     /// Frames awaiting identification beyond this are forgotten, oldest first (*: 8).
     pub max_pending_frames: usize,
+    /// Bounds against hostile or broken peers: records per gossip message, distinct persons in
+    /// the table, bytes of a person's name (*: far above an office's population).
+    pub max_records_per_message: usize,
+    pub max_persons: usize,
+    pub max_person_name: usize,
 }
 
 impl Default for BrainConfig {
@@ -31,6 +36,9 @@ impl Default for BrainConfig {
             gossip_period_ms: 1000,
             future_tolerance_ms: 2000,
             max_pending_frames: 8,
+            max_records_per_message: 256,
+            max_persons: 1024,
+            max_person_name: 64,
         }
     }
 }
@@ -67,7 +75,7 @@ pub enum Action {
 }
 
 /// Counters for telemetry and tests.
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize)]
 pub struct BrainStats {
     pub frames: u64,
     pub frames_unlocated: u64,
@@ -81,6 +89,8 @@ pub struct BrainStats {
     pub records_merged: u64,
     pub records_rejected_future: u64,
     pub records_rejected_location: u64,
+    /// Records refused by the size bounds (oversized message, name or table).
+    pub records_rejected_bounds: u64,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -234,7 +244,18 @@ impl Brain {
         }
         let mut changed = false;
         let locations = self.plan.locations.len();
+        if g.records.len() > self.cfg.max_records_per_message {
+            self.stats.records_rejected_bounds += g.records.len() as u64;
+            return;
+        }
         for r in g.records {
+            let new_person = self.table.get(&r.person).is_none();
+            if r.person.0.len() > self.cfg.max_person_name
+                || (new_person && self.table.len() >= self.cfg.max_persons)
+            {
+                self.stats.records_rejected_bounds += 1;
+                continue;
+            }
             match self
                 .table
                 .merge_checked(r, now, self.cfg.future_tolerance_ms, locations)
@@ -262,10 +283,10 @@ impl Brain {
             return;
         }
         let period = self.cfg.gossip_period_ms.max(1);
-        // Skip missed slots instead of bursting after a stall.
-        while self.next_gossip <= now {
-            self.next_gossip = self.next_gossip.plus_ms(period);
-        }
+        // The next slot after `now`: missed slots are skipped, not burst (and a clock that jumps
+        // far ahead costs one division, not a loop).
+        let missed = (now.0 - self.next_gossip.0) / period + 1;
+        self.next_gossip = self.next_gossip.plus_ms(missed.saturating_mul(period));
         let (Some(pose), false) = (self.pose, self.table.is_empty()) else {
             return;
         };

@@ -1,6 +1,8 @@
 //! Ballistic motion (Kegeleirs et al.): drive straight at cruise speed; when the LIDAR shows an
 //! obstacle ahead closer than a threshold, turn in place by a random angle away from it, then
-//! drive straight again.
+//! drive straight again. A robot that commands cruise speed but makes no progress for a few
+//! steps (jammed against another robot or a wall edge outside the front arc) turns away from the
+//! nearest return anywhere around it.
 
 use protocol::{LidarScan, Pose, Velocity};
 use rand::Rng;
@@ -36,11 +38,20 @@ enum Mode {
     Turn { target: f64 },
 }
 
+/// Steps without progress while cruising before the robot counts as stuck.
+const STALL_STEPS: u32 = 3;
+/// Progress below this per step (m) counts as none.
+const STALL_DISTANCE: f64 = 0.002;
+
 #[derive(Debug, Clone)]
 pub struct BallisticWalk {
     cfg: WalkConfig,
     mode: Mode,
     turns: u64,
+    stalls: u64,
+    /// Where the robot was at the last cruising step, and for how many steps it has not moved.
+    last_cruise: Option<(f64, f64)>,
+    stalled_steps: u32,
 }
 
 /// Angle in (-pi, pi].
@@ -59,7 +70,15 @@ impl BallisticWalk {
             cfg,
             mode: Mode::Cruise,
             turns: 0,
+            stalls: 0,
+            last_cruise: None,
+            stalled_steps: 0,
         }
+    }
+
+    /// Number of times the robot found itself stuck and turned.
+    pub fn stalls(&self) -> u64 {
+        self.stalls
     }
 
     /// Number of avoidance turns started so far.
@@ -71,15 +90,26 @@ impl BallisticWalk {
         matches!(self.mode, Mode::Turn { .. })
     }
 
-    /// The nearest return within the front arc: (range, bearing relative to heading).
-    fn nearest_ahead(&self, scan: &LidarScan) -> Option<(f64, f64)> {
+    /// The nearest return within `half_angle` of straight ahead: (range, relative bearing).
+    fn nearest_within(scan: &LidarScan, half_angle: f64) -> Option<(f64, f64)> {
         scan.ranges
             .iter()
             .enumerate()
             .filter(|(_, r)| r.is_finite())
             .map(|(i, r)| (*r as f64, wrap(scan.bearing(i) as f64)))
-            .filter(|(_, b)| b.abs() <= self.cfg.front_half_angle)
+            .filter(|(_, b)| b.abs() <= half_angle)
             .min_by(|a, b| a.0.total_cmp(&b.0))
+    }
+
+    fn start_turn(&mut self, pose: &Pose, obstacle_bearing: f64, rng: &mut impl Rng) {
+        // Away from the obstacle: its opposite direction, give or take a quarter turn.
+        let away = obstacle_bearing + PI + rng.gen_range(-FRAC_PI_2..FRAC_PI_2);
+        self.mode = Mode::Turn {
+            target: wrap(pose.theta + away),
+        };
+        self.turns += 1;
+        self.last_cruise = None;
+        self.stalled_steps = 0;
     }
 
     /// One control step from the latest pose and scan.
@@ -96,20 +126,32 @@ impl BallisticWalk {
             }
             self.mode = Mode::Cruise;
         }
-        match self.nearest_ahead(scan) {
+        if let Some((x, y)) = self.last_cruise {
+            let moved = ((pose.x - x).powi(2) + (pose.y - y).powi(2)).sqrt();
+            self.stalled_steps = if moved < STALL_DISTANCE {
+                self.stalled_steps + 1
+            } else {
+                0
+            };
+        }
+        if self.stalled_steps >= STALL_STEPS {
+            self.stalls += 1;
+            let bearing = Self::nearest_within(scan, PI).map_or(0.0, |(_, b)| b);
+            self.start_turn(pose, bearing, rng);
+            return self.control(pose, scan, rng);
+        }
+        match Self::nearest_within(scan, self.cfg.front_half_angle) {
             Some((range, bearing)) if range < self.cfg.avoid_distance => {
-                // Away from the obstacle: its opposite direction, give or take a quarter turn.
-                let away = bearing + PI + rng.gen_range(-FRAC_PI_2..FRAC_PI_2);
-                self.mode = Mode::Turn {
-                    target: wrap(pose.theta + away),
-                };
-                self.turns += 1;
+                self.start_turn(pose, bearing, rng);
                 self.control(pose, scan, rng)
             }
-            _ => Velocity {
-                linear: self.cfg.cruise_speed,
-                angular: 0.0,
-            },
+            _ => {
+                self.last_cruise = Some((pose.x, pose.y));
+                Velocity {
+                    linear: self.cfg.cruise_speed,
+                    angular: 0.0,
+                }
+            }
         }
     }
 }
@@ -151,5 +193,26 @@ mod tests {
         let v = w.control(&Pose::new(0.0, 0.0, target), &scan_with(3.5), &mut rng);
         assert_eq!(v.linear, 0.2);
         assert_eq!(w.turns(), 1);
+    }
+
+    #[test]
+    fn a_robot_that_makes_no_progress_turns_away() {
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let mut w = BallisticWalk::new(WalkConfig::default());
+        // Something at the robot's left (bearing +80 deg), outside the front arc, blocks it.
+        let mut scan = scan_with(3.5);
+        scan.ranges[26] = 0.21; // -180 + 26 * 10 = +80 deg
+        let pose = Pose::new(1.0, 1.0, 0.0);
+        for _ in 0..STALL_STEPS {
+            assert_eq!(w.control(&pose, &scan, &mut rng).linear, 0.2);
+        }
+        let v = w.control(&pose, &scan, &mut rng);
+        assert_eq!(v.linear, 0.0, "stuck: turn instead of pushing on");
+        assert_eq!(w.stalls(), 1);
+        let Mode::Turn { target } = w.mode else {
+            panic!()
+        };
+        // Away from +80 deg: somewhere in [-190, -10] deg, i.e. pointing rightwards.
+        assert!(wrap(target - (80f64.to_radians() + PI)).abs() <= FRAC_PI_2 + 1e-9);
     }
 }

@@ -14,3 +14,64 @@ pub struct FrameTruth {
     /// People present in that location, in a stable order.
     pub present: Vec<PersonId>,
 }
+
+/// When each robot's camera fires: once per period, robots spread evenly over the period so the
+/// identification pipeline sees a steady load rather than bursts.
+#[derive(Debug, Clone)]
+pub struct CameraSchedule {
+    period_ms: u64,
+    next: Vec<SimTime>,
+}
+
+impl CameraSchedule {
+    pub fn new(robots: usize, period_ms: u64) -> CameraSchedule {
+        let period_ms = period_ms.max(1);
+        let n = robots.max(1) as u64;
+        CameraSchedule {
+            period_ms,
+            next: (0..robots as u64)
+                .map(|i| SimTime(i * period_ms / n))
+                .collect(),
+        }
+    }
+
+    /// Whether robot `i` takes a frame at `now`; advances its schedule past `now` if so.
+    pub fn due(&mut self, i: usize, now: SimTime) -> bool {
+        let Some(next) = self.next.get_mut(i) else {
+            return false;
+        };
+        if now < *next {
+            return false;
+        }
+        let missed = (now.0 - next.0) / self.period_ms + 1;
+        *next = next.plus_ms(missed.saturating_mul(self.period_ms));
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fires_once_per_period_for_any_step() {
+        for (period, dt) in [(1000, 100), (250, 100), (1000, 300)] {
+            let mut s = CameraSchedule::new(3, period);
+            let mut fired = [0u32; 3];
+            let mut t = 0;
+            while t < 60_000 {
+                for (i, f) in fired.iter_mut().enumerate() {
+                    *f += u32::from(s.due(i, SimTime(t)));
+                }
+                t += dt;
+            }
+            let expected = 60_000 / period.max(dt);
+            for f in fired {
+                assert!(
+                    (f as i64 - expected as i64).abs() <= 1,
+                    "period {period} dt {dt}: {f}"
+                );
+            }
+        }
+    }
+}

@@ -10,13 +10,20 @@ pub mod grid;
 pub mod kinematics;
 pub mod lidar;
 pub mod people;
-pub mod plans;
+pub mod perception;
 pub mod world;
 
-pub use camera::FrameTruth;
+pub use camera::{CameraSchedule, FrameTruth};
 pub use config::{PeopleConfig, RobotConfig, WorldConfig};
-pub use plans::{
-    builtin_environment, builtin_source, load_plan_file, parse_plan, parse_plan_file, tiled,
-    BUILTIN_ENVIRONMENTS,
+pub use perception::{ParametricPerception, Perception};
+pub use protocol::plans::{
+    builtin_environment, builtin_source, parse_plan, parse_plan_file, tiled, BUILTIN_ENVIRONMENTS,
 };
 pub use world::{World, WorldError};
+
+/// A plan from a TOML file.
+pub fn load_plan_file(path: &std::path::Path) -> Result<protocol::FloorPlan, String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read floor plan {}: {e}", path.display()))?;
+    parse_plan(&text).map_err(|e| format!("{}: {e}", path.display()))
+}

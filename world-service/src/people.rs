@@ -113,7 +113,7 @@ impl People {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plans::builtin_environment;
+    use protocol::builtin_environment;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
@@ -167,6 +167,7 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let people = People::new(&plan, &PeopleConfig::default(), &mut rng);
         let mut locs: Vec<_> = people.states.iter().map(|s| s.location).collect();
+        locs.sort();
         locs.dedup();
         assert_eq!(locs.len(), 4);
         assert!(locs.iter().all(|l| plan.is_room(*l)));

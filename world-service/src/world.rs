@@ -30,6 +30,8 @@ pub enum WorldError {
         percent: f64,
         plan: String,
     },
+    #[error("a robot may move {step:.3} m in one step; keep it under min(0.1 m, radius) so collisions are seen")]
+    StepTooLong { step: f64 },
     #[error("robot {0} does not exist")]
     UnknownRobot(RobotId),
 }
@@ -71,6 +73,11 @@ impl World {
         robots: usize,
         seed: u64,
     ) -> Result<World, WorldError> {
+        let step = cfg.robot.max_linear * cfg.dt_ms as f64 / 1000.0;
+        if step >= 0.1_f64.min(cfg.robot.radius) {
+            // Collisions are checked at the end of each step; longer steps could jump a wall.
+            return Err(WorldError::StepTooLong { step });
+        }
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let people = People::new(&plan, &cfg.people, &mut rng);
         let (lo, hi) = plan.bounds();

@@ -19,6 +19,15 @@ pub struct ReportContext {
     pub sim_seconds: f64,
 }
 
+/// A CSV field, quoted when it needs to be (names come from user floor plans and galleries).
+fn field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
 fn secs(v: Option<f64>) -> String {
     v.map(|s| format!("{s:.1}")).unwrap_or_default()
 }
@@ -39,12 +48,12 @@ pub fn events_csv(results: &[RunResult]) -> String {
             let _ = writeln!(
                 out,
                 "{},{},{},{},{},{},{:.1},{},{},{},{}",
-                r.environment,
+                field(&r.environment),
                 r.robots,
                 r.run,
                 r.seed,
-                o.person,
-                loc,
+                field(&o.person.0),
+                field(&loc),
                 o.t_event.as_secs_f64(),
                 secs(o.detect),
                 secs(o.reach[0]),

@@ -1,8 +1,8 @@
 //! Floor plans as data files: the four built-in environments are TOML files compiled into the
-//! binary; users can load their own with the same format (see `plans/A.toml`).
+//! binary; users can load their own with the same format (see `plans/A.toml`). Parsing is pure;
+//! reading a file is the caller's business.
 
-use protocol::{FloorPlan, FloorPlanFile};
-use std::path::Path;
+use crate::floorplan::{DoorFile, FloorPlan, FloorPlanFile, LocationKind};
 
 /// Names of the built-in environments: a corridor plus four of five rooms each (as in the paper).
 pub const BUILTIN_ENVIRONMENTS: [&str; 4] = ["A", "B", "C", "D"];
@@ -45,7 +45,7 @@ pub fn tiled(file: &FloorPlanFile, copies: usize) -> Result<FloorPlanFile, Strin
     let corridors: Vec<_> = file
         .locations
         .iter()
-        .filter(|l| l.kind == protocol::LocationKind::Corridor)
+        .filter(|l| l.kind == LocationKind::Corridor)
         .collect();
     let [corridor] = corridors[..] else {
         return Err(format!(
@@ -95,7 +95,7 @@ pub fn tiled(file: &FloorPlanFile, copies: usize) -> Result<FloorPlanFile, Strin
             .extend(file.walls.iter().map(|w| [shift(w[0], k), shift(w[1], k)]));
         if k > 0 {
             let x = x0 + width * k as f64;
-            out.doors.push(protocol::DoorFile {
+            out.doors.push(DoorFile {
                 between: [name(&corridor.name, k - 1), name(&corridor.name, k)],
                 segment: [[x, y0], [x, y1]],
             });
@@ -118,17 +118,9 @@ pub fn builtin_source(name: &str) -> Result<&'static str, String> {
     Ok(text)
 }
 
-/// A plan from a TOML file.
-pub fn load_plan_file(path: &Path) -> Result<FloorPlan, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read floor plan {}: {e}", path.display()))?;
-    parse_plan(&text).map_err(|e| format!("{}: {e}", path.display()))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use protocol::LocationKind;
     use std::collections::HashSet;
 
     #[test]

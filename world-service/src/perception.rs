@@ -1,12 +1,13 @@
 //! The perception seam: what a robot's camera frame yields as identities.
 //!
-//! The in-process experiment calls a [`Perception`] with the frame's ground truth (location and
-//! people present). The parametric model stands in until the real face pipeline's recorded
-//! outcomes are plugged in behind the same trait (the face-service issue).
+//! A simulator calls a [`Perception`] with a frame's ground truth (location and people present):
+//! the in-process experiment directly, the world-service to fill `CameraFrame::identities`. The
+//! parametric model stands in until the real face pipeline's recorded outcomes are plugged in
+//! behind the same trait (the face-service issue).
 
+use crate::camera::FrameTruth;
 use protocol::PersonId;
 use rand::Rng;
-use world_service::FrameTruth;
 
 pub trait Perception: Send {
     /// Identities the pipeline reports for this frame.

@@ -1,0 +1,241 @@
+//! `swarm run`: one run of the real system — a Zenoh router inside `swarm`, the world-service and
+//! one robot-agent process per robot — scored by the same metrics as the in-process experiment,
+//! from what the agents published (`belief`) and the world's truth (`truth/events`).
+
+use crate::experiment::RunResult;
+use crate::launch::{self, Proc};
+use crate::metrics;
+use crate::trace::{BeliefUpdate, Trace};
+use protocol::{Belief, FloorPlan, KeySpace, MoveEvent, SimTime};
+use std::path::PathBuf;
+use std::sync::{mpsc, Arc};
+use std::time::Duration;
+use swarm_net::{decode_sample, InputStats, Mode, ZenohArgs};
+
+/// Everything one distributed run needs.
+#[derive(Debug, Clone)]
+pub struct RunSpec {
+    pub plan: Arc<FloorPlan>,
+    /// Built-in environment name, or a floor-plan file, passed on to the processes.
+    pub plan_arg: PlanArg,
+    pub robots: usize,
+    pub duration_s: f64,
+    pub speed: f64,
+    pub seed: u64,
+    pub run_name: String,
+    pub router_port: u16,
+    pub bin_dir: Option<PathBuf>,
+    /// Extra flags for the world-service and for every robot-agent.
+    pub world_flags: Vec<String>,
+    pub agent_flags: Vec<String>,
+}
+
+#[derive(Debug, Clone)]
+pub enum PlanArg {
+    Builtin(String),
+    File(PathBuf),
+}
+
+impl PlanArg {
+    fn flags(&self) -> Vec<String> {
+        match self {
+            PlanArg::Builtin(n) => vec!["--env".into(), n.clone()],
+            PlanArg::File(p) => vec!["--floor-plan".into(), p.display().to_string()],
+        }
+    }
+}
+
+/// What a distributed run leaves behind besides the metrics.
+pub struct RunOutput {
+    pub result: RunResult,
+    pub trace: Trace,
+    /// The JSON statistics each process printed when it stopped, by process name.
+    pub process_stats: Vec<(String, serde_json::Value)>,
+    pub wall_seconds: f64,
+}
+
+pub async fn run(spec: &RunSpec) -> anyhow::Result<RunOutput> {
+    let started = std::time::Instant::now();
+    let keys = KeySpace::new(&spec.run_name)?;
+    let bins = launch::bin_dir(spec.bin_dir.as_deref())?;
+    let world_bin = launch::binary(&bins, "world-service")?;
+    let agent_bin = launch::binary(&bins, "robot-agent")?;
+    let port = if spec.router_port == 0 {
+        launch::free_port()?
+    } else {
+        launch::check_port_free(spec.router_port)?;
+        spec.router_port
+    };
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let router = ZenohArgs {
+        mode: Mode::Router,
+        listen: vec![endpoint.clone()],
+        ..ZenohArgs::default()
+    }
+    .open()
+    .await?;
+
+    // The collector: truth and beliefs, never dropped (unbounded; a run is finite).
+    let input = Arc::new(InputStats::default());
+    let (move_tx, move_rx) = mpsc::channel::<MoveEvent>();
+    let (belief_tx, belief_rx) = mpsc::channel::<Belief>();
+    let i = input.clone();
+    let _truth = router
+        .declare_subscriber(keys.truth_events())
+        .callback(move |s| {
+            if let Some(m) = decode_sample::<MoveEvent>(&s, &i) {
+                let _ = move_tx.send(m);
+            }
+        })
+        .await
+        .map_err(|e| anyhow::anyhow!("subscribing to truth: {e}"))?;
+    let i = input.clone();
+    let _beliefs = router
+        .declare_subscriber(keys.all_beliefs())
+        .callback(move |s| {
+            if let Some(b) = decode_sample::<Belief>(&s, &i) {
+                let _ = belief_tx.send(b);
+            }
+        })
+        .await
+        .map_err(|e| anyhow::anyhow!("subscribing to beliefs: {e}"))?;
+
+    let common = |extra: &[String]| -> Vec<String> {
+        let mut v = vec![
+            "--run".to_string(),
+            spec.run_name.clone(),
+            "--connect".into(),
+            endpoint.clone(),
+            "--stats-json".into(),
+        ];
+        v.extend(spec.plan_arg.flags());
+        v.extend(extra.iter().cloned());
+        v
+    };
+    let mut agents: Vec<Proc> = Vec::new();
+    for id in 0..spec.robots {
+        let mut args = common(&spec.agent_flags);
+        args.extend(["--id".into(), id.to_string()]);
+        agents.push(launch::spawn(
+            &format!("robot-{id}"),
+            id + 1,
+            &agent_bin,
+            &args,
+        )?);
+    }
+    // Let the agents subscribe before the world's clock starts.
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    let mut world_args = common(&spec.world_flags);
+    world_args.extend([
+        "--robots".into(),
+        spec.robots.to_string(),
+        "--seed".into(),
+        spec.seed.to_string(),
+        "--speed".into(),
+        spec.speed.to_string(),
+        "--duration".into(),
+        spec.duration_s.to_string(),
+    ]);
+    let mut world = launch::spawn("world", 0, &world_bin, &world_args)?;
+
+    // The world ends the run; give it generous slack over its nominal wall time.
+    let limit = Duration::from_secs_f64(spec.duration_s / spec.speed * 3.0 + 60.0);
+    let outcome = tokio::select! {
+        s = world.wait() => s.map(Some),
+        _ = tokio::time::sleep(limit) => Ok(None),
+        _ = swarm_net::shutdown_signal() => Err(anyhow::anyhow!("interrupted")),
+    };
+    let mut process_stats = Vec::new();
+    let status = match outcome {
+        Ok(Some(s)) => s,
+        Ok(None) => {
+            stop_all(&mut world, &mut agents).await;
+            anyhow::bail!("the world did not finish within {limit:?}");
+        }
+        Err(e) => {
+            stop_all(&mut world, &mut agents).await;
+            return Err(e);
+        }
+    };
+    anyhow::ensure!(status.success(), "world-service failed ({status})");
+    // Let the last beliefs arrive, then stop the agents.
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    stop_all(&mut world, &mut agents).await;
+    for p in std::iter::once(&world).chain(agents.iter()) {
+        if let Some(v) = p
+            .stdout_lines()
+            .iter()
+            .rev()
+            .find_map(|l| serde_json::from_str(l).ok())
+        {
+            process_stats.push((p.name.clone(), v));
+        }
+    }
+    drop(router);
+
+    let mut moves: Vec<MoveEvent> = move_rx.try_iter().collect();
+    moves.sort_by_key(|m| m.at);
+    let beliefs: Vec<BeliefUpdate> = belief_rx.try_iter().map(BeliefUpdate::from).collect();
+    let trace = Trace {
+        robots: spec.robots,
+        duration: SimTime::from_secs_f64(spec.duration_s),
+        moves,
+        beliefs,
+    };
+    let plan = &spec.plan;
+    let outcomes = metrics::evaluate(
+        &trace,
+        |l| plan.is_room(l),
+        metrics::DEFAULT_EXCLUDED_TAIL_MS,
+    );
+    tracing::info!(
+        events = outcomes.len(),
+        beliefs = trace.beliefs.len(),
+        bad_messages = input.rejected(),
+        "distributed run finished"
+    );
+    Ok(RunOutput {
+        result: RunResult {
+            environment: plan.name.clone(),
+            robots: spec.robots,
+            run: 0,
+            seed: spec.seed,
+            location_names: plan.locations.iter().map(|l| l.name.clone()).collect(),
+            outcomes,
+            stats: Default::default(),
+        },
+        trace,
+        process_stats,
+        wall_seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// Stop the world, then the agents (SIGTERM, SIGKILL after a grace period).
+async fn stop_all(world: &mut Proc, agents: &mut [Proc]) {
+    let _ = world.stop(Duration::from_secs(5)).await;
+    for a in agents.iter_mut() {
+        let _ = a.stop(Duration::from_secs(5)).await;
+    }
+}
+
+/// `beliefs.csv`: every belief change the collector saw, one row per record.
+pub fn beliefs_csv(trace: &Trace, plan: &FloorPlan) -> String {
+    let mut s = String::from("at,robot,person,location,seen_at,seen_by\n");
+    for b in &trace.beliefs {
+        for r in &b.records {
+            let loc = plan
+                .location(r.location)
+                .map_or_else(|| r.location.0.to_string(), |l| l.name.clone());
+            s += &format!(
+                "{:.3},{},{},{},{:.3},{}\n",
+                b.at.as_secs_f64(),
+                b.robot.0,
+                r.person,
+                loc,
+                r.seen_at.as_secs_f64(),
+                r.seen_by.0
+            );
+        }
+    }
+    s
+}

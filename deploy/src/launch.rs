@@ -1,0 +1,177 @@
+//! Starting, watching and stopping the swarm's processes (the docker-compose part of `swarm`).
+//!
+//! Every child gets `PR_SET_PDEATHSIG`, so none outlives `swarm` even if `swarm` is killed with
+//! SIGKILL; its stderr is prefixed with its name (coloured on a terminal) and its stdout lines are
+//! kept for the caller (the agents and the world print their statistics there as JSON).
+
+use anyhow::Context;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::Stdio;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+use tokio::io::{AsyncBufReadExt, BufReader};
+use tokio::process::{Child, Command};
+
+/// Where the sibling binaries (`world-service`, `robot-agent`) are: `--bin-dir`, else the
+/// directory of the running `swarm`.
+pub fn bin_dir(explicit: Option<&Path>) -> anyhow::Result<PathBuf> {
+    if let Some(d) = explicit {
+        return Ok(d.to_path_buf());
+    }
+    let exe = std::env::current_exe().context("locating the swarm binary")?;
+    Ok(exe
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from(".")))
+}
+
+/// The path of binary `name` in `dir`, or a clear error naming the build command.
+pub fn binary(dir: &Path, name: &str) -> anyhow::Result<PathBuf> {
+    let p = dir.join(name);
+    anyhow::ensure!(
+        p.is_file(),
+        "binary {} not found; build it with `cargo build --release --workspace` or pass --bin-dir",
+        p.display()
+    );
+    Ok(p)
+}
+
+/// A started child process.
+pub struct Proc {
+    pub name: String,
+    child: Child,
+    stdout: Arc<Mutex<Vec<String>>>,
+    readers: Vec<tokio::task::JoinHandle<()>>,
+}
+
+fn colour(i: usize) -> &'static str {
+    const C: [&str; 6] = [
+        "\x1b[36m", "\x1b[33m", "\x1b[32m", "\x1b[35m", "\x1b[34m", "\x1b[31m",
+    ];
+    C[i % C.len()]
+}
+
+/// Start `program args..` as `name`; `index` picks its log colour.
+pub fn spawn(name: &str, index: usize, program: &Path, args: &[String]) -> anyhow::Result<Proc> {
+    let mut cmd = Command::new(program);
+    cmd.args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .kill_on_drop(true);
+    // SAFETY: prctl is async-signal-safe and touches only the calling (child) process.
+    unsafe {
+        cmd.pre_exec(|| {
+            if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            Ok(())
+        });
+    }
+    let mut child = cmd
+        .spawn()
+        .with_context(|| format!("starting {name} ({})", program.display()))?;
+    let stdout = Arc::new(Mutex::new(Vec::new()));
+    let mut readers = Vec::new();
+    if let Some(out) = child.stdout.take() {
+        let lines = stdout.clone();
+        readers.push(tokio::spawn(async move {
+            let mut r = BufReader::new(out).lines();
+            while let Ok(Some(line)) = r.next_line().await {
+                lines.lock().expect("stdout buffer").push(line);
+            }
+        }));
+    }
+    if let Some(err) = child.stderr.take() {
+        let tty = std::io::stderr().is_terminal();
+        let prefix = if tty {
+            format!("{}{name:>10}\x1b[0m |", colour(index))
+        } else {
+            format!("{name:>10} |")
+        };
+        readers.push(tokio::spawn(async move {
+            let mut r = BufReader::new(err).lines();
+            while let Ok(Some(line)) = r.next_line().await {
+                eprintln!("{prefix} {line}");
+            }
+        }));
+    }
+    Ok(Proc {
+        name: name.to_string(),
+        child,
+        stdout,
+        readers,
+    })
+}
+
+impl Proc {
+    pub fn pid(&self) -> Option<u32> {
+        self.child.id()
+    }
+
+    /// Wait for the process to exit on its own.
+    pub async fn wait(&mut self) -> anyhow::Result<std::process::ExitStatus> {
+        let status = self
+            .child
+            .wait()
+            .await
+            .with_context(|| format!("waiting for {}", self.name))?;
+        for r in self.readers.drain(..) {
+            let _ = r.await;
+        }
+        Ok(status)
+    }
+
+    /// Exited already? (non-blocking)
+    pub fn try_status(&mut self) -> Option<std::process::ExitStatus> {
+        self.child.try_wait().ok().flatten()
+    }
+
+    /// SIGTERM, then SIGKILL after `grace`.
+    pub async fn stop(&mut self, grace: Duration) -> anyhow::Result<std::process::ExitStatus> {
+        if let Some(s) = self.try_status() {
+            return Ok(s);
+        }
+        if let Some(pid) = self.child.id() {
+            // SAFETY: sending a signal to our own child's pid.
+            unsafe {
+                libc::kill(pid as i32, libc::SIGTERM);
+            }
+        }
+        match tokio::time::timeout(grace, self.child.wait()).await {
+            Ok(s) => {
+                for r in self.readers.drain(..) {
+                    let _ = r.await;
+                }
+                Ok(s?)
+            }
+            Err(_) => {
+                tracing::warn!(process = %self.name, "did not stop in time; killing it");
+                self.child.kill().await?;
+                Ok(self.child.wait().await?)
+            }
+        }
+    }
+
+    /// Lines the process printed on stdout so far.
+    pub fn stdout_lines(&self) -> Vec<String> {
+        self.stdout.lock().expect("stdout buffer").clone()
+    }
+}
+
+/// A free TCP port on loopback (bound and released; the tiny race is acceptable for tests and
+/// single-host runs, and an explicit port can always be given).
+pub fn free_port() -> anyhow::Result<u16> {
+    let l = std::net::TcpListener::bind("127.0.0.1:0").context("finding a free port")?;
+    Ok(l.local_addr()?.port())
+}
+
+/// Fail early, with a clear message, when a port is taken.
+pub fn check_port_free(port: u16) -> anyhow::Result<()> {
+    std::net::TcpListener::bind(("127.0.0.1", port))
+        .map(drop)
+        .with_context(|| {
+            format!("port {port} on 127.0.0.1 is already in use; pick another with --router-port")
+        })
+}

@@ -1,0 +1,221 @@
+//! The Zenoh side of the protocol, shared by every process of the swarm.
+//!
+//! `protocol` stays pure; this crate holds what every shell needs on top of Zenoh: the same
+//! configuration flags everywhere (`--connect`, `--listen`, `--mode`, `--zenoh-config`), typed
+//! publishing through the versioned envelope, and decoding that counts and logs bad input instead
+//! of panicking.
+
+use anyhow::Context;
+use clap::{Args, ValueEnum};
+use serde::{de::DeserializeOwned, Serialize};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering};
+use zenoh::sample::Sample;
+use zenoh::Session;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Mode {
+    /// Connect to a router and route through it (the default: works without multicast).
+    Client,
+    /// Talk to other peers directly as well.
+    Peer,
+    /// Route for others (one per host is the usual layout).
+    Router,
+}
+
+impl Mode {
+    fn as_str(self) -> &'static str {
+        match self {
+            Mode::Client => "client",
+            Mode::Peer => "peer",
+            Mode::Router => "router",
+        }
+    }
+}
+
+/// Zenoh flags shared by every binary.
+#[derive(Debug, Clone, Args)]
+pub struct ZenohArgs {
+    /// A Zenoh JSON5 configuration file; the flags below override it.
+    #[arg(long = "zenoh-config", env = "SWARM_ZENOH_CONFIG")]
+    pub config: Option<PathBuf>,
+    /// Session mode.
+    #[arg(long, value_enum, default_value_t = Mode::Client, env = "SWARM_ZENOH_MODE")]
+    pub mode: Mode,
+    /// Endpoints to connect to, e.g. tcp/127.0.0.1:7447 (repeatable or comma-separated).
+    #[arg(long, value_delimiter = ',', env = "SWARM_ZENOH_CONNECT")]
+    pub connect: Vec<String>,
+    /// Endpoints to listen on, e.g. tcp/0.0.0.0:7447.
+    #[arg(long, value_delimiter = ',', env = "SWARM_ZENOH_LISTEN")]
+    pub listen: Vec<String>,
+    /// Enable multicast scouting (off by default: containers and CI rarely have multicast).
+    #[arg(long)]
+    pub multicast: bool,
+}
+
+impl Default for ZenohArgs {
+    fn default() -> Self {
+        ZenohArgs {
+            config: None,
+            mode: Mode::Client,
+            connect: vec![],
+            listen: vec![],
+            multicast: false,
+        }
+    }
+}
+
+fn json_list(items: &[String]) -> String {
+    let quoted: Vec<String> = items.iter().map(|s| format!("{s:?}")).collect();
+    format!("[{}]", quoted.join(","))
+}
+
+impl ZenohArgs {
+    /// The Zenoh configuration these flags describe.
+    pub fn config(&self) -> anyhow::Result<zenoh::Config> {
+        let mut c = match &self.config {
+            Some(path) => zenoh::Config::from_file(path)
+                .map_err(|e| anyhow::anyhow!("zenoh config {}: {e}", path.display()))?,
+            None => zenoh::Config::default(),
+        };
+        let set = |c: &mut zenoh::Config, key: &str, value: String| {
+            c.insert_json5(key, &value)
+                .map_err(|e| anyhow::anyhow!("zenoh config {key} = {value}: {e}"))
+        };
+        set(&mut c, "mode", format!("{:?}", self.mode.as_str()))?;
+        set(
+            &mut c,
+            "scouting/multicast/enabled",
+            self.multicast.to_string(),
+        )?;
+        if !self.connect.is_empty() {
+            set(&mut c, "connect/endpoints", json_list(&self.connect))?;
+        }
+        if !self.listen.is_empty() {
+            set(&mut c, "listen/endpoints", json_list(&self.listen))?;
+        }
+        if self.mode == Mode::Client {
+            // Wait for the router forever, retrying quickly: processes may start in any order and
+            // the router may restart under us.
+            set(&mut c, "connect/timeout_ms", "-1".into())?;
+            set(
+                &mut c,
+                "connect/retry",
+                "{period_init_ms: 100, period_max_ms: 1000, period_increase_factor: 2}".into(),
+            )?;
+        }
+        Ok(c)
+    }
+
+    /// Open a session with these flags.
+    pub async fn open(&self) -> anyhow::Result<Session> {
+        let config = self.config()?;
+        zenoh::open(config).await.map_err(|e| {
+            anyhow::anyhow!(
+                "cannot open a zenoh session (mode {}, connect {:?}, listen {:?}): {e}",
+                self.mode.as_str(),
+                self.connect,
+                self.listen
+            )
+        })
+    }
+}
+
+/// Publish `msg` on `key` in the current envelope.
+pub async fn put<T: Serialize>(session: &Session, key: &str, msg: &T) -> anyhow::Result<()> {
+    session
+        .put(key, protocol::encode(msg))
+        .await
+        .map_err(|e| anyhow::anyhow!("put {key}: {e}"))
+        .context("zenoh")
+}
+
+/// Counts of what arrived and what was refused, per process.
+#[derive(Debug, Default)]
+pub struct InputStats {
+    pub received: AtomicU64,
+    pub rejected: AtomicU64,
+}
+
+impl InputStats {
+    pub fn received(&self) -> u64 {
+        self.received.load(Ordering::Relaxed)
+    }
+    pub fn rejected(&self) -> u64 {
+        self.rejected.load(Ordering::Relaxed)
+    }
+}
+
+/// Decode a sample's payload; a bad one is counted, logged at debug level, and dropped.
+pub fn decode_sample<T: DeserializeOwned>(sample: &Sample, stats: &InputStats) -> Option<T> {
+    stats.received.fetch_add(1, Ordering::Relaxed);
+    let bytes = sample.payload().to_bytes();
+    match protocol::decode::<T>(&bytes) {
+        Ok(v) => Some(v),
+        Err(e) => {
+            let n = stats.rejected.fetch_add(1, Ordering::Relaxed) + 1;
+            // Logged at warn for the first few so an operator sees a misconfigured peer.
+            if n <= 5 {
+                tracing::warn!(key = %sample.key_expr(), error = %e, "dropped a bad message");
+            } else {
+                tracing::debug!(key = %sample.key_expr(), error = %e, "dropped a bad message");
+            }
+            None
+        }
+    }
+}
+
+/// Publish `msg` on `key`, waiting for room instead of dropping when the link is congested: for
+/// the few messages that must not be lost on a healthy link (truth events, beliefs).
+pub async fn put_reliable<T: Serialize>(
+    session: &Session,
+    key: &str,
+    msg: &T,
+) -> anyhow::Result<()> {
+    session
+        .put(key, protocol::encode(msg))
+        .congestion_control(zenoh::qos::CongestionControl::Block)
+        .await
+        .map_err(|e| anyhow::anyhow!("put {key}: {e}"))
+}
+
+/// Resolves on Ctrl-C or SIGTERM.
+pub async fn shutdown_signal() {
+    let ctrl_c = tokio::signal::ctrl_c();
+    let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
+        .expect("installing a SIGTERM handler");
+    tokio::select! {
+        _ = ctrl_c => {}
+        _ = term.recv() => {}
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn flags_become_config() {
+        let args = ZenohArgs {
+            connect: vec!["tcp/127.0.0.1:7447".into()],
+            ..ZenohArgs::default()
+        };
+        let c = args.config().unwrap();
+        let text = format!("{c}");
+        assert!(text.contains("tcp/127.0.0.1:7447"), "{text}");
+        let bad = ZenohArgs {
+            connect: vec!["nonsense".into()],
+            ..ZenohArgs::default()
+        };
+        assert!(bad.config().is_err());
+        let missing = ZenohArgs {
+            config: Some("/nonexistent/zenoh.json5".into()),
+            ..ZenohArgs::default()
+        };
+        assert!(missing
+            .config()
+            .unwrap_err()
+            .to_string()
+            .contains("zenoh config"));
+    }
+}

@@ -1,0 +1,194 @@
+//! `robot-agent`: one robot's brain as a process. Sensors and camera in, commands out, gossip
+//! with the robots around it, identification through the face service (or the identities a
+//! simulator attaches to its frames). The same binary is meant to run on a real robot.
+
+mod shell;
+
+use clap::Parser;
+use protocol::{FloorPlan, KeySpace, RobotId};
+use robot_agent::BrainConfig;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::Arc;
+use swarm_net::ZenohArgs;
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "robot-agent",
+    version,
+    about = "One robot of the swarm: random walk, face-based sightings, gossip of records",
+    long_about = "One robot of the swarm: random walk, face-based sightings, gossip of records.\n\n\
+Subscribes to swarm/<run>/robot/<id>/{sensors,camera} and to the 3x3 gossip cells around it; \
+publishes robot/<id>/{cmd,pose,belief} and gossip to its own cell. Logs: RUST_LOG."
+)]
+pub struct Args {
+    /// This robot's id. Defaults to the trailing number of $SWARM_ROBOT_ID or of the host name
+    /// (so `docker compose --scale robot=12` works).
+    #[arg(long)]
+    pub id: Option<u32>,
+    /// Run name: all keys live under swarm/<run>/.
+    #[arg(long, default_value = "default", env = "SWARM_RUN")]
+    pub run: String,
+    /// Built-in environment (A, B, C, D) whose floor plan the robot localises in.
+    #[arg(long, default_value = "A", env = "SWARM_ENV")]
+    pub env: String,
+    /// A floor plan file instead of a built-in environment.
+    #[arg(long = "floor-plan")]
+    pub floor_plan: Option<PathBuf>,
+    /// Radio range, m: gossip from farther senders is dropped.
+    #[arg(long, default_value_t = 2.5)]
+    pub range: f64,
+    /// Side of a gossip cell, m (at least the range; the whole floor on a real radio).
+    #[arg(long = "cell-size")]
+    pub cell_size: Option<f64>,
+    #[arg(long = "speed-cruise", default_value_t = 0.2)]
+    pub speed_cruise: f64,
+    /// Ballistic motion: turn when an obstacle ahead is closer than this, m.
+    #[arg(long = "avoid-distance", default_value_t = 0.35)]
+    pub avoid_distance: f64,
+    /// Ballistic motion: half-width of the watched front arc, degrees (at most 90).
+    #[arg(long = "front-angle", default_value_t = 45.0)]
+    pub front_angle: f64,
+    /// Gossip period, simulated s.
+    #[arg(long = "gossip-period", default_value_t = 1.0)]
+    pub gossip_period: f64,
+    /// How long to wait for the face service, ms (wall).
+    #[arg(long = "face-timeout-ms", default_value_t = 2000)]
+    pub face_timeout_ms: u64,
+    /// Print the agent's counters as one JSON line on stdout when stopping.
+    #[arg(long = "stats-json")]
+    pub stats_json: bool,
+    #[command(flatten)]
+    pub zenoh: ZenohArgs,
+}
+
+/// The trailing decimal number of a name like `robot-7` or `swarm_robot_12`.
+fn trailing_number(s: &str) -> Option<u32> {
+    let digits: String = s.chars().rev().take_while(|c| c.is_ascii_digit()).collect();
+    digits.chars().rev().collect::<String>().parse().ok()
+}
+
+impl Args {
+    fn robot_id(&self) -> anyhow::Result<RobotId> {
+        if let Some(id) = self.id {
+            return Ok(RobotId(id));
+        }
+        let from_env = std::env::var("SWARM_ROBOT_ID").ok();
+        let host = std::fs::read_to_string("/etc/hostname").ok();
+        from_env
+            .iter()
+            .chain(host.iter())
+            .find_map(|s| trailing_number(s.trim()))
+            .map(RobotId)
+            .ok_or_else(|| {
+                anyhow::anyhow!("no robot id: pass --id, or set SWARM_ROBOT_ID, or use a host name ending in a number")
+            })
+    }
+
+    fn plan(&self) -> anyhow::Result<Arc<FloorPlan>> {
+        let plan = match &self.floor_plan {
+            Some(p) => {
+                let text = std::fs::read_to_string(p)
+                    .map_err(|e| anyhow::anyhow!("cannot read floor plan {}: {e}", p.display()))?;
+                protocol::parse_plan(&text)
+            }
+            None => protocol::builtin_environment(&self.env),
+        };
+        plan.map(Arc::new).map_err(anyhow::Error::msg)
+    }
+
+    fn brain(&self) -> anyhow::Result<BrainConfig> {
+        for (n, v) in [
+            ("range", self.range),
+            ("speed-cruise", self.speed_cruise),
+            ("gossip-period", self.gossip_period),
+            ("avoid-distance", self.avoid_distance),
+        ] {
+            anyhow::ensure!(
+                v.is_finite() && v > 0.0,
+                "--{n} must be a positive number, got {v}"
+            );
+        }
+        let mut b = BrainConfig {
+            range: self.range,
+            gossip_period_ms: (self.gossip_period * 1000.0).round() as u64,
+            ..BrainConfig::default()
+        };
+        anyhow::ensure!(
+            self.front_angle > 0.0 && self.front_angle <= 90.0,
+            "--front-angle must be within (0, 90] degrees, got {}",
+            self.front_angle
+        );
+        b.walk.cruise_speed = self.speed_cruise;
+        b.walk.avoid_distance = self.avoid_distance;
+        b.walk.front_half_angle = self.front_angle.to_radians();
+        Ok(b)
+    }
+}
+
+#[tokio::main]
+async fn main() -> ExitCode {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    let args = Args::parse();
+    match run(args).await {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+async fn run(args: Args) -> anyhow::Result<()> {
+    let id = args.robot_id()?;
+    let plan = args.plan()?;
+    let brain = args.brain()?;
+    let cell_size = args.cell_size.unwrap_or(args.range);
+    anyhow::ensure!(
+        cell_size.is_finite() && cell_size >= args.range,
+        "--cell-size must be at least the range ({} m), got {cell_size}",
+        args.range
+    );
+    let keys = KeySpace::new(&args.run)?;
+    let session = args.zenoh.open().await?;
+    let stats = shell::run(
+        &session,
+        shell::AgentSetup {
+            id,
+            plan,
+            brain,
+            keys,
+            cell_size,
+            face_timeout: std::time::Duration::from_millis(args.face_timeout_ms),
+            // Each robot's random turns differ; a restarted robot picks a new stream.
+            seed: u64::from(id.0) ^ std::process::id() as u64,
+        },
+    )
+    .await?;
+    if args.stats_json {
+        println!("{}", serde_json::to_string(&stats)?);
+    }
+    session
+        .close()
+        .await
+        .map_err(|e| anyhow::anyhow!("closing the zenoh session: {e}"))?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::trailing_number;
+
+    #[test]
+    fn ids_from_names() {
+        assert_eq!(trailing_number("robot-7"), Some(7));
+        assert_eq!(trailing_number("swarm_robot_12"), Some(12));
+        assert_eq!(trailing_number("robot"), None);
+    }
+}

@@ -1,0 +1,265 @@
+//! The Zenoh shell around the brain: a few actors with bounded mailboxes.
+//!
+//! - Zenoh callbacks decode what arrives. Sensors and camera go into latest-value slots (an old
+//!   reading or frame is worth nothing once a newer one exists: the oldest is what gets dropped);
+//!   gossip and identification results go into the brain's bounded inbox.
+//! - The brain task owns the [`Brain`], feeds it events and turns its actions into messages; it
+//!   also re-declares the 3x3 gossip subscriptions when the robot crosses into another cell.
+//! - The outbox task publishes; the perception task talks to the face service.
+//!
+//! Nothing here blocks on a peer: if the world, a peer or the face service disappears, the tasks
+//! idle and pick up again when messages return.
+
+mod perception;
+
+use protocol::{
+    Belief, CameraFrame, Cell, Command, FloorPlan, Gossip, KeySpace, PersonId, PoseReport, RobotId,
+    SensorReading, SimTime,
+};
+use robot_agent::{Action, Brain, BrainConfig, BrainStats, Event};
+use serde::Serialize;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+use swarm_net::{decode_sample, put, put_reliable, shutdown_signal, InputStats};
+use tokio::sync::{mpsc, watch};
+use zenoh::pubsub::Subscriber;
+use zenoh::Session;
+
+/// Gossip and identification results waiting for the brain. Gossip is full-state and repeated
+/// every period, so what is shed under a flood is healed by the next round.
+const INBOX: usize = 1024;
+const OUTBOX: usize = 1024;
+/// Frames waiting for the face service; more are dropped (the brain forgets them too).
+const FACE_QUEUE: usize = 2;
+/// Publish the pose every this many sensor readings.
+const POSE_EVERY: u64 = 5;
+
+pub struct AgentSetup {
+    pub id: RobotId,
+    pub plan: Arc<FloorPlan>,
+    pub brain: BrainConfig,
+    pub keys: KeySpace,
+    pub cell_size: f64,
+    pub face_timeout: Duration,
+    pub seed: u64,
+}
+
+/// Counters reported when the agent stops.
+#[derive(Debug, Default, Serialize)]
+pub struct AgentStats {
+    pub robot: u32,
+    pub brain: BrainStats,
+    pub sensor_readings: u64,
+    pub messages_received: u64,
+    pub messages_rejected: u64,
+    pub inbox_shed: u64,
+    pub outbox_shed: u64,
+    pub cell_changes: u64,
+    /// Gossip merged while in a cell other than the first: proof that re-subscription works.
+    pub gossip_after_cell_change: u64,
+    pub identify_requests: u64,
+    pub identify_failures: u64,
+    pub clock_resets: u64,
+}
+
+pub(crate) enum Inbound {
+    Gossip(Gossip),
+    Identified {
+        frame_id: u64,
+        people: Vec<PersonId>,
+    },
+}
+
+enum Outbound {
+    Cmd(Command),
+    Gossip(Cell, Gossip),
+    Belief(Belief),
+    Pose(PoseReport),
+}
+
+fn zerr(what: &str) -> impl FnOnce(zenoh::Error) -> anyhow::Error + '_ {
+    move |e| anyhow::anyhow!("{what}: {e}")
+}
+
+pub async fn run(session: &Session, setup: AgentSetup) -> anyhow::Result<AgentStats> {
+    let id = setup.id;
+    let keys = setup.keys.clone();
+    let input = Arc::new(InputStats::default());
+    let inbox_shed = Arc::new(AtomicU64::new(0));
+
+    let (sensors_tx, mut sensors_rx) = watch::channel::<Option<SensorReading>>(None);
+    let (camera_tx, mut camera_rx) = watch::channel::<Option<CameraFrame>>(None);
+    let (in_tx, mut in_rx) = mpsc::channel::<Inbound>(INBOX);
+    let (out_tx, out_rx) = mpsc::channel::<Outbound>(OUTBOX);
+    let (face_tx, face_rx) = mpsc::channel::<CameraFrame>(FACE_QUEUE);
+
+    let i = input.clone();
+    let _sensors = session
+        .declare_subscriber(keys.sensors(id))
+        .callback(move |s| {
+            if let Some(r) = decode_sample::<SensorReading>(&s, &i) {
+                sensors_tx.send_replace(Some(r));
+            }
+        })
+        .await
+        .map_err(zerr("subscribing to sensors"))?;
+    let i = input.clone();
+    let _camera = session
+        .declare_subscriber(keys.camera(id))
+        .callback(move |s| {
+            if let Some(f) = decode_sample::<CameraFrame>(&s, &i) {
+                camera_tx.send_replace(Some(f));
+            }
+        })
+        .await
+        .map_err(zerr("subscribing to the camera"))?;
+
+    let outbox = tokio::spawn(outbox(session.clone(), keys.clone(), out_rx));
+    let face = perception::Client::new(session.clone(), keys.clone(), setup.face_timeout);
+    let face_task = tokio::spawn(face.run(face_rx, in_tx.clone()));
+
+    let mut brain = Brain::new(id, setup.plan.clone(), setup.brain.clone(), setup.seed);
+    let mut stats = AgentStats {
+        robot: id.0,
+        ..AgentStats::default()
+    };
+    let mut cell: Option<Cell> = None;
+    let mut first_cell: Option<Cell> = None;
+    let mut gossip_subs: Vec<Subscriber<()>> = Vec::new();
+    let mut now = SimTime::ZERO;
+    let mut actions = Vec::new();
+    let mut outbox_shed = 0u64;
+    let shutdown = shutdown_signal();
+    tokio::pin!(shutdown);
+    tracing::info!(robot = %id, run = keys.prefix(), "agent running");
+
+    loop {
+        tokio::select! {
+            _ = &mut shutdown => break,
+            changed = sensors_rx.changed() => {
+                if changed.is_err() { break; }
+                let Some(reading) = sensors_rx.borrow_and_update().clone() else { continue };
+                if reading.at.0 + 5_000 < now.0 {
+                    // The world restarted its clock: follow it (records keep their old stamps).
+                    stats.clock_resets += 1;
+                    tracing::warn!(from = %now, to = %reading.at, "world clock went backwards");
+                }
+                now = reading.at;
+                stats.sensor_readings += 1;
+                let pose = reading.pose;
+                brain.handle(Event::Sensors(reading), now, &mut actions);
+                brain.handle(Event::Timer, now, &mut actions);
+                if stats.sensor_readings.is_multiple_of(POSE_EVERY) {
+                    let _ = out_tx.try_send(Outbound::Pose(PoseReport { robot: id, at: now, pose }));
+                }
+                if pose.is_finite() {
+                    let here = Cell::of(pose.x, pose.y, setup.cell_size);
+                    if cell != Some(here) {
+                        gossip_subs = subscribe_gossip(session, &keys, here, id, &input, &in_tx, &inbox_shed).await?;
+                        stats.cell_changes += u64::from(cell.is_some());
+                        first_cell.get_or_insert(here);
+                        cell = Some(here);
+                    }
+                }
+            }
+            changed = camera_rx.changed() => {
+                if changed.is_err() { break; }
+                let Some(frame) = camera_rx.borrow_and_update().clone() else { continue };
+                let before = actions.len();
+                brain.handle(Event::CameraFrame { frame_id: frame.frame_id, taken_at: frame.taken_at }, now, &mut actions);
+                if actions[before..].iter().any(|a| matches!(a, Action::Identify { .. })) {
+                    stats.identify_requests += 1;
+                    // A full queue means the face service is slow: this frame is skipped.
+                    let _ = face_tx.try_send(frame);
+                }
+            }
+            Some(msg) = in_rx.recv() => match msg {
+                Inbound::Gossip(g) => {
+                    if cell.is_some() && cell != first_cell {
+                        stats.gossip_after_cell_change += 1;
+                    }
+                    brain.handle(Event::Gossip(g), now, &mut actions);
+                }
+                Inbound::Identified { frame_id, people } => {
+                    brain.handle(Event::Identified { frame_id, people }, now, &mut actions);
+                }
+            },
+        }
+        for a in actions.drain(..) {
+            let out = match a {
+                Action::Drive(velocity) => Outbound::Cmd(Command {
+                    robot: id,
+                    at: now,
+                    velocity,
+                }),
+                Action::Broadcast(g) => {
+                    let c = Cell::of(g.sender_pose.x, g.sender_pose.y, setup.cell_size);
+                    Outbound::Gossip(c, g)
+                }
+                Action::BeliefChanged(b) => Outbound::Belief(b),
+                Action::Identify { .. } => continue,
+            };
+            if out_tx.try_send(out).is_err() {
+                outbox_shed += 1;
+            }
+        }
+    }
+    drop(gossip_subs);
+    drop(out_tx);
+    let _ = outbox.await;
+    face_task.abort();
+    stats.brain = brain.stats().clone();
+    stats.messages_received = input.received();
+    stats.messages_rejected = input.rejected();
+    stats.inbox_shed = inbox_shed.load(Ordering::Relaxed);
+    stats.outbox_shed = outbox_shed;
+    tracing::info!(?stats, "agent stopped");
+    Ok(stats)
+}
+
+/// Subscribe to the 3x3 gossip cells around `here` (the previous subscriptions are dropped, and
+/// so undeclared, by the caller replacing the returned vector).
+async fn subscribe_gossip(
+    session: &Session,
+    keys: &KeySpace,
+    here: Cell,
+    me: RobotId,
+    input: &Arc<InputStats>,
+    inbox: &mpsc::Sender<Inbound>,
+    shed: &Arc<AtomicU64>,
+) -> anyhow::Result<Vec<Subscriber<()>>> {
+    let mut subs = Vec::with_capacity(9);
+    for c in here.neighbourhood() {
+        let (input, inbox, shed) = (input.clone(), inbox.clone(), shed.clone());
+        let sub = session
+            .declare_subscriber(keys.gossip(c))
+            .callback(move |s| {
+                if let Some(g) = decode_sample::<Gossip>(&s, &input) {
+                    if g.sender != me && inbox.try_send(Inbound::Gossip(g)).is_err() {
+                        shed.fetch_add(1, Ordering::Relaxed);
+                    }
+                }
+            })
+            .await
+            .map_err(zerr("subscribing to gossip"))?;
+        subs.push(sub);
+    }
+    Ok(subs)
+}
+
+/// Publishes what the brain decided. Network errors are logged and the message dropped: the
+/// next command, pose or gossip round supersedes it.
+async fn outbox(session: Session, keys: KeySpace, mut rx: mpsc::Receiver<Outbound>) {
+    while let Some(msg) = rx.recv().await {
+        let result = match &msg {
+            Outbound::Cmd(c) => put(&session, &keys.cmd(c.robot), c).await,
+            Outbound::Gossip(cell, g) => put(&session, &keys.gossip(*cell), g).await,
+            Outbound::Belief(b) => put_reliable(&session, &keys.belief(b.robot), b).await,
+            Outbound::Pose(p) => put(&session, &keys.pose(p.robot), p).await,
+        };
+        if let Err(e) = result {
+            tracing::debug!(error = %e, "publish failed");
+        }
+    }
+}

@@ -1,0 +1,158 @@
+//! `world-service`: the simulated office as a process. Runs the world model on simulated time at
+//! `--speed` x real time and talks to the agents over Zenoh (see DESIGN.md's key space).
+
+mod runtime;
+
+use clap::Parser;
+use protocol::{FloorPlan, KeySpace};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::Arc;
+use swarm_net::ZenohArgs;
+use world_service::{builtin_environment, load_plan_file, ParametricPerception, WorldConfig};
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "world-service",
+    version,
+    about = "Simulated office for the robot swarm: physics, sensors, camera, people, ground truth",
+    long_about = "Simulated office for the robot swarm: physics, sensors, camera, people, ground truth.\n\n\
+Publishes swarm/<run>/{clock, robot/<id>/sensors, robot/<id>/camera, truth/people, truth/events} and \
+applies the latest swarm/<run>/robot/<id>/cmd of each robot. Logs: RUST_LOG."
+)]
+pub struct Args {
+    /// Run name: all keys live under swarm/<run>/.
+    #[arg(long, default_value = "default", env = "SWARM_RUN")]
+    pub run: String,
+    /// Built-in environment (A, B, C, D).
+    #[arg(long, default_value = "A", env = "SWARM_ENV")]
+    pub env: String,
+    /// A floor plan file instead of a built-in environment.
+    #[arg(long = "floor-plan")]
+    pub floor_plan: Option<PathBuf>,
+    /// Number of robots (ids 0..N-1).
+    #[arg(long, default_value_t = 4, env = "SWARM_ROBOTS")]
+    pub robots: usize,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Simulated seconds per real second.
+    #[arg(long, default_value_t = 1.0, env = "SWARM_SPEED")]
+    pub speed: f64,
+    /// Stop after this many simulated seconds (0: run until stopped).
+    #[arg(long, default_value_t = 0.0)]
+    pub duration: f64,
+    /// Camera period per robot, simulated seconds.
+    #[arg(long = "camera-period", default_value_t = 1.0)]
+    pub camera_period: f64,
+    /// A robot whose last command is older than this (simulated ms) stops.
+    #[arg(long = "command-timeout-ms", default_value_t = 1000)]
+    pub command_timeout_ms: u64,
+    /// Frames carry the parametric perception's identities (until the face service exists, this
+    /// is how robots identify people in simulation).
+    #[arg(long = "p-detect", default_value_t = 0.5)]
+    pub p_detect: f64,
+    #[arg(long = "p-wrong", default_value_t = 0.02)]
+    pub p_wrong: f64,
+    #[arg(long = "p-leave-room", default_value_t = 0.1)]
+    pub p_leave_room: f64,
+    #[arg(long = "p-leave-corridor", default_value_t = 0.8)]
+    pub p_leave_corridor: f64,
+    /// Print run statistics as one JSON line on stdout when stopping.
+    #[arg(long = "stats-json")]
+    pub stats_json: bool,
+    #[command(flatten)]
+    pub zenoh: ZenohArgs,
+}
+
+impl Args {
+    fn validate(
+        &self,
+    ) -> anyhow::Result<(Arc<FloorPlan>, WorldConfig, ParametricPerception, KeySpace)> {
+        anyhow::ensure!(self.robots > 0, "--robots must be at least 1");
+        anyhow::ensure!(
+            self.speed.is_finite() && self.speed > 0.0,
+            "--speed must be a positive number"
+        );
+        anyhow::ensure!(
+            self.duration.is_finite() && self.duration >= 0.0,
+            "--duration must be >= 0"
+        );
+        anyhow::ensure!(
+            self.camera_period.is_finite() && self.camera_period > 0.0,
+            "--camera-period must be positive"
+        );
+        for (n, p) in [
+            ("p-detect", self.p_detect),
+            ("p-wrong", self.p_wrong),
+            ("p-leave-room", self.p_leave_room),
+            ("p-leave-corridor", self.p_leave_corridor),
+        ] {
+            anyhow::ensure!(
+                (0.0..=1.0).contains(&p),
+                "--{n} must be within [0, 1], got {p}"
+            );
+        }
+        let keys = KeySpace::new(&self.run)?;
+        let plan = match &self.floor_plan {
+            Some(p) => load_plan_file(p),
+            None => builtin_environment(&self.env),
+        }
+        .map_err(anyhow::Error::msg)?;
+        let mut world = WorldConfig::default();
+        world.robot.command_timeout_ms = self.command_timeout_ms;
+        world.people.p_leave_room = self.p_leave_room;
+        world.people.p_leave_corridor = self.p_leave_corridor;
+        let perception = ParametricPerception {
+            p_detect: self.p_detect,
+            p_wrong: self.p_wrong,
+            roster: world.people.names.clone(),
+        };
+        Ok((Arc::new(plan), world, perception, keys))
+    }
+}
+
+#[tokio::main]
+async fn main() -> ExitCode {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    let args = Args::parse();
+    match run(args).await {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+async fn run(args: Args) -> anyhow::Result<()> {
+    let (plan, world_cfg, perception, keys) = args.validate()?;
+    let world = world_service::World::new(plan, world_cfg, args.robots, args.seed)?;
+    let session = args.zenoh.open().await?;
+    let stats = runtime::run(
+        &session,
+        world,
+        perception,
+        keys,
+        runtime::Pace {
+            speed: args.speed,
+            duration_ms: (args.duration * 1000.0).round() as u64,
+            camera_period_ms: (args.camera_period * 1000.0).round() as u64,
+            seed: args.seed,
+        },
+    )
+    .await?;
+    if args.stats_json {
+        println!("{}", serde_json::to_string(&stats)?);
+    }
+    session
+        .close()
+        .await
+        .map_err(|e| anyhow::anyhow!("closing the zenoh session: {e}"))?;
+    Ok(())
+}

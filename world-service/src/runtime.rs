@@ -1,0 +1,165 @@
+//! The world's Zenoh loop: step the model on simulated time at `speed` x real time, publish what
+//! the robots sense and the ground truth, apply the robots' latest commands.
+
+use protocol::{Clock, Command, KeySpace, SimTime, TruthPeople};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+use std::sync::Arc;
+use std::time::Duration;
+use swarm_net::{decode_sample, put, put_reliable, shutdown_signal, InputStats};
+use tokio::sync::mpsc;
+use tokio::time::Instant;
+use world_service::{CameraSchedule, Perception, World};
+use zenoh::Session;
+
+pub struct Pace {
+    pub speed: f64,
+    /// 0: run until stopped.
+    pub duration_ms: u64,
+    pub camera_period_ms: u64,
+    pub seed: u64,
+}
+
+/// What the world reports when it stops.
+#[derive(Debug, Default, Serialize)]
+pub struct WorldStats {
+    pub sim_seconds: f64,
+    pub wall_seconds: f64,
+    pub ticks: u64,
+    /// Ticks that started later than one tick behind schedule.
+    pub late_ticks: u64,
+    pub max_lag_ms: f64,
+    pub commands_received: u64,
+    pub commands_rejected: u64,
+    pub frames: u64,
+    pub moves: u64,
+}
+
+/// Ground truth of who is where, published this often (simulated ms).
+const TRUTH_PERIOD_MS: u64 = 1000;
+/// Lag beyond which the world gives up catching up and re-bases its schedule (and says so).
+const MAX_LAG: Duration = Duration::from_secs(2);
+
+pub async fn run(
+    session: &Session,
+    mut world: World,
+    mut perception: impl Perception,
+    keys: KeySpace,
+    pace: Pace,
+) -> anyhow::Result<WorldStats> {
+    let input = Arc::new(InputStats::default());
+    // Commands arrive on Zenoh's threads; the loop drains them at each tick. Bounded: a flood
+    // of commands is shed here, and only the latest per robot matters anyway.
+    let (cmd_tx, mut cmd_rx) = mpsc::channel::<Command>(4096);
+    let cmd_input = input.clone();
+    let _commands = session
+        .declare_subscriber(keys.all_cmds())
+        .callback(move |sample| {
+            if let Some(c) = decode_sample::<Command>(&sample, &cmd_input) {
+                let _ = cmd_tx.try_send(c);
+            }
+        })
+        .await
+        .map_err(|e| anyhow::anyhow!("subscribing to commands: {e}"))?;
+
+    let robots = world.robot_count();
+    let tick = Duration::from_secs_f64(world.config().dt_ms as f64 / 1000.0 / pace.speed);
+    let mut camera = CameraSchedule::new(robots, pace.camera_period_ms);
+    let mut rng = ChaCha8Rng::seed_from_u64(pace.seed ^ 0x5EED_CA3E_u64);
+    let mut stats = WorldStats::default();
+    let mut next_truth = SimTime::ZERO;
+    let started = Instant::now();
+    let mut deadline = started;
+    let mut last_warning: Option<Instant> = None;
+    let shutdown = shutdown_signal();
+    tokio::pin!(shutdown);
+    tracing::info!(
+        robots,
+        speed = pace.speed,
+        run = keys.prefix(),
+        "world running"
+    );
+
+    loop {
+        while let Ok(c) = cmd_rx.try_recv() {
+            stats.commands_received += 1;
+            if world.set_command(c.robot, c.velocity).is_err() {
+                stats.commands_rejected += 1;
+            }
+        }
+        let now = world.now();
+        for id in world.robot_ids() {
+            put(session, &keys.sensors(id), &world.sensors(id)?).await?;
+            if camera.due(id.0 as usize, now) {
+                let truth = world.camera(id)?;
+                let identities = perception.identify(&truth, &mut rng);
+                let frame = protocol::CameraFrame {
+                    robot: id,
+                    frame_id: truth.frame_id,
+                    taken_at: truth.taken_at,
+                    jpeg: Vec::new(),
+                    identities: Some(identities),
+                };
+                put(session, &keys.camera(id), &frame).await?;
+                stats.frames += 1;
+            }
+        }
+        put(
+            session,
+            &keys.clock(),
+            &Clock {
+                now,
+                speed: pace.speed,
+            },
+        )
+        .await?;
+        if now >= next_truth {
+            let people = TruthPeople {
+                at: now,
+                people: world.people().to_vec(),
+            };
+            put(session, &keys.truth_people(), &people).await?;
+            next_truth = now.plus_ms(TRUTH_PERIOD_MS);
+        }
+        if pace.duration_ms > 0 && now.0 >= pace.duration_ms {
+            break;
+        }
+        for m in world.step() {
+            stats.moves += 1;
+            put_reliable(session, &keys.truth_events(), &m).await?;
+        }
+        stats.ticks += 1;
+
+        deadline += tick;
+        let wall = Instant::now();
+        if wall > deadline + tick {
+            let lag = wall - deadline;
+            stats.late_ticks += 1;
+            stats.max_lag_ms = stats.max_lag_ms.max(lag.as_secs_f64() * 1000.0);
+            if lag > MAX_LAG {
+                if last_warning.is_none_or(|t| wall - t > Duration::from_secs(5)) {
+                    tracing::warn!(
+                        lag_ms = lag.as_millis() as u64,
+                        speed = pace.speed,
+                        "world is falling behind its speed target; re-basing the schedule"
+                    );
+                    last_warning = Some(wall);
+                }
+                deadline = wall;
+            }
+        }
+        tokio::select! {
+            _ = tokio::time::sleep_until(deadline) => {}
+            _ = &mut shutdown => {
+                tracing::info!("stopping on signal");
+                break;
+            }
+        }
+    }
+    stats.sim_seconds = world.now().as_secs_f64();
+    stats.wall_seconds = started.elapsed().as_secs_f64();
+    stats.commands_rejected += input.rejected();
+    tracing::info!(?stats, "world stopped");
+    Ok(stats)
+}
