@@ -1,0 +1,154 @@
+//! The real system as separate processes: router (inside `swarm`), world-service and four
+//! robot-agents on a free loopback port, 60 simulated seconds at 20x.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+/// The workspace's binaries live beside this test's `deps/` directory.
+fn bin(name: &str) -> PathBuf {
+    let exe = std::env::current_exe().expect("test binary path");
+    let dir = exe.parent().and_then(|d| d.parent()).expect("target dir");
+    let p = dir.join(name);
+    assert!(
+        p.is_file(),
+        "{} is missing: run the tests with `cargo test --release --workspace`",
+        p.display()
+    );
+    p
+}
+
+/// Processes whose command line mentions `needle` (other than this test).
+fn processes_mentioning(needle: &str) -> Vec<String> {
+    let me = std::process::id().to_string();
+    std::fs::read_dir("/proc")
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| {
+            e.file_name()
+                .to_string_lossy()
+                .chars()
+                .all(|c| c.is_ascii_digit())
+        })
+        .filter(|e| e.file_name().to_string_lossy() != me)
+        .filter_map(|e| std::fs::read(e.path().join("cmdline")).ok())
+        .map(|c| String::from_utf8_lossy(&c).replace('\0', " "))
+        .filter(|c| c.contains(needle))
+        .collect()
+}
+
+#[test]
+fn four_agents_gossip_across_processes_and_nothing_is_left_behind() {
+    let out = std::env::temp_dir().join(format!("swarm-proc-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let run_name = format!("proctest-{}", std::process::id());
+    let o = Command::new(bin("swarm"))
+        .args([
+            "run",
+            "--env",
+            "A",
+            "--robots",
+            "4",
+            "--duration",
+            "60",
+            "--speed",
+            "20",
+        ])
+        .args(["--seed", "3", "--run-name", &run_name, "--out"])
+        .arg(&out)
+        .env("RUST_LOG", "warn")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "swarm run failed: {stderr}");
+
+    // Gossip crossed between processes: some robot holds a record another robot made.
+    let beliefs = std::fs::read_to_string(out.join("beliefs.csv")).unwrap();
+    let relayed = beliefs.lines().skip(1).filter(|l| {
+        let f: Vec<&str> = l.split(',').collect();
+        f[1] != f[5]
+    });
+    assert!(
+        relayed.count() > 0,
+        "no record crossed between agents:\n{beliefs}"
+    );
+
+    // Every agent and the world reported; some agent changed cells and still heard gossip
+    // afterwards (its re-declared subscriptions work).
+    let stats: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("processes.json")).unwrap())
+            .unwrap();
+    let agents: Vec<&serde_json::Value> = (0..4).map(|i| &stats[format!("robot-{i}")]).collect();
+    assert!(
+        agents
+            .iter()
+            .all(|a| a["sensor_readings"].as_u64().unwrap() > 100),
+        "{stats}"
+    );
+    assert!(
+        stats["world"]["sim_seconds"].as_f64().unwrap() >= 60.0,
+        "{stats}"
+    );
+    assert!(
+        agents
+            .iter()
+            .any(|a| a["cell_changes"].as_u64().unwrap() > 0
+                && a["gossip_after_cell_change"].as_u64().unwrap() > 0),
+        "no agent heard gossip after changing cells: {stats}"
+    );
+    assert!(agents
+        .iter()
+        .all(|a| a["messages_rejected"].as_u64().unwrap() == 0));
+
+    // The same report files as the in-process experiment.
+    for f in [
+        "events.csv",
+        "summary.json",
+        "report.md",
+        "ecdf.svg",
+        "ecdf.png",
+    ] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let left = processes_mentioning(&run_name);
+    assert!(left.is_empty(), "processes left behind: {left:?}");
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn a_taken_router_port_is_a_clear_error() {
+    let l = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = l.local_addr().unwrap().port().to_string();
+    let o = Command::new(bin("swarm"))
+        .args([
+            "run",
+            "--robots",
+            "1",
+            "--duration",
+            "1",
+            "--router-port",
+            &port,
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("already in use"), "{err}");
+}
+
+#[test]
+fn missing_binaries_are_a_clear_error() {
+    let empty = std::env::temp_dir().join(format!("swarm-nobin-{}", std::process::id()));
+    std::fs::create_dir_all(&empty).unwrap();
+    let o = Command::new(bin("swarm"))
+        .args(["run", "--robots", "1", "--duration", "1", "--bin-dir"])
+        .arg(&empty)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("world-service") && err.contains("not found"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&empty);
+}
