@@ -33,6 +33,9 @@ pub enum Command {
     /// One distributed run: a Zenoh router, the world-service and one robot-agent process per
     /// robot; writes the same report files as `experiment`, plus beliefs.csv and processes.json.
     Run(RunArgs),
+    /// Start the router, world-service and robot-agents (like docker-compose up), supervise them,
+    /// and stop them all on Ctrl-C.
+    Up(crate::up::UpArgs),
     /// Benchmarks.
     #[command(subcommand)]
     Bench(BenchCommand),

@@ -14,3 +14,4 @@ pub mod run_command;
 pub mod seeds;
 pub mod sim;
 pub mod trace;
+pub mod up;

@@ -21,6 +21,11 @@ fn main() -> ExitCode {
         Command::Experiment(args) if args.distributed => deploy::run_command::experiment(args),
         Command::Experiment(args) => run_experiment(args),
         Command::Run(args) => deploy::run_command::run(args),
+        Command::Up(args) => tokio::runtime::Builder::new_multi_thread()
+            .enable_all()
+            .build()
+            .map_err(anyhow::Error::from)
+            .and_then(|rt| rt.block_on(deploy::up::up(args))),
         Command::Bench(BenchCommand::Sim(args)) => bench::run(args).map(|rows| {
             if args.json {
                 println!(

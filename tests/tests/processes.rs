@@ -152,3 +152,79 @@ fn missing_binaries_are_a_clear_error() {
     );
     let _ = std::fs::remove_dir_all(&empty);
 }
+
+/// Pids of processes whose command line contains every needle.
+fn pids_matching(needles: &[&str]) -> Vec<u32> {
+    let me = std::process::id();
+    std::fs::read_dir("/proc")
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter_map(|e| e.file_name().to_string_lossy().parse::<u32>().ok())
+        .filter(|pid| *pid != me)
+        .filter(|pid| {
+            std::fs::read(format!("/proc/{pid}/cmdline")).is_ok_and(|c| {
+                let c = String::from_utf8_lossy(&c).replace('\0', " ");
+                needles.iter().all(|n| c.contains(n))
+            })
+        })
+        .collect()
+}
+
+fn wait_for(what: &str, limit: std::time::Duration, mut f: impl FnMut() -> bool) {
+    let start = std::time::Instant::now();
+    while !f() {
+        assert!(start.elapsed() < limit, "timed out waiting for {what}");
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+}
+
+#[test]
+fn up_restarts_a_killed_agent_and_stops_everything_on_sigterm() {
+    let run_name = format!("uptest-{}", std::process::id());
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+        .to_string();
+    let mut up = Command::new(bin("swarm"))
+        .args([
+            "up",
+            "--robots",
+            "2",
+            "--speed",
+            "10",
+            "--run",
+            &run_name,
+            "--router-port",
+            &port,
+        ])
+        .args(["--restart", "on-failure", "--status-every", "1"])
+        .env("RUST_LOG", "warn")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let limit = std::time::Duration::from_secs(20);
+    let agent1 = [run_name.as_str(), "robot-agent", "--id 1"];
+    wait_for("all processes to start", limit, || {
+        pids_matching(&[&run_name, "robot-agent"]).len() == 2
+            && pids_matching(&[&run_name, "world-service"]).len() == 1
+    });
+    let victim = pids_matching(&agent1)[0];
+    // SAFETY: signalling a process this test found by its command line.
+    unsafe { libc::kill(victim as i32, libc::SIGKILL) };
+    wait_for("the killed agent to come back", limit, || {
+        let now = pids_matching(&agent1);
+        now.len() == 1 && now[0] != victim
+    });
+    // SAFETY: signalling our own child.
+    unsafe { libc::kill(up.id() as i32, libc::SIGTERM) };
+    let status = up.wait().unwrap();
+    assert!(status.success(), "swarm up exited with {status}");
+    wait_for(
+        "every child to be gone",
+        std::time::Duration::from_secs(5),
+        || processes_mentioning(&run_name).is_empty(),
+    );
+}

@@ -1,0 +1,325 @@
+//! `swarm up`: start the router, the world-service and N robot-agents from a compose-like file
+//! (`deploy/swarm.toml`) or flags, supervise them (restart per policy, with backoff), show status,
+//! and stop everything cleanly on Ctrl-C or SIGTERM.
+
+use crate::launch::{self, Proc};
+use anyhow::Context;
+use clap::{Args, ValueEnum};
+use protocol::{Clock, KeySpace};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+use swarm_net::{decode_sample, InputStats, Mode, ZenohArgs};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Restart {
+    Never,
+    OnFailure,
+    Always,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ComposeFile {
+    pub run: String,
+    pub env: String,
+    pub robots: usize,
+    pub speed: f64,
+    pub seed: u64,
+    pub router_port: u16,
+    #[serde(default)]
+    pub duration: f64,
+    pub restart: Restart,
+    pub max_restarts: u32,
+    #[serde(default)]
+    pub world: Extra,
+    #[serde(default)]
+    pub robot: Extra,
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Extra {
+    #[serde(default)]
+    pub args: Vec<String>,
+}
+
+/// The compose file compiled in, used when `--file` is not given and `deploy/swarm.toml` is not
+/// in the current directory.
+const DEFAULT_FILE: &str = include_str!("../swarm.toml");
+
+#[derive(Debug, Args)]
+pub struct UpArgs {
+    /// Compose file (default: deploy/swarm.toml if present, else the built-in copy of it).
+    #[arg(long)]
+    pub file: Option<PathBuf>,
+    #[arg(long)]
+    pub run: Option<String>,
+    #[arg(long)]
+    pub env: Option<String>,
+    #[arg(long)]
+    pub robots: Option<usize>,
+    #[arg(long)]
+    pub speed: Option<f64>,
+    #[arg(long)]
+    pub seed: Option<u64>,
+    #[arg(long = "router-port")]
+    pub router_port: Option<u16>,
+    /// Stop after this many simulated seconds (0: until Ctrl-C).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    #[arg(long, value_enum)]
+    pub restart: Option<Restart>,
+    #[arg(long = "max-restarts")]
+    pub max_restarts: Option<u32>,
+    /// Seconds between status lines.
+    #[arg(long = "status-every", default_value_t = 10.0)]
+    pub status_every: f64,
+    /// Directory holding world-service and robot-agent (default: beside swarm).
+    #[arg(long = "bin-dir")]
+    pub bin_dir: Option<PathBuf>,
+}
+
+impl UpArgs {
+    pub fn compose(&self) -> anyhow::Result<ComposeFile> {
+        let local = Path::new("deploy/swarm.toml");
+        let text = match &self.file {
+            Some(p) => {
+                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?
+            }
+            None if local.is_file() => std::fs::read_to_string(local)?,
+            None => DEFAULT_FILE.to_string(),
+        };
+        let mut c: ComposeFile = toml::from_str(&text).context("compose file")?;
+        macro_rules! over {
+            ($($f:ident),*) => { $( if let Some(v) = &self.$f { c.$f = v.clone(); } )* };
+        }
+        over!(
+            run,
+            env,
+            robots,
+            speed,
+            seed,
+            router_port,
+            duration,
+            restart,
+            max_restarts
+        );
+        anyhow::ensure!(c.robots > 0, "robots must be at least 1");
+        anyhow::ensure!(
+            c.speed.is_finite() && c.speed > 0.0,
+            "speed must be positive"
+        );
+        anyhow::ensure!(
+            c.duration.is_finite() && c.duration >= 0.0,
+            "duration must be >= 0"
+        );
+        KeySpace::new(&c.run)?;
+        Ok(c)
+    }
+}
+
+/// One supervised process: how to start it, and its restart bookkeeping.
+struct Service {
+    name: String,
+    index: usize,
+    program: PathBuf,
+    args: Vec<String>,
+    proc: Option<Proc>,
+    restarts: u32,
+    retry_at: Option<Instant>,
+    backoff: Duration,
+    gave_up: bool,
+}
+
+impl Service {
+    fn start(&mut self) -> anyhow::Result<()> {
+        self.proc = Some(launch::spawn(
+            &self.name,
+            self.index,
+            &self.program,
+            &self.args,
+        )?);
+        Ok(())
+    }
+}
+
+pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
+    let c = args.compose()?;
+    let bins = launch::bin_dir(args.bin_dir.as_deref())?;
+    let world_bin = launch::binary(&bins, "world-service")?;
+    let agent_bin = launch::binary(&bins, "robot-agent")?;
+    launch::check_port_free(c.router_port)?;
+    let endpoint = format!("tcp/127.0.0.1:{}", c.router_port);
+    let router = ZenohArgs {
+        mode: Mode::Router,
+        listen: vec![endpoint.clone()],
+        ..ZenohArgs::default()
+    }
+    .open()
+    .await?;
+    let keys = KeySpace::new(&c.run)?;
+    let sim_now = Arc::new(Mutex::new(None::<Clock>));
+    let (now2, input) = (sim_now.clone(), Arc::new(InputStats::default()));
+    let _clock = router
+        .declare_subscriber(keys.clock())
+        .callback(move |s| {
+            if let Some(clock) = decode_sample::<Clock>(&s, &input) {
+                *now2.lock().expect("clock slot") = Some(clock);
+            }
+        })
+        .await
+        .map_err(|e| anyhow::anyhow!("subscribing to the clock: {e}"))?;
+
+    let plan_flags = if Path::new(&c.env).exists() {
+        vec!["--floor-plan".to_string(), c.env.clone()]
+    } else {
+        vec!["--env".to_string(), c.env.clone()]
+    };
+    let common = |extra: &[String]| {
+        let mut v = vec![
+            "--run".to_string(),
+            c.run.clone(),
+            "--connect".into(),
+            endpoint.clone(),
+        ];
+        v.extend(plan_flags.iter().cloned());
+        v.extend(extra.iter().cloned());
+        v
+    };
+    let mut services = Vec::new();
+    for id in 0..c.robots {
+        let mut a = common(&c.robot.args);
+        a.extend(["--id".into(), id.to_string()]);
+        services.push(new_service(format!("robot-{id}"), id + 1, &agent_bin, a));
+    }
+    let mut w = common(&c.world.args);
+    w.extend([
+        "--robots".into(),
+        c.robots.to_string(),
+        "--speed".into(),
+        c.speed.to_string(),
+        "--seed".into(),
+        c.seed.to_string(),
+        "--duration".into(),
+        c.duration.to_string(),
+    ]);
+    services.push(new_service("world".into(), 0, &world_bin, w));
+    for s in &mut services {
+        s.start()?;
+    }
+    tracing::info!(robots = c.robots, router = %endpoint, run = %c.run, "swarm up; Ctrl-C stops it");
+
+    let shutdown = swarm_net::shutdown_signal();
+    tokio::pin!(shutdown);
+    let mut tick = tokio::time::interval(Duration::from_millis(200));
+    let status_every = Duration::from_secs_f64(args.status_every.max(0.5));
+    let mut last_status = Instant::now();
+    let mut finished = false;
+    loop {
+        tokio::select! {
+            _ = &mut shutdown => break,
+            _ = tick.tick() => {}
+        }
+        for s in &mut services {
+            if let Some(status) = s.proc.as_mut().and_then(|p| p.try_status()) {
+                s.proc = None;
+                if s.name == "world" && status.success() && c.duration > 0.0 {
+                    finished = true;
+                    continue;
+                }
+                let again = match c.restart {
+                    Restart::Never => false,
+                    Restart::OnFailure => !status.success(),
+                    Restart::Always => true,
+                };
+                if again && s.restarts < c.max_restarts {
+                    tracing::warn!(process = %s.name, %status, "exited; restarting in {:?}", s.backoff);
+                    s.retry_at = Some(Instant::now() + s.backoff);
+                } else {
+                    tracing::warn!(process = %s.name, %status, "exited; not restarting");
+                    s.gave_up = true;
+                }
+            }
+            if s.proc.is_none() && s.retry_at.is_some_and(|t| Instant::now() >= t) {
+                s.retry_at = None;
+                s.restarts += 1;
+                s.backoff = (s.backoff * 2).min(Duration::from_secs(30));
+                if let Err(e) = s.start() {
+                    tracing::error!(process = %s.name, error = %e, "restart failed");
+                    s.gave_up = true;
+                }
+            }
+        }
+        if finished {
+            tracing::info!("the world finished its run");
+            break;
+        }
+        if last_status.elapsed() >= status_every {
+            last_status = Instant::now();
+            let up = services.iter().filter(|s| s.proc.is_some()).count();
+            let restarts: u32 = services.iter().map(|s| s.restarts).sum();
+            let clock = *sim_now.lock().expect("clock slot");
+            eprintln!(
+                "status: {up}/{} processes up, {restarts} restarts, sim time {}",
+                services.len(),
+                clock.map_or("-".into(), |c| c.now.to_string())
+            );
+        }
+    }
+    tracing::info!("stopping");
+    for s in services.iter_mut().rev() {
+        if let Some(p) = s.proc.as_mut() {
+            let _ = p.stop(Duration::from_secs(5)).await;
+        }
+    }
+    drop(router);
+    Ok(())
+}
+
+fn new_service(name: String, index: usize, program: &Path, args: Vec<String>) -> Service {
+    Service {
+        name,
+        index,
+        program: program.to_path_buf(),
+        args,
+        proc: None,
+        restarts: 0,
+        retry_at: None,
+        backoff: Duration::from_millis(500),
+        gave_up: false,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_checked_in_compose_file_parses_and_flags_override_it() {
+        let args = UpArgs {
+            file: None,
+            run: None,
+            env: Some("B".into()),
+            robots: Some(3),
+            speed: None,
+            seed: None,
+            router_port: None,
+            duration: None,
+            restart: Some(Restart::Never),
+            max_restarts: None,
+            status_every: 10.0,
+            bin_dir: None,
+        };
+        let c = args.compose().unwrap();
+        assert_eq!(
+            (c.env.as_str(), c.robots, c.restart),
+            ("B", 3, Restart::Never)
+        );
+        assert_eq!(c.router_port, 7447);
+        let bad: Result<ComposeFile, _> = toml::from_str("robots = 1\nbogus = 2");
+        assert!(bad.is_err());
+    }
+}
