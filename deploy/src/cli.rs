@@ -36,6 +36,15 @@ pub enum Command {
     /// Start the router, world-service and robot-agents (like docker-compose up), supervise them,
     /// and stop them all on Ctrl-C.
     Up(crate::up::UpArgs),
+    /// A Zenoh router only (one per host in a multi-host swarm; the compose file's `router`).
+    Router {
+        /// Endpoints to listen on.
+        #[arg(long, value_delimiter = ',', default_value = "tcp/0.0.0.0:7447")]
+        listen: Vec<String>,
+        /// Other routers to connect to (other hosts).
+        #[arg(long, value_delimiter = ',')]
+        connect: Vec<String>,
+    },
     /// Benchmarks.
     #[command(subcommand)]
     Bench(BenchCommand),

@@ -10,6 +10,7 @@ pub mod metrics;
 /// Perception models live with the world they simulate.
 pub use world_service::perception;
 pub mod report;
+pub mod router;
 pub mod run_command;
 pub mod seeds;
 pub mod sim;

@@ -21,11 +21,10 @@ fn main() -> ExitCode {
         Command::Experiment(args) if args.distributed => deploy::run_command::experiment(args),
         Command::Experiment(args) => run_experiment(args),
         Command::Run(args) => deploy::run_command::run(args),
-        Command::Up(args) => tokio::runtime::Builder::new_multi_thread()
-            .enable_all()
-            .build()
-            .map_err(anyhow::Error::from)
-            .and_then(|rt| rt.block_on(deploy::up::up(args))),
+        Command::Up(args) => block_on(deploy::up::up(args)),
+        Command::Router { listen, connect } => {
+            block_on(deploy::router::run(listen.clone(), connect.clone()))
+        }
         Command::Bench(BenchCommand::Sim(args)) => bench::run(args).map(|rows| {
             if args.json {
                 println!(
@@ -104,4 +103,12 @@ fn run_experiment(args: &ExperimentArgs) -> anyhow::Result<()> {
         args.out.display()
     );
     Ok(())
+}
+
+fn block_on<F: std::future::Future<Output = anyhow::Result<()>>>(f: F) -> anyhow::Result<()> {
+    tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .map_err(anyhow::Error::from)?
+        .block_on(f)
 }

@@ -62,10 +62,48 @@ pub struct Args {
     pub zenoh: ZenohArgs,
 }
 
-/// The trailing decimal number of a name like `robot-7` or `swarm_robot_12`.
+/// The trailing number of a name like `robot-7` or `swarm_robot_12` (digits after a `-` or `_`,
+/// so a hex container id such as `3fa91` is not mistaken for one).
 fn trailing_number(s: &str) -> Option<u32> {
-    let digits: String = s.chars().rev().take_while(|c| c.is_ascii_digit()).collect();
-    digits.chars().rev().collect::<String>().parse().ok()
+    let (head, digits) = s.rsplit_once(['-', '_'])?;
+    if head.is_empty() || digits.is_empty() || !digits.chars().all(|c| c.is_ascii_digit()) {
+        return None;
+    }
+    digits.parse().ok()
+}
+
+/// The DNS name of this host's own IPv4 address (Docker's DNS answers with the container name,
+/// e.g. `swarm-robot-3.swarm_default`, for replicas started with `--scale`).
+fn own_dns_name(host: &str) -> Option<String> {
+    use std::net::{IpAddr, ToSocketAddrs};
+    let ip = (host, 0)
+        .to_socket_addrs()
+        .ok()?
+        .find_map(|a| match a.ip() {
+            IpAddr::V4(v4) if !v4.is_loopback() => Some(v4),
+            _ => None,
+        })?;
+    // SAFETY: getnameinfo reads the sockaddr we built and writes at most `buf.len()` bytes.
+    unsafe {
+        let mut sa: libc::sockaddr_in = std::mem::zeroed();
+        sa.sin_family = libc::AF_INET as libc::sa_family_t;
+        sa.sin_addr.s_addr = u32::from(ip).to_be();
+        let mut buf = [0 as libc::c_char; 256];
+        let rc = libc::getnameinfo(
+            &sa as *const libc::sockaddr_in as *const libc::sockaddr,
+            std::mem::size_of::<libc::sockaddr_in>() as libc::socklen_t,
+            buf.as_mut_ptr(),
+            buf.len() as libc::socklen_t,
+            std::ptr::null_mut(),
+            0,
+            libc::NI_NAMEREQD,
+        );
+        (rc == 0).then(|| {
+            std::ffi::CStr::from_ptr(buf.as_ptr())
+                .to_string_lossy()
+                .into_owned()
+        })
+    }
 }
 
 impl Args {
@@ -73,15 +111,30 @@ impl Args {
         if let Some(id) = self.id {
             return Ok(RobotId(id));
         }
-        let from_env = std::env::var("SWARM_ROBOT_ID").ok();
-        let host = std::fs::read_to_string("/etc/hostname").ok();
-        from_env
-            .iter()
-            .chain(host.iter())
-            .find_map(|s| trailing_number(s.trim()))
+        if let Ok(v) = std::env::var("SWARM_ROBOT_ID") {
+            return v
+                .trim()
+                .parse()
+                .ok()
+                .or_else(|| trailing_number(v.trim()))
+                .map(RobotId)
+                .ok_or_else(|| {
+                    anyhow::anyhow!("SWARM_ROBOT_ID={v:?} is not a number or a name ending in -N")
+                });
+        }
+        let host = std::fs::read_to_string("/etc/hostname").unwrap_or_default();
+        let host = host.trim();
+        // The first label of our DNS name (replica containers), then the host name itself.
+        let dns = own_dns_name(host);
+        let dns_label = dns.as_deref().and_then(|n| n.split('.').next());
+        dns_label
+            .and_then(trailing_number)
+            .or_else(|| trailing_number(host))
             .map(RobotId)
             .ok_or_else(|| {
-                anyhow::anyhow!("no robot id: pass --id, or set SWARM_ROBOT_ID, or use a host name ending in a number")
+                anyhow::anyhow!(
+                    "no robot id: pass --id, set SWARM_ROBOT_ID, or name the host like robot-7 (host {host:?})"
+                )
             })
     }
 
@@ -190,5 +243,11 @@ mod tests {
         assert_eq!(trailing_number("robot-7"), Some(7));
         assert_eq!(trailing_number("swarm_robot_12"), Some(12));
         assert_eq!(trailing_number("robot"), None);
+        assert_eq!(
+            trailing_number("3fa91"),
+            None,
+            "a container id is not an index"
+        );
+        assert_eq!(trailing_number("robot-"), None);
     }
 }

@@ -228,3 +228,19 @@ fn up_restarts_a_killed_agent_and_stops_everything_on_sigterm() {
         || processes_mentioning(&run_name).is_empty(),
     );
 }
+
+/// The compose file is valid (CI installs Debian's docker-compose to check it offline).
+#[test]
+fn docker_compose_file_validates() {
+    let compose =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../deploy/docker-compose.yml");
+    match Command::new("docker-compose")
+        .arg("-f")
+        .arg(&compose)
+        .args(["config", "-q"])
+        .output()
+    {
+        Err(_) => eprintln!("docker-compose is not installed: skipping (CI installs it)"),
+        Ok(o) => assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr)),
+    }
+}
