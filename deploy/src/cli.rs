@@ -87,6 +87,29 @@ pub struct RunArgs {
 pub enum BenchCommand {
     /// Simulated seconds per wall second of the in-process simulation, by swarm size.
     Sim(BenchSimArgs),
+    /// Zenoh on loopback: one-way latency of gossip-sized messages through a router, and the
+    /// gossip a robot sends.
+    Net {
+        #[arg(long = "round-trips", default_value_t = 2000)]
+        round_trips: usize,
+        /// Records per gossip message (one per person).
+        #[arg(long, default_value_t = 4)]
+        people: usize,
+        #[arg(long = "gossip-period", default_value_t = 1.0)]
+        gossip_period: f64,
+    },
+    /// The highest speed at which the distributed swarm keeps up, per swarm size.
+    Keepup {
+        #[arg(long, value_delimiter = ',', default_value = "4,12,24")]
+        robots: Vec<usize>,
+        #[arg(long, value_delimiter = ',', default_value = "10,20,40,80,160")]
+        speeds: Vec<f64>,
+        /// Wall seconds per point.
+        #[arg(long = "wall-seconds", default_value_t = 5.0)]
+        wall_seconds: f64,
+        #[arg(long = "bin-dir")]
+        bin_dir: Option<PathBuf>,
+    },
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]

@@ -2,6 +2,7 @@
 //! the paper's experiment, reports and benchmarks.
 
 pub mod bench;
+pub mod bench_net;
 pub mod cli;
 pub mod distributed;
 pub mod experiment;

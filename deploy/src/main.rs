@@ -9,18 +9,49 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 fn main() -> ExitCode {
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
-        )
-        .with_writer(std::io::stderr)
-        .init();
+    swarm_net::init_logging();
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Experiment(args) if args.distributed => deploy::run_command::experiment(args),
         Command::Experiment(args) => run_experiment(args),
         Command::Run(args) => deploy::run_command::run(args),
+        Command::Bench(BenchCommand::Net {
+            round_trips,
+            people,
+            gossip_period,
+        }) => block_on(async {
+            anyhow::ensure!(
+                *round_trips > 0 && *gossip_period > 0.0,
+                "--round-trips and --gossip-period must be positive"
+            );
+            let r = deploy::bench_net::net(*round_trips, *people, *gossip_period).await?;
+            println!("{}", serde_json::to_string_pretty(&r)?);
+            Ok(())
+        }),
+        Command::Bench(BenchCommand::Keepup {
+            robots,
+            speeds,
+            wall_seconds,
+            bin_dir,
+        }) => block_on(async {
+            let rows =
+                deploy::bench_net::keepup(robots, speeds, *wall_seconds, bin_dir.clone()).await?;
+            println!("| robots | target speed | achieved | late ticks | max lag ms | commands / tick / robot | keeps up |");
+            println!("|---:|---:|---:|---:|---:|---:|---|");
+            for r in rows {
+                println!(
+                    "| {} | {} | {:.1} | {} | {:.0} | {:.2} | {} |",
+                    r.robots,
+                    r.target_speed,
+                    r.achieved_speed,
+                    r.late_ticks,
+                    r.max_lag_ms,
+                    r.command_ratio,
+                    r.keeps_up
+                );
+            }
+            Ok(())
+        }),
         Command::Up(args) => block_on(deploy::up::up(args)),
         Command::Router { listen, connect } => {
             block_on(deploy::router::run(listen.clone(), connect.clone()))

@@ -245,6 +245,14 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
             }
             if s.proc.is_none() && s.retry_at.is_some_and(|t| Instant::now() >= t) {
                 s.retry_at = None;
+                if s.name == "world" {
+                    // Resume the run's clock where the dead world left it.
+                    let t = sim_now
+                        .lock()
+                        .expect("clock slot")
+                        .map_or(0.0, |c| c.now.as_secs_f64());
+                    s.args.retain_resume(t);
+                }
                 s.restarts += 1;
                 s.backoff = (s.backoff * 2).min(Duration::from_secs(30));
                 if let Err(e) = s.start() {
@@ -277,6 +285,20 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
     }
     drop(router);
     Ok(())
+}
+
+/// Replace any `--start-at` in a command line with the given time.
+trait ResumeAt {
+    fn retain_resume(&mut self, t: f64);
+}
+
+impl ResumeAt for Vec<String> {
+    fn retain_resume(&mut self, t: f64) {
+        if let Some(i) = self.iter().position(|a| a == "--start-at") {
+            self.drain(i..(i + 2).min(self.len()));
+        }
+        self.extend(["--start-at".to_string(), format!("{t:.3}")]);
+    }
 }
 
 fn new_service(name: String, index: usize, program: &Path, args: Vec<String>) -> Service {

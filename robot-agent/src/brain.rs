@@ -279,10 +279,15 @@ impl Brain {
     }
 
     fn on_timer(&mut self, now: SimTime, out: &mut Vec<Action>) {
+        let period = self.cfg.gossip_period_ms.max(1);
+        if self.next_gossip.0 > now.0.saturating_add(2 * period) {
+            // The clock went backwards (a restarted world): follow it rather than stay silent
+            // until it catches up with the old schedule.
+            self.next_gossip = now;
+        }
         if now < self.next_gossip {
             return;
         }
-        let period = self.cfg.gossip_period_ms.max(1);
         // The next slot after `now`: missed slots are skipped, not burst (and a clock that jumps
         // far ahead costs one division, not a loop).
         let missed = (now.0 - self.next_gossip.0) / period + 1;

@@ -187,3 +187,39 @@ fn nan_pose_stops_the_robot() {
     assert_eq!(a, vec![Action::Drive(Velocity::STOP)]);
     assert!(b.pose().is_none());
 }
+
+#[test]
+fn gossip_resumes_when_the_clock_goes_backwards() {
+    let mut b = Brain::new(RobotId(0), plan(), BrainConfig::default(), 1);
+    run(&mut b, sensors(2.0, 4.0, 0), 0);
+    run(
+        &mut b,
+        Event::CameraFrame {
+            frame_id: 1,
+            taken_at: SimTime(0),
+        },
+        0,
+    );
+    run(
+        &mut b,
+        Event::Identified {
+            frame_id: 1,
+            people: vec!["ann".into()],
+        },
+        0,
+    );
+    for t in (0..300_000).step_by(1000) {
+        run(&mut b, Event::Timer, t);
+    }
+    // The world restarts at 0: the robot keeps gossiping on the new clock.
+    let sent: usize = (0..5_000)
+        .step_by(100)
+        .map(|t| {
+            run(&mut b, Event::Timer, t)
+                .iter()
+                .filter(|a| matches!(a, Action::Broadcast(_)))
+                .count()
+        })
+        .sum();
+    assert!(sent >= 4, "{sent}");
+}

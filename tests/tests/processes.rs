@@ -179,7 +179,7 @@ fn wait_for(what: &str, limit: std::time::Duration, mut f: impl FnMut() -> bool)
 }
 
 #[test]
-fn up_restarts_a_killed_agent_and_stops_everything_on_sigterm() {
+fn up_restarts_killed_processes_and_stops_everything_on_sigterm() {
     let run_name = format!("uptest-{}", std::process::id());
     let port = std::net::TcpListener::bind("127.0.0.1:0")
         .unwrap()
@@ -218,6 +218,27 @@ fn up_restarts_a_killed_agent_and_stops_everything_on_sigterm() {
         let now = pids_matching(&agent1);
         now.len() == 1 && now[0] != victim
     });
+    // Kill the world: it comes back resuming the run's clock, not from zero.
+    let world = [run_name.as_str(), "world-service"];
+    let old_world = pids_matching(&world)[0];
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    // SAFETY: as above.
+    unsafe { libc::kill(old_world as i32, libc::SIGKILL) };
+    wait_for("the world to come back", limit, || {
+        let now = pids_matching(&world);
+        now.len() == 1 && now[0] != old_world
+    });
+    let new_world = pids_matching(&world)[0];
+    let cmdline =
+        String::from_utf8_lossy(&std::fs::read(format!("/proc/{new_world}/cmdline")).unwrap())
+            .replace('\0', " ");
+    let resumed: f64 = cmdline
+        .split("--start-at ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("restarted world without --start-at: {cmdline}"));
+    assert!(resumed > 0.0, "{cmdline}");
     // SAFETY: signalling our own child.
     unsafe { libc::kill(up.id() as i32, libc::SIGTERM) };
     let status = up.wait().unwrap();

@@ -41,6 +41,9 @@ pub struct Args {
     /// Stop after this many simulated seconds (0: run until stopped).
     #[arg(long, default_value_t = 0.0)]
     pub duration: f64,
+    /// Start the clock here, simulated seconds (a restarted world resumes the run's time).
+    #[arg(long = "start-at", default_value_t = 0.0)]
+    pub start_at: f64,
     /// Camera period per robot, simulated seconds.
     #[arg(long = "camera-period", default_value_t = 1.0)]
     pub camera_period: f64,
@@ -113,13 +116,7 @@ impl Args {
 
 #[tokio::main]
 async fn main() -> ExitCode {
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
-        )
-        .with_writer(std::io::stderr)
-        .init();
+    swarm_net::init_logging();
     let args = Args::parse();
     match run(args).await {
         Ok(()) => ExitCode::SUCCESS,
@@ -132,7 +129,12 @@ async fn main() -> ExitCode {
 
 async fn run(args: Args) -> anyhow::Result<()> {
     let (plan, world_cfg, perception, keys) = args.validate()?;
-    let world = world_service::World::new(plan, world_cfg, args.robots, args.seed)?;
+    anyhow::ensure!(
+        args.start_at.is_finite() && args.start_at >= 0.0,
+        "--start-at must be >= 0"
+    );
+    let world = world_service::World::new(plan, world_cfg, args.robots, args.seed)?
+        .starting_at(protocol::SimTime::from_secs_f64(args.start_at));
     let session = args.zenoh.open().await?;
     let stats = runtime::run(
         &session,

@@ -102,6 +102,11 @@ impl People {
         events
     }
 
+    /// Next move decision one step after `t` (when the clock starts at `t`).
+    pub fn restart_steps_after(&mut self, t: SimTime, step_ms: u64) {
+        self.next_step = t.plus_ms(step_ms.max(1));
+    }
+
     pub fn location_of(&self, person: &PersonId) -> Option<LocationId> {
         self.states
             .iter()

@@ -156,6 +156,14 @@ impl World {
         })
     }
 
+    /// Start the clock at `t` instead of 0: a restarted world-service resumes the run's time, so
+    /// records made before the restart do not look newer than those made after it.
+    pub fn starting_at(mut self, t: SimTime) -> World {
+        self.now = t;
+        self.people.restart_steps_after(t, self.cfg.people.step_ms);
+        self
+    }
+
     pub fn plan(&self) -> &Arc<FloorPlan> {
         &self.plan
     }

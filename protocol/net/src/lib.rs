@@ -179,6 +179,18 @@ pub async fn put_reliable<T: Serialize>(
         .map_err(|e| anyhow::anyhow!("put {key}: {e}"))
 }
 
+/// Logging for every binary of the swarm: `RUST_LOG` if set, else info (Zenoh's own chatter at
+/// warn), to stderr.
+pub fn init_logging() {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info,zenoh=warn")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+}
+
 /// Resolves on Ctrl-C or SIGTERM.
 pub async fn shutdown_signal() {
     let ctrl_c = tokio::signal::ctrl_c();

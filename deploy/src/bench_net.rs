@@ -1,0 +1,180 @@
+//! `swarm bench net` and `swarm bench keepup`: Zenoh costs on loopback, and how fast the
+//! distributed swarm can run before the world falls behind.
+
+use crate::distributed::{self, PlanArg, RunSpec};
+use crate::launch;
+use protocol::{Gossip, LocationId, Pose, Record, RobotId, SimTime};
+use serde::Serialize;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use swarm_net::{Mode, ZenohArgs};
+
+#[derive(Debug, Serialize)]
+pub struct NetBench {
+    pub gossip_bytes: usize,
+    pub round_trips: usize,
+    pub one_way_us_p50: f64,
+    pub one_way_us_p99: f64,
+    /// Per robot, at one gossip message per period: what a robot sends.
+    pub gossip_sent_msgs_per_s: f64,
+    pub gossip_sent_bytes_per_s: f64,
+}
+
+/// A gossip message as robots send it: all records of `people` persons.
+pub fn sample_gossip(people: usize) -> Gossip {
+    Gossip {
+        sender: RobotId(7),
+        sender_pose: Pose::new(3.2, 1.1, 0.4),
+        sent_at: SimTime(123_456),
+        records: (0..people)
+            .map(|i| Record {
+                person: format!("person-{i}").as_str().into(),
+                location: LocationId(i as u16),
+                seen_at: SimTime(120_000 + i as u64),
+                seen_by: RobotId(i as u32),
+            })
+            .collect(),
+    }
+}
+
+fn percentile(sorted: &[f64], q: f64) -> f64 {
+    sorted[((q * (sorted.len() - 1) as f64).round() as usize).min(sorted.len() - 1)]
+}
+
+/// Ping-pong of gossip-sized messages between two client sessions through a router on loopback.
+pub async fn net(
+    round_trips: usize,
+    people: usize,
+    gossip_period_s: f64,
+) -> anyhow::Result<NetBench> {
+    let port = launch::free_port()?;
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let _router = ZenohArgs {
+        mode: Mode::Router,
+        listen: vec![endpoint.clone()],
+        ..ZenohArgs::default()
+    }
+    .open()
+    .await?;
+    let client = || ZenohArgs {
+        connect: vec![endpoint.clone()],
+        ..ZenohArgs::default()
+    };
+    let (a, b) = (client().open().await?, client().open().await?);
+    let payload = protocol::encode(&sample_gossip(people));
+    let zerr = |e: zenoh::Error| anyhow::anyhow!("{e}");
+    // B echoes pings back as pongs.
+    let b2 = b.clone();
+    let _echo = b
+        .declare_subscriber("bench/ping")
+        .callback(move |s| {
+            let _ = zenoh::Wait::wait(b2.put("bench/pong", s.payload().clone()));
+        })
+        .await
+        .map_err(zerr)?;
+    let pongs = a.declare_subscriber("bench/pong").await.map_err(zerr)?;
+    // Warm up until the routes exist.
+    let warm_until = Instant::now() + Duration::from_secs(5);
+    loop {
+        a.put("bench/ping", payload.clone()).await.map_err(zerr)?;
+        if tokio::time::timeout(Duration::from_millis(100), pongs.recv_async())
+            .await
+            .is_ok()
+        {
+            break;
+        }
+        anyhow::ensure!(Instant::now() < warm_until, "no echo through the router");
+    }
+    while pongs.try_recv().ok().flatten().is_some() {}
+    let mut one_way = Vec::with_capacity(round_trips);
+    for _ in 0..round_trips {
+        let t = Instant::now();
+        a.put("bench/ping", payload.clone()).await.map_err(zerr)?;
+        tokio::time::timeout(Duration::from_secs(2), pongs.recv_async())
+            .await
+            .map_err(|_| anyhow::anyhow!("a pong was lost"))?
+            .map_err(zerr)?;
+        one_way.push(t.elapsed().as_secs_f64() * 1e6 / 2.0);
+    }
+    one_way.sort_by(f64::total_cmp);
+    Ok(NetBench {
+        gossip_bytes: payload.len(),
+        round_trips,
+        one_way_us_p50: percentile(&one_way, 0.5),
+        one_way_us_p99: percentile(&one_way, 0.99),
+        gossip_sent_msgs_per_s: 1.0 / gossip_period_s,
+        gossip_sent_bytes_per_s: payload.len() as f64 / gossip_period_s,
+    })
+}
+
+#[derive(Debug, Serialize)]
+pub struct KeepUp {
+    pub robots: usize,
+    pub target_speed: f64,
+    pub achieved_speed: f64,
+    pub late_ticks: u64,
+    pub max_lag_ms: f64,
+    /// Commands the world received per robot per tick: below 1, agents answer late or not at all
+    /// (a robot whose command is older than the timeout stops).
+    pub command_ratio: f64,
+    pub keeps_up: bool,
+}
+
+/// Distributed runs of `wall_seconds` each at increasing speeds, per swarm size, until the world
+/// no longer reaches 95 % of its target or the agents no longer answer 80 % of the ticks (with
+/// the 1 s command timeout, no robot then ever stops for want of a command).
+pub async fn keepup(
+    sizes: &[usize],
+    speeds: &[f64],
+    wall_seconds: f64,
+    bin_dir: Option<std::path::PathBuf>,
+) -> anyhow::Result<Vec<KeepUp>> {
+    let plan = Arc::new(protocol::builtin_environment("A").map_err(anyhow::Error::msg)?);
+    let mut rows = Vec::new();
+    for &robots in sizes {
+        for &speed in speeds {
+            let spec = RunSpec {
+                plan: plan.clone(),
+                plan_arg: PlanArg::Builtin("A".into()),
+                robots,
+                duration_s: (speed * wall_seconds).round().max(1.0),
+                speed,
+                seed: 1,
+                run_name: format!("keepup-{}-{robots}-{}", std::process::id(), speed as u64),
+                router_port: 0,
+                bin_dir: bin_dir.clone(),
+                world_flags: vec![],
+                agent_flags: vec![],
+            };
+            let out = distributed::run(&spec).await?;
+            let world = out
+                .process_stats
+                .iter()
+                .find(|(n, _)| n == "world")
+                .map(|(_, v)| v.clone())
+                .ok_or_else(|| anyhow::anyhow!("the world reported no statistics"))?;
+            let sim = world["sim_seconds"].as_f64().unwrap_or(0.0);
+            let wall = world["wall_seconds"].as_f64().unwrap_or(f64::INFINITY);
+            let achieved = sim / wall;
+            let ticks = world["ticks"].as_f64().unwrap_or(0.0).max(1.0);
+            let command_ratio =
+                world["commands_received"].as_f64().unwrap_or(0.0) / (ticks * robots as f64);
+            let row = KeepUp {
+                robots,
+                target_speed: speed,
+                achieved_speed: achieved,
+                late_ticks: world["late_ticks"].as_u64().unwrap_or(0),
+                max_lag_ms: world["max_lag_ms"].as_f64().unwrap_or(0.0),
+                command_ratio,
+                keeps_up: achieved >= 0.95 * speed && command_ratio >= 0.8,
+            };
+            tracing::info!(?row, "keep-up point");
+            let stop = !row.keeps_up;
+            rows.push(row);
+            if stop {
+                break;
+            }
+        }
+    }
+    Ok(rows)
+}
