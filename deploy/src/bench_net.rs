@@ -50,7 +50,7 @@ pub async fn net(
     let port = launch::free_port()?;
     let endpoint = format!("tcp/127.0.0.1:{port}");
     let _router = ZenohArgs {
-        mode: Mode::Router,
+        mode: Some(Mode::Router),
         listen: vec![endpoint.clone()],
         ..ZenohArgs::default()
     }
@@ -85,6 +85,8 @@ pub async fn net(
         }
         anyhow::ensure!(Instant::now() < warm_until, "no echo through the router");
     }
+    // Late warm-up pongs must not be taken for answers to the measured pings.
+    tokio::time::sleep(Duration::from_millis(300)).await;
     while pongs.try_recv().ok().flatten().is_some() {}
     let mut one_way = Vec::with_capacity(round_trips);
     for _ in 0..round_trips {

@@ -10,7 +10,7 @@ use protocol::{Belief, FloorPlan, KeySpace, MoveEvent, SimTime};
 use std::path::PathBuf;
 use std::sync::{mpsc, Arc};
 use std::time::Duration;
-use swarm_net::{decode_sample, InputStats, Mode, ZenohArgs};
+use swarm_net::{decode_sample, InputStats};
 
 /// Everything one distributed run needs.
 #[derive(Debug, Clone)]
@@ -30,20 +30,7 @@ pub struct RunSpec {
     pub agent_flags: Vec<String>,
 }
 
-#[derive(Debug, Clone)]
-pub enum PlanArg {
-    Builtin(String),
-    File(PathBuf),
-}
-
-impl PlanArg {
-    fn flags(&self) -> Vec<String> {
-        match self {
-            PlanArg::Builtin(n) => vec!["--env".into(), n.clone()],
-            PlanArg::File(p) => vec!["--floor-plan".into(), p.display().to_string()],
-        }
-    }
-}
+pub use crate::launch::PlanArg;
 
 /// What a distributed run leaves behind besides the metrics.
 pub struct RunOutput {
@@ -66,14 +53,7 @@ pub async fn run(spec: &RunSpec) -> anyhow::Result<RunOutput> {
         launch::check_port_free(spec.router_port)?;
         spec.router_port
     };
-    let endpoint = format!("tcp/127.0.0.1:{port}");
-    let router = ZenohArgs {
-        mode: Mode::Router,
-        listen: vec![endpoint.clone()],
-        ..ZenohArgs::default()
-    }
-    .open()
-    .await?;
+    let (router, endpoint) = launch::open_router(port).await?;
 
     // The collector: truth and beliefs, never dropped (unbounded; a run is finite).
     let input = Arc::new(InputStats::default());
@@ -100,21 +80,15 @@ pub async fn run(spec: &RunSpec) -> anyhow::Result<RunOutput> {
         .await
         .map_err(|e| anyhow::anyhow!("subscribing to beliefs: {e}"))?;
 
-    let common = |extra: &[String]| -> Vec<String> {
-        let mut v = vec![
-            "--run".to_string(),
-            spec.run_name.clone(),
-            "--connect".into(),
-            endpoint.clone(),
-            "--stats-json".into(),
-        ];
-        v.extend(spec.plan_arg.flags());
-        v.extend(extra.iter().cloned());
+    let common = |extra: &[String]| {
+        let mut v = launch::common_args(&spec.run_name, &endpoint, &spec.plan_arg, extra);
+        v.push("--stats-json".into());
         v
     };
     let mut agents: Vec<Proc> = Vec::new();
     for id in 0..spec.robots {
         let mut args = common(&spec.agent_flags);
+        args.extend(launch::agent_speed_args(spec.speed));
         args.extend(["--id".into(), id.to_string()]);
         agents.push(launch::spawn(
             &format!("robot-{id}"),
@@ -126,16 +100,12 @@ pub async fn run(spec: &RunSpec) -> anyhow::Result<RunOutput> {
     // Let the agents subscribe before the world's clock starts.
     tokio::time::sleep(Duration::from_millis(500)).await;
     let mut world_args = common(&spec.world_flags);
-    world_args.extend([
-        "--robots".into(),
-        spec.robots.to_string(),
-        "--seed".into(),
-        spec.seed.to_string(),
-        "--speed".into(),
-        spec.speed.to_string(),
-        "--duration".into(),
-        spec.duration_s.to_string(),
-    ]);
+    world_args.extend(launch::world_args(
+        spec.robots,
+        spec.speed,
+        spec.seed,
+        spec.duration_s,
+    ));
     let mut world = launch::spawn("world", 0, &world_bin, &world_args)?;
 
     // The world ends the run; give it generous slack over its nominal wall time.
@@ -157,20 +127,32 @@ pub async fn run(spec: &RunSpec) -> anyhow::Result<RunOutput> {
             return Err(e);
         }
     };
-    anyhow::ensure!(status.success(), "world-service failed ({status})");
     // Let the last beliefs arrive, then stop the agents.
     tokio::time::sleep(Duration::from_millis(300)).await;
     stop_all(&mut world, &mut agents).await;
+    anyhow::ensure!(status.success(), "world-service failed ({status})");
     for p in std::iter::once(&world).chain(agents.iter()) {
         if let Some(v) = p
             .stdout_lines()
             .iter()
             .rev()
-            .find_map(|l| serde_json::from_str(l).ok())
+            .find_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
         {
             process_stats.push((p.name.clone(), v));
         }
     }
+    let world_sim = process_stats
+        .iter()
+        .find(|(n, _)| n == "world")
+        .and_then(|(_, v)| v["sim_seconds"].as_f64())
+        .unwrap_or(0.0);
+    anyhow::ensure!(
+        world_sim + 1e-6 >= spec.duration_s,
+        "the world stopped at {world_sim} s of {} s: the run is incomplete",
+        spec.duration_s
+    );
+    // Give the router a moment to pass on the agents' last messages.
+    tokio::time::sleep(Duration::from_millis(200)).await;
     drop(router);
 
     let mut moves: Vec<MoveEvent> = move_rx.try_iter().collect();
@@ -210,12 +192,13 @@ pub async fn run(spec: &RunSpec) -> anyhow::Result<RunOutput> {
     })
 }
 
-/// Stop the world, then the agents (SIGTERM, SIGKILL after a grace period).
+/// Stop the world and the agents together (SIGTERM, SIGKILL after a shared grace period).
 async fn stop_all(world: &mut Proc, agents: &mut [Proc]) {
-    let _ = world.stop(Duration::from_secs(5)).await;
-    for a in agents.iter_mut() {
-        let _ = a.stop(Duration::from_secs(5)).await;
-    }
+    launch::stop_all(
+        std::iter::once(world).chain(agents.iter_mut()),
+        Duration::from_secs(5),
+    )
+    .await;
 }
 
 /// `beliefs.csv`: every belief change the collector saw, one row per record.

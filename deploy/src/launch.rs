@@ -6,6 +6,7 @@
 
 use anyhow::Context;
 use std::io::IsTerminal;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
 use std::sync::{Arc, Mutex};
@@ -59,6 +60,14 @@ pub fn spawn(name: &str, index: usize, program: &Path, args: &[String]) -> anyho
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
+        // Its own process group: a terminal's Ctrl-C reaches only `swarm`, which stops the
+        // children in order (and knows the run was interrupted).
+        .process_group(0)
+        // The user's Zenoh overrides are for `swarm` itself, not for every child.
+        .env_remove("SWARM_ZENOH_CONFIG")
+        .env_remove("SWARM_ZENOH_MODE")
+        .env_remove("SWARM_ZENOH_CONNECT")
+        .env_remove("SWARM_ZENOH_LISTEN")
         .kill_on_drop(true);
     // SAFETY: prctl is async-signal-safe and touches only the calling (child) process.
     unsafe {
@@ -77,9 +86,13 @@ pub fn spawn(name: &str, index: usize, program: &Path, args: &[String]) -> anyho
     if let Some(out) = child.stdout.take() {
         let lines = stdout.clone();
         readers.push(tokio::spawn(async move {
-            let mut r = BufReader::new(out).lines();
-            while let Ok(Some(line)) = r.next_line().await {
+            let mut r = BufReader::new(out);
+            let mut buf = Vec::new();
+            // Drain to EOF whatever the bytes: a stalled pipe would block the child.
+            while r.read_until(b'\n', &mut buf).await.is_ok_and(|n| n > 0) {
+                let line = String::from_utf8_lossy(&buf).trim_end().to_string();
                 lines.lock().expect("stdout buffer").push(line);
+                buf.clear();
             }
         }));
     }
@@ -91,9 +104,13 @@ pub fn spawn(name: &str, index: usize, program: &Path, args: &[String]) -> anyho
             format!("{name:>10} |")
         };
         readers.push(tokio::spawn(async move {
-            let mut r = BufReader::new(err).lines();
-            while let Ok(Some(line)) = r.next_line().await {
-                eprintln!("{prefix} {line}");
+            let mut r = BufReader::new(err);
+            let mut buf = Vec::new();
+            while r.read_until(b'\n', &mut buf).await.is_ok_and(|n| n > 0) {
+                let line = String::from_utf8_lossy(&buf);
+                // A closed stderr (e.g. piped into `head`) must not stop the draining.
+                let _ = writeln!(std::io::stderr(), "{prefix} {}", line.trim_end());
+                buf.clear();
             }
         }));
     }
@@ -128,10 +145,10 @@ impl Proc {
         self.child.try_wait().ok().flatten()
     }
 
-    /// SIGTERM, then SIGKILL after `grace`.
-    pub async fn stop(&mut self, grace: Duration) -> anyhow::Result<std::process::ExitStatus> {
-        if let Some(s) = self.try_status() {
-            return Ok(s);
+    /// Ask the process to stop (SIGTERM), without waiting.
+    pub fn terminate(&mut self) {
+        if self.try_status().is_some() {
+            return;
         }
         if let Some(pid) = self.child.id() {
             // SAFETY: sending a signal to our own child's pid.
@@ -139,6 +156,11 @@ impl Proc {
                 libc::kill(pid as i32, libc::SIGTERM);
             }
         }
+    }
+
+    /// SIGTERM, then SIGKILL after `grace`; its output is drained either way.
+    pub async fn stop(&mut self, grace: Duration) -> anyhow::Result<std::process::ExitStatus> {
+        self.terminate();
         match tokio::time::timeout(grace, self.child.wait()).await {
             Ok(s) => {
                 for r in self.readers.drain(..) {
@@ -160,6 +182,20 @@ impl Proc {
     }
 }
 
+/// Stop them all at once: SIGTERM to every one, then one shared grace period, then SIGKILL.
+pub async fn stop_all<'a>(procs: impl IntoIterator<Item = &'a mut Proc>, grace: Duration) {
+    let procs: Vec<&mut Proc> = procs.into_iter().collect();
+    let deadline = tokio::time::Instant::now() + grace;
+    let mut procs = procs;
+    for p in procs.iter_mut() {
+        p.terminate();
+    }
+    for p in procs {
+        let left = deadline.saturating_duration_since(tokio::time::Instant::now());
+        let _ = p.stop(left.max(Duration::from_millis(10))).await;
+    }
+}
+
 /// A free TCP port on loopback (bound and released; the tiny race is acceptable for tests and
 /// single-host runs, and an explicit port can always be given).
 pub fn free_port() -> anyhow::Result<u16> {
@@ -174,4 +210,77 @@ pub fn check_port_free(port: u16) -> anyhow::Result<()> {
         .with_context(|| {
             format!("port {port} on 127.0.0.1 is already in use; pick another with --router-port")
         })
+}
+
+/// How the processes learn the floor plan: a built-in environment or a file.
+#[derive(Debug, Clone)]
+pub enum PlanArg {
+    Builtin(String),
+    File(PathBuf),
+}
+
+impl PlanArg {
+    /// A path if such a file exists, else a built-in environment name.
+    pub fn from_env_str(env: &str) -> anyhow::Result<PlanArg> {
+        Ok(if Path::new(env).exists() {
+            PlanArg::File(std::fs::canonicalize(env)?)
+        } else {
+            PlanArg::Builtin(env.to_string())
+        })
+    }
+
+    pub fn flags(&self) -> Vec<String> {
+        match self {
+            PlanArg::Builtin(n) => vec!["--env".into(), n.clone()],
+            PlanArg::File(p) => vec!["--floor-plan".into(), p.display().to_string()],
+        }
+    }
+}
+
+/// Flags every swarm process gets: run name, router endpoint, floor plan, then `extra`.
+pub fn common_args(run: &str, endpoint: &str, plan: &PlanArg, extra: &[String]) -> Vec<String> {
+    let mut v = vec![
+        "--run".to_string(),
+        run.to_string(),
+        "--connect".into(),
+        endpoint.to_string(),
+    ];
+    v.extend(plan.flags());
+    v.extend(extra.iter().cloned());
+    v
+}
+
+/// Agent flags that depend on the speed: at `speed` x real time the robots' clocks (their last
+/// sensor readings) differ by their lag times the speed, so the future-record tolerance allows
+/// half a wall second of it.
+pub fn agent_speed_args(speed: f64) -> Vec<String> {
+    let tolerance = (500.0 * speed).max(2000.0).round() as u64;
+    vec!["--future-tolerance-ms".into(), tolerance.to_string()]
+}
+
+/// The world-service's own flags.
+pub fn world_args(robots: usize, speed: f64, seed: u64, duration_s: f64) -> Vec<String> {
+    vec![
+        "--robots".into(),
+        robots.to_string(),
+        "--speed".into(),
+        speed.to_string(),
+        "--seed".into(),
+        seed.to_string(),
+        "--duration".into(),
+        duration_s.to_string(),
+    ]
+}
+
+/// A router-mode Zenoh session on 127.0.0.1:`port`, and its endpoint for the clients.
+pub async fn open_router(port: u16) -> anyhow::Result<(zenoh::Session, String)> {
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let session = swarm_net::ZenohArgs {
+        mode: Some(swarm_net::Mode::Router),
+        listen: vec![endpoint.clone()],
+        ..swarm_net::ZenohArgs::default()
+    }
+    .open()
+    .await?;
+    Ok((session, endpoint))
 }

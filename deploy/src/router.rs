@@ -9,7 +9,7 @@ pub async fn run(listen: Vec<String>, connect: Vec<String>) -> anyhow::Result<()
         "--listen needs at least one endpoint, e.g. tcp/0.0.0.0:7447"
     );
     let session = ZenohArgs {
-        mode: Mode::Router,
+        mode: Some(Mode::Router),
         listen: listen.clone(),
         connect,
         ..ZenohArgs::default()

@@ -8,7 +8,6 @@ use crate::perception::Perception;
 use crate::report;
 use anyhow::Context;
 use protocol::FloorPlan;
-use std::path::Path;
 use std::sync::Arc;
 
 fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
@@ -20,12 +19,7 @@ fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
 
 fn plan_and_arg(env: &str) -> anyhow::Result<(Arc<FloorPlan>, PlanArg)> {
     let plan = Arc::new(FloorPlan::from_file(load_environment_file(env)?)?);
-    let arg = if Path::new(env).exists() {
-        PlanArg::File(std::fs::canonicalize(env)?)
-    } else {
-        PlanArg::Builtin(env.to_string())
-    };
-    Ok((plan, arg))
+    Ok((plan, PlanArg::from_env_str(env)?))
 }
 
 fn agent_flags(model: &ModelArgs, cell_size: Option<f64>) -> Vec<String> {

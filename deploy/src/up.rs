@@ -10,7 +10,7 @@ use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-use swarm_net::{decode_sample, InputStats, Mode, ZenohArgs};
+use swarm_net::{decode_sample, InputStats};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, ValueEnum)]
 #[serde(rename_all = "kebab-case")]
@@ -151,15 +151,12 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
     let bins = launch::bin_dir(args.bin_dir.as_deref())?;
     let world_bin = launch::binary(&bins, "world-service")?;
     let agent_bin = launch::binary(&bins, "robot-agent")?;
+    anyhow::ensure!(
+        c.router_port != 0,
+        "router_port must be a fixed port (other hosts connect to it)"
+    );
     launch::check_port_free(c.router_port)?;
-    let endpoint = format!("tcp/127.0.0.1:{}", c.router_port);
-    let router = ZenohArgs {
-        mode: Mode::Router,
-        listen: vec![endpoint.clone()],
-        ..ZenohArgs::default()
-    }
-    .open()
-    .await?;
+    let (router, endpoint) = launch::open_router(c.router_port).await?;
     let keys = KeySpace::new(&c.run)?;
     let sim_now = Arc::new(Mutex::new(None::<Clock>));
     let (now2, input) = (sim_now.clone(), Arc::new(InputStats::default()));
@@ -173,39 +170,17 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
         .await
         .map_err(|e| anyhow::anyhow!("subscribing to the clock: {e}"))?;
 
-    let plan_flags = if Path::new(&c.env).exists() {
-        vec!["--floor-plan".to_string(), c.env.clone()]
-    } else {
-        vec!["--env".to_string(), c.env.clone()]
-    };
-    let common = |extra: &[String]| {
-        let mut v = vec![
-            "--run".to_string(),
-            c.run.clone(),
-            "--connect".into(),
-            endpoint.clone(),
-        ];
-        v.extend(plan_flags.iter().cloned());
-        v.extend(extra.iter().cloned());
-        v
-    };
+    let plan = launch::PlanArg::from_env_str(&c.env)?;
+    let common = |extra: &[String]| launch::common_args(&c.run, &endpoint, &plan, extra);
     let mut services = Vec::new();
     for id in 0..c.robots {
         let mut a = common(&c.robot.args);
+        a.extend(launch::agent_speed_args(c.speed));
         a.extend(["--id".into(), id.to_string()]);
         services.push(new_service(format!("robot-{id}"), id + 1, &agent_bin, a));
     }
     let mut w = common(&c.world.args);
-    w.extend([
-        "--robots".into(),
-        c.robots.to_string(),
-        "--speed".into(),
-        c.speed.to_string(),
-        "--seed".into(),
-        c.seed.to_string(),
-        "--duration".into(),
-        c.duration.to_string(),
-    ]);
+    w.extend(launch::world_args(c.robots, c.speed, c.seed, c.duration));
     services.push(new_service("world".into(), 0, &world_bin, w));
     for s in &mut services {
         s.start()?;
@@ -215,7 +190,7 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
     let shutdown = swarm_net::shutdown_signal();
     tokio::pin!(shutdown);
     let mut tick = tokio::time::interval(Duration::from_millis(200));
-    let status_every = Duration::from_secs_f64(args.status_every.max(0.5));
+    let status_every = Duration::from_secs_f64(args.status_every.clamp(0.5, 86_400.0));
     let mut last_status = Instant::now();
     let mut finished = false;
     loop {
@@ -265,6 +240,17 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
             tracing::info!("the world finished its run");
             break;
         }
+        if services.iter().any(|s| s.name == "world" && s.gave_up) {
+            launch::stop_all(
+                services.iter_mut().filter_map(|s| s.proc.as_mut()),
+                Duration::from_secs(5),
+            )
+            .await;
+            anyhow::bail!(
+                "the world-service exited and will not be restarted (restart policy {:?})",
+                c.restart
+            );
+        }
         if last_status.elapsed() >= status_every {
             last_status = Instant::now();
             let up = services.iter().filter(|s| s.proc.is_some()).count();
@@ -278,11 +264,11 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
         }
     }
     tracing::info!("stopping");
-    for s in services.iter_mut().rev() {
-        if let Some(p) = s.proc.as_mut() {
-            let _ = p.stop(Duration::from_secs(5)).await;
-        }
-    }
+    launch::stop_all(
+        services.iter_mut().filter_map(|s| s.proc.as_mut()),
+        Duration::from_secs(5),
+    )
+    .await;
     drop(router);
     Ok(())
 }

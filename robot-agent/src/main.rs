@@ -52,6 +52,10 @@ pub struct Args {
     /// Gossip period, simulated s.
     #[arg(long = "gossip-period", default_value_t = 1.0)]
     pub gossip_period: f64,
+    /// Records stamped more than this after the robot's clock are refused, simulated ms. Clocks
+    /// of simulated robots differ by their lag times the speed: raise it with --speed.
+    #[arg(long = "future-tolerance-ms", default_value_t = 2000)]
+    pub future_tolerance_ms: u64,
     /// How long to wait for the face service, ms (wall).
     #[arg(long = "face-timeout-ms", default_value_t = 2000)]
     pub face_timeout_ms: u64,
@@ -165,6 +169,7 @@ impl Args {
         let mut b = BrainConfig {
             range: self.range,
             gossip_period_ms: (self.gossip_period * 1000.0).round() as u64,
+            future_tolerance_ms: self.future_tolerance_ms,
             ..BrainConfig::default()
         };
         anyhow::ensure!(
@@ -182,14 +187,7 @@ impl Args {
 #[tokio::main]
 async fn main() -> ExitCode {
     swarm_net::init_logging();
-    let args = Args::parse();
-    match run(args).await {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            ExitCode::FAILURE
-        }
-    }
+    swarm_net::exit_code(run(Args::parse()).await)
 }
 
 async fn run(args: Args) -> anyhow::Result<()> {
@@ -221,11 +219,7 @@ async fn run(args: Args) -> anyhow::Result<()> {
     if args.stats_json {
         println!("{}", serde_json::to_string(&stats)?);
     }
-    session
-        .close()
-        .await
-        .map_err(|e| anyhow::anyhow!("closing the zenoh session: {e}"))?;
-    Ok(())
+    swarm_net::close(session).await
 }
 
 #[cfg(test)]

@@ -187,7 +187,7 @@ fn up_restarts_killed_processes_and_stops_everything_on_sigterm() {
         .unwrap()
         .port()
         .to_string();
-    let mut up = Command::new(bin("swarm"))
+    let up = Command::new(bin("swarm"))
         .args([
             "up",
             "--robots",
@@ -205,6 +205,8 @@ fn up_restarts_killed_processes_and_stops_everything_on_sigterm() {
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
+    // If an assertion fails, the guard still stops `swarm up` (and so its children).
+    let mut up = KillOnDrop(Some(up));
     let limit = std::time::Duration::from_secs(20);
     let agent1 = [run_name.as_str(), "robot-agent", "--id 1"];
     wait_for("all processes to start", limit, || {
@@ -239,6 +241,7 @@ fn up_restarts_killed_processes_and_stops_everything_on_sigterm() {
         .and_then(|v| v.parse().ok())
         .unwrap_or_else(|| panic!("restarted world without --start-at: {cmdline}"));
     assert!(resumed > 0.0, "{cmdline}");
+    let mut up = up.0.take().unwrap();
     // SAFETY: signalling our own child.
     unsafe { libc::kill(up.id() as i32, libc::SIGTERM) };
     let status = up.wait().unwrap();
@@ -263,5 +266,20 @@ fn docker_compose_file_validates() {
     {
         Err(_) => eprintln!("docker-compose is not installed: skipping (CI installs it)"),
         Ok(o) => assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr)),
+    }
+}
+
+/// Stops a child process when dropped (SIGTERM, then SIGKILL).
+struct KillOnDrop(Option<std::process::Child>);
+
+impl Drop for KillOnDrop {
+    fn drop(&mut self) {
+        if let Some(mut c) = self.0.take() {
+            // SAFETY: signalling our own child.
+            unsafe { libc::kill(c.id() as i32, libc::SIGTERM) };
+            std::thread::sleep(std::time::Duration::from_secs(2));
+            let _ = c.kill();
+            let _ = c.wait();
+        }
     }
 }

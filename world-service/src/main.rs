@@ -73,8 +73,8 @@ impl Args {
     ) -> anyhow::Result<(Arc<FloorPlan>, WorldConfig, ParametricPerception, KeySpace)> {
         anyhow::ensure!(self.robots > 0, "--robots must be at least 1");
         anyhow::ensure!(
-            self.speed.is_finite() && self.speed > 0.0,
-            "--speed must be a positive number"
+            self.speed.is_finite() && (0.01..=10_000.0).contains(&self.speed),
+            "--speed must be a positive number within [0.01, 10000]"
         );
         anyhow::ensure!(
             self.duration.is_finite() && self.duration >= 0.0,
@@ -117,14 +117,7 @@ impl Args {
 #[tokio::main]
 async fn main() -> ExitCode {
     swarm_net::init_logging();
-    let args = Args::parse();
-    match run(args).await {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            ExitCode::FAILURE
-        }
-    }
+    swarm_net::exit_code(run(Args::parse()).await)
 }
 
 async fn run(args: Args) -> anyhow::Result<()> {
@@ -152,9 +145,5 @@ async fn run(args: Args) -> anyhow::Result<()> {
     if args.stats_json {
         println!("{}", serde_json::to_string(&stats)?);
     }
-    session
-        .close()
-        .await
-        .map_err(|e| anyhow::anyhow!("closing the zenoh session: {e}"))?;
-    Ok(())
+    swarm_net::close(session).await
 }

@@ -34,35 +34,24 @@ impl Mode {
 }
 
 /// Zenoh flags shared by every binary.
-#[derive(Debug, Clone, Args)]
+#[derive(Debug, Clone, Default, Args)]
 pub struct ZenohArgs {
     /// A Zenoh JSON5 configuration file; the flags below override it.
     #[arg(long = "zenoh-config", env = "SWARM_ZENOH_CONFIG")]
     pub config: Option<PathBuf>,
-    /// Session mode.
-    #[arg(long, value_enum, default_value_t = Mode::Client, env = "SWARM_ZENOH_MODE")]
-    pub mode: Mode,
+    /// Session mode (default: client, or what the --zenoh-config file says).
+    #[arg(long, value_enum, env = "SWARM_ZENOH_MODE")]
+    pub mode: Option<Mode>,
     /// Endpoints to connect to, e.g. tcp/127.0.0.1:7447 (repeatable or comma-separated).
     #[arg(long, value_delimiter = ',', env = "SWARM_ZENOH_CONNECT")]
     pub connect: Vec<String>,
     /// Endpoints to listen on, e.g. tcp/0.0.0.0:7447.
     #[arg(long, value_delimiter = ',', env = "SWARM_ZENOH_LISTEN")]
     pub listen: Vec<String>,
-    /// Enable multicast scouting (off by default: containers and CI rarely have multicast).
+    /// Enable multicast scouting (off by default: containers and CI rarely have multicast; a
+    /// --zenoh-config file decides for itself).
     #[arg(long)]
     pub multicast: bool,
-}
-
-impl Default for ZenohArgs {
-    fn default() -> Self {
-        ZenohArgs {
-            config: None,
-            mode: Mode::Client,
-            connect: vec![],
-            listen: vec![],
-            multicast: false,
-        }
-    }
 }
 
 fn json_list(items: &[String]) -> String {
@@ -82,19 +71,25 @@ impl ZenohArgs {
             c.insert_json5(key, &value)
                 .map_err(|e| anyhow::anyhow!("zenoh config {key} = {value}: {e}"))
         };
-        set(&mut c, "mode", format!("{:?}", self.mode.as_str()))?;
-        set(
-            &mut c,
-            "scouting/multicast/enabled",
-            self.multicast.to_string(),
-        )?;
+        // Flags override the file; without a file, our defaults apply.
+        let from_file = self.config.is_some();
+        if let Some(mode) = self.mode.or((!from_file).then_some(Mode::Client)) {
+            set(&mut c, "mode", format!("{:?}", mode.as_str()))?;
+        }
+        if self.multicast || !from_file {
+            set(
+                &mut c,
+                "scouting/multicast/enabled",
+                self.multicast.to_string(),
+            )?;
+        }
         if !self.connect.is_empty() {
             set(&mut c, "connect/endpoints", json_list(&self.connect))?;
         }
         if !self.listen.is_empty() {
             set(&mut c, "listen/endpoints", json_list(&self.listen))?;
         }
-        if self.mode == Mode::Client {
+        if self.mode == Some(Mode::Client) || (self.mode.is_none() && !from_file) {
             // Wait for the router forever, retrying quickly: processes may start in any order and
             // the router may restart under us.
             set(&mut c, "connect/timeout_ms", "-1".into())?;
@@ -110,10 +105,13 @@ impl ZenohArgs {
     /// Open a session with these flags.
     pub async fn open(&self) -> anyhow::Result<Session> {
         let config = self.config()?;
+        if !self.connect.is_empty() {
+            tracing::info!(connect = ?self.connect, "opening a zenoh session (waits for the router)");
+        }
         zenoh::open(config).await.map_err(|e| {
             anyhow::anyhow!(
                 "cannot open a zenoh session (mode {}, connect {:?}, listen {:?}): {e}",
-                self.mode.as_str(),
+                self.mode.map_or("from config", Mode::as_str),
                 self.connect,
                 self.listen
             )
@@ -189,6 +187,25 @@ pub fn init_logging() {
         )
         .with_writer(std::io::stderr)
         .init();
+}
+
+/// A binary's exit: success, or the error's whole chain on stderr and exit code 1.
+pub fn exit_code(result: anyhow::Result<()>) -> std::process::ExitCode {
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+/// Close a session, naming it in the error.
+pub async fn close(session: Session) -> anyhow::Result<()> {
+    session
+        .close()
+        .await
+        .map_err(|e| anyhow::anyhow!("closing the zenoh session: {e}"))
 }
 
 /// Resolves on Ctrl-C or SIGTERM.

@@ -55,6 +55,7 @@ pub struct AgentStats {
     pub messages_rejected: u64,
     pub inbox_shed: u64,
     pub outbox_shed: u64,
+    pub beliefs_shed: u64,
     pub cell_changes: u64,
     /// Gossip merged while in a cell other than the first: proof that re-subscription works.
     pub gossip_after_cell_change: u64,
@@ -71,12 +72,16 @@ pub(crate) enum Inbound {
     },
 }
 
+/// Lossy traffic: the next command, pose or gossip round supersedes a dropped one.
 enum Outbound {
     Cmd(Command),
     Gossip(Cell, Gossip),
-    Belief(Belief),
     Pose(PoseReport),
 }
+
+/// Beliefs are published only on change, so one lost is never re-sent: they get their own queue
+/// (deeper, and not behind commands), published with congestion control Block.
+const BELIEF_QUEUE: usize = 4096;
 
 fn zerr(what: &str) -> impl FnOnce(zenoh::Error) -> anyhow::Error + '_ {
     move |e| anyhow::anyhow!("{what}: {e}")
@@ -92,6 +97,7 @@ pub async fn run(session: &Session, setup: AgentSetup) -> anyhow::Result<AgentSt
     let (camera_tx, mut camera_rx) = watch::channel::<Option<CameraFrame>>(None);
     let (in_tx, mut in_rx) = mpsc::channel::<Inbound>(INBOX);
     let (out_tx, out_rx) = mpsc::channel::<Outbound>(OUTBOX);
+    let (belief_tx, belief_rx) = mpsc::channel::<Belief>(BELIEF_QUEUE);
     let (face_tx, face_rx) = mpsc::channel::<CameraFrame>(FACE_QUEUE);
 
     let i = input.clone();
@@ -116,7 +122,14 @@ pub async fn run(session: &Session, setup: AgentSetup) -> anyhow::Result<AgentSt
         .map_err(zerr("subscribing to the camera"))?;
 
     let outbox = tokio::spawn(outbox(session.clone(), keys.clone(), out_rx));
-    let face = perception::Client::new(session.clone(), keys.clone(), setup.face_timeout);
+    let beliefs = tokio::spawn(publish_beliefs(session.clone(), keys.clone(), belief_rx));
+    let face_failures = Arc::new(AtomicU64::new(0));
+    let face = perception::Client::new(
+        session.clone(),
+        keys.clone(),
+        setup.face_timeout,
+        face_failures.clone(),
+    );
     let face_task = tokio::spawn(face.run(face_rx, in_tx.clone()));
 
     let mut brain = Brain::new(id, setup.plan.clone(), setup.brain.clone(), setup.seed);
@@ -140,7 +153,7 @@ pub async fn run(session: &Session, setup: AgentSetup) -> anyhow::Result<AgentSt
             changed = sensors_rx.changed() => {
                 if changed.is_err() { break; }
                 let Some(reading) = sensors_rx.borrow_and_update().clone() else { continue };
-                if reading.at.0 + 5_000 < now.0 {
+                if reading.at.0.saturating_add(5_000) < now.0 {
                     // The world restarted its clock: follow it (records keep their old stamps).
                     stats.clock_resets += 1;
                     tracing::warn!(from = %now, to = %reading.at, "world clock went backwards");
@@ -197,7 +210,12 @@ pub async fn run(session: &Session, setup: AgentSetup) -> anyhow::Result<AgentSt
                     let c = Cell::of(g.sender_pose.x, g.sender_pose.y, setup.cell_size);
                     Outbound::Gossip(c, g)
                 }
-                Action::BeliefChanged(b) => Outbound::Belief(b),
+                Action::BeliefChanged(b) => {
+                    if belief_tx.try_send(b).is_err() {
+                        stats.beliefs_shed += 1;
+                    }
+                    continue;
+                }
                 Action::Identify { .. } => continue,
             };
             if out_tx.try_send(out).is_err() {
@@ -207,7 +225,10 @@ pub async fn run(session: &Session, setup: AgentSetup) -> anyhow::Result<AgentSt
     }
     drop(gossip_subs);
     drop(out_tx);
+    drop(belief_tx);
     let _ = outbox.await;
+    let _ = beliefs.await;
+    stats.identify_failures = face_failures.load(Ordering::Relaxed);
     face_task.abort();
     stats.brain = brain.stats().clone();
     stats.messages_received = input.received();
@@ -248,6 +269,15 @@ async fn subscribe_gossip(
     Ok(subs)
 }
 
+/// Publishes every belief change, in order.
+async fn publish_beliefs(session: Session, keys: KeySpace, mut rx: mpsc::Receiver<Belief>) {
+    while let Some(b) = rx.recv().await {
+        if let Err(e) = put_reliable(&session, &keys.belief(b.robot), &b).await {
+            tracing::debug!(error = %e, "publishing a belief failed");
+        }
+    }
+}
+
 /// Publishes what the brain decided. Network errors are logged and the message dropped: the
 /// next command, pose or gossip round supersedes it.
 async fn outbox(session: Session, keys: KeySpace, mut rx: mpsc::Receiver<Outbound>) {
@@ -255,7 +285,6 @@ async fn outbox(session: Session, keys: KeySpace, mut rx: mpsc::Receiver<Outboun
         let result = match &msg {
             Outbound::Cmd(c) => put(&session, &keys.cmd(c.robot), c).await,
             Outbound::Gossip(cell, g) => put(&session, &keys.gossip(*cell), g).await,
-            Outbound::Belief(b) => put_reliable(&session, &keys.belief(b.robot), b).await,
             Outbound::Pose(p) => put(&session, &keys.pose(p.robot), p).await,
         };
         if let Err(e) = result {

@@ -5,6 +5,8 @@
 
 use super::Inbound;
 use protocol::{CameraFrame, IdentifyReply, IdentifyRequest, KeySpace};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
 use std::time::Duration;
 use tokio::sync::mpsc;
 use tokio::time::Instant;
@@ -19,16 +21,23 @@ pub struct Client {
     timeout: Duration,
     backoff: Duration,
     retry_at: Option<Instant>,
+    failures: Arc<AtomicU64>,
 }
 
 impl Client {
-    pub fn new(session: Session, keys: KeySpace, timeout: Duration) -> Client {
+    pub fn new(
+        session: Session,
+        keys: KeySpace,
+        timeout: Duration,
+        failures: Arc<AtomicU64>,
+    ) -> Client {
         Client {
             session,
             keys,
             timeout,
             backoff: BACKOFF_MIN,
             retry_at: None,
+            failures,
         }
     }
 
@@ -66,6 +75,7 @@ impl Client {
                 Some(reply.faces.into_iter().filter_map(|f| f.person).collect())
             }
             Err(e) => {
+                self.failures.fetch_add(1, Ordering::Relaxed);
                 tracing::debug!(error = %e, backoff_ms = self.backoff.as_millis() as u64, "face service unavailable");
                 self.retry_at = Some(Instant::now() + self.backoff);
                 self.backoff = (self.backoff * 2).min(BACKOFF_MAX);
