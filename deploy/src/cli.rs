@@ -36,6 +36,24 @@ pub enum Command {
     /// Start the router, world-service and robot-agents (like docker-compose up), supervise them,
     /// and stop them all on Ctrl-C.
     Up(crate::up::UpArgs),
+    /// Fault injection on the real processes: crashes, bad input, overload; prints what
+    /// survived, reconnect times and records lost.
+    Chaos {
+        #[arg(long, default_value_t = 4)]
+        robots: usize,
+        #[arg(long, default_value_t = 10.0)]
+        speed: f64,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Scenarios to run (default: all): agent-crash, world-crash, router-crash, bad-input, overload.
+        #[arg(long, value_delimiter = ',')]
+        only: Vec<String>,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+        #[arg(long = "bin-dir")]
+        bin_dir: Option<PathBuf>,
+    },
     /// A Zenoh router only (one per host in a multi-host swarm; the compose file's `router`).
     Router {
         /// Endpoints to listen on.

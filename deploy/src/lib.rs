@@ -3,6 +3,7 @@
 
 pub mod bench;
 pub mod bench_net;
+pub mod chaos;
 pub mod cli;
 pub mod distributed;
 pub mod experiment;

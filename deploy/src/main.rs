@@ -52,6 +52,34 @@ fn main() -> ExitCode {
             }
             Ok(())
         }),
+        Command::Chaos {
+            robots,
+            speed,
+            seed,
+            only,
+            json,
+            bin_dir,
+        } => block_on(async {
+            anyhow::ensure!(*robots >= 2, "--robots must be at least 2");
+            anyhow::ensure!(
+                speed.is_finite() && (0.1..=100.0).contains(speed),
+                "--speed must be within [0.1, 100]"
+            );
+            let spec = deploy::chaos::ChaosSpec {
+                robots: *robots,
+                speed: *speed,
+                seed: *seed,
+                only: only.clone(),
+                bin_dir: bin_dir.clone(),
+            };
+            let report = deploy::chaos::run(spec).await?;
+            if *json {
+                println!("{}", serde_json::to_string_pretty(&report)?);
+            } else {
+                print!("{}", deploy::chaos::table(&report));
+            }
+            Ok(())
+        }),
         Command::Up(args) => block_on(deploy::up::up(args)),
         Command::Router { listen, connect } => {
             block_on(deploy::router::run(listen.clone(), connect.clone()))

@@ -133,6 +133,14 @@ impl Brain {
         }
     }
 
+    /// Start from records remembered across a restart (they pass the same checks as gossip).
+    pub fn restore(&mut self, records: Vec<Record>, now: SimTime) {
+        let locations = self.plan.locations.len();
+        for r in records {
+            let _ = self.table.merge_checked(r, now, u64::MAX / 4, locations);
+        }
+    }
+
     pub fn id(&self) -> RobotId {
         self.id
     }

@@ -59,6 +59,9 @@ pub struct Args {
     /// How long to wait for the face service, ms (wall).
     #[arg(long = "face-timeout-ms", default_value_t = 2000)]
     pub face_timeout_ms: u64,
+    /// Remember records across restarts in this directory (one small file per robot).
+    #[arg(long = "state-dir", env = "SWARM_STATE_DIR")]
+    pub state_dir: Option<PathBuf>,
     /// Print the agent's counters as one JSON line on stdout when stopping.
     #[arg(long = "stats-json")]
     pub stats_json: bool,
@@ -213,6 +216,7 @@ async fn run(args: Args) -> anyhow::Result<()> {
             face_timeout: std::time::Duration::from_millis(args.face_timeout_ms),
             // Each robot's random turns differ; a restarted robot picks a new stream.
             seed: u64::from(id.0) ^ std::process::id() as u64,
+            state_dir: args.state_dir.clone(),
         },
     )
     .await?;

@@ -14,30 +14,9 @@ fn bin(name: &str) -> PathBuf {
         .join(name)
 }
 
-/// Every kind of bad payload, for a key whose valid message type is `T`.
+/// Every kind of malformed payload for a key whose valid message is `valid`.
 fn garbage<T: serde::Serialize>(valid: &T, seed: u64) -> Vec<Vec<u8>> {
-    let good = encode(valid);
-    let mut x = seed | 1;
-    let mut random = || {
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        x
-    };
-    let mut wrong_version = good.clone();
-    wrong_version[0] = 0x7f;
-    let mut out = vec![
-        Vec::new(),
-        good[..good.len() / 2].to_vec(),
-        wrong_version,
-        [good.clone(), vec![0, 1, 2]].concat(),
-        vec![0u8; MAX_PAYLOAD_BYTES + 1],
-    ];
-    for _ in 0..20 {
-        let n = (random() % 200) as usize;
-        out.push((0..n).map(|_| random() as u8).collect());
-    }
-    out
+    deploy::chaos::garbage::malformed(valid, &mut deploy::chaos::garbage::Noise::new(seed))
 }
 
 #[test]

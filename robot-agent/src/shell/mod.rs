@@ -11,6 +11,7 @@
 //! idle and pick up again when messages return.
 
 mod perception;
+mod state;
 
 use protocol::{
     Belief, CameraFrame, Cell, Command, FloorPlan, Gossip, KeySpace, PersonId, PoseReport, RobotId,
@@ -43,6 +44,8 @@ pub struct AgentSetup {
     pub cell_size: f64,
     pub face_timeout: Duration,
     pub seed: u64,
+    /// Where to remember records across restarts (None: memory only).
+    pub state_dir: Option<std::path::PathBuf>,
 }
 
 /// Counters reported when the agent stops.
@@ -133,6 +136,23 @@ pub async fn run(session: &Session, setup: AgentSetup) -> anyhow::Result<AgentSt
     let face_task = tokio::spawn(face.run(face_rx, in_tx.clone()));
 
     let mut brain = Brain::new(id, setup.plan.clone(), setup.brain.clone(), setup.seed);
+    let state = match &setup.state_dir {
+        Some(dir) => Some(state::StateFile::new(dir, id.0)?),
+        None => None,
+    };
+    // Restored records are announced as a belief with the first sensor reading (the clock).
+    let mut announce_restored = false;
+    if let Some(st) = &state {
+        let remembered = st.load();
+        if !remembered.is_empty() {
+            tracing::info!(
+                records = remembered.len(),
+                "restored records from the last run"
+            );
+            brain.restore(remembered, SimTime::ZERO);
+            announce_restored = true;
+        }
+    }
     let mut stats = AgentStats {
         robot: id.0,
         ..AgentStats::default()
@@ -160,6 +180,9 @@ pub async fn run(session: &Session, setup: AgentSetup) -> anyhow::Result<AgentSt
                 }
                 now = reading.at;
                 stats.sensor_readings += 1;
+                if std::mem::take(&mut announce_restored) {
+                    let _ = belief_tx.try_send(Belief { robot: id, at: now, records: brain.table().to_vec() });
+                }
                 let pose = reading.pose;
                 brain.handle(Event::Sensors(reading), now, &mut actions);
                 brain.handle(Event::Timer, now, &mut actions);
@@ -211,6 +234,9 @@ pub async fn run(session: &Session, setup: AgentSetup) -> anyhow::Result<AgentSt
                     Outbound::Gossip(c, g)
                 }
                 Action::BeliefChanged(b) => {
+                    if let Some(st) = &state {
+                        st.save(&b.records);
+                    }
                     if belief_tx.try_send(b).is_err() {
                         stats.beliefs_shed += 1;
                     }

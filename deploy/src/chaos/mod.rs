@@ -1,0 +1,595 @@
+//! `swarm chaos`: the real processes (a separate router, the world, N agents) with faults
+//! injected one scenario after another, and what came of it: processes that survived, how long
+//! reconnecting took, records lost (must be 0), bad inputs tried and rejected.
+//!
+//! "Records lost": after each scenario and a healing pause, for every person, the freshest record
+//! any agent ever published must still be held by some live agent (or superseded by a fresher
+//! one). Agents run with `--state-dir`, so a robot killed before gossiping its newest sighting
+//! still has it when it comes back.
+
+pub mod garbage;
+
+use crate::launch::{self, PlanArg, Proc};
+use garbage::Noise;
+use protocol::*;
+use serde::Serialize;
+use std::collections::HashMap;
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+use swarm_net::{decode_sample, InputStats, ZenohArgs};
+
+pub const SCENARIOS: [&str; 5] = [
+    "agent-crash",
+    "world-crash",
+    "router-crash",
+    "bad-input",
+    "overload",
+];
+
+#[derive(Debug, Clone)]
+pub struct ChaosSpec {
+    pub robots: usize,
+    pub speed: f64,
+    pub seed: u64,
+    pub only: Vec<String>,
+    pub bin_dir: Option<PathBuf>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct FaultRow {
+    pub fault: String,
+    pub injected: u64,
+    pub processes: usize,
+    pub survived: usize,
+    pub reconnect_ms_p50: Option<f64>,
+    pub reconnect_ms_max: Option<f64>,
+    pub records_lost: u64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct ChaosReport {
+    pub faults: Vec<FaultRow>,
+    pub bad_inputs_tried: u64,
+    pub bad_inputs_rejected: u64,
+}
+
+/// What the observer session has seen.
+#[derive(Default)]
+struct Seen {
+    /// Last message from each process ("robot-3": pose or belief; "world": clock).
+    last: HashMap<String, Instant>,
+    clock: SimTime,
+    /// The freshest record of each person in any belief ever published.
+    best_ever: HashMap<PersonId, Record>,
+    /// Each robot's latest belief.
+    latest: HashMap<RobotId, Vec<Record>>,
+}
+
+/// How to start each process of the chaos swarm.
+struct Launcher {
+    run: String,
+    endpoint: String,
+    plan: PlanArg,
+    bins: PathBuf,
+    state_dir: PathBuf,
+    spec: ChaosSpec,
+}
+
+impl Launcher {
+    fn agent(&self, id: usize) -> anyhow::Result<Proc> {
+        let mut args = launch::common_args(
+            &self.run,
+            &self.endpoint,
+            &self.plan,
+            &["--stats-json".into()],
+        );
+        args.extend(launch::agent_speed_args(self.spec.speed));
+        args.extend([
+            "--id".into(),
+            id.to_string(),
+            "--state-dir".into(),
+            self.state_dir.display().to_string(),
+        ]);
+        launch::spawn(
+            &format!("robot-{id}"),
+            id + 1,
+            &self.bins.join("robot-agent"),
+            &args,
+        )
+    }
+
+    fn world(&self, start_at: f64) -> anyhow::Result<Proc> {
+        let mut args = launch::common_args(
+            &self.run,
+            &self.endpoint,
+            &self.plan,
+            &["--stats-json".into()],
+        );
+        args.extend(launch::world_args(
+            self.spec.robots,
+            self.spec.speed,
+            self.spec.seed,
+            0.0,
+        ));
+        args.extend(["--start-at".into(), format!("{start_at:.3}")]);
+        launch::spawn("world", 0, &self.bins.join("world-service"), &args)
+    }
+
+    fn router(&self) -> anyhow::Result<Proc> {
+        let args = [
+            "router".to_string(),
+            "--listen".into(),
+            self.endpoint.clone(),
+        ];
+        launch::spawn("router", 7, &self.bins.join("swarm"), &args)
+    }
+}
+
+struct Harness {
+    spec: ChaosSpec,
+    launcher: Launcher,
+    router: Proc,
+    world: Proc,
+    agents: Vec<Proc>,
+    observer: zenoh::Session,
+    seen: Arc<Mutex<Seen>>,
+}
+
+const SETTLE: Duration = Duration::from_secs(3);
+const RECONNECT_LIMIT: Duration = Duration::from_secs(30);
+
+fn p50_max(v: &[f64]) -> (Option<f64>, Option<f64>) {
+    if v.is_empty() {
+        return (None, None);
+    }
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    (Some(s[s.len() / 2]), s.last().copied())
+}
+
+impl Harness {
+    async fn start(spec: ChaosSpec) -> anyhow::Result<Harness> {
+        let bins = launch::bin_dir(spec.bin_dir.as_deref())?;
+        let swarm = launch::binary(&bins, "swarm")?;
+        launch::binary(&bins, "world-service")?;
+        launch::binary(&bins, "robot-agent")?;
+        let port = launch::free_port()?;
+        let endpoint = format!("tcp/127.0.0.1:{port}");
+        let run = format!("chaos-{}", std::process::id());
+        let state_dir = std::env::temp_dir().join(format!("swarm-{run}-state"));
+        let _ = std::fs::remove_dir_all(&state_dir);
+        let _ = swarm;
+        let router = launch::spawn(
+            "router",
+            7,
+            &bins.join("swarm"),
+            &["router".into(), "--listen".into(), endpoint.clone()],
+        )?;
+        let observer = ZenohArgs {
+            connect: vec![endpoint.clone()],
+            ..ZenohArgs::default()
+        }
+        .open()
+        .await?;
+        let seen = Arc::new(Mutex::new(Seen::default()));
+        let input = Arc::new(InputStats::default());
+        let keys = KeySpace::new(&run)?;
+        let (s1, i1) = (seen.clone(), input.clone());
+        observer
+            .declare_subscriber(keys.all_beliefs())
+            .callback(move |s| {
+                if let Some(b) = decode_sample::<Belief>(&s, &i1) {
+                    let mut seen = s1.lock().expect("seen");
+                    seen.last
+                        .insert(format!("robot-{}", b.robot.0), Instant::now());
+                    for r in &b.records {
+                        let fresher = seen
+                            .best_ever
+                            .get(&r.person)
+                            .is_none_or(|held| r.freshness_cmp(held).is_gt());
+                        if fresher {
+                            seen.best_ever.insert(r.person.clone(), r.clone());
+                        }
+                    }
+                    seen.latest.insert(b.robot, b.records);
+                }
+            })
+            .background()
+            .await
+            .map_err(|e| anyhow::anyhow!("observer: {e}"))?;
+        let (s2, i2) = (seen.clone(), input.clone());
+        observer
+            .declare_subscriber(format!("{}/robot/*/pose", keys.prefix()))
+            .callback(move |s| {
+                if let Some(p) = decode_sample::<PoseReport>(&s, &i2) {
+                    s2.lock()
+                        .expect("seen")
+                        .last
+                        .insert(format!("robot-{}", p.robot.0), Instant::now());
+                }
+            })
+            .background()
+            .await
+            .map_err(|e| anyhow::anyhow!("observer: {e}"))?;
+        let (s3, i3) = (seen.clone(), input.clone());
+        observer
+            .declare_subscriber(keys.clock())
+            .callback(move |s| {
+                if let Some(c) = decode_sample::<Clock>(&s, &i3) {
+                    let mut seen = s3.lock().expect("seen");
+                    seen.last.insert("world".into(), Instant::now());
+                    seen.clock = c.now;
+                }
+            })
+            .background()
+            .await
+            .map_err(|e| anyhow::anyhow!("observer: {e}"))?;
+
+        let launcher = Launcher {
+            run,
+            endpoint,
+            plan: PlanArg::Builtin("A".into()),
+            bins,
+            state_dir,
+            spec: spec.clone(),
+        };
+        let mut agents = Vec::new();
+        for id in 0..spec.robots {
+            agents.push(launcher.agent(id)?);
+        }
+        tokio::time::sleep(Duration::from_millis(500)).await;
+        let world = launcher.world(0.0)?;
+        tokio::time::sleep(SETTLE).await;
+        Ok(Harness {
+            spec,
+            launcher,
+            router,
+            world,
+            agents,
+            observer,
+            seen,
+        })
+    }
+
+    fn last_seen(&self, name: &str) -> Option<Instant> {
+        self.seen.lock().expect("seen").last.get(name).copied()
+    }
+
+    /// Wait until `name` is heard from after `since`; the time it took, in ms.
+    async fn heard_after(&self, name: &str, since: Instant) -> Option<f64> {
+        while since.elapsed() < RECONNECT_LIMIT {
+            if self.last_seen(name).is_some_and(|t| t > since) {
+                return Some(since.elapsed().as_secs_f64() * 1000.0);
+            }
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+        None
+    }
+
+    /// Processes of the swarm: router, world, agents.
+    fn processes(&self) -> usize {
+        self.agents.len() + 2
+    }
+
+    fn alive(&mut self) -> usize {
+        let mut n = usize::from(self.world.try_status().is_none())
+            + usize::from(self.router.try_status().is_none());
+        n += self
+            .agents
+            .iter_mut()
+            .map(|a| a.try_status().is_none())
+            .filter(|up| *up)
+            .count();
+        n
+    }
+
+    /// Persons whose freshest-ever record no live agent holds (nor anything fresher).
+    fn records_lost(&self) -> u64 {
+        let seen = self.seen.lock().expect("seen");
+        seen.best_ever
+            .values()
+            .filter(|best| {
+                !seen
+                    .latest
+                    .values()
+                    .flatten()
+                    .any(|r| r.person == best.person && !r.freshness_cmp(best).is_lt())
+            })
+            .count() as u64
+    }
+
+    async fn kill9(p: &mut Proc) {
+        if let Some(pid) = p.pid() {
+            // SAFETY: signalling our own child.
+            unsafe {
+                libc::kill(pid as i32, libc::SIGKILL);
+            }
+        }
+        let _ = p.wait().await;
+    }
+
+    async fn agent_crash(&mut self) -> anyhow::Result<FaultRow> {
+        let victims: Vec<usize> = (0..self.agents.len()).filter(|i| i % 2 == 1).collect();
+        let mut reconnect = Vec::new();
+        for &i in &victims {
+            Self::kill9(&mut self.agents[i]).await;
+        }
+        tokio::time::sleep(Duration::from_millis(500)).await;
+        for &i in &victims {
+            let t = Instant::now();
+            self.agents[i] = self.launcher.agent(i)?;
+            if let Some(ms) = self.heard_after(&format!("robot-{i}"), t).await {
+                reconnect.push(ms);
+            }
+        }
+        self.finish(
+            "agent-crash",
+            victims.len() as u64,
+            self.processes(),
+            reconnect,
+        )
+        .await
+    }
+
+    async fn world_crash(&mut self) -> anyhow::Result<FaultRow> {
+        Self::kill9(&mut self.world).await;
+        tokio::time::sleep(Duration::from_millis(500)).await;
+        let resume = self.seen.lock().expect("seen").clock.as_secs_f64();
+        let t = Instant::now();
+        self.world = self.launcher.world(resume)?;
+        let mut reconnect: Vec<f64> = self.heard_after("world", t).await.into_iter().collect();
+        // The agents pick up again: each publishes a pose from the new world's sensors.
+        for i in 0..self.agents.len() {
+            if let Some(ms) = self.heard_after(&format!("robot-{i}"), t).await {
+                reconnect.push(ms);
+            }
+        }
+        self.finish("world-crash", 1, self.processes(), reconnect)
+            .await
+    }
+
+    async fn router_crash(&mut self) -> anyhow::Result<FaultRow> {
+        Self::kill9(&mut self.router).await;
+        tokio::time::sleep(Duration::from_secs(1)).await;
+        let t = Instant::now();
+        self.router = self.launcher.router()?;
+        let mut reconnect = Vec::new();
+        for name in std::iter::once("world".to_string())
+            .chain((0..self.agents.len()).map(|i| format!("robot-{i}")))
+        {
+            if let Some(ms) = self.heard_after(&name, t).await {
+                reconnect.push(ms);
+            }
+        }
+        self.finish("router-crash", 1, self.processes(), reconnect)
+            .await
+    }
+
+    /// Garbage on every per-robot key (one subscriber each, so tried = deliveries) and on the
+    /// commands; hostile well-formed gossip in every cell of the floor.
+    async fn bad_input(&mut self) -> anyhow::Result<(FaultRow, u64)> {
+        let keys = KeySpace::new(&self.launcher.run)?;
+        let mut noise = Noise::new(self.spec.seed);
+        let mut tried = 0u64;
+        // Blocking congestion control: every bad input is delivered, so tried = received.
+        let put = |k: String, v: Vec<u8>| {
+            let s = self.observer.clone();
+            async move {
+                s.put(k, v)
+                    .congestion_control(zenoh::qos::CongestionControl::Block)
+                    .await
+                    .map_err(|e| anyhow::anyhow!("{e}"))
+            }
+        };
+        for r in 0..self.agents.len() as u32 {
+            let id = RobotId(r);
+            let reading = SensorReading {
+                robot: id,
+                at: SimTime(0),
+                pose: Pose::default(),
+                lidar: LidarScan::default(),
+                imu: Imu::default(),
+            };
+            let frame = CameraFrame {
+                robot: id,
+                frame_id: 0,
+                taken_at: SimTime(0),
+                jpeg: vec![],
+                identities: None,
+            };
+            let cmd = protocol::Command {
+                robot: id,
+                at: SimTime(0),
+                velocity: Velocity::STOP,
+            };
+            for (k, batch) in [
+                (keys.sensors(id), garbage::malformed(&reading, &mut noise)),
+                (keys.camera(id), garbage::malformed(&frame, &mut noise)),
+                (keys.cmd(id), garbage::malformed(&cmd, &mut noise)),
+            ] {
+                for b in batch {
+                    put(k.clone(), b).await?;
+                    tried += 1;
+                }
+            }
+        }
+        let mut hostile = 0u64;
+        for cx in -1..=4 {
+            for cy in -3..=3 {
+                let at = Pose::new(cx as f64 * 2.5 + 1.2, cy as f64 * 2.5 + 1.2, 0.0);
+                for g in garbage::hostile_gossip(at) {
+                    put(keys.gossip(Cell { cx, cy }), encode(&g)).await?;
+                    hostile += 1;
+                }
+            }
+        }
+        tokio::time::sleep(Duration::from_millis(500)).await;
+        let row = self
+            .finish("bad-input", tried + hostile, self.processes(), vec![])
+            .await?;
+        Ok((row, tried))
+    }
+
+    /// Ten times the normal gossip rate from phantom robots next to each real one (old records
+    /// of real people: they must never win), and ten times the camera rate.
+    async fn overload(&mut self) -> anyhow::Result<FaultRow> {
+        let keys = KeySpace::new(&self.launcher.run)?;
+        let people = ["alice", "bob", "carol", "dave"];
+        let start = Instant::now();
+        let mut sent = 0u64;
+        // One wall second of flooding = `speed` simulated seconds x 10 messages each.
+        let per_robot = (10.0 * self.spec.speed).ceil() as u64;
+        for k in 0..per_robot {
+            for cx in -1..=4 {
+                for cy in -3..=3 {
+                    let g = Gossip {
+                        sender: RobotId(5_000 + k as u32),
+                        sender_pose: Pose::new(cx as f64 * 2.5 + 1.2, cy as f64 * 2.5 + 1.2, 0.0),
+                        sent_at: SimTime(0),
+                        records: people
+                            .iter()
+                            .map(|p| Record {
+                                person: (*p).into(),
+                                location: LocationId(1),
+                                seen_at: SimTime(0),
+                                seen_by: RobotId(5_000),
+                            })
+                            .collect(),
+                    };
+                    self.observer
+                        .put(keys.gossip(Cell { cx, cy }), encode(&g))
+                        .await
+                        .map_err(|e| anyhow::anyhow!("{e}"))?;
+                    sent += 1;
+                }
+            }
+            for r in 0..self.agents.len() as u32 {
+                let f = CameraFrame {
+                    robot: RobotId(r),
+                    frame_id: 1_000_000 + k,
+                    taken_at: SimTime(0),
+                    jpeg: vec![],
+                    identities: Some(vec![]),
+                };
+                self.observer
+                    .put(keys.camera(RobotId(r)), encode(&f))
+                    .await
+                    .map_err(|e| anyhow::anyhow!("{e}"))?;
+                sent += 1;
+            }
+            if start.elapsed() > Duration::from_secs(5) {
+                break;
+            }
+        }
+        self.finish("overload", sent, self.processes(), vec![])
+            .await
+    }
+
+    async fn finish(
+        &mut self,
+        fault: &str,
+        injected: u64,
+        processes: usize,
+        reconnect: Vec<f64>,
+    ) -> anyhow::Result<FaultRow> {
+        tokio::time::sleep(SETTLE).await;
+        let (p50, max) = p50_max(&reconnect);
+        let survived = self.alive();
+        Ok(FaultRow {
+            fault: fault.into(),
+            injected,
+            processes,
+            survived,
+            reconnect_ms_p50: p50,
+            reconnect_ms_max: max,
+            records_lost: self.records_lost(),
+        })
+    }
+
+    /// Stop everything; the rejection counters of the processes that stopped gracefully.
+    async fn stop(mut self) -> u64 {
+        let mut procs: Vec<&mut Proc> = self.agents.iter_mut().collect();
+        procs.push(&mut self.world);
+        launch::stop_all(procs, Duration::from_secs(5)).await;
+        let _ = self.router.stop(Duration::from_secs(2)).await;
+        let mut rejected = 0u64;
+        for p in self.agents.iter().chain(std::iter::once(&self.world)) {
+            if let Some(v) = p
+                .stdout_lines()
+                .iter()
+                .rev()
+                .find_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+            {
+                rejected += v["messages_rejected"].as_u64().unwrap_or(0)
+                    + v["commands_rejected"].as_u64().unwrap_or(0);
+            }
+        }
+        let _ = std::fs::remove_dir_all(&self.launcher.state_dir);
+        rejected
+    }
+}
+
+pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
+    for s in &spec.only {
+        anyhow::ensure!(
+            SCENARIOS.contains(&s.as_str()),
+            "unknown scenario {s:?}; known: {}",
+            SCENARIOS.join(", ")
+        );
+    }
+    let wanted = |s: &str| spec.only.is_empty() || spec.only.iter().any(|o| o == s);
+    let mut h = Harness::start(spec.clone()).await?;
+    let mut faults = Vec::new();
+    let mut tried = 0;
+    let outcome: anyhow::Result<()> = async {
+        if wanted("agent-crash") {
+            faults.push(h.agent_crash().await?);
+        }
+        if wanted("world-crash") {
+            faults.push(h.world_crash().await?);
+        }
+        if wanted("router-crash") {
+            faults.push(h.router_crash().await?);
+        }
+        if wanted("bad-input") {
+            let (row, t) = h.bad_input().await?;
+            tried = t;
+            faults.push(row);
+        }
+        if wanted("overload") {
+            faults.push(h.overload().await?);
+        }
+        Ok(())
+    }
+    .await;
+    let rejected = h.stop().await;
+    outcome?;
+    Ok(ChaosReport {
+        faults,
+        bad_inputs_tried: tried,
+        bad_inputs_rejected: rejected,
+    })
+}
+
+pub fn table(r: &ChaosReport) -> String {
+    let ms = |v: Option<f64>| v.map_or("-".into(), |x| format!("{x:.0}"));
+    let mut s = String::from("| fault | injected | processes | survived | reconnect ms p50 | reconnect ms max | records lost |\n|---|---:|---:|---:|---:|---:|---:|\n");
+    for f in &r.faults {
+        s += &format!(
+            "| {} | {} | {} | {} | {} | {} | {} |\n",
+            f.fault,
+            f.injected,
+            f.processes,
+            f.survived,
+            ms(f.reconnect_ms_p50),
+            ms(f.reconnect_ms_max),
+            f.records_lost
+        );
+    }
+    s += &format!(
+        "\nbad inputs: {} tried, {} rejected\n",
+        r.bad_inputs_tried, r.bad_inputs_rejected
+    );
+    s
+}

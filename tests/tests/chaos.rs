@@ -1,0 +1,37 @@
+//! `swarm chaos`: crashes of agents, the world and the router, bad input and overload on the
+//! real processes. Everything survives (or is brought back), reconnects, and no record is lost.
+
+use std::process::Command;
+
+#[test]
+fn the_swarm_survives_every_fault_without_losing_records() {
+    let exe = std::env::current_exe().unwrap();
+    let swarm = exe.parent().and_then(|d| d.parent()).unwrap().join("swarm");
+    let o = Command::new(&swarm)
+        .args(["chaos", "--json", "--robots", "4", "--speed", "10"])
+        .env("RUST_LOG", "error")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let faults = r["faults"].as_array().unwrap();
+    assert_eq!(faults.len(), 5, "{r}");
+    for f in faults {
+        let name = f["fault"].as_str().unwrap();
+        assert!(f["injected"].as_u64().unwrap() > 0, "{f}");
+        assert_eq!(
+            f["survived"], f["processes"],
+            "{name}: not every process is up: {f}"
+        );
+        assert_eq!(f["records_lost"].as_u64(), Some(0), "{name}: {f}");
+        if name.ends_with("-crash") {
+            assert!(
+                f["reconnect_ms_max"].as_f64().is_some(),
+                "{name}: something never came back: {f}"
+            );
+        }
+    }
+    let tried = r["bad_inputs_tried"].as_u64().unwrap();
+    assert!(tried > 100);
+    assert_eq!(r["bad_inputs_rejected"].as_u64(), Some(tried), "{r}");
+}
