@@ -45,7 +45,8 @@ pub enum Command {
         speed: f64,
         #[arg(long, default_value_t = 1)]
         seed: u64,
-        /// Scenarios to run (default: all): agent-crash, world-crash, router-crash, bad-input, overload.
+        /// Scenarios to run (default: all): agent-crash, world-crash, router-crash, link-cut,
+        /// partition, bad-input, overload.
         #[arg(long, value_delimiter = ',')]
         only: Vec<String>,
         /// Print JSON instead of a table.

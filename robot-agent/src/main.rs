@@ -65,6 +65,10 @@ pub struct Args {
     /// Print the agent's counters as one JSON line on stdout when stopping.
     #[arg(long = "stats-json")]
     pub stats_json: bool,
+    /// Endpoints of a separate peer network for gossip (default: gossip goes over the same
+    /// session as everything else).
+    #[arg(long = "radio-connect", value_delimiter = ',')]
+    pub radio_connect: Vec<String>,
     #[command(flatten)]
     pub zenoh: ZenohArgs,
 }
@@ -205,8 +209,19 @@ async fn run(args: Args) -> anyhow::Result<()> {
     );
     let keys = KeySpace::new(&args.run)?;
     let session = args.zenoh.open().await?;
+    let radio = if args.radio_connect.is_empty() {
+        session.clone()
+    } else {
+        ZenohArgs {
+            connect: args.radio_connect.clone(),
+            ..ZenohArgs::default()
+        }
+        .open()
+        .await?
+    };
     let stats = shell::run(
         &session,
+        &radio,
         shell::AgentSetup {
             id,
             plan,
@@ -222,6 +237,9 @@ async fn run(args: Args) -> anyhow::Result<()> {
     .await?;
     if args.stats_json {
         println!("{}", serde_json::to_string(&stats)?);
+    }
+    if !args.radio_connect.is_empty() {
+        swarm_net::close(radio).await?;
     }
     swarm_net::close(session).await
 }

@@ -8,6 +8,7 @@
 //! still has it when it comes back.
 
 pub mod garbage;
+pub mod proxy;
 
 use crate::launch::{self, PlanArg, Proc};
 use garbage::Noise;
@@ -19,10 +20,12 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use swarm_net::{decode_sample, InputStats, ZenohArgs};
 
-pub const SCENARIOS: [&str; 5] = [
+pub const SCENARIOS: [&str; 7] = [
     "agent-crash",
     "world-crash",
     "router-crash",
+    "link-cut",
+    "partition",
     "bad-input",
     "overload",
 ];
@@ -64,12 +67,74 @@ struct Seen {
     best_ever: HashMap<PersonId, Record>,
     /// Each robot's latest belief.
     latest: HashMap<RobotId, Vec<Record>>,
+    /// Last gossip heard from each robot on each radio router (index 0: A, 1: B).
+    gossip: [HashMap<RobotId, Instant>; 2],
+    /// Poses received per robot (the body link), to show cut-off robots keep moving.
+    poses: HashMap<RobotId, u64>,
+}
+
+/// The radio network: two routers, A and B, joined through a proxy (cut it: a partition), and
+/// each robot's radio link through its own proxy to router A (even ids) or B (odd ids).
+struct Radio {
+    routers: [Proc; 2],
+    endpoints: [String; 2],
+    between: proxy::Proxy,
+    links: Vec<proxy::Proxy>,
+}
+
+fn socket_of(endpoint: &str) -> anyhow::Result<std::net::SocketAddr> {
+    Ok(endpoint.trim_start_matches("tcp/").parse()?)
+}
+
+/// Radio group of a robot: 0 (router A) or 1 (router B).
+fn group(id: usize) -> usize {
+    id % 2
+}
+
+impl Radio {
+    async fn start(bins: &std::path::Path, robots: usize) -> anyhow::Result<Radio> {
+        let swarm = bins.join("swarm");
+        let a = format!("tcp/127.0.0.1:{}", launch::free_port()?);
+        let b = format!("tcp/127.0.0.1:{}", launch::free_port()?);
+        let ra = launch::spawn(
+            "radio-a",
+            8,
+            &swarm,
+            &["router".into(), "--listen".into(), a.clone()],
+        )?;
+        let between = proxy::Proxy::start(socket_of(&a)?).await?;
+        let rb = launch::spawn(
+            "radio-b",
+            9,
+            &swarm,
+            &[
+                "router".into(),
+                "--listen".into(),
+                b.clone(),
+                "--connect".into(),
+                between.endpoint(),
+            ],
+        )?;
+        let mut links = Vec::new();
+        for id in 0..robots {
+            let target = if group(id) == 0 { &a } else { &b };
+            links.push(proxy::Proxy::start(socket_of(target)?).await?);
+        }
+        Ok(Radio {
+            routers: [ra, rb],
+            endpoints: [a, b],
+            between,
+            links,
+        })
+    }
 }
 
 /// How to start each process of the chaos swarm.
 struct Launcher {
     run: String,
     endpoint: String,
+    /// Each robot's radio endpoint (its proxy).
+    radio: Vec<String>,
     plan: PlanArg,
     bins: PathBuf,
     state_dir: PathBuf,
@@ -90,6 +155,8 @@ impl Launcher {
             id.to_string(),
             "--state-dir".into(),
             self.state_dir.display().to_string(),
+            "--radio-connect".into(),
+            self.radio[id].clone(),
         ]);
         launch::spawn(
             &format!("robot-{id}"),
@@ -129,6 +196,9 @@ impl Launcher {
 struct Harness {
     spec: ChaosSpec,
     launcher: Launcher,
+    radio: Radio,
+    /// Sessions on the two radio routers: they watch gossip and inject bad or flooding gossip.
+    radio_observers: Vec<zenoh::Session>,
     router: Proc,
     world: Proc,
     agents: Vec<Proc>,
@@ -203,9 +273,9 @@ impl Harness {
             .declare_subscriber(format!("{}/robot/*/pose", keys.prefix()))
             .callback(move |s| {
                 if let Some(p) = decode_sample::<PoseReport>(&s, &i2) {
-                    s2.lock()
-                        .expect("seen")
-                        .last
+                    let mut seen = s2.lock().expect("seen");
+                    *seen.poses.entry(p.robot).or_default() += 1;
+                    seen.last
                         .insert(format!("robot-{}", p.robot.0), Instant::now());
                 }
             })
@@ -226,7 +296,29 @@ impl Harness {
             .await
             .map_err(|e| anyhow::anyhow!("observer: {e}"))?;
 
+        let radio = Radio::start(&bins, spec.robots).await?;
+        let mut radio_observers = Vec::new();
+        for (g, ep) in radio.endpoints.iter().enumerate() {
+            let o = ZenohArgs {
+                connect: vec![ep.clone()],
+                ..ZenohArgs::default()
+            }
+            .open()
+            .await?;
+            let (sg, ig) = (seen.clone(), input.clone());
+            o.declare_subscriber(format!("{}/gossip/**", keys.prefix()))
+                .callback(move |s| {
+                    if let Some(m) = decode_sample::<Gossip>(&s, &ig) {
+                        sg.lock().expect("seen").gossip[g].insert(m.sender, Instant::now());
+                    }
+                })
+                .background()
+                .await
+                .map_err(|e| anyhow::anyhow!("radio observer: {e}"))?;
+            radio_observers.push(o);
+        }
         let launcher = Launcher {
+            radio: radio.links.iter().map(|p| p.endpoint()).collect(),
             run,
             endpoint,
             plan: PlanArg::Builtin("A".into()),
@@ -244,6 +336,8 @@ impl Harness {
         Ok(Harness {
             spec,
             launcher,
+            radio,
+            radio_observers,
             router,
             world,
             agents,
@@ -267,14 +361,21 @@ impl Harness {
         None
     }
 
-    /// Processes of the swarm: router, world, agents.
+    /// Processes of the swarm: the three routers, the world, the agents.
     fn processes(&self) -> usize {
-        self.agents.len() + 2
+        self.agents.len() + 4
     }
 
     fn alive(&mut self) -> usize {
         let mut n = usize::from(self.world.try_status().is_none())
             + usize::from(self.router.try_status().is_none());
+        n += self
+            .radio
+            .routers
+            .iter_mut()
+            .map(|r| r.try_status().is_none())
+            .filter(|up| *up)
+            .count();
         n += self
             .agents
             .iter_mut()
@@ -366,6 +467,77 @@ impl Harness {
             .await
     }
 
+    /// When robot `id` is next heard gossiping on radio router `g` after `since`, in ms.
+    async fn gossip_after(&self, g: usize, id: usize, since: Instant) -> Option<f64> {
+        while since.elapsed() < RECONNECT_LIMIT {
+            let t = self.seen.lock().expect("seen").gossip[g]
+                .get(&RobotId(id as u32))
+                .copied();
+            if t.is_some_and(|t| t > since) {
+                return Some(since.elapsed().as_secs_f64() * 1000.0);
+            }
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+        None
+    }
+
+    /// Cut the radio links of the odd robots for a while: they keep moving and sensing (their
+    /// body link is separate), then gossip again once the links return.
+    async fn link_cut(&mut self) -> anyhow::Result<FaultRow> {
+        let cut: Vec<usize> = (0..self.agents.len()).filter(|i| i % 2 == 1).collect();
+        let poses_before: Vec<u64> = {
+            let seen = self.seen.lock().expect("seen");
+            cut.iter()
+                .map(|i| seen.poses.get(&RobotId(*i as u32)).copied().unwrap_or(0))
+                .collect()
+        };
+        for &i in &cut {
+            self.radio.links[i].cut();
+        }
+        tokio::time::sleep(Duration::from_secs(3)).await;
+        {
+            let seen = self.seen.lock().expect("seen");
+            for (k, &i) in cut.iter().enumerate() {
+                let now = seen.poses.get(&RobotId(i as u32)).copied().unwrap_or(0);
+                anyhow::ensure!(
+                    now > poses_before[k],
+                    "robot {i} stopped moving while its radio was cut (poses {} then {now})",
+                    poses_before[k]
+                );
+            }
+        }
+        let t = Instant::now();
+        for &i in &cut {
+            self.radio.links[i].restore();
+        }
+        let mut reconnect = Vec::new();
+        for &i in &cut {
+            if let Some(ms) = self.gossip_after(group(i), i, t).await {
+                reconnect.push(ms);
+            }
+        }
+        self.finish("link-cut", cut.len() as u64, self.processes(), reconnect)
+            .await
+    }
+
+    /// Split the radio network in two (even and odd robots) for a while, then heal it.
+    async fn partition(&mut self) -> anyhow::Result<FaultRow> {
+        self.radio.between.cut();
+        tokio::time::sleep(Duration::from_secs(5)).await;
+        let t = Instant::now();
+        self.radio.between.restore();
+        let mut reconnect = Vec::new();
+        // Healed when router A hears an odd robot again and router B an even one.
+        if let Some(ms) = self.gossip_after(0, 1, t).await {
+            reconnect.push(ms);
+        }
+        if let Some(ms) = self.gossip_after(1, 0, t).await {
+            reconnect.push(ms);
+        }
+        self.finish("partition", 1, self.processes(), reconnect)
+            .await
+    }
+
     /// Garbage on every per-robot key (one subscriber each, so tried = deliveries) and on the
     /// commands; hostile well-formed gossip in every cell of the floor.
     async fn bad_input(&mut self) -> anyhow::Result<(FaultRow, u64)> {
@@ -419,8 +591,14 @@ impl Harness {
             for cy in -3..=3 {
                 let at = Pose::new(cx as f64 * 2.5 + 1.2, cy as f64 * 2.5 + 1.2, 0.0);
                 for g in garbage::hostile_gossip(at) {
-                    put(keys.gossip(Cell { cx, cy }), encode(&g)).await?;
-                    hostile += 1;
+                    // Gossip travels on the radio network: inject it into both halves.
+                    for o in &self.radio_observers {
+                        o.put(keys.gossip(Cell { cx, cy }), encode(&g))
+                            .congestion_control(zenoh::qos::CongestionControl::Block)
+                            .await
+                            .map_err(|e| anyhow::anyhow!("{e}"))?;
+                        hostile += 1;
+                    }
                 }
             }
         }
@@ -457,10 +635,11 @@ impl Harness {
                             })
                             .collect(),
                     };
-                    self.observer
-                        .put(keys.gossip(Cell { cx, cy }), encode(&g))
-                        .await
-                        .map_err(|e| anyhow::anyhow!("{e}"))?;
+                    for o in &self.radio_observers {
+                        o.put(keys.gossip(Cell { cx, cy }), encode(&g))
+                            .await
+                            .map_err(|e| anyhow::anyhow!("{e}"))?;
+                    }
                     sent += 1;
                 }
             }
@@ -513,6 +692,9 @@ impl Harness {
         procs.push(&mut self.world);
         launch::stop_all(procs, Duration::from_secs(5)).await;
         let _ = self.router.stop(Duration::from_secs(2)).await;
+        for r in self.radio.routers.iter_mut() {
+            let _ = r.stop(Duration::from_secs(2)).await;
+        }
         let mut rejected = 0u64;
         for p in self.agents.iter().chain(std::iter::once(&self.world)) {
             if let Some(v) = p
@@ -551,6 +733,12 @@ pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
         }
         if wanted("router-crash") {
             faults.push(h.router_crash().await?);
+        }
+        if wanted("link-cut") {
+            faults.push(h.link_cut().await?);
+        }
+        if wanted("partition") {
+            faults.push(h.partition().await?);
         }
         if wanted("bad-input") {
             let (row, t) = h.bad_input().await?;

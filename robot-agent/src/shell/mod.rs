@@ -59,6 +59,8 @@ pub struct AgentStats {
     pub inbox_shed: u64,
     pub outbox_shed: u64,
     pub beliefs_shed: u64,
+    /// Own gossip rounds dropped because the radio was not keeping up (the next round has it all).
+    pub gossip_shed: u64,
     pub cell_changes: u64,
     /// Gossip merged while in a cell other than the first: proof that re-subscription works.
     pub gossip_after_cell_change: u64,
@@ -75,12 +77,15 @@ pub(crate) enum Inbound {
     },
 }
 
-/// Lossy traffic: the next command, pose or gossip round supersedes a dropped one.
+/// Lossy body traffic: the next command or pose supersedes a dropped one.
 enum Outbound {
     Cmd(Command),
-    Gossip(Cell, Gossip),
     Pose(PoseReport),
 }
+
+/// Gossip waiting for the radio; its own queue and task, so a radio that stalls (a cut link)
+/// never delays the robot's commands.
+const RADIO_QUEUE: usize = 64;
 
 /// Beliefs are published only on change, so one lost is never re-sent: they get their own queue
 /// (deeper, and not behind commands), published with congestion control Block.
@@ -90,7 +95,14 @@ fn zerr(what: &str) -> impl FnOnce(zenoh::Error) -> anyhow::Error + '_ {
     move |e| anyhow::anyhow!("{what}: {e}")
 }
 
-pub async fn run(session: &Session, setup: AgentSetup) -> anyhow::Result<AgentStats> {
+/// `session` carries the robot's body (sensors, camera, commands), its telemetry (pose, belief)
+/// and the face service; `radio` carries gossip. They are the same session unless the robot's
+/// peer network is separate from its body link (as on a real robot, or in a chaos test).
+pub async fn run(
+    session: &Session,
+    radio: &Session,
+    setup: AgentSetup,
+) -> anyhow::Result<AgentStats> {
     let id = setup.id;
     let keys = setup.keys.clone();
     let input = Arc::new(InputStats::default());
@@ -124,7 +136,9 @@ pub async fn run(session: &Session, setup: AgentSetup) -> anyhow::Result<AgentSt
         .await
         .map_err(zerr("subscribing to the camera"))?;
 
+    let (radio_tx, radio_rx) = mpsc::channel::<(Cell, Gossip)>(RADIO_QUEUE);
     let outbox = tokio::spawn(outbox(session.clone(), keys.clone(), out_rx));
+    let radio_out = tokio::spawn(radio_outbox(radio.clone(), keys.clone(), radio_rx));
     let beliefs = tokio::spawn(publish_beliefs(session.clone(), keys.clone(), belief_rx));
     let face_failures = Arc::new(AtomicU64::new(0));
     let face = perception::Client::new(
@@ -192,7 +206,7 @@ pub async fn run(session: &Session, setup: AgentSetup) -> anyhow::Result<AgentSt
                 if pose.is_finite() {
                     let here = Cell::of(pose.x, pose.y, setup.cell_size);
                     if cell != Some(here) {
-                        gossip_subs = subscribe_gossip(session, &keys, here, id, &input, &in_tx, &inbox_shed).await?;
+                        gossip_subs = subscribe_gossip(radio, &keys, here, id, &input, &in_tx, &inbox_shed).await?;
                         stats.cell_changes += u64::from(cell.is_some());
                         first_cell.get_or_insert(here);
                         cell = Some(here);
@@ -231,7 +245,10 @@ pub async fn run(session: &Session, setup: AgentSetup) -> anyhow::Result<AgentSt
                 }),
                 Action::Broadcast(g) => {
                     let c = Cell::of(g.sender_pose.x, g.sender_pose.y, setup.cell_size);
-                    Outbound::Gossip(c, g)
+                    if radio_tx.try_send((c, g)).is_err() {
+                        stats.gossip_shed += 1;
+                    }
+                    continue;
                 }
                 Action::BeliefChanged(b) => {
                     if let Some(st) = &state {
@@ -252,7 +269,9 @@ pub async fn run(session: &Session, setup: AgentSetup) -> anyhow::Result<AgentSt
     drop(gossip_subs);
     drop(out_tx);
     drop(belief_tx);
+    drop(radio_tx);
     let _ = outbox.await;
+    radio_out.abort();
     let _ = beliefs.await;
     stats.identify_failures = face_failures.load(Ordering::Relaxed);
     face_task.abort();
@@ -306,11 +325,18 @@ async fn publish_beliefs(session: Session, keys: KeySpace, mut rx: mpsc::Receive
 
 /// Publishes what the brain decided. Network errors are logged and the message dropped: the
 /// next command, pose or gossip round supersedes it.
+async fn radio_outbox(radio: Session, keys: KeySpace, mut rx: mpsc::Receiver<(Cell, Gossip)>) {
+    while let Some((cell, g)) = rx.recv().await {
+        if let Err(e) = put(&radio, &keys.gossip(cell), &g).await {
+            tracing::debug!(error = %e, "gossip publish failed");
+        }
+    }
+}
+
 async fn outbox(session: Session, keys: KeySpace, mut rx: mpsc::Receiver<Outbound>) {
     while let Some(msg) = rx.recv().await {
         let result = match &msg {
             Outbound::Cmd(c) => put(&session, &keys.cmd(c.robot), c).await,
-            Outbound::Gossip(cell, g) => put(&session, &keys.gossip(*cell), g).await,
             Outbound::Pose(p) => put(&session, &keys.pose(p.robot), p).await,
         };
         if let Err(e) = result {
