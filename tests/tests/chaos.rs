@@ -16,7 +16,7 @@ fn the_swarm_survives_every_fault_without_losing_records() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let faults = r["faults"].as_array().unwrap();
-    assert_eq!(faults.len(), 7, "{r}");
+    assert_eq!(faults.len(), 8, "{r}");
     for f in faults {
         let name = f["fault"].as_str().unwrap();
         assert!(f["injected"].as_u64().unwrap() > 0, "{f}");
@@ -25,7 +25,7 @@ fn the_swarm_survives_every_fault_without_losing_records() {
             "{name}: not every process is up: {f}"
         );
         assert_eq!(f["records_lost"].as_u64(), Some(0), "{name}: {f}");
-        if name.ends_with("-crash") || name == "link-cut" || name == "partition" {
+        if name != "bad-input" && name != "overload" {
             assert!(
                 f["reconnect_ms_max"].as_f64().is_some(),
                 "{name}: something never came back: {f}"

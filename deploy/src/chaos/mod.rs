@@ -20,11 +20,12 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use swarm_net::{decode_sample, InputStats, ZenohArgs};
 
-pub const SCENARIOS: [&str; 7] = [
+pub const SCENARIOS: [&str; 8] = [
     "agent-crash",
     "world-crash",
     "router-crash",
     "link-cut",
+    "slow-link",
     "partition",
     "bad-input",
     "overload",
@@ -55,6 +56,10 @@ pub struct ChaosReport {
     pub faults: Vec<FaultRow>,
     pub bad_inputs_tried: u64,
     pub bad_inputs_rejected: u64,
+    /// Over the whole chaos run (flood included), the worst agent's inbox wait before a gossip
+    /// merge: p99 and max, ms.
+    pub gossip_merge_wait_ms_p99: f64,
+    pub gossip_merge_wait_ms_max: f64,
 }
 
 /// What the observer session has seen.
@@ -520,6 +525,29 @@ impl Harness {
             .await
     }
 
+    /// Slow the radio links of the odd robots (200 ms + up to 100 ms jitter each way) for a while:
+    /// gossip still gets through, late.
+    async fn slow_link(&mut self) -> anyhow::Result<FaultRow> {
+        let slow: Vec<usize> = (0..self.agents.len()).filter(|i| i % 2 == 1).collect();
+        for &i in &slow {
+            self.radio.links[i].slow(200, 100);
+        }
+        let t = Instant::now();
+        let mut heard = Vec::new();
+        for &i in &slow {
+            if let Some(ms) = self.gossip_after(group(i), i, t).await {
+                heard.push(ms);
+            }
+        }
+        tokio::time::sleep(Duration::from_secs(3)).await;
+        for &i in &slow {
+            self.radio.links[i].restore();
+        }
+        // "Reconnect" here: how long until a slowed robot's gossip was heard at all.
+        self.finish("slow-link", slow.len() as u64, self.processes(), heard)
+            .await
+    }
+
     /// Split the radio network in two (even and odd robots) for a while, then heal it.
     async fn partition(&mut self) -> anyhow::Result<FaultRow> {
         self.radio.between.cut();
@@ -686,8 +714,9 @@ impl Harness {
         })
     }
 
-    /// Stop everything; the rejection counters of the processes that stopped gracefully.
-    async fn stop(mut self) -> u64 {
+    /// Stop everything; the rejection counters of the processes that stopped gracefully, and the
+    /// worst agent's gossip merge wait (p99, max) in ms.
+    async fn stop(mut self) -> (u64, f64, f64) {
         let mut procs: Vec<&mut Proc> = self.agents.iter_mut().collect();
         procs.push(&mut self.world);
         launch::stop_all(procs, Duration::from_secs(5)).await;
@@ -695,7 +724,7 @@ impl Harness {
         for r in self.radio.routers.iter_mut() {
             let _ = r.stop(Duration::from_secs(2)).await;
         }
-        let mut rejected = 0u64;
+        let (mut rejected, mut p99, mut max) = (0u64, 0u64, 0u64);
         for p in self.agents.iter().chain(std::iter::once(&self.world)) {
             if let Some(v) = p
                 .stdout_lines()
@@ -705,10 +734,12 @@ impl Harness {
             {
                 rejected += v["messages_rejected"].as_u64().unwrap_or(0)
                     + v["commands_rejected"].as_u64().unwrap_or(0);
+                p99 = p99.max(v["gossip_wait_us_p99"].as_u64().unwrap_or(0));
+                max = max.max(v["gossip_wait_us_max"].as_u64().unwrap_or(0));
             }
         }
         let _ = std::fs::remove_dir_all(&self.launcher.state_dir);
-        rejected
+        (rejected, p99 as f64 / 1000.0, max as f64 / 1000.0)
     }
 }
 
@@ -737,6 +768,9 @@ pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
         if wanted("link-cut") {
             faults.push(h.link_cut().await?);
         }
+        if wanted("slow-link") {
+            faults.push(h.slow_link().await?);
+        }
         if wanted("partition") {
             faults.push(h.partition().await?);
         }
@@ -751,12 +785,14 @@ pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
         Ok(())
     }
     .await;
-    let rejected = h.stop().await;
+    let (rejected, wait_p99, wait_max) = h.stop().await;
     outcome?;
     Ok(ChaosReport {
         faults,
         bad_inputs_tried: tried,
         bad_inputs_rejected: rejected,
+        gossip_merge_wait_ms_p99: wait_p99,
+        gossip_merge_wait_ms_max: wait_max,
     })
 }
 
@@ -778,6 +814,10 @@ pub fn table(r: &ChaosReport) -> String {
     s += &format!(
         "\nbad inputs: {} tried, {} rejected\n",
         r.bad_inputs_tried, r.bad_inputs_rejected
+    );
+    s += &format!(
+        "gossip merge wait in the agents' inbox (worst agent, whole run): p99 {:.2} ms, max {:.2} ms\n",
+        r.gossip_merge_wait_ms_p99, r.gossip_merge_wait_ms_max
     );
     s
 }

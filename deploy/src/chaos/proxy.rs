@@ -1,14 +1,27 @@
 //! A fault-injecting TCP proxy: forwards a link to its upstream, and can cut it (close every
-//! connection at once and refuse new ones, as a link going down) and restore it.
+//! connection at once and refuse new ones, as a link going down), slow it down (a fixed delay plus
+//! random jitter on every chunk, order kept) and restore it.
 
 use std::net::SocketAddr;
 use tokio::net::{TcpListener, TcpStream};
 use tokio::sync::watch;
 use tokio::task::JoinHandle;
 
+/// What the link does now.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LinkState {
+    Up,
+    Cut,
+    /// Every chunk is held `delay_ms` plus up to `jitter_ms` more.
+    Slow {
+        delay_ms: u64,
+        jitter_ms: u64,
+    },
+}
+
 pub struct Proxy {
     port: u16,
-    up: watch::Sender<bool>,
+    up: watch::Sender<LinkState>,
     accept: JoinHandle<()>,
 }
 
@@ -17,10 +30,10 @@ impl Proxy {
     pub async fn start(upstream: SocketAddr) -> anyhow::Result<Proxy> {
         let listener = TcpListener::bind("127.0.0.1:0").await?;
         let port = listener.local_addr()?.port();
-        let (up, state) = watch::channel(true);
+        let (up, state) = watch::channel(LinkState::Up);
         let accept = tokio::spawn(async move {
             while let Ok((sock, _)) = listener.accept().await {
-                if !*state.borrow() {
+                if *state.borrow() == LinkState::Cut {
                     drop(sock); // the link is down: the connection dies at once
                     continue;
                 }
@@ -35,11 +48,18 @@ impl Proxy {
     }
 
     pub fn cut(&self) {
-        self.up.send_replace(false);
+        self.up.send_replace(LinkState::Cut);
+    }
+
+    pub fn slow(&self, delay_ms: u64, jitter_ms: u64) {
+        self.up.send_replace(LinkState::Slow {
+            delay_ms,
+            jitter_ms,
+        });
     }
 
     pub fn restore(&self) {
-        self.up.send_replace(true);
+        self.up.send_replace(LinkState::Up);
     }
 }
 
@@ -51,16 +71,75 @@ impl Drop for Proxy {
 }
 
 /// Copy both ways until either side closes or the link is cut.
-async fn pump(mut client: TcpStream, upstream: SocketAddr, mut state: watch::Receiver<bool>) {
-    let Ok(mut server) = TcpStream::connect(upstream).await else {
+async fn pump(client: TcpStream, upstream: SocketAddr, mut state: watch::Receiver<LinkState>) {
+    let Ok(server) = TcpStream::connect(upstream).await else {
         return;
     };
     let _ = client.set_nodelay(true);
     let _ = server.set_nodelay(true);
+    let (cr, cw) = client.into_split();
+    let (sr, sw) = server.into_split();
+    let a = one_way(cr, sw, state.clone());
+    let b = one_way(sr, cw, state.clone());
     tokio::select! {
-        _ = tokio::io::copy_bidirectional(&mut client, &mut server) => {}
-        _ = state.wait_for(|up| !*up) => {}
+        _ = a => {}
+        _ = b => {}
+        _ = state.wait_for(|s| *s == LinkState::Cut) => {}
     }
+}
+
+/// Forward one direction chunk by chunk, holding each chunk as long as the link state says.
+/// Chunks are delivered in order: a chunk never overtakes an earlier, longer-delayed one.
+async fn one_way(
+    mut from: tokio::net::tcp::OwnedReadHalf,
+    mut to: tokio::net::tcp::OwnedWriteHalf,
+    state: watch::Receiver<LinkState>,
+) {
+    use tokio::io::{AsyncReadExt, AsyncWriteExt};
+    let (tx, mut rx) = tokio::sync::mpsc::channel::<(tokio::time::Instant, Vec<u8>)>(1024);
+    let reader = async move {
+        let mut buf = vec![0u8; 64 * 1024];
+        let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+        let mut last_due = tokio::time::Instant::now();
+        loop {
+            let n = match from.read(&mut buf).await {
+                Ok(0) | Err(_) => return,
+                Ok(n) => n,
+            };
+            let hold = match *state.borrow() {
+                LinkState::Slow {
+                    delay_ms,
+                    jitter_ms,
+                } => {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    delay_ms
+                        + if jitter_ms > 0 {
+                            x % (jitter_ms + 1)
+                        } else {
+                            0
+                        }
+                }
+                _ => 0,
+            };
+            let due = (tokio::time::Instant::now() + std::time::Duration::from_millis(hold))
+                .max(last_due);
+            last_due = due;
+            if tx.send((due, buf[..n].to_vec())).await.is_err() {
+                return;
+            }
+        }
+    };
+    let writer = async move {
+        while let Some((due, chunk)) = rx.recv().await {
+            tokio::time::sleep_until(due).await;
+            if to.write_all(&chunk).await.is_err() {
+                return;
+            }
+        }
+    };
+    tokio::join!(reader, writer);
 }
 
 #[cfg(test)]
@@ -104,5 +183,16 @@ mod tests {
         c.write_all(b"pong").await.unwrap();
         c.read_exact(&mut b).await.unwrap();
         assert_eq!(&b, b"pong");
+        // Slowed down: the echo takes at least the delay each way.
+        p.slow(100, 20);
+        let t = std::time::Instant::now();
+        c.write_all(b"slow").await.unwrap();
+        c.read_exact(&mut b).await.unwrap();
+        assert_eq!(&b, b"slow");
+        assert!(
+            t.elapsed() >= std::time::Duration::from_millis(200),
+            "{:?}",
+            t.elapsed()
+        );
     }
 }

@@ -67,10 +67,47 @@ pub struct AgentStats {
     pub identify_requests: u64,
     pub identify_failures: u64,
     pub clock_resets: u64,
+    /// How long gossip waited in the inbox before the brain merged it (microseconds).
+    pub gossip_wait_us_p99: u64,
+    pub gossip_wait_us_max: u64,
+}
+
+/// The last few thousand inbox waits, for a percentile at the end.
+#[derive(Default)]
+struct Waits {
+    samples: Vec<u64>,
+    next: usize,
+    max: u64,
+}
+
+impl Waits {
+    const KEEP: usize = 20_000;
+
+    fn record(&mut self, d: Duration) {
+        let us = d.as_micros().min(u128::from(u64::MAX)) as u64;
+        self.max = self.max.max(us);
+        if self.samples.len() < Self::KEEP {
+            self.samples.push(us);
+        } else {
+            self.samples[self.next] = us;
+            self.next = (self.next + 1) % Self::KEEP;
+        }
+    }
+
+    fn p99_max(&self) -> (u64, u64) {
+        let mut s = self.samples.clone();
+        s.sort_unstable();
+        let p99 = s
+            .get(s.len().saturating_sub(1) * 99 / 100)
+            .copied()
+            .unwrap_or(0);
+        (p99, self.max)
+    }
 }
 
 pub(crate) enum Inbound {
-    Gossip(Gossip),
+    /// With when it arrived, to measure how long merges wait under load.
+    Gossip(Gossip, std::time::Instant),
     Identified {
         frame_id: u64,
         people: Vec<PersonId>,
@@ -177,6 +214,7 @@ pub async fn run(
     let mut now = SimTime::ZERO;
     let mut actions = Vec::new();
     let mut outbox_shed = 0u64;
+    let mut waits = Waits::default();
     let shutdown = shutdown_signal();
     tokio::pin!(shutdown);
     tracing::info!(robot = %id, run = keys.prefix(), "agent running");
@@ -225,7 +263,8 @@ pub async fn run(
                 }
             }
             Some(msg) = in_rx.recv() => match msg {
-                Inbound::Gossip(g) => {
+                Inbound::Gossip(g, arrived) => {
+                    waits.record(arrived.elapsed());
                     if cell.is_some() && cell != first_cell {
                         stats.gossip_after_cell_change += 1;
                     }
@@ -274,6 +313,7 @@ pub async fn run(
     radio_out.abort();
     let _ = beliefs.await;
     stats.identify_failures = face_failures.load(Ordering::Relaxed);
+    (stats.gossip_wait_us_p99, stats.gossip_wait_us_max) = waits.p99_max();
     face_task.abort();
     stats.brain = brain.stats().clone();
     stats.messages_received = input.received();
@@ -302,7 +342,11 @@ async fn subscribe_gossip(
             .declare_subscriber(keys.gossip(c))
             .callback(move |s| {
                 if let Some(g) = decode_sample::<Gossip>(&s, &input) {
-                    if g.sender != me && inbox.try_send(Inbound::Gossip(g)).is_err() {
+                    if g.sender != me
+                        && inbox
+                            .try_send(Inbound::Gossip(g, std::time::Instant::now()))
+                            .is_err()
+                    {
                         shed.fetch_add(1, Ordering::Relaxed);
                     }
                 }
