@@ -2,17 +2,9 @@
 //! record overwritten.
 
 use protocol::*;
-use std::path::PathBuf;
 use std::process::Command;
 use std::time::Duration;
-
-fn bin(name: &str) -> PathBuf {
-    let exe = std::env::current_exe().expect("test binary path");
-    exe.parent()
-        .and_then(|d| d.parent())
-        .expect("target dir")
-        .join(name)
-}
+use swarm_tests::bin;
 
 /// Every kind of malformed payload for a key whose valid message is `valid`.
 fn garbage<T: serde::Serialize>(valid: &T, seed: u64) -> Vec<Vec<u8>> {

@@ -6,9 +6,7 @@ use std::process::Command;
 
 #[test]
 fn the_swarm_survives_every_fault_without_losing_records() {
-    let exe = std::env::current_exe().unwrap();
-    let swarm = exe.parent().and_then(|d| d.parent()).unwrap().join("swarm");
-    let o = Command::new(&swarm)
+    let o = Command::new(swarm_tests::bin("swarm"))
         .args(["chaos", "--json", "--robots", "4", "--speed", "10"])
         .env("RUST_LOG", "error")
         .output()

@@ -1,21 +1,8 @@
 //! The real system as separate processes: router (inside `swarm`), world-service and four
 //! robot-agents on a free loopback port, 60 simulated seconds at 20x.
 
-use std::path::PathBuf;
 use std::process::Command;
-
-/// The workspace's binaries live beside this test's `deps/` directory.
-fn bin(name: &str) -> PathBuf {
-    let exe = std::env::current_exe().expect("test binary path");
-    let dir = exe.parent().and_then(|d| d.parent()).expect("target dir");
-    let p = dir.join(name);
-    assert!(
-        p.is_file(),
-        "{} is missing: run the tests with `cargo test --release --workspace`",
-        p.display()
-    );
-    p
-}
+use swarm_tests::bin;
 
 /// Processes whose command line mentions `needle` (other than this test).
 fn processes_mentioning(needle: &str) -> Vec<String> {
