@@ -5,12 +5,11 @@
 mod shell;
 
 use clap::Parser;
-use protocol::{FloorPlan, KeySpace, RobotId};
+use protocol::RobotId;
 use robot_agent::BrainConfig;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::Arc;
-use swarm_net::ZenohArgs;
+use swarm_net::{RunArgs, ZenohArgs};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -26,15 +25,9 @@ pub struct Args {
     /// (so `docker compose --scale robot=12` works).
     #[arg(long)]
     pub id: Option<u32>,
-    /// Run name: all keys live under swarm/<run>/.
-    #[arg(long, default_value = "default", env = "SWARM_RUN")]
-    pub run: String,
-    /// Built-in environment (A, B, C, D) whose floor plan the robot localises in.
-    #[arg(long, default_value = "A", env = "SWARM_ENV")]
-    pub env: String,
-    /// A floor plan file instead of a built-in environment.
-    #[arg(long = "floor-plan")]
-    pub floor_plan: Option<PathBuf>,
+    /// Run and floor plan (the robot localises in the plan).
+    #[command(flatten)]
+    pub swarm: RunArgs,
     /// Radio range, m: gossip from farther senders is dropped.
     #[arg(long, default_value_t = 2.5)]
     pub range: f64,
@@ -149,18 +142,6 @@ impl Args {
             })
     }
 
-    fn plan(&self) -> anyhow::Result<Arc<FloorPlan>> {
-        let plan = match &self.floor_plan {
-            Some(p) => {
-                let text = std::fs::read_to_string(p)
-                    .map_err(|e| anyhow::anyhow!("cannot read floor plan {}: {e}", p.display()))?;
-                protocol::parse_plan(&text)
-            }
-            None => protocol::builtin_environment(&self.env),
-        };
-        plan.map(Arc::new).map_err(anyhow::Error::msg)
-    }
-
     fn brain(&self) -> anyhow::Result<BrainConfig> {
         for (n, v) in [
             ("range", self.range),
@@ -199,7 +180,7 @@ async fn main() -> ExitCode {
 
 async fn run(args: Args) -> anyhow::Result<()> {
     let id = args.robot_id()?;
-    let plan = args.plan()?;
+    let plan = args.swarm.plan()?;
     let brain = args.brain()?;
     let cell_size = args.cell_size.unwrap_or(args.range);
     anyhow::ensure!(
@@ -207,7 +188,7 @@ async fn run(args: Args) -> anyhow::Result<()> {
         "--cell-size must be at least the range ({} m), got {cell_size}",
         args.range
     );
-    let keys = KeySpace::new(&args.run)?;
+    let keys = args.swarm.keys()?;
     let session = args.zenoh.open().await?;
     let radio = if args.radio_connect.is_empty() {
         session.clone()

@@ -147,26 +147,30 @@ fn gossip_merges_in_range_and_drops_the_rest() {
     assert_eq!(b.stats().gossip_bad_pose, 2);
 }
 
-#[test]
-fn gossips_all_records_once_per_period() {
+/// A brain standing in the room that has just seen `people` in one frame at t = 0.
+fn brain_that_saw(people: &[&str]) -> Brain {
     let mut b = Brain::new(RobotId(0), plan(), BrainConfig::default(), 1);
     run(&mut b, sensors(2.0, 4.0, 0), 0);
-    run(
-        &mut b,
-        Event::CameraFrame {
-            frame_id: 1,
-            taken_at: SimTime(0),
-        },
-        0,
-    );
+    let frame = Event::CameraFrame {
+        frame_id: 1,
+        taken_at: SimTime(0),
+    };
+    run(&mut b, frame, 0);
+    let people = people.iter().map(|p| (*p).into()).collect();
     run(
         &mut b,
         Event::Identified {
             frame_id: 1,
-            people: vec!["ann".into(), "bob".into()],
+            people,
         },
         0,
     );
+    b
+}
+
+#[test]
+fn gossips_all_records_once_per_period() {
+    let mut b = brain_that_saw(&["ann", "bob"]);
     let mut sent = Vec::new();
     for t in (0..10_000).step_by(100) {
         for a in run(&mut b, Event::Timer, t) {
@@ -190,24 +194,7 @@ fn nan_pose_stops_the_robot() {
 
 #[test]
 fn gossip_resumes_when_the_clock_goes_backwards() {
-    let mut b = Brain::new(RobotId(0), plan(), BrainConfig::default(), 1);
-    run(&mut b, sensors(2.0, 4.0, 0), 0);
-    run(
-        &mut b,
-        Event::CameraFrame {
-            frame_id: 1,
-            taken_at: SimTime(0),
-        },
-        0,
-    );
-    run(
-        &mut b,
-        Event::Identified {
-            frame_id: 1,
-            people: vec!["ann".into()],
-        },
-        0,
-    );
+    let mut b = brain_that_saw(&["ann"]);
     for t in (0..300_000).step_by(1000) {
         run(&mut b, Event::Timer, t);
     }

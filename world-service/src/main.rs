@@ -5,11 +5,10 @@ mod runtime;
 
 use clap::Parser;
 use protocol::{FloorPlan, KeySpace};
-use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
-use swarm_net::ZenohArgs;
-use world_service::{builtin_environment, load_plan_file, ParametricPerception, WorldConfig};
+use swarm_net::{RunArgs, ZenohArgs};
+use world_service::{ParametricPerception, WorldConfig};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -21,15 +20,8 @@ Publishes swarm/<run>/{clock, robot/<id>/sensors, robot/<id>/camera, truth/peopl
 applies the latest swarm/<run>/robot/<id>/cmd of each robot. Logs: RUST_LOG."
 )]
 pub struct Args {
-    /// Run name: all keys live under swarm/<run>/.
-    #[arg(long, default_value = "default", env = "SWARM_RUN")]
-    pub run: String,
-    /// Built-in environment (A, B, C, D).
-    #[arg(long, default_value = "A", env = "SWARM_ENV")]
-    pub env: String,
-    /// A floor plan file instead of a built-in environment.
-    #[arg(long = "floor-plan")]
-    pub floor_plan: Option<PathBuf>,
+    #[command(flatten)]
+    pub swarm: RunArgs,
     /// Number of robots (ids 0..N-1).
     #[arg(long, default_value_t = 4, env = "SWARM_ROBOTS")]
     pub robots: usize,
@@ -95,12 +87,8 @@ impl Args {
                 "--{n} must be within [0, 1], got {p}"
             );
         }
-        let keys = KeySpace::new(&self.run)?;
-        let plan = match &self.floor_plan {
-            Some(p) => load_plan_file(p),
-            None => builtin_environment(&self.env),
-        }
-        .map_err(anyhow::Error::msg)?;
+        let keys = self.swarm.keys()?;
+        let plan = self.swarm.plan()?;
         let mut world = WorldConfig::default();
         world.robot.command_timeout_ms = self.command_timeout_ms;
         world.people.p_leave_room = self.p_leave_room;
@@ -110,7 +98,7 @@ impl Args {
             p_wrong: self.p_wrong,
             roster: world.people.names.clone(),
         };
-        Ok((Arc::new(plan), world, perception, keys))
+        Ok((plan, world, perception, keys))
     }
 }
 

@@ -119,6 +119,39 @@ impl ZenohArgs {
     }
 }
 
+/// Which run and which floor plan: the flags every process of a swarm shares.
+#[derive(Debug, Clone, Args)]
+pub struct RunArgs {
+    /// Run name: all keys live under swarm/<run>/.
+    #[arg(long, default_value = "default", env = "SWARM_RUN")]
+    pub run: String,
+    /// Built-in environment (A, B, C, D).
+    #[arg(long, default_value = "A", env = "SWARM_ENV")]
+    pub env: String,
+    /// A floor plan file instead of a built-in environment.
+    #[arg(long = "floor-plan")]
+    pub floor_plan: Option<PathBuf>,
+}
+
+impl RunArgs {
+    pub fn keys(&self) -> anyhow::Result<protocol::KeySpace> {
+        Ok(protocol::KeySpace::new(&self.run)?)
+    }
+
+    /// The floor plan: the file if given, else the built-in environment.
+    pub fn plan(&self) -> anyhow::Result<std::sync::Arc<protocol::FloorPlan>> {
+        let plan = match &self.floor_plan {
+            Some(p) => {
+                let text = std::fs::read_to_string(p)
+                    .map_err(|e| anyhow::anyhow!("cannot read floor plan {}: {e}", p.display()))?;
+                protocol::parse_plan(&text).map_err(|e| format!("{}: {e}", p.display()))
+            }
+            None => protocol::builtin_environment(&self.env),
+        };
+        plan.map(std::sync::Arc::new).map_err(anyhow::Error::msg)
+    }
+}
+
 /// Publish `msg` on `key` in the current envelope.
 pub async fn put<T: Serialize>(session: &Session, key: &str, msg: &T) -> anyhow::Result<()> {
     session
