@@ -19,6 +19,7 @@ use protocol::{
 };
 use robot_agent::{Action, Brain, BrainConfig, BrainStats, Event};
 use serde::Serialize;
+use std::collections::HashMap;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
@@ -210,7 +211,13 @@ pub async fn run(
     };
     let mut cell: Option<Cell> = None;
     let mut first_cell: Option<Cell> = None;
-    let mut gossip_subs: Vec<Subscriber<()>> = Vec::new();
+    let mut gossip_subs: HashMap<Cell, Subscriber<()>> = HashMap::new();
+    let sink = GossipSink {
+        me: id,
+        input: input.clone(),
+        inbox: in_tx.clone(),
+        shed: inbox_shed.clone(),
+    };
     let mut now = SimTime::ZERO;
     let mut actions = Vec::new();
     let mut outbox_shed = 0u64;
@@ -244,7 +251,7 @@ pub async fn run(
                 if pose.is_finite() {
                     let here = Cell::of(pose.x, pose.y, setup.cell_size);
                     if cell != Some(here) {
-                        gossip_subs = subscribe_gossip(radio, &keys, here, id, &input, &in_tx, &inbox_shed).await?;
+                        subscribe_gossip(&mut gossip_subs, radio, &keys, here, &sink).await?;
                         stats.cell_changes += u64::from(cell.is_some());
                         first_cell.get_or_insert(here);
                         cell = Some(here);
@@ -324,20 +331,36 @@ pub async fn run(
     Ok(stats)
 }
 
-/// Subscribe to the 3x3 gossip cells around `here` (the previous subscriptions are dropped, and
-/// so undeclared, by the caller replacing the returned vector).
+/// Where a gossip subscription delivers: the brain's inbox, counting what is refused or shed.
+#[derive(Clone)]
+struct GossipSink {
+    me: RobotId,
+    input: Arc<InputStats>,
+    inbox: mpsc::Sender<Inbound>,
+    shed: Arc<AtomicU64>,
+}
+
+/// Keep `subs` on exactly the 3x3 gossip cells around `here`: cells that stay in the
+/// neighbourhood keep their subscription (no gap, no churn), the new ones are declared before the
+/// ones left behind are dropped (and so undeclared).
 async fn subscribe_gossip(
+    subs: &mut HashMap<Cell, Subscriber<()>>,
     session: &Session,
     keys: &KeySpace,
     here: Cell,
-    me: RobotId,
-    input: &Arc<InputStats>,
-    inbox: &mpsc::Sender<Inbound>,
-    shed: &Arc<AtomicU64>,
-) -> anyhow::Result<Vec<Subscriber<()>>> {
-    let mut subs = Vec::with_capacity(9);
-    for c in here.neighbourhood() {
-        let (input, inbox, shed) = (input.clone(), inbox.clone(), shed.clone());
+    sink: &GossipSink,
+) -> anyhow::Result<()> {
+    let wanted = here.neighbourhood();
+    for c in wanted {
+        if subs.contains_key(&c) {
+            continue;
+        }
+        let GossipSink {
+            me,
+            input,
+            inbox,
+            shed,
+        } = sink.clone();
         let sub = session
             .declare_subscriber(keys.gossip(c))
             .callback(move |s| {
@@ -353,9 +376,10 @@ async fn subscribe_gossip(
             })
             .await
             .map_err(zerr("subscribing to gossip"))?;
-        subs.push(sub);
+        subs.insert(c, sub);
     }
-    Ok(subs)
+    subs.retain(|c, _| wanted.contains(c));
+    Ok(())
 }
 
 /// Publishes every belief change, in order.
