@@ -39,8 +39,8 @@ pub fn run(args: &BenchSimArgs) -> anyhow::Result<Vec<SimBench>> {
             duration_ms: (args.sim_seconds * 1000.0) as u64,
             seed: 42,
             world: world.clone(),
-            brain: args.model.brain(),
-            camera_period_ms: (args.model.camera_period * 1000.0) as u64,
+            brain: args.model.brain()?,
+            camera_period_ms: args.model.camera_period_ms(),
         };
         let mut perception = args.model.perception(&world);
         let start = Instant::now();

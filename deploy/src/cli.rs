@@ -5,11 +5,11 @@ use crate::metrics::DEFAULT_EXCLUDED_TAIL_MS;
 use crate::perception::{ParametricPerception, Perception};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use protocol::FloorPlanFile;
-use robot_agent::BrainConfig;
+use robot_agent::{BrainArgs, BrainConfig};
 use std::path::PathBuf;
 use std::sync::Arc;
 use world_service::{
-    builtin_environment, builtin_source, load_plan_file, parse_plan_file, WorldConfig,
+    builtin_environment, builtin_source, load_plan_file, parse_plan_file, SimArgs, WorldConfig,
 };
 
 #[derive(Debug, Parser)]
@@ -181,39 +181,14 @@ pub struct ExperimentArgs {
     pub bin_dir: Option<PathBuf>,
 }
 
-/// Model parameters shared by every command that simulates.
+/// Model parameters shared by every command that simulates: the brain's and the world's, as
+/// the `robot-agent` and `world-service` binaries define them.
 #[derive(Debug, Args, Clone)]
 pub struct ModelArgs {
-    /// Radio range, m.
-    #[arg(long, default_value_t = 2.5)]
-    pub range: f64,
-    /// Robots' cruise speed, m/s.
-    #[arg(long = "speed-cruise", default_value_t = 0.2)]
-    pub speed_cruise: f64,
-    /// Ballistic motion: turn when an obstacle ahead is closer than this, m.
-    #[arg(long = "avoid-distance", default_value_t = 0.35)]
-    pub avoid_distance: f64,
-    /// Ballistic motion: half-width of the front arc watched for obstacles, degrees.
-    #[arg(long = "front-angle", default_value_t = 45.0)]
-    pub front_angle: f64,
-    /// Gossip period, s.
-    #[arg(long = "gossip-period", default_value_t = 1.0)]
-    pub gossip_period: f64,
-    /// Camera period, s.
-    #[arg(long = "camera-period", default_value_t = 1.0)]
-    pub camera_period: f64,
-    /// Parametric perception: probability that a present person is identified in a frame.
-    #[arg(long = "p-detect", default_value_t = 0.5)]
-    pub p_detect: f64,
-    /// Parametric perception: probability that an identified face gets a wrong identity.
-    #[arg(long = "p-wrong", default_value_t = 0.02)]
-    pub p_wrong: f64,
-    /// People: probability of leaving a room at each 20 s step.
-    #[arg(long = "p-leave-room", default_value_t = 0.1)]
-    pub p_leave_room: f64,
-    /// People: probability of leaving the corridor at each 20 s step.
-    #[arg(long = "p-leave-corridor", default_value_t = 0.8)]
-    pub p_leave_corridor: f64,
+    #[command(flatten)]
+    pub brain: BrainArgs,
+    #[command(flatten)]
+    pub sim: SimArgs,
 }
 
 #[derive(Debug, Args)]
@@ -238,14 +213,6 @@ pub struct BenchSimArgs {
     pub json: bool,
 }
 
-fn check_probability(name: &str, p: f64) -> anyhow::Result<()> {
-    anyhow::ensure!(
-        (0.0..=1.0).contains(&p),
-        "--{name} must be within [0, 1], got {p}"
-    );
-    Ok(())
-}
-
 fn check_positive(name: &str, v: f64) -> anyhow::Result<()> {
     anyhow::ensure!(
         v.is_finite() && v > 0.0,
@@ -256,48 +223,24 @@ fn check_positive(name: &str, v: f64) -> anyhow::Result<()> {
 
 impl ModelArgs {
     pub fn validate(&self) -> anyhow::Result<()> {
-        check_positive("range", self.range)?;
-        check_positive("speed-cruise", self.speed_cruise)?;
-        check_positive("gossip-period", self.gossip_period)?;
-        check_positive("avoid-distance", self.avoid_distance)?;
-        anyhow::ensure!(
-            self.front_angle > 0.0 && self.front_angle <= 90.0,
-            "--front-angle must be within (0, 90] degrees, got {}",
-            self.front_angle
-        );
-        check_positive("camera-period", self.camera_period)?;
-        check_probability("p-detect", self.p_detect)?;
-        check_probability("p-wrong", self.p_wrong)?;
-        check_probability("p-leave-room", self.p_leave_room)?;
-        check_probability("p-leave-corridor", self.p_leave_corridor)?;
-        Ok(())
+        self.brain.config()?;
+        self.sim.validate()
     }
 
     pub fn world(&self) -> WorldConfig {
-        let mut w = WorldConfig::default();
-        w.people.p_leave_room = self.p_leave_room;
-        w.people.p_leave_corridor = self.p_leave_corridor;
-        w
+        self.sim.world()
     }
 
-    pub fn brain(&self) -> BrainConfig {
-        let mut b = BrainConfig {
-            range: self.range,
-            gossip_period_ms: (self.gossip_period * 1000.0).round() as u64,
-            ..BrainConfig::default()
-        };
-        b.walk.cruise_speed = self.speed_cruise;
-        b.walk.avoid_distance = self.avoid_distance;
-        b.walk.front_half_angle = self.front_angle.to_radians();
-        b
+    pub fn brain(&self) -> anyhow::Result<BrainConfig> {
+        self.brain.config()
     }
 
     pub fn perception(&self, world: &WorldConfig) -> ParametricPerception {
-        ParametricPerception {
-            p_detect: self.p_detect,
-            p_wrong: self.p_wrong,
-            roster: world.people.names.clone(),
-        }
+        self.sim.perception(world)
+    }
+
+    pub fn camera_period_ms(&self) -> u64 {
+        self.sim.camera_period_ms()
     }
 }
 
@@ -358,8 +301,8 @@ impl ExperimentArgs {
             runs,
             duration_ms: (duration * 1000.0).round() as u64,
             base_seed: self.seed,
-            brain: self.model.brain(),
-            camera_period_ms: (self.model.camera_period * 1000.0).round() as u64,
+            brain: self.model.brain()?,
+            camera_period_ms: self.model.camera_period_ms(),
             world,
             excluded_tail_ms: DEFAULT_EXCLUDED_TAIL_MS,
         })
@@ -455,38 +398,4 @@ pub fn parameter_table(spec: &ExperimentSpec) -> Vec<(String, String, String)> {
             "stand-in until the face pipeline's recorded outcomes",
         ),
     ]
-}
-
-impl ModelArgs {
-    /// Flags for the world-service that carry these parameters.
-    pub fn world_flags(&self) -> Vec<String> {
-        let mut v = Vec::new();
-        for (k, x) in [
-            ("--camera-period", self.camera_period),
-            ("--p-detect", self.p_detect),
-            ("--p-wrong", self.p_wrong),
-            ("--p-leave-room", self.p_leave_room),
-            ("--p-leave-corridor", self.p_leave_corridor),
-        ] {
-            v.push(k.to_string());
-            v.push(x.to_string());
-        }
-        v
-    }
-
-    /// Flags for every robot-agent.
-    pub fn agent_flags(&self) -> Vec<String> {
-        let mut v = Vec::new();
-        for (k, x) in [
-            ("--range", self.range),
-            ("--speed-cruise", self.speed_cruise),
-            ("--gossip-period", self.gossip_period),
-            ("--avoid-distance", self.avoid_distance),
-            ("--front-angle", self.front_angle),
-        ] {
-            v.push(k.to_string());
-            v.push(x.to_string());
-        }
-        v
-    }
 }

@@ -23,7 +23,7 @@ fn plan_and_arg(env: &str) -> anyhow::Result<(Arc<FloorPlan>, PlanArg)> {
 }
 
 fn agent_flags(model: &ModelArgs, cell_size: Option<f64>) -> Vec<String> {
-    let mut v = model.agent_flags();
+    let mut v = model.brain.flags();
     if let Some(c) = cell_size {
         v.extend(["--cell-size".to_string(), c.to_string()]);
     }
@@ -56,7 +56,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         run_name: args.run_name.clone().unwrap_or_else(unique_run_name),
         router_port: args.router_port,
         bin_dir: args.bin_dir.clone(),
-        world_flags: args.model.world_flags(),
+        world_flags: args.model.sim.flags(),
         agent_flags: agent_flags(&args.model, args.cell_size),
     };
     let out = runtime()?.block_on(distributed::run(&spec))?;
@@ -131,7 +131,7 @@ pub fn experiment(args: &ExperimentArgs) -> anyhow::Result<()> {
             run_name: format!("{}-{}-{robots}-{run}", unique_run_name(), plan.name),
             router_port: 0,
             bin_dir: args.bin_dir.clone(),
-            world_flags: args.model.world_flags(),
+            world_flags: args.model.sim.flags(),
             agent_flags: agent_flags(&args.model, None),
         };
         let mut out = rt.block_on(distributed::run(&run_spec))?;

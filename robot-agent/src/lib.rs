@@ -4,8 +4,10 @@
 //! reads no clock: the Zenoh shell (the `robot-agent` binary), a real robot's driver and the
 //! in-process simulation all feed it the same events and carry out the same actions.
 
+pub mod args;
 pub mod brain;
 pub mod walk;
 
+pub use args::BrainArgs;
 pub use brain::{Action, Brain, BrainConfig, BrainStats, Event};
 pub use walk::{BallisticWalk, WalkConfig};

@@ -6,7 +6,7 @@ mod shell;
 
 use clap::Parser;
 use protocol::RobotId;
-use robot_agent::BrainConfig;
+use robot_agent::{BrainArgs, BrainConfig};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use swarm_net::{RunArgs, ZenohArgs};
@@ -28,23 +28,11 @@ pub struct Args {
     /// Run and floor plan (the robot localises in the plan).
     #[command(flatten)]
     pub swarm: RunArgs,
-    /// Radio range, m: gossip from farther senders is dropped.
-    #[arg(long, default_value_t = 2.5)]
-    pub range: f64,
+    #[command(flatten)]
+    pub brain: BrainArgs,
     /// Side of a gossip cell, m (at least the range; the whole floor on a real radio).
     #[arg(long = "cell-size")]
     pub cell_size: Option<f64>,
-    #[arg(long = "speed-cruise", default_value_t = 0.2)]
-    pub speed_cruise: f64,
-    /// Ballistic motion: turn when an obstacle ahead is closer than this, m.
-    #[arg(long = "avoid-distance", default_value_t = 0.35)]
-    pub avoid_distance: f64,
-    /// Ballistic motion: half-width of the watched front arc, degrees (at most 90).
-    #[arg(long = "front-angle", default_value_t = 45.0)]
-    pub front_angle: f64,
-    /// Gossip period, simulated s.
-    #[arg(long = "gossip-period", default_value_t = 1.0)]
-    pub gossip_period: f64,
     /// Records stamped more than this after the robot's clock are refused, simulated ms. Clocks
     /// of simulated robots differ by their lag times the speed: raise it with --speed.
     #[arg(long = "future-tolerance-ms", default_value_t = 2000)]
@@ -143,32 +131,10 @@ impl Args {
     }
 
     fn brain(&self) -> anyhow::Result<BrainConfig> {
-        for (n, v) in [
-            ("range", self.range),
-            ("speed-cruise", self.speed_cruise),
-            ("gossip-period", self.gossip_period),
-            ("avoid-distance", self.avoid_distance),
-        ] {
-            anyhow::ensure!(
-                v.is_finite() && v > 0.0,
-                "--{n} must be a positive number, got {v}"
-            );
-        }
-        let mut b = BrainConfig {
-            range: self.range,
-            gossip_period_ms: (self.gossip_period * 1000.0).round() as u64,
+        Ok(BrainConfig {
             future_tolerance_ms: self.future_tolerance_ms,
-            ..BrainConfig::default()
-        };
-        anyhow::ensure!(
-            self.front_angle > 0.0 && self.front_angle <= 90.0,
-            "--front-angle must be within (0, 90] degrees, got {}",
-            self.front_angle
-        );
-        b.walk.cruise_speed = self.speed_cruise;
-        b.walk.avoid_distance = self.avoid_distance;
-        b.walk.front_half_angle = self.front_angle.to_radians();
-        Ok(b)
+            ..self.brain.config()?
+        })
     }
 }
 
@@ -182,11 +148,11 @@ async fn run(args: Args) -> anyhow::Result<()> {
     let id = args.robot_id()?;
     let plan = args.swarm.plan()?;
     let brain = args.brain()?;
-    let cell_size = args.cell_size.unwrap_or(args.range);
+    let cell_size = args.cell_size.unwrap_or(args.brain.range);
     anyhow::ensure!(
-        cell_size.is_finite() && cell_size >= args.range,
+        cell_size.is_finite() && cell_size >= brain.range,
         "--cell-size must be at least the range ({} m), got {cell_size}",
-        args.range
+        brain.range
     );
     let keys = args.swarm.keys()?;
     let session = args.zenoh.open().await?;

@@ -4,6 +4,7 @@
 //! Sans-IO: [`World`] advances only when [`World::step`] is called; time is simulated. The Zenoh
 //! shell (the `world-service` binary) and the in-process experiment both drive this same model.
 
+pub mod args;
 pub mod camera;
 pub mod config;
 pub mod grid;
@@ -13,6 +14,7 @@ pub mod people;
 pub mod perception;
 pub mod world;
 
+pub use args::SimArgs;
 pub use camera::{CameraSchedule, FrameTruth};
 pub use config::{PeopleConfig, RobotConfig, WorldConfig};
 pub use perception::{ParametricPerception, Perception};

@@ -8,7 +8,7 @@ use protocol::{FloorPlan, KeySpace};
 use std::process::ExitCode;
 use std::sync::Arc;
 use swarm_net::{RunArgs, ZenohArgs};
-use world_service::{ParametricPerception, WorldConfig};
+use world_service::{ParametricPerception, SimArgs, WorldConfig};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -36,22 +36,13 @@ pub struct Args {
     /// Start the clock here, simulated seconds (a restarted world resumes the run's time).
     #[arg(long = "start-at", default_value_t = 0.0)]
     pub start_at: f64,
-    /// Camera period per robot, simulated seconds.
-    #[arg(long = "camera-period", default_value_t = 1.0)]
-    pub camera_period: f64,
     /// A robot whose last command is older than this (simulated ms) stops.
     #[arg(long = "command-timeout-ms", default_value_t = 1000)]
     pub command_timeout_ms: u64,
-    /// Frames carry the parametric perception's identities (until the face service exists, this
-    /// is how robots identify people in simulation).
-    #[arg(long = "p-detect", default_value_t = 0.5)]
-    pub p_detect: f64,
-    #[arg(long = "p-wrong", default_value_t = 0.02)]
-    pub p_wrong: f64,
-    #[arg(long = "p-leave-room", default_value_t = 0.1)]
-    pub p_leave_room: f64,
-    #[arg(long = "p-leave-corridor", default_value_t = 0.8)]
-    pub p_leave_corridor: f64,
+    /// People, camera and perception. Frames carry the parametric perception's identities (until
+    /// the face service exists, this is how robots identify people in simulation).
+    #[command(flatten)]
+    pub sim: SimArgs,
     /// Print run statistics as one JSON line on stdout when stopping.
     #[arg(long = "stats-json")]
     pub stats_json: bool,
@@ -72,32 +63,12 @@ impl Args {
             self.duration.is_finite() && self.duration >= 0.0,
             "--duration must be >= 0"
         );
-        anyhow::ensure!(
-            self.camera_period.is_finite() && self.camera_period > 0.0,
-            "--camera-period must be positive"
-        );
-        for (n, p) in [
-            ("p-detect", self.p_detect),
-            ("p-wrong", self.p_wrong),
-            ("p-leave-room", self.p_leave_room),
-            ("p-leave-corridor", self.p_leave_corridor),
-        ] {
-            anyhow::ensure!(
-                (0.0..=1.0).contains(&p),
-                "--{n} must be within [0, 1], got {p}"
-            );
-        }
+        self.sim.validate()?;
         let keys = self.swarm.keys()?;
         let plan = self.swarm.plan()?;
-        let mut world = WorldConfig::default();
+        let mut world = self.sim.world();
         world.robot.command_timeout_ms = self.command_timeout_ms;
-        world.people.p_leave_room = self.p_leave_room;
-        world.people.p_leave_corridor = self.p_leave_corridor;
-        let perception = ParametricPerception {
-            p_detect: self.p_detect,
-            p_wrong: self.p_wrong,
-            roster: world.people.names.clone(),
-        };
+        let perception = self.sim.perception(&world);
         Ok((plan, world, perception, keys))
     }
 }
@@ -125,7 +96,7 @@ async fn run(args: Args) -> anyhow::Result<()> {
         runtime::Pace {
             speed: args.speed,
             duration_ms: (args.duration * 1000.0).round() as u64,
-            camera_period_ms: (args.camera_period * 1000.0).round() as u64,
+            camera_period_ms: args.sim.camera_period_ms(),
             seed: args.seed,
         },
     )

@@ -1,0 +1,69 @@
+//! The brain's command-line parameters, shared by the `robot-agent` binary and every `swarm`
+//! command that simulates, so each flag is defined, checked and passed on in one place.
+
+use crate::brain::BrainConfig;
+use clap::Args;
+
+#[derive(Debug, Clone, Args)]
+pub struct BrainArgs {
+    /// Radio range, m: gossip from farther senders is dropped.
+    #[arg(long, default_value_t = 2.5)]
+    pub range: f64,
+    /// Cruise speed, m/s.
+    #[arg(long = "speed-cruise", default_value_t = 0.2)]
+    pub speed_cruise: f64,
+    /// Ballistic motion: turn when an obstacle ahead is closer than this, m.
+    #[arg(long = "avoid-distance", default_value_t = 0.35)]
+    pub avoid_distance: f64,
+    /// Ballistic motion: half-width of the watched front arc, degrees (at most 90).
+    #[arg(long = "front-angle", default_value_t = 45.0)]
+    pub front_angle: f64,
+    /// Gossip period, simulated s.
+    #[arg(long = "gossip-period", default_value_t = 1.0)]
+    pub gossip_period: f64,
+}
+
+impl BrainArgs {
+    /// The checked configuration (the other fields keep their defaults).
+    pub fn config(&self) -> anyhow::Result<BrainConfig> {
+        for (n, v) in [
+            ("range", self.range),
+            ("speed-cruise", self.speed_cruise),
+            ("gossip-period", self.gossip_period),
+            ("avoid-distance", self.avoid_distance),
+        ] {
+            anyhow::ensure!(
+                v.is_finite() && v > 0.0,
+                "--{n} must be a positive number, got {v}"
+            );
+        }
+        anyhow::ensure!(
+            self.front_angle > 0.0 && self.front_angle <= 90.0,
+            "--front-angle must be within (0, 90] degrees, got {}",
+            self.front_angle
+        );
+        let mut b = BrainConfig {
+            range: self.range,
+            gossip_period_ms: (self.gossip_period * 1000.0).round() as u64,
+            ..BrainConfig::default()
+        };
+        b.walk.cruise_speed = self.speed_cruise;
+        b.walk.avoid_distance = self.avoid_distance;
+        b.walk.front_half_angle = self.front_angle.to_radians();
+        Ok(b)
+    }
+
+    /// The same parameters as `robot-agent` flags.
+    pub fn flags(&self) -> Vec<String> {
+        [
+            ("--range", self.range),
+            ("--speed-cruise", self.speed_cruise),
+            ("--avoid-distance", self.avoid_distance),
+            ("--front-angle", self.front_angle),
+            ("--gossip-period", self.gossip_period),
+        ]
+        .iter()
+        .flat_map(|(k, v)| [k.to_string(), v.to_string()])
+        .collect()
+    }
+}
