@@ -1,5 +1,18 @@
-//! Face identification service.
-//!
-//! Not implemented yet. The in-process experiment identifies people through the parametric model in
-//! `deploy::perception`; the face-service issue fills this crate with the real ort pipeline
-//! (detector, aligner, embedder, gallery, batcher) behind the same `Perception` seam.
+//! Face identification: BlazeFace detection, eye alignment onto a face chip, a 128-D descriptor
+//! network (face-api.js FaceRecognitionNet converted to ONNX by [`onnx`]) and gallery matching,
+//! all through ONNX Runtime (`ort`). The service batches the requests of every robot.
+
+pub mod dataset;
+pub mod detector;
+pub mod embedder;
+pub mod eval;
+pub mod gallery;
+pub mod image_ops;
+pub mod models;
+pub mod onnx;
+pub mod pipeline;
+pub mod runtime;
+
+pub use gallery::{Gallery, MatchMode};
+pub use models::ModelPaths;
+pub use pipeline::{Pipeline, PipelineOptions};

@@ -1,0 +1,122 @@
+//! The enrolled people: descriptors per person, and nearest-neighbour matching with a threshold
+//! for "unknown".
+
+use crate::embedder::distance;
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+pub enum MatchMode {
+    /// Distance to the nearest enrolled image of each person.
+    Nearest,
+    /// Distance to each person's mean descriptor.
+    Mean,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Person {
+    pub name: String,
+    pub descriptors: Vec<Vec<f32>>,
+    pub mean: Vec<f32>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Gallery {
+    pub people: Vec<Person>,
+    pub threshold: f32,
+    pub mode: MatchMode,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Match {
+    /// None when even the nearest person is beyond the threshold.
+    pub person: Option<String>,
+    /// Distance to the nearest person (whether or not accepted).
+    pub distance: f32,
+    pub nearest: Option<String>,
+}
+
+impl Gallery {
+    pub fn new(threshold: f32, mode: MatchMode) -> Gallery {
+        Gallery {
+            people: Vec::new(),
+            threshold,
+            mode,
+        }
+    }
+
+    pub fn enrol(&mut self, name: &str, descriptor: Vec<f32>) {
+        let idx = match self.people.iter().position(|p| p.name == name) {
+            Some(i) => i,
+            None => {
+                self.people.push(Person {
+                    name: name.to_string(),
+                    descriptors: Vec::new(),
+                    mean: Vec::new(),
+                });
+                self.people.len() - 1
+            }
+        };
+        let p = &mut self.people[idx];
+        p.descriptors.push(descriptor);
+        let dim = p.descriptors[0].len();
+        let n = p.descriptors.len() as f32;
+        p.mean = (0..dim)
+            .map(|k| p.descriptors.iter().map(|d| d[k]).sum::<f32>() / n)
+            .collect();
+    }
+
+    pub fn names(&self) -> Vec<String> {
+        self.people.iter().map(|p| p.name.clone()).collect()
+    }
+
+    pub fn identify(&self, descriptor: &[f32]) -> Match {
+        let mut best: Option<(f32, &str)> = None;
+        for p in &self.people {
+            let d = match self.mode {
+                MatchMode::Mean => distance(&p.mean, descriptor),
+                MatchMode::Nearest => p
+                    .descriptors
+                    .iter()
+                    .map(|e| distance(e, descriptor))
+                    .fold(f32::INFINITY, f32::min),
+            };
+            if best.is_none_or(|(bd, _)| d < bd) {
+                best = Some((d, &p.name));
+            }
+        }
+        match best {
+            Some((d, name)) => Match {
+                person: (d <= self.threshold).then(|| name.to_string()),
+                distance: d,
+                nearest: Some(name.to_string()),
+            },
+            None => Match {
+                person: None,
+                distance: f32::INFINITY,
+                nearest: None,
+            },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nearest_within_threshold_else_unknown() {
+        let mut g = Gallery::new(0.5, MatchMode::Nearest);
+        g.enrol("a", vec![0.0, 0.0]);
+        g.enrol("a", vec![0.0, 1.0]);
+        g.enrol("b", vec![3.0, 0.0]);
+        assert_eq!(g.identify(&[0.1, 0.9]).person.as_deref(), Some("a"));
+        assert_eq!(g.identify(&[2.8, 0.1]).person.as_deref(), Some("b"));
+        let far = g.identify(&[10.0, 10.0]);
+        assert_eq!(far.person, None);
+        assert_eq!(far.nearest.as_deref(), Some("b"));
+        let mut m = g.clone();
+        m.mode = MatchMode::Mean;
+        // The mean of "a" is (0, 0.5): (0, 1.0) is 0.5 away, still accepted.
+        assert_eq!(m.identify(&[0.0, 1.0]).person.as_deref(), Some("a"));
+    }
+}
