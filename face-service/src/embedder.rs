@@ -85,8 +85,8 @@ impl Embedder {
             }
             let base = n * plane * 3;
             for (p, px) in chip.chunks_exact(3).enumerate() {
-                for c in 0..3 {
-                    let v = (px[c] - self.config.mean[c]) / self.config.divisor[c];
+                for (c, &value) in px.iter().enumerate() {
+                    let v = (value - self.config.mean[c]) / self.config.divisor[c];
                     let at = match self.config.layout {
                         Layout::Nchw => base + c * plane + p,
                         Layout::Nhwc => base + p * 3 + c,

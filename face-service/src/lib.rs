@@ -2,6 +2,8 @@
 //! network (face-api.js FaceRecognitionNet converted to ONNX by [`onnx`]) and gallery matching,
 //! all through ONNX Runtime (`ort`). The service batches the requests of every robot.
 
+pub mod batcher;
+pub mod bench;
 pub mod dataset;
 pub mod detector;
 pub mod embedder;
@@ -12,6 +14,7 @@ pub mod models;
 pub mod onnx;
 pub mod pipeline;
 pub mod runtime;
+pub mod service;
 
 pub use gallery::{Gallery, MatchMode};
 pub use models::ModelPaths;

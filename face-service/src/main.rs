@@ -5,7 +5,11 @@ use anyhow::Result;
 use clap::{Parser, Subcommand};
 use face_service::dataset::{list_people, split};
 use face_service::{Gallery, MatchMode, ModelPaths, Pipeline, PipelineOptions};
+use face_service::batcher::{BatchConfig, Batcher};
 use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Duration;
+use swarm_net::{RunArgs, ZenohArgs};
 
 #[derive(Parser)]
 #[command(name = "face-service", version, about)]
@@ -36,6 +40,33 @@ enum Cmd {
         #[command(subcommand)]
         action: ModelsCmd,
     },
+    /// Serve `swarm/<run>/face/identify` over Zenoh.
+    Serve {
+        #[command(flatten)]
+        zenoh: ZenohArgs,
+        #[command(flatten)]
+        run: RunArgs,
+        /// People to enrol, `<person>/*.jpg` (default: the generated image pool's gallery).
+        #[arg(long)]
+        gallery: Option<PathBuf>,
+        #[command(flatten)]
+        matching: MatchArgs,
+        #[command(flatten)]
+        batch: BatchArgs,
+    },
+    /// Images/s at batch 1 against the batcher under concurrent load; prints JSON.
+    Bench {
+        /// Concurrent clients in the batched phase.
+        #[arg(long, default_value_t = 12)]
+        clients: usize,
+        /// Seconds per phase.
+        #[arg(long, default_value_t = 8.0)]
+        seconds: f64,
+        #[command(flatten)]
+        matching: MatchArgs,
+        #[command(flatten)]
+        batch: BatchArgs,
+    },
     /// Enrol a gallery and identify probes; prints JSON.
     Eval {
         #[arg(long)]
@@ -48,6 +79,41 @@ enum Cmd {
         #[command(flatten)]
         matching: MatchArgs,
     },
+}
+
+#[derive(clap::Args, Clone)]
+struct BatchArgs {
+    /// A batch closes at this many requests...
+    #[arg(long, default_value_t = 4)]
+    max_batch: usize,
+    /// ...or this long after its first request, whichever comes first.
+    #[arg(long, default_value_t = 10)]
+    max_wait_ms: u64,
+    /// Requests waiting beyond this are refused at once (the agents back off).
+    #[arg(long, default_value_t = 256)]
+    queue: usize,
+    /// Worker threads, each with its own models, taking turns to gather batches (0 = one per
+    /// core). Intra-op threads are split among them.
+    #[arg(long, default_value_t = 0)]
+    workers: usize,
+}
+
+impl BatchArgs {
+    fn workers(&self) -> usize {
+        match self.workers {
+            0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+            n => n,
+        }
+    }
+
+    fn config(&self) -> BatchConfig {
+        BatchConfig {
+            max_batch: self.max_batch.max(1),
+            max_wait: Duration::from_millis(self.max_wait_ms),
+            queue: self.queue.max(1),
+            workers: self.workers(),
+        }
+    }
 }
 
 #[derive(Subcommand)]
@@ -64,6 +130,14 @@ fn options(m: &MatchArgs) -> PipelineOptions {
         o.threads = t;
     }
     o
+}
+
+/// One pipeline per batch worker, the intra-op threads split among them.
+fn worker_pipelines(paths: &ModelPaths, m: &MatchArgs, b: &BatchArgs) -> Result<Vec<Pipeline>> {
+    let mut o = options(m);
+    let workers = b.workers();
+    o.threads = (o.threads / workers).max(1);
+    (0..workers).map(|_| Pipeline::load(paths, o.clone())).collect()
 }
 
 fn main() {
@@ -92,6 +166,62 @@ fn run(cli: Cli) -> Result<()> {
                 paths.check()?;
             }
         },
+        Cmd::Serve {
+            zenoh,
+            run,
+            gallery,
+            matching,
+            batch,
+        } => {
+            let gallery_dir = gallery.unwrap_or_else(|| paths.pool_gallery());
+            let mut pipeline = Pipeline::load(&paths, options(&matching))?;
+            let mut g = Gallery::new(matching.threshold, matching.match_mode);
+            let people = list_people(&gallery_dir).map_err(|e| {
+                anyhow::anyhow!("{e:#} (give --gallery DIR, or run `swarm models fetch` to generate the default pool)")
+            })?;
+            let n = face_service::eval::enrol(&mut pipeline, &people, &mut g)?;
+            tracing::info!(people = g.people.len(), photos = n, gallery = %gallery_dir.display(), "gallery enrolled");
+            drop(pipeline);
+            let batcher = Batcher::spawn(worker_pipelines(&paths, &matching, &batch)?, g, batch.config());
+            let keys = run.keys()?;
+            let rt = tokio::runtime::Runtime::new()?;
+            rt.block_on(async {
+                let session = zenoh.open().await?;
+                let stats = Arc::new(face_service::service::ServiceStats::default());
+                face_service::service::serve(
+                    &session,
+                    &keys,
+                    batcher,
+                    stats,
+                    swarm_net::shutdown_signal(),
+                )
+                .await?;
+                swarm_net::close(session).await
+            })?;
+        }
+        Cmd::Bench {
+            clients,
+            seconds,
+            matching,
+            batch,
+        } => {
+            let o = options(&matching);
+            let threads = o.threads;
+            let pipeline = Pipeline::load(&paths, o)?;
+            let workers = worker_pipelines(&paths, &matching, &batch)?;
+            let report = face_service::bench::run(
+                &paths,
+                pipeline,
+                workers,
+                &face_service::bench::BenchOptions {
+                    clients: clients.max(1),
+                    duration: Duration::from_secs_f64(seconds.max(0.5)),
+                    batch: batch.config(),
+                    threads,
+                },
+            )?;
+            println!("{}", serde_json::to_string(&report)?);
+        }
         Cmd::Eval {
             gallery,
             probes,

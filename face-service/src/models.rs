@@ -80,6 +80,14 @@ impl ModelPaths {
         self.dir.join("demo").join(format!("sample{}.jpg", i + 1))
     }
 
+    /// The generated image pool and the gallery it enrols.
+    pub fn pool_dir(&self) -> PathBuf {
+        self.dir.join("pool")
+    }
+    pub fn pool_gallery(&self) -> PathBuf {
+        self.pool_dir().join("gallery")
+    }
+
     fn required(&self) -> Vec<PathBuf> {
         let mut v = vec![self.ort_library(), self.detector(), self.embedder()];
         v.extend((0..DEMO_PHOTOS).map(|i| self.demo_photo(i)));

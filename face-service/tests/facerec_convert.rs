@@ -38,27 +38,42 @@ fn max_abs(v: &[f32]) -> f32 {
 
 #[test]
 fn facerec_onnx_matches_reference() -> Result<()> {
-    let (Some(dir), Some(dylib)) = (std::env::var_os("FACE_API_MODEL_DIR"), std::env::var_os("ORT_DYLIB_PATH")) else {
+    let (Some(dir), Some(dylib)) = (
+        std::env::var_os("FACE_API_MODEL_DIR"),
+        std::env::var_os("ORT_DYLIB_PATH"),
+    ) else {
         println!("facerec_convert skipped: set FACE_API_MODEL_DIR (face-api.js model folder) and ORT_DYLIB_PATH (libonnxruntime) to run it");
         return Ok(());
     };
     let dir = PathBuf::from(dir);
-    let manifest = std::fs::read_to_string(dir.join("face_recognition_model-weights_manifest.json"))
-        .with_context(|| format!("reading manifest in {}", dir.display()))?;
+    let manifest =
+        std::fs::read_to_string(dir.join("face_recognition_model-weights_manifest.json"))
+            .with_context(|| format!("reading manifest in {}", dir.display()))?;
     let bin = std::fs::read(dir.join("face_recognition_model.bin"))?;
     let weights = TfWeights::load(&manifest, &bin)?;
     let model = to_onnx(&weights)?;
-    println!("ONNX model: {} bytes, {} weight tensors", model.len(), weights.len());
+    println!(
+        "ONNX model: {} bytes, {} weight tensors",
+        model.len(),
+        weights.len()
+    );
 
-    let images: Vec<Vec<f32>> = (0..BATCH as u32).map(|i| lcg_image(0x9e37_79b9 ^ i)).collect();
+    let images: Vec<Vec<f32>> = (0..BATCH as u32)
+        .map(|i| lcg_image(0x9e37_79b9 ^ i))
+        .collect();
     let mut refs = Vec::new();
     for img in &images {
         let t = Instant::now();
         refs.push(reference::forward(&weights, img)?);
-        println!("reference forward: {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+        println!(
+            "reference forward: {:.1} ms",
+            t.elapsed().as_secs_f64() * 1e3
+        );
     }
 
-    let env = ort::init_from(&dylib).map_err(|e| anyhow!("{e}"))?.build()?;
+    let env = ort::init_from(&dylib)
+        .map_err(|e| anyhow!("{e}"))?
+        .build()?;
     let mut session = ort::session::Session::builder(&env)?
         .with_intra_threads(1)
         .map_err(|e| anyhow!("{e}"))?
@@ -75,11 +90,23 @@ fn facerec_onnx_matches_reference() -> Result<()> {
         let o = &got[i * DESCRIPTOR_LEN..(i + 1) * DESCRIPTOR_LEN];
         let diff = o.iter().zip(r).fold(0f32, |m, (a, b)| m.max((a - b).abs()));
         let tol = 1e-4 * max_abs(r).max(1.0);
-        println!("image {i}: max|ref| = {:.4}, max|ort - ref| = {diff:.3e} (tol {tol:.1e})", max_abs(r));
-        assert!(diff <= tol, "image {i}: ONNX differs from reference by {diff}");
+        println!(
+            "image {i}: max|ref| = {:.4}, max|ort - ref| = {diff:.3e} (tol {tol:.1e})",
+            max_abs(r)
+        );
+        assert!(
+            diff <= tol,
+            "image {i}: ONNX differs from reference by {diff}"
+        );
     }
-    let spread = refs[0].iter().zip(&refs[1]).fold(0f32, |m, (a, b)| m.max((a - b).abs()));
+    let spread = refs[0]
+        .iter()
+        .zip(&refs[1])
+        .fold(0f32, |m, (a, b)| m.max((a - b).abs()));
     println!("max|desc0 - desc1| = {spread:.4}");
-    assert!(spread > 1e-3, "descriptors of different inputs are identical ({spread})");
+    assert!(
+        spread > 1e-3,
+        "descriptors of different inputs are identical ({spread})"
+    );
     Ok(())
 }

@@ -54,42 +54,83 @@ struct Quant {
 impl TfWeights {
     /// Parses the manifest and decodes `bin` (all shards of all groups, concatenated in manifest order).
     pub fn load(manifest_json: &str, bin: &[u8]) -> Result<TfWeights> {
-        let groups: Vec<Group> = serde_json::from_str(manifest_json).context("parsing TF.js weights manifest")?;
+        let groups: Vec<Group> =
+            serde_json::from_str(manifest_json).context("parsing TF.js weights manifest")?;
         let mut tensors = HashMap::new();
         let mut off = 0usize;
         for spec in groups.into_iter().flat_map(|g| g.weights) {
-            ensure!(spec.dtype == "float32", "tensor {}: unsupported dtype {}", spec.name, spec.dtype);
+            ensure!(
+                spec.dtype == "float32",
+                "tensor {}: unsupported dtype {}",
+                spec.name,
+                spec.dtype
+            );
             let n: usize = spec.shape.iter().product();
             let width = match &spec.quantization {
                 None => 4,
                 Some(q) if q.dtype == "uint8" => 1,
-                Some(q) => bail!("tensor {}: unsupported quantization dtype {}", spec.name, q.dtype),
+                Some(q) => bail!(
+                    "tensor {}: unsupported quantization dtype {}",
+                    spec.name,
+                    q.dtype
+                ),
             };
             let bytes = bin.get(off..off + n * width).with_context(|| {
-                format!("tensor {} needs bytes {}..{} but the bin has only {}", spec.name, off, off + n * width, bin.len())
+                format!(
+                    "tensor {} needs bytes {}..{} but the bin has only {}",
+                    spec.name,
+                    off,
+                    off + n * width,
+                    bin.len()
+                )
             })?;
             off += n * width;
             let data: Vec<f32> = match &spec.quantization {
                 // Same arithmetic as tfjs `decodeWeights`: computed in f64, stored as f32.
-                Some(q) => bytes.iter().map(|&b| (f64::from(b) * q.scale + q.min) as f32).collect(),
-                None => bytes.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect(),
+                Some(q) => bytes
+                    .iter()
+                    .map(|&b| (f64::from(b) * q.scale + q.min) as f32)
+                    .collect(),
+                None => bytes
+                    .chunks_exact(4)
+                    .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+                    .collect(),
             };
             let name = spec.name;
-            ensure!(!tensors.contains_key(&name), "tensor {name} appears twice in the manifest");
-            tensors.insert(name, Tensor { shape: spec.shape, data });
+            ensure!(
+                !tensors.contains_key(&name),
+                "tensor {name} appears twice in the manifest"
+            );
+            tensors.insert(
+                name,
+                Tensor {
+                    shape: spec.shape,
+                    data,
+                },
+            );
         }
-        ensure!(off == bin.len(), "manifest describes {off} bytes but the bin has {}", bin.len());
+        ensure!(
+            off == bin.len(),
+            "manifest describes {off} bytes but the bin has {}",
+            bin.len()
+        );
         Ok(TfWeights { tensors })
     }
 
     pub fn get(&self, name: &str) -> Result<&Tensor> {
-        self.tensors.get(name).with_context(|| format!("weight tensor {name} is missing"))
+        self.tensors
+            .get(name)
+            .with_context(|| format!("weight tensor {name} is missing"))
     }
 
     /// [`Self::get`] plus a shape check, so a wrong model fails with a clear message, not a panic.
     pub fn get_shaped(&self, name: &str, shape: &[usize]) -> Result<&Tensor> {
         let t = self.get(name)?;
-        ensure!(t.shape == shape, "weight tensor {name} has shape {:?}, expected {shape:?}", t.shape);
+        ensure!(
+            t.shape == shape,
+            "weight tensor {name} has shape {:?}, expected {shape:?}",
+            t.shape
+        );
         Ok(t)
     }
 
@@ -117,7 +158,13 @@ struct Builder<'w> {
 
 impl Builder<'_> {
     /// Adds a single-output node and returns its output name (unique through the counter).
-    fn node(&mut self, tag: &str, op: &str, inputs: Vec<String>, attributes: Vec<Attribute>) -> String {
+    fn node(
+        &mut self,
+        tag: &str,
+        op: &str,
+        inputs: Vec<String>,
+        attributes: Vec<Attribute>,
+    ) -> String {
         self.counter += 1;
         let name = format!("{tag}/{op}_{}", self.counter);
         self.graph.nodes.push(Node {
@@ -131,15 +178,43 @@ impl Builder<'_> {
     }
 
     /// TF `convLayer` with the scale folded in: Conv(W*s, b*s + offset) [+ Relu].
-    fn conv(&mut self, x: &Val, prefix: &str, stride: usize, pad: usize, relu: bool) -> Result<Val> {
+    fn conv(
+        &mut self,
+        x: &Val,
+        prefix: &str,
+        stride: usize,
+        pad: usize,
+        relu: bool,
+    ) -> Result<Val> {
         let f = self.w.get(&format!("{prefix}/conv/filters"))?;
-        ensure!(f.shape.len() == 4 && f.shape[0] == f.shape[1], "{prefix}: filters shape {:?}", f.shape);
+        ensure!(
+            f.shape.len() == 4 && f.shape[0] == f.shape[1],
+            "{prefix}: filters shape {:?}",
+            f.shape
+        );
         let (k, cin, cout) = (f.shape[0], f.shape[2], f.shape[3]);
-        ensure!(cin == x.c, "{prefix}: filters expect {cin} input channels, got {}", x.c);
-        let b = &self.w.get_shaped(&format!("{prefix}/conv/bias"), &[cout])?.data;
-        let s = &self.w.get_shaped(&format!("{prefix}/scale/weights"), &[cout])?.data;
-        let o = &self.w.get_shaped(&format!("{prefix}/scale/biases"), &[cout])?.data;
-        ensure!(x.hw + 2 * pad >= k, "{prefix}: input {} too small for kernel {k}", x.hw);
+        ensure!(
+            cin == x.c,
+            "{prefix}: filters expect {cin} input channels, got {}",
+            x.c
+        );
+        let b = &self
+            .w
+            .get_shaped(&format!("{prefix}/conv/bias"), &[cout])?
+            .data;
+        let s = &self
+            .w
+            .get_shaped(&format!("{prefix}/scale/weights"), &[cout])?
+            .data;
+        let o = &self
+            .w
+            .get_shaped(&format!("{prefix}/scale/biases"), &[cout])?
+            .data;
+        ensure!(
+            x.hw + 2 * pad >= k,
+            "{prefix}: input {} too small for kernel {k}",
+            x.hw
+        );
 
         // [kh, kw, in, out] -> [out, in, kh, kw], scaled per output channel.
         let mut wt = vec![0f32; f.data.len()];
@@ -147,15 +222,20 @@ impl Builder<'_> {
             for kx in 0..k {
                 for ci in 0..cin {
                     for co in 0..cout {
-                        wt[((co * cin + ci) * k + ky) * k + kx] = f.data[((ky * k + kx) * cin + ci) * cout + co] * s[co];
+                        wt[((co * cin + ci) * k + ky) * k + kx] =
+                            f.data[((ky * k + kx) * cin + ci) * cout + co] * s[co];
                     }
                 }
             }
         }
         let bias: Vec<f32> = (0..cout).map(|c| b[c] * s[c] + o[c]).collect();
         let (wn, bn) = (format!("{prefix}/W"), format!("{prefix}/B"));
-        self.graph.initializers.push(TensorProto::f32(&wn, &[cout, cin, k, k], wt));
-        self.graph.initializers.push(TensorProto::f32(&bn, &[cout], bias));
+        self.graph
+            .initializers
+            .push(TensorProto::f32(&wn, &[cout, cin, k, k], wt));
+        self.graph
+            .initializers
+            .push(TensorProto::f32(&bn, &[cout], bias));
         let (p, st, kk) = (pad as i64, stride as i64, k as i64);
         let attrs = vec![
             Attribute::ints("kernel_shape", &[kk, kk]),
@@ -166,31 +246,51 @@ impl Builder<'_> {
         if relu {
             name = self.node(prefix, "Relu", vec![name], vec![]);
         }
-        Ok(Val { name, c: cout, hw: (x.hw + 2 * pad - k) / stride + 1 })
+        Ok(Val {
+            name,
+            c: cout,
+            hw: (x.hw + 2 * pad - k) / stride + 1,
+        })
     }
 
     /// Zero padding; `pads` is ONNX order [N, C, H, W begins, N, C, H, W ends].
     fn pad(&mut self, tag: &str, x: &str, pads: [i64; 8]) -> String {
         self.counter += 1;
         let pn = format!("{tag}/pads_{}", self.counter);
-        self.graph.initializers.push(TensorProto::i64(&pn, &[8], pads.to_vec()));
-        self.node(tag, "Pad", vec![x.into(), pn], vec![Attribute::string("mode", "constant")])
+        self.graph
+            .initializers
+            .push(TensorProto::i64(&pn, &[8], pads.to_vec()));
+        self.node(
+            tag,
+            "Pad",
+            vec![x.into(), pn],
+            vec![Attribute::string("mode", "constant")],
+        )
     }
 
     /// relu(x + conv2(conv1(x))) with 3x3 'same' convs.
     fn residual(&mut self, x: Val, block: &str) -> Result<Val> {
         let a = self.conv(&x, &format!("{block}/conv1"), 1, 1, true)?;
         let b = self.conv(&a, &format!("{block}/conv2"), 1, 1, false)?;
-        ensure!(b.c == x.c && b.hw == x.hw, "{block}: residual shape mismatch");
+        ensure!(
+            b.c == x.c && b.hw == x.hw,
+            "{block}: residual shape mismatch"
+        );
         let sum = self.node(block, "Add", vec![b.name, x.name], vec![]);
-        Ok(Val { name: self.node(block, "Relu", vec![sum], vec![]), ..b })
+        Ok(Val {
+            name: self.node(block, "Relu", vec![sum], vec![]),
+            ..b
+        })
     }
 
     /// face-api.js `residualDown`: strided main path, 2x2 avg-pooled shortcut, zero-padded to match.
     fn residual_down(&mut self, x: Val, block: &str) -> Result<Val> {
         let a = self.conv(&x, &format!("{block}/conv1"), 2, 0, true)?;
         let mut main = self.conv(&a, &format!("{block}/conv2"), 1, 1, false)?;
-        let attrs = vec![Attribute::ints("kernel_shape", &[2, 2]), Attribute::ints("strides", &[2, 2])];
+        let attrs = vec![
+            Attribute::ints("kernel_shape", &[2, 2]),
+            Attribute::ints("strides", &[2, 2]),
+        ];
         let mut pooled = Val {
             name: self.node(block, "AveragePool", vec![x.name], attrs),
             c: x.c,
@@ -198,32 +298,73 @@ impl Builder<'_> {
         };
         if pooled.hw != main.hw {
             // TF appends one zero row (bottom) and one zero column (right) to the main path.
-            ensure!(main.hw + 1 == pooled.hw, "{block}: main {} vs pooled {}", main.hw, pooled.hw);
-            main.name = self.pad(block, &main.name, [0, 0, 1, 1, 0, 0, 0, 0]);
+            ensure!(
+                main.hw + 1 == pooled.hw,
+                "{block}: main {} vs pooled {}",
+                main.hw,
+                pooled.hw
+            );
+            main.name = self.pad(block, &main.name, [0, 0, 0, 0, 0, 0, 1, 1]);
             main.hw += 1;
         }
         if pooled.c != main.c {
             // Shortcut gets zero channels appended after its own.
-            ensure!(pooled.c < main.c, "{block}: shortcut has more channels than main path");
+            ensure!(
+                pooled.c < main.c,
+                "{block}: shortcut has more channels than main path"
+            );
             let extra = (main.c - pooled.c) as i64;
             pooled.name = self.pad(block, &pooled.name, [0, 0, 0, 0, 0, extra, 0, 0]);
             pooled.c = main.c;
         }
         let sum = self.node(block, "Add", vec![pooled.name, main.name], vec![]);
-        Ok(Val { name: self.node(block, "Relu", vec![sum], vec![]), ..main })
+        Ok(Val {
+            name: self.node(block, "Relu", vec![sum], vec![]),
+            ..main
+        })
     }
 }
 
 /// Builds the ONNX model: input "input" f32 [N,3,150,150] (normalized NCHW), output "descriptor" f32 [N,128].
 pub fn to_onnx(w: &TfWeights) -> Result<Vec<u8>> {
-    let mut b = Builder { w, graph: Graph { name: "face_recognition_net".into(), ..Default::default() }, counter: 0 };
-    let input = Val { name: "input".into(), c: 3, hw: INPUT_SIZE };
+    let mut b = Builder {
+        w,
+        graph: Graph {
+            name: "face_recognition_net".into(),
+            ..Default::default()
+        },
+        counter: 0,
+    };
+    let input = Val {
+        name: "input".into(),
+        c: 3,
+        hw: INPUT_SIZE,
+    };
     let mut x = b.conv(&input, "conv32_down", 2, 0, true)?;
-    let attrs = vec![Attribute::ints("kernel_shape", &[3, 3]), Attribute::ints("strides", &[2, 2])];
-    x = Val { name: b.node("stem", "MaxPool", vec![x.name], attrs), c: x.c, hw: (x.hw - 3) / 2 + 1 };
+    let attrs = vec![
+        Attribute::ints("kernel_shape", &[3, 3]),
+        Attribute::ints("strides", &[2, 2]),
+    ];
+    x = Val {
+        name: b.node("stem", "MaxPool", vec![x.name], attrs),
+        c: x.c,
+        hw: (x.hw - 3) / 2 + 1,
+    };
     for block in [
-        "conv32_1", "conv32_2", "conv32_3", "conv64_down", "conv64_1", "conv64_2", "conv64_3", "conv128_down",
-        "conv128_1", "conv128_2", "conv256_down", "conv256_1", "conv256_2", "conv256_down_out",
+        "conv32_1",
+        "conv32_2",
+        "conv32_3",
+        "conv64_down",
+        "conv64_1",
+        "conv64_2",
+        "conv64_3",
+        "conv128_down",
+        "conv128_1",
+        "conv128_2",
+        "conv256_down",
+        "conv256_1",
+        "conv256_2",
+        "conv256_down_out",
     ] {
         x = if block.contains("_down") {
             b.residual_down(x, block)?
@@ -231,10 +372,15 @@ pub fn to_onnx(w: &TfWeights) -> Result<Vec<u8>> {
             b.residual(x, block)?
         };
     }
-    let attrs = vec![Attribute::ints("axes", &[2, 3]), Attribute::int("keepdims", 0)];
+    let attrs = vec![
+        Attribute::ints("axes", &[2, 3]),
+        Attribute::int("keepdims", 0),
+    ];
     let gap = b.node("head", "ReduceMean", vec![x.name], attrs);
     let fc = w.get_shaped("fc", &[x.c, DESCRIPTOR_LEN])?;
-    b.graph.initializers.push(TensorProto::f32("fc", &fc.shape, fc.data.clone()));
+    b.graph
+        .initializers
+        .push(TensorProto::f32("fc", &fc.shape, fc.data.clone()));
     b.graph.nodes.push(Node {
         inputs: vec![gap, "fc".into()],
         outputs: vec!["descriptor".into()],
@@ -281,7 +427,9 @@ mod tests {
         assert_eq!(w.get("b").unwrap().data, vec![2.5]);
         assert!(w.get("c").is_err());
         assert!(w.get_shaped("a", &[3]).is_err());
-        let short = TfWeights::load(MANIFEST, &bin[..5]).unwrap_err().to_string();
+        let short = TfWeights::load(MANIFEST, &bin[..5])
+            .unwrap_err()
+            .to_string();
         assert!(short.contains("tensor b"), "{short}");
         bin.push(0);
         assert!(TfWeights::load(MANIFEST, &bin).is_err());

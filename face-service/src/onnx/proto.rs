@@ -85,10 +85,18 @@ pub enum TensorData {
 
 impl TensorProto {
     pub fn f32(name: impl Into<String>, dims: &[usize], data: Vec<f32>) -> Self {
-        Self { name: name.into(), dims: dims.iter().map(|&d| d as i64).collect(), data: TensorData::F32(data) }
+        Self {
+            name: name.into(),
+            dims: dims.iter().map(|&d| d as i64).collect(),
+            data: TensorData::F32(data),
+        }
     }
     pub fn i64(name: impl Into<String>, dims: &[usize], data: Vec<i64>) -> Self {
-        Self { name: name.into(), dims: dims.iter().map(|&d| d as i64).collect(), data: TensorData::I64(data) }
+        Self {
+            name: name.into(),
+            dims: dims.iter().map(|&d| d as i64).collect(),
+            data: TensorData::I64(data),
+        }
     }
     pub fn encode(&self) -> Msg {
         let (dt, raw): (i64, Vec<u8>) = match &self.data {
@@ -122,13 +130,22 @@ pub struct Attribute {
 
 impl Attribute {
     pub fn ints(name: &str, v: &[i64]) -> Self {
-        Self { name: name.into(), value: AttrValue::Ints(v.to_vec()) }
+        Self {
+            name: name.into(),
+            value: AttrValue::Ints(v.to_vec()),
+        }
     }
     pub fn int(name: &str, v: i64) -> Self {
-        Self { name: name.into(), value: AttrValue::Int(v) }
+        Self {
+            name: name.into(),
+            value: AttrValue::Int(v),
+        }
     }
     pub fn string(name: &str, v: &str) -> Self {
-        Self { name: name.into(), value: AttrValue::String(v.into()) }
+        Self {
+            name: name.into(),
+            value: AttrValue::String(v.into()),
+        }
     }
     pub fn encode(&self) -> Msg {
         let mut m = Msg::default();
@@ -268,7 +285,9 @@ pub struct Model {
 impl Model {
     pub fn encode(&self) -> Vec<u8> {
         let mut m = Msg::default();
-        m.int(1, self.ir_version).string(2, &self.producer_name).message(7, &self.graph.encode());
+        m.int(1, self.ir_version)
+            .string(2, &self.producer_name)
+            .message(7, &self.graph.encode());
         for (domain, version) in &self.opset {
             let mut op = Msg::default();
             op.string(1, domain).int(2, *version);
@@ -293,7 +312,10 @@ mod tests {
         assert_eq!(m.as_bytes()[10], 0x01);
         let mut m = Msg::default();
         m.string(2, "hi").float(20, 1.0);
-        assert_eq!(m.as_bytes(), &[0x12, 2, b'h', b'i', 0xa5, 0x01, 0, 0, 0x80, 0x3f]);
+        assert_eq!(
+            m.as_bytes(),
+            &[0x12, 2, b'h', b'i', 0xa5, 0x01, 0, 0, 0x80, 0x3f]
+        );
         let mut m = Msg::default();
         m.packed_i64(1, &[1, 150]);
         assert_eq!(m.as_bytes(), &[0x0a, 3, 1, 0x96, 0x01]);

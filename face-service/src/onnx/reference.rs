@@ -19,7 +19,12 @@ struct Map {
 
 impl Map {
     fn zeros(h: usize, w: usize, c: usize) -> Map {
-        Map { h, w, c, data: vec![0.0; h * w * c] }
+        Map {
+            h,
+            w,
+            c,
+            data: vec![0.0; h * w * c],
+        }
     }
     fn at(&self, y: usize, x: usize) -> &[f32] {
         let i = (y * self.w + x) * self.c;
@@ -29,7 +34,10 @@ impl Map {
 
 /// tf.conv2d with explicit top/left padding (TF 'same' for 3x3/1 is 1; 'valid' is 0).
 fn conv2d(x: &Map, f: &[f32], k: usize, cout: usize, stride: usize, pad: usize) -> Map {
-    let (oh, ow) = ((x.h + 2 * pad - k) / stride + 1, (x.w + 2 * pad - k) / stride + 1);
+    let (oh, ow) = (
+        (x.h + 2 * pad - k) / stride + 1,
+        (x.w + 2 * pad - k) / stride + 1,
+    );
     let mut out = Map::zeros(oh, ow, cout);
     let mut acc = vec![0f64; cout];
     for oy in 0..oh {
@@ -67,16 +75,34 @@ fn conv2d(x: &Map, f: &[f32], k: usize, cout: usize, stride: usize, pad: usize) 
 }
 
 /// face-api.js `convLayer`: conv2d + bias, then `scale` (x * weights + biases), optional relu.
-fn conv_layer(w: &TfWeights, x: &Map, prefix: &str, stride: usize, same: bool, relu: bool) -> Result<Map> {
+fn conv_layer(
+    w: &TfWeights,
+    x: &Map,
+    prefix: &str,
+    stride: usize,
+    same: bool,
+    relu: bool,
+) -> Result<Map> {
     let f = w.get(&format!("{prefix}/conv/filters"))?;
-    ensure!(f.shape.len() == 4 && f.shape[0] == f.shape[1] && f.shape[2] == x.c, "{prefix}: filters {:?}", f.shape);
+    ensure!(
+        f.shape.len() == 4 && f.shape[0] == f.shape[1] && f.shape[2] == x.c,
+        "{prefix}: filters {:?}",
+        f.shape
+    );
     let (k, cout) = (f.shape[0], f.shape[3]);
     let bias = &w.get_shaped(&format!("{prefix}/conv/bias"), &[cout])?.data;
-    let sw = &w.get_shaped(&format!("{prefix}/scale/weights"), &[cout])?.data;
-    let sb = &w.get_shaped(&format!("{prefix}/scale/biases"), &[cout])?.data;
+    let sw = &w
+        .get_shaped(&format!("{prefix}/scale/weights"), &[cout])?
+        .data;
+    let sb = &w
+        .get_shaped(&format!("{prefix}/scale/biases"), &[cout])?
+        .data;
     let pad = if same {
         // TF 'same' keeps the size at stride 1; for a 3x3 kernel that is 1 pixel on each side.
-        ensure!(k == 3 && stride == 1, "{prefix}: 'same' only implemented for 3x3 stride 1");
+        ensure!(
+            k == 3 && stride == 1,
+            "{prefix}: 'same' only implemented for 3x3 stride 1"
+        );
         1
     } else {
         ensure!(x.h >= k && x.w >= k, "{prefix}: input too small");
@@ -103,7 +129,8 @@ fn pool(x: &Map, k: usize, stride: usize, max: bool) -> Map {
         for ox in 0..ow {
             let i = (oy * ow + ox) * x.c;
             let o = &mut out.data[i..i + x.c];
-            o.iter_mut().for_each(|v| *v = if max { f32::NEG_INFINITY } else { 0.0 });
+            o.iter_mut()
+                .for_each(|v| *v = if max { f32::NEG_INFINITY } else { 0.0 });
             for ky in 0..k {
                 for kx in 0..k {
                     let px = x.at(oy * stride + ky, ox * stride + kx);
@@ -139,13 +166,21 @@ fn residual_down(w: &TfWeights, x: Map, block: &str) -> Result<Map> {
         let mut grown = Map::zeros(out.h + 1, out.w + 1, out.c);
         for y in 0..out.h {
             let dst = y * grown.w * out.c;
-            grown.data[dst..dst + out.w * out.c].copy_from_slice(&out.data[y * out.w * out.c..(y + 1) * out.w * out.c]);
+            grown.data[dst..dst + out.w * out.c]
+                .copy_from_slice(&out.data[y * out.w * out.c..(y + 1) * out.w * out.c]);
         }
         out = grown;
     }
-    ensure!((pooled.h, pooled.w) == (out.h, out.w) && pooled.c <= out.c, "{block}: cannot match shortcut");
+    ensure!(
+        (pooled.h, pooled.w) == (out.h, out.w) && pooled.c <= out.c,
+        "{block}: cannot match shortcut"
+    );
     // Shortcut channels beyond pooled.c are the concatenated zeros, so they add nothing.
-    for (o, p) in out.data.chunks_exact_mut(out.c).zip(pooled.data.chunks_exact(pooled.c)) {
+    for (o, p) in out
+        .data
+        .chunks_exact_mut(out.c)
+        .zip(pooled.data.chunks_exact(pooled.c))
+    {
         for (c, ov) in o.iter_mut().enumerate() {
             let pv = if c < p.len() { p[c] } else { 0.0 };
             *ov = (*ov + pv).max(0.0);
@@ -157,8 +192,17 @@ fn residual_down(w: &TfWeights, x: Map, block: &str) -> Result<Map> {
 /// Descriptor (128 floats, not normalized) for one normalized 150x150x3 HWC image.
 pub fn forward(w: &TfWeights, input_hwc: &[f32]) -> Result<Vec<f32>> {
     let n = INPUT_SIZE * INPUT_SIZE * 3;
-    ensure!(input_hwc.len() == n, "input has {} floats, expected {n}", input_hwc.len());
-    let x = Map { h: INPUT_SIZE, w: INPUT_SIZE, c: 3, data: input_hwc.to_vec() };
+    ensure!(
+        input_hwc.len() == n,
+        "input has {} floats, expected {n}",
+        input_hwc.len()
+    );
+    let x = Map {
+        h: INPUT_SIZE,
+        w: INPUT_SIZE,
+        c: 3,
+        data: input_hwc.to_vec(),
+    };
     let x = conv_layer(w, &x, "conv32_down", 2, false, true)?;
     let mut x = pool(&x, 3, 2, true);
     x = residual(w, x, "conv32_1")?;
@@ -179,11 +223,18 @@ pub fn forward(w: &TfWeights, input_hwc: &[f32]) -> Result<Vec<f32>> {
     // mean over H, W
     let mut mean = vec![0f64; x.c];
     for px in x.data.chunks_exact(x.c) {
-        mean.iter_mut().zip(px).for_each(|(m, &v)| *m += f64::from(v));
+        mean.iter_mut()
+            .zip(px)
+            .for_each(|(m, &v)| *m += f64::from(v));
     }
     let count = (x.h * x.w) as f64;
     let fc = w.get("fc")?;
-    ensure!(fc.shape.len() == 2 && fc.shape[0] == x.c, "fc has shape {:?}, expected [{}, _]", fc.shape, x.c);
+    ensure!(
+        fc.shape.len() == 2 && fc.shape[0] == x.c,
+        "fc has shape {:?}, expected [{}, _]",
+        fc.shape,
+        x.c
+    );
     let dout = fc.shape[1];
     let mut out = vec![0f64; dout];
     for (i, m) in mean.iter().enumerate() {

@@ -1,0 +1,122 @@
+//! Gathers identification requests from every robot into batches: a batch closes at
+//! `max_batch` requests or `max_wait` after its first request, whichever comes first, and runs
+//! on one worker thread that owns the pipeline. The queue is bounded: when it is full a request
+//! is refused at once (the agents back off) instead of piling up.
+
+use crate::gallery::Gallery;
+use crate::pipeline::Pipeline;
+use anyhow::{anyhow, Result};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError, SyncSender, TrySendError};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+use tokio::sync::oneshot;
+
+#[derive(Debug, Clone, Copy)]
+pub struct BatchConfig {
+    pub max_batch: usize,
+    pub max_wait: Duration,
+    pub queue: usize,
+    /// Worker threads, each with its own pipeline.
+    pub workers: usize,
+}
+
+impl Default for BatchConfig {
+    fn default() -> Self {
+        BatchConfig {
+            max_batch: 4,
+            max_wait: Duration::from_millis(10),
+            queue: 256,
+            workers: 2,
+        }
+    }
+}
+
+struct Job {
+    jpeg: Vec<u8>,
+    reply: oneshot::Sender<Result<Vec<protocol::Face>>>,
+}
+
+#[derive(Debug, Default)]
+pub struct BatchStats {
+    pub batches: AtomicU64,
+    pub images: AtomicU64,
+    pub refused: AtomicU64,
+    pub failed: AtomicU64,
+}
+
+#[derive(Clone)]
+pub struct Batcher {
+    tx: SyncSender<Job>,
+    pub stats: Arc<BatchStats>,
+}
+
+impl Batcher {
+    /// Starts one worker thread per pipeline; they end when every handle is dropped. Workers
+    /// take turns gathering a batch from the shared queue, so one gathers while the others
+    /// compute.
+    pub fn spawn(pipelines: Vec<Pipeline>, gallery: Gallery, config: BatchConfig) -> Batcher {
+        let (tx, rx) = mpsc::sync_channel::<Job>(config.queue.max(1));
+        let rx = Arc::new(Mutex::new(rx));
+        let gallery = Arc::new(gallery);
+        let stats = Arc::new(BatchStats::default());
+        for (i, pipeline) in pipelines.into_iter().enumerate() {
+            let (rx, gallery, stats) = (rx.clone(), gallery.clone(), stats.clone());
+            std::thread::Builder::new()
+                .name(format!("face-worker-{i}"))
+                .spawn(move || worker(pipeline, &gallery, &rx, config, &stats))
+                .expect("spawning a face worker thread");
+        }
+        Batcher { tx, stats }
+    }
+
+    pub async fn identify(&self, jpeg: Vec<u8>) -> Result<Vec<protocol::Face>> {
+        let (reply, rx) = oneshot::channel();
+        match self.tx.try_send(Job { jpeg, reply }) {
+            Ok(()) => {}
+            Err(TrySendError::Full(_)) => {
+                self.stats.refused.fetch_add(1, Ordering::Relaxed);
+                return Err(anyhow!("face service overloaded: queue full"));
+            }
+            Err(TrySendError::Disconnected(_)) => return Err(anyhow!("face batcher stopped")),
+        }
+        rx.await.map_err(|_| anyhow!("face batcher stopped"))?
+    }
+}
+
+/// Closes a batch at `max_batch` jobs or `max_wait` after the first; None once disconnected.
+fn gather(rx: &Mutex<Receiver<Job>>, config: BatchConfig) -> Option<Vec<Job>> {
+    let rx = rx.lock().unwrap_or_else(|p| p.into_inner());
+    let first = rx.recv().ok()?;
+    let deadline = Instant::now() + config.max_wait;
+    let mut jobs = vec![first];
+    while jobs.len() < config.max_batch.max(1) {
+        let left = deadline.saturating_duration_since(Instant::now());
+        match rx.recv_timeout(left) {
+            Ok(job) => jobs.push(job),
+            Err(RecvTimeoutError::Timeout | RecvTimeoutError::Disconnected) => break,
+        }
+    }
+    Some(jobs)
+}
+
+fn worker(
+    mut pipeline: Pipeline,
+    gallery: &Gallery,
+    rx: &Mutex<Receiver<Job>>,
+    config: BatchConfig,
+    stats: &BatchStats,
+) {
+    while let Some(jobs) = gather(rx, config) {
+        let jpegs: Vec<&[u8]> = jobs.iter().map(|j| j.jpeg.as_slice()).collect();
+        let results = pipeline.identify_jpegs(gallery, &jpegs);
+        stats.batches.fetch_add(1, Ordering::Relaxed);
+        stats.images.fetch_add(jobs.len() as u64, Ordering::Relaxed);
+        for (job, result) in jobs.into_iter().zip(results) {
+            if result.is_err() {
+                stats.failed.fetch_add(1, Ordering::Relaxed);
+            }
+            let _ = job.reply.send(result);
+        }
+    }
+}
