@@ -13,6 +13,9 @@ pub mod image_ops;
 pub mod models;
 pub mod onnx;
 pub mod pipeline;
+pub mod pool;
+pub mod provision;
+pub mod recorded;
 pub mod runtime;
 pub mod service;
 

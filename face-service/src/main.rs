@@ -154,11 +154,14 @@ fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Cmd::Models { action } => match action {
             ModelsCmd::Fetch => {
-                let fetched = paths.fetch()?;
+                let p = face_service::provision::provision(&paths)?;
                 println!(
-                    "{} models in {}",
-                    if fetched { "fetched" } else { "already had the" },
-                    paths.dir.display()
+                    "models and image pool ready in {}; pool outcomes {}: {} frames, {:.1} % of visible faces named right, {:.1} % of names wrong",
+                    paths.dir.display(),
+                    p.outcomes.display(),
+                    p.accuracy.frames,
+                    100.0 * p.accuracy.recall(),
+                    100.0 * p.accuracy.false_rate()
                 );
             }
             ModelsCmd::Path => {

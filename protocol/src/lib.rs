@@ -11,6 +11,7 @@ pub mod ids;
 pub mod keys;
 pub mod messages;
 pub mod plans;
+pub mod pool;
 pub mod records;
 
 pub use envelope::{decode, encode, DecodeError, MAX_PAYLOAD_BYTES, PROTOCOL_VERSION};

@@ -1,0 +1,32 @@
+//! Everything a fresh machine needs, in order: models, the default image pool, and the pool's
+//! recorded outcomes. What exists and is current is kept.
+
+use crate::models::ModelPaths;
+use crate::pipeline::{Pipeline, PipelineOptions};
+use crate::{pool, recorded};
+use anyhow::Result;
+use protocol::pool::PoolAccuracy;
+use std::path::PathBuf;
+
+pub struct Provisioned {
+    pub outcomes: PathBuf,
+    pub accuracy: PoolAccuracy,
+}
+
+/// Threshold the pool's outcomes are recorded with (the service's default).
+pub const DEFAULT_THRESHOLD: f32 = 0.55;
+
+pub fn provision(paths: &ModelPaths) -> Result<Provisioned> {
+    paths.fetch()?;
+    let mut pipeline = Pipeline::load(paths, PipelineOptions::default())?;
+    pool::ensure_default(paths, &mut pipeline)?;
+    let gallery = pool::pool_gallery(&mut pipeline, &paths.pool_gallery(), DEFAULT_THRESHOLD)?;
+    let (outcomes, accuracy) = recorded::record(
+        paths,
+        &mut pipeline,
+        &gallery,
+        &paths.pool_dir(),
+        &|done, total| tracing::info!(done, total, "recording pool outcomes"),
+    )?;
+    Ok(Provisioned { outcomes, accuracy })
+}

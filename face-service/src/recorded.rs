@@ -1,0 +1,69 @@
+//! Recorded perception: every pool frame through the real pipeline once, the identities it
+//! reported cached per frame (keyed by the frame's SHA-256 and, in the file name, the models'
+//! hash), so the in-process experiment can sample real outcomes at simulation speed.
+
+use crate::gallery::Gallery;
+use crate::models::{sha256_file, ModelPaths};
+use crate::pipeline::Pipeline;
+use anyhow::{Context, Result};
+use protocol::pool::{parse_manifest, parse_outcomes, write_outcomes, Outcome, PoolAccuracy};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+pub fn outcomes_path(pool: &Path, model_hash: &str) -> PathBuf {
+    pool.join(format!("outcomes-{model_hash}.csv"))
+}
+
+/// Runs the frames whose outcome is missing or stale; returns the outcomes file and accuracy.
+pub fn record(
+    paths: &ModelPaths,
+    pipeline: &mut Pipeline,
+    gallery: &Gallery,
+    pool: &Path,
+    progress: &dyn Fn(usize, usize),
+) -> Result<(PathBuf, PoolAccuracy)> {
+    let manifest = std::fs::read_to_string(pool.join("manifest.csv"))
+        .with_context(|| format!("no manifest.csv in the pool {}", pool.display()))?;
+    let frames = parse_manifest(&manifest)?;
+    let path = outcomes_path(pool, &paths.model_hash()?);
+    let known: HashMap<String, Outcome> = std::fs::read_to_string(&path)
+        .ok()
+        .and_then(|t| parse_outcomes(&t).ok())
+        .unwrap_or_default()
+        .into_iter()
+        .map(|o| (o.file.clone(), o))
+        .collect();
+    let mut outcomes = Vec::with_capacity(frames.len());
+    let mut todo = Vec::new();
+    for f in &frames {
+        let sha = sha256_file(&pool.join(&f.file))?;
+        match known.get(&f.file) {
+            Some(o) if o.sha256 == sha => outcomes.push(o.clone()),
+            _ => todo.push((f.file.clone(), sha)),
+        }
+    }
+    for (n, chunk) in todo.chunks(8).enumerate() {
+        progress(n * 8, todo.len());
+        let bytes: Vec<Vec<u8>> = chunk
+            .iter()
+            .map(|(file, _)| std::fs::read(pool.join(file)))
+            .collect::<std::io::Result<_>>()?;
+        let refs: Vec<&[u8]> = bytes.iter().map(|b| b.as_slice()).collect();
+        for ((file, sha), result) in chunk.iter().zip(pipeline.identify_jpegs(gallery, &refs)) {
+            let faces = result.with_context(|| format!("identifying {file}"))?;
+            let mut ids: Vec<protocol::PersonId> =
+                faces.into_iter().filter_map(|f| f.person).collect();
+            ids.sort();
+            ids.dedup();
+            outcomes.push(Outcome {
+                file: file.clone(),
+                sha256: sha.clone(),
+                identities: ids,
+            });
+        }
+    }
+    if !todo.is_empty() {
+        std::fs::write(&path, write_outcomes(&outcomes))?;
+    }
+    Ok((path.clone(), PoolAccuracy::of(&frames, &outcomes)))
+}
