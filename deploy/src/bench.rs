@@ -42,7 +42,7 @@ pub fn run(args: &BenchSimArgs) -> anyhow::Result<Vec<SimBench>> {
             brain: args.model.brain()?,
             camera_period_ms: args.model.camera_period_ms(),
         };
-        let mut perception = args.model.perception(&world);
+        let mut perception = args.model.perception(&world)?;
         let start = Instant::now();
         sim::run(&cfg, &mut perception)?;
         let wall = start.elapsed().as_secs_f64();

@@ -145,8 +145,10 @@ pub async fn keepup(
                 run_name: format!("keepup-{}-{robots}-{}", std::process::id(), speed as u64),
                 router_port: 0,
                 bin_dir: bin_dir.clone(),
-                world_flags: vec![],
+                // The network is measured, not perception: no model files needed.
+                world_flags: vec!["--perception".into(), "parametric".into()],
                 agent_flags: vec![],
+                face_services: 0,
             };
             let out = distributed::run(&spec).await?;
             let world = out

@@ -28,6 +28,8 @@ pub struct RunSpec {
     /// Extra flags for the world-service and for every robot-agent.
     pub world_flags: Vec<String>,
     pub agent_flags: Vec<String>,
+    /// face-service processes to start (0: the frames carry identities already).
+    pub face_services: usize,
 }
 
 pub use crate::launch::PlanArg;
@@ -85,6 +87,19 @@ pub async fn run(spec: &RunSpec) -> anyhow::Result<RunOutput> {
         v.push("--stats-json".into());
         v
     };
+    let mut faces: Vec<Proc> = Vec::new();
+    if spec.face_services > 0 {
+        let face_bin = launch::binary(&bins, "face-service")?;
+        for i in 0..spec.face_services {
+            let mut args = vec!["serve".to_string()];
+            args.extend(common(&[]));
+            faces.push(launch::spawn(&format!("face-{i}"), 100 + i, &face_bin, &args)?);
+        }
+        if let Err(e) = wait_for_face_service(&router, &keys, &mut faces).await {
+            launch::stop_all(faces.iter_mut(), Duration::from_secs(5)).await;
+            return Err(e);
+        }
+    }
     let mut agents: Vec<Proc> = Vec::new();
     for id in 0..spec.robots {
         let mut args = common(&spec.agent_flags);
@@ -119,19 +134,19 @@ pub async fn run(spec: &RunSpec) -> anyhow::Result<RunOutput> {
     let status = match outcome {
         Ok(Some(s)) => s,
         Ok(None) => {
-            stop_all(&mut world, &mut agents).await;
+            stop_all(&mut world, &mut agents, &mut faces).await;
             anyhow::bail!("the world did not finish within {limit:?}");
         }
         Err(e) => {
-            stop_all(&mut world, &mut agents).await;
+            stop_all(&mut world, &mut agents, &mut faces).await;
             return Err(e);
         }
     };
     // Let the last beliefs arrive, then stop the agents.
     tokio::time::sleep(Duration::from_millis(300)).await;
-    stop_all(&mut world, &mut agents).await;
+    stop_all(&mut world, &mut agents, &mut faces).await;
     anyhow::ensure!(status.success(), "world-service failed ({status})");
-    for p in std::iter::once(&world).chain(agents.iter()) {
+    for p in std::iter::once(&world).chain(agents.iter()).chain(faces.iter()) {
         if let Some(v) = p
             .stdout_lines()
             .iter()
@@ -192,10 +207,46 @@ pub async fn run(spec: &RunSpec) -> anyhow::Result<RunOutput> {
     })
 }
 
-/// Stop the world and the agents together (SIGTERM, SIGKILL after a shared grace period).
-async fn stop_all(world: &mut Proc, agents: &mut [Proc]) {
+/// The face services are up once one answers a query (an empty request gets an error reply:
+/// that is enough). They enrol their gallery first, which takes a few seconds.
+async fn wait_for_face_service(
+    router: &zenoh::Session,
+    keys: &KeySpace,
+    faces: &mut [Proc],
+) -> anyhow::Result<()> {
+    let deadline = std::time::Instant::now() + Duration::from_secs(120);
+    loop {
+        for f in faces.iter_mut() {
+            if let Some(status) = f.try_status() {
+                anyhow::bail!(
+                    "{} exited ({status}) before serving (its log is above)",
+                    f.name
+                );
+            }
+        }
+        let replies = router
+            .get(keys.face_identify())
+            .payload(Vec::<u8>::new())
+            .timeout(Duration::from_millis(500))
+            .await
+            .map_err(|e| anyhow::anyhow!("querying the face service: {e}"))?;
+        if replies.recv_async().await.is_ok() {
+            return Ok(());
+        }
+        anyhow::ensure!(
+            std::time::Instant::now() < deadline,
+            "no face service answered within 120 s"
+        );
+        tokio::time::sleep(Duration::from_millis(200)).await;
+    }
+}
+
+/// Stop everything together (SIGTERM, SIGKILL after a shared grace period).
+async fn stop_all(world: &mut Proc, agents: &mut [Proc], faces: &mut [Proc]) {
     launch::stop_all(
-        std::iter::once(world).chain(agents.iter_mut()),
+        std::iter::once(world)
+            .chain(agents.iter_mut())
+            .chain(faces.iter_mut()),
         Duration::from_secs(5),
     )
     .await;

@@ -1,7 +1,7 @@
 //! The paper's experiment in one process: environments x swarm sizes x runs, in parallel.
 
 use crate::metrics::{self, EventOutcome};
-use crate::perception::ParametricPerception;
+use crate::perception::PerceptionModel;
 use crate::seeds;
 use crate::sim::{self, SimConfig, SimStats};
 use protocol::FloorPlan;
@@ -20,7 +20,7 @@ pub struct ExperimentSpec {
     pub world: WorldConfig,
     pub brain: BrainConfig,
     pub camera_period_ms: u64,
-    pub perception: ParametricPerception,
+    pub perception: PerceptionModel,
     pub excluded_tail_ms: u64,
 }
 

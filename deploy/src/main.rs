@@ -81,6 +81,23 @@ fn main() -> ExitCode {
             Ok(())
         }),
         Command::Up(args) => block_on(deploy::up::up(args)),
+        Command::Models(deploy::cli::ModelsCommand::Fetch) => {
+            let paths = face_service::ModelPaths::new(None);
+            face_service::provision::provision(&paths).map(|p| {
+                println!(
+                    "models and image pool ready in {}\npool outcomes: {} ({} frames; {:.1} % of visible faces named right, {:.1} % of names wrong)",
+                    paths.dir.display(),
+                    p.outcomes.display(),
+                    p.accuracy.frames,
+                    100.0 * p.accuracy.recall(),
+                    100.0 * p.accuracy.false_rate()
+                );
+            })
+        }
+        Command::Models(deploy::cli::ModelsCommand::Path) => {
+            println!("{}", face_service::ModelPaths::new(None).dir.display());
+            Ok(())
+        }
         Command::Router { listen, connect } => {
             block_on(deploy::router::run(listen.clone(), connect.clone()))
         }

@@ -36,6 +36,7 @@ fn unique_run_name() -> String {
 
 pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     args.model.validate()?;
+    args.model.ensure_provisioned()?;
     anyhow::ensure!(args.robots > 0, "--robots must be at least 1");
     anyhow::ensure!(
         args.duration.is_finite() && args.duration > 0.0,
@@ -58,6 +59,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         bin_dir: args.bin_dir.clone(),
         world_flags: args.model.sim.flags(),
         agent_flags: agent_flags(&args.model, args.cell_size),
+        face_services: args.model.face_services(),
     };
     let out = runtime()?.block_on(distributed::run(&spec))?;
     std::fs::create_dir_all(&args.out)
@@ -77,10 +79,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
             "Distributed run: environment {}, {} robots",
             plan.name, args.robots
         ),
-        perception: format!(
-            "{} (attached by the world-service to each frame)",
-            args.model.perception(&world).describe()
-        ),
+        perception: args.model.describe_perception(&world)?,
         parameters: vec![
             (
                 "speed".into(),
@@ -133,6 +132,7 @@ pub fn experiment(args: &ExperimentArgs) -> anyhow::Result<()> {
             bin_dir: args.bin_dir.clone(),
             world_flags: args.model.sim.flags(),
             agent_flags: agent_flags(&args.model, None),
+            face_services: args.model.face_services(),
         };
         let mut out = rt.block_on(distributed::run(&run_spec))?;
         out.result.run = run;

@@ -53,6 +53,9 @@ enum Cmd {
         matching: MatchArgs,
         #[command(flatten)]
         batch: BatchArgs,
+        /// Print the service's statistics as one JSON line on stdout when stopping.
+        #[arg(long = "stats-json")]
+        stats_json: bool,
     },
     /// Images/s at batch 1 against the batcher under concurrent load; prints JSON.
     Bench {
@@ -175,6 +178,7 @@ fn run(cli: Cli) -> Result<()> {
             gallery,
             matching,
             batch,
+            stats_json,
         } => {
             let gallery_dir = gallery.unwrap_or_else(|| paths.pool_gallery());
             let mut pipeline = Pipeline::load(&paths, options(&matching))?;
@@ -194,11 +198,14 @@ fn run(cli: Cli) -> Result<()> {
                 face_service::service::serve(
                     &session,
                     &keys,
-                    batcher,
-                    stats,
+                    batcher.clone(),
+                    stats.clone(),
                     swarm_net::shutdown_signal(),
                 )
                 .await?;
+                if stats_json {
+                    println!("{}", face_service::service::stats_json(&stats, &batcher));
+                }
                 swarm_net::close(session).await
             })?;
         }

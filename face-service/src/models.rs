@@ -48,14 +48,7 @@ impl ModelPaths {
     /// The cache dir: `$SWARM_MODELS_DIR`, else `$XDG_CACHE_HOME/swarm-models`, else
     /// `~/.cache/swarm-models`.
     pub fn default_dir() -> PathBuf {
-        if let Some(d) = std::env::var_os(CACHE_ENV) {
-            return PathBuf::from(d);
-        }
-        if let Some(d) = std::env::var_os("XDG_CACHE_HOME") {
-            return PathBuf::from(d).join("swarm-models");
-        }
-        let home = std::env::var_os("HOME").unwrap_or_else(|| ".".into());
-        PathBuf::from(home).join(".cache").join("swarm-models")
+        swarm_net::models_dir()
     }
 
     pub fn new(dir: Option<PathBuf>) -> ModelPaths {

@@ -98,3 +98,21 @@ pub async fn serve(
     report.abort();
     Ok(())
 }
+
+/// What the service did, for `--stats-json`.
+pub fn stats_json(stats: &ServiceStats, batcher: &Batcher) -> serde_json::Value {
+    let l = |a: &AtomicU64| a.load(Ordering::Relaxed);
+    let batches = l(&batcher.stats.batches);
+    let images = l(&batcher.stats.images);
+    serde_json::json!({
+        "queries": l(&stats.queries),
+        "answered": l(&stats.answered),
+        "malformed": l(&stats.malformed),
+        "errors": l(&stats.errors),
+        "batches": batches,
+        "images": images,
+        "refused": l(&batcher.stats.refused),
+        "failed": l(&batcher.stats.failed),
+        "mean_batch": if batches == 0 { 0.0 } else { images as f64 / batches as f64 },
+    })
+}

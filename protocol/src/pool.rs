@@ -201,6 +201,9 @@ pub struct Outcome {
     pub identities: Vec<PersonId>,
 }
 
+/// A file in the pool naming the outcomes file recorded with the installed models.
+pub const CURRENT_OUTCOMES: &str = "current-outcomes";
+
 pub const OUTCOMES_HEADER: &str = "file,sha256,identities";
 
 pub fn write_outcomes(outcomes: &[Outcome]) -> String {

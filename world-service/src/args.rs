@@ -2,11 +2,45 @@
 //! shared by the `world-service` binary and every `swarm` command that simulates.
 
 use crate::config::WorldConfig;
-use crate::perception::ParametricPerception;
+use crate::perception::{ParametricPerception, PerceptionModel};
+use crate::pool_perception::{ImagePool, RecordedPerception};
 use clap::Args;
+use std::path::PathBuf;
+
+/// How a robot's camera frame becomes identities.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PerceptionKind {
+    /// Each present person identified with --p-detect, mistaken with --p-wrong.
+    Parametric,
+    /// A pool frame drawn for (location, people in view), with the identities the real face
+    /// pipeline reported for it (recorded by `swarm models fetch`).
+    Recorded,
+    /// The pool frame's JPEG itself, sent to the robot, identified by the face service.
+    Images,
+}
+
+impl PerceptionKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            PerceptionKind::Parametric => "parametric",
+            PerceptionKind::Recorded => "recorded",
+            PerceptionKind::Images => "images",
+        }
+    }
+}
 
 #[derive(Debug, Clone, Args)]
 pub struct SimArgs {
+    /// Perception model (see --help of each value).
+    #[arg(long, value_enum, default_value_t = PerceptionKind::Recorded, env = "SWARM_PERCEPTION")]
+    pub perception: PerceptionKind,
+    /// Image pool folder (manifest.csv: location,people,file); default: the generated pool in
+    /// the model cache.
+    #[arg(long, env = "SWARM_POOL")]
+    pub pool: Option<PathBuf>,
+    /// Pool perceptions: probability that a person present in the robot's location is in view.
+    #[arg(long = "p-visible", default_value_t = 0.6)]
+    pub p_visible: f64,
     /// Camera period per robot, simulated s.
     #[arg(long = "camera-period", default_value_t = 1.0)]
     pub camera_period: f64,
@@ -34,6 +68,7 @@ impl SimArgs {
         for (n, p) in [
             ("p-detect", self.p_detect),
             ("p-wrong", self.p_wrong),
+            ("p-visible", self.p_visible),
             ("p-leave-room", self.p_leave_room),
             ("p-leave-corridor", self.p_leave_corridor),
         ] {
@@ -52,12 +87,37 @@ impl SimArgs {
         w
     }
 
-    pub fn perception(&self, world: &WorldConfig) -> ParametricPerception {
+    pub fn parametric(&self, world: &WorldConfig) -> ParametricPerception {
         ParametricPerception {
             p_detect: self.p_detect,
             p_wrong: self.p_wrong,
             roster: world.people.names.clone(),
         }
+    }
+
+    pub fn pool_dir(&self) -> PathBuf {
+        self.pool
+            .clone()
+            .unwrap_or_else(|| swarm_net::models_dir().join("pool"))
+    }
+
+    /// The perception of an in-process simulation.
+    pub fn perception(&self, world: &WorldConfig) -> anyhow::Result<PerceptionModel> {
+        match self.perception {
+            PerceptionKind::Parametric => Ok(PerceptionModel::Parametric(self.parametric(world))),
+            PerceptionKind::Recorded => Ok(PerceptionModel::Recorded(RecordedPerception::load(
+                &self.pool_dir(),
+                self.p_visible,
+            )?)),
+            PerceptionKind::Images => anyhow::bail!(
+                "--perception images sends real JPEGs to a face service: it needs the distributed runtime \
+                 (`swarm run`, `swarm experiment --distributed`); in-process, use --perception recorded"
+            ),
+        }
+    }
+
+    pub fn image_pool(&self) -> anyhow::Result<ImagePool> {
+        ImagePool::load(&self.pool_dir(), self.p_visible)
     }
 
     pub fn camera_period_ms(&self) -> u64 {
@@ -75,6 +135,17 @@ impl SimArgs {
         ]
         .iter()
         .flat_map(|(k, v)| [k.to_string(), v.to_string()])
+        .chain([
+            "--perception".to_string(),
+            self.perception.name().to_string(),
+            "--p-visible".to_string(),
+            self.p_visible.to_string(),
+        ])
+        .chain(
+            self.pool
+                .iter()
+                .flat_map(|p| ["--pool".to_string(), p.display().to_string()]),
+        )
         .collect()
     }
 }

@@ -12,12 +12,14 @@ pub mod kinematics;
 pub mod lidar;
 pub mod people;
 pub mod perception;
+pub mod pool_perception;
 pub mod world;
 
-pub use args::SimArgs;
+pub use args::{PerceptionKind, SimArgs};
 pub use camera::{CameraSchedule, FrameTruth};
 pub use config::{PeopleConfig, RobotConfig, WorldConfig};
-pub use perception::{ParametricPerception, Perception};
+pub use perception::{ParametricPerception, Perception, PerceptionModel};
+pub use pool_perception::{ImagePool, RecordedPerception};
 pub use protocol::plans::{
     builtin_environment, builtin_source, parse_plan, parse_plan_file, tiled, BUILTIN_ENVIRONMENTS,
 };

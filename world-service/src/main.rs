@@ -8,7 +8,8 @@ use protocol::{FloorPlan, KeySpace};
 use std::process::ExitCode;
 use std::sync::Arc;
 use swarm_net::{RunArgs, ZenohArgs};
-use world_service::{ParametricPerception, SimArgs, WorldConfig};
+use runtime::FrameSource;
+use world_service::{PerceptionKind, SimArgs, WorldConfig};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -39,8 +40,9 @@ pub struct Args {
     /// A robot whose last command is older than this (simulated ms) stops.
     #[arg(long = "command-timeout-ms", default_value_t = 1000)]
     pub command_timeout_ms: u64,
-    /// People, camera and perception. Frames carry the parametric perception's identities (until
-    /// the face service exists, this is how robots identify people in simulation).
+    /// People, camera and perception. With `--perception images` frames carry pool JPEGs that
+    /// robots identify through the face service; otherwise they carry the identities of the
+    /// recorded or parametric perception.
     #[command(flatten)]
     pub sim: SimArgs,
     /// Print run statistics as one JSON line on stdout when stopping.
@@ -53,7 +55,7 @@ pub struct Args {
 impl Args {
     fn validate(
         &self,
-    ) -> anyhow::Result<(Arc<FloorPlan>, WorldConfig, ParametricPerception, KeySpace)> {
+    ) -> anyhow::Result<(Arc<FloorPlan>, WorldConfig, FrameSource, KeySpace)> {
         anyhow::ensure!(self.robots > 0, "--robots must be at least 1");
         anyhow::ensure!(
             self.speed.is_finite() && (0.01..=10_000.0).contains(&self.speed),
@@ -68,8 +70,11 @@ impl Args {
         let plan = self.swarm.plan()?;
         let mut world = self.sim.world();
         world.robot.command_timeout_ms = self.command_timeout_ms;
-        let perception = self.sim.perception(&world);
-        Ok((plan, world, perception, keys))
+        let source = match self.sim.perception {
+            PerceptionKind::Images => FrameSource::Images(self.sim.image_pool()?),
+            _ => FrameSource::Simulated(self.sim.perception(&world)?),
+        };
+        Ok((plan, world, source, keys))
     }
 }
 

@@ -54,6 +54,29 @@ impl Perception for ParametricPerception {
     }
 }
 
+/// The perceptions an in-process simulation can run: cloneable, one per run.
+#[derive(Debug, Clone)]
+pub enum PerceptionModel {
+    Parametric(ParametricPerception),
+    Recorded(crate::pool_perception::RecordedPerception),
+}
+
+impl Perception for PerceptionModel {
+    fn identify(&mut self, frame: &FrameTruth, rng: &mut dyn rand::RngCore) -> Vec<PersonId> {
+        match self {
+            PerceptionModel::Parametric(p) => p.identify(frame, rng),
+            PerceptionModel::Recorded(p) => p.identify(frame, rng),
+        }
+    }
+
+    fn describe(&self) -> String {
+        match self {
+            PerceptionModel::Parametric(p) => p.describe(),
+            PerceptionModel::Recorded(p) => p.describe(),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

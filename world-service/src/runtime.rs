@@ -10,8 +10,16 @@ use std::time::Duration;
 use swarm_net::{decode_sample, put, put_reliable, shutdown_signal, InputStats};
 use tokio::sync::mpsc;
 use tokio::time::Instant;
-use world_service::{CameraSchedule, Perception, World};
+use world_service::{CameraSchedule, ImagePool, Perception, PerceptionModel, World};
 use zenoh::Session;
+
+/// Where a frame's content comes from.
+pub enum FrameSource {
+    /// Identities from a perception model, no image.
+    Simulated(PerceptionModel),
+    /// A pool JPEG, identified by the robot through the face service.
+    Images(ImagePool),
+}
 
 pub struct Pace {
     pub speed: f64,
@@ -44,7 +52,7 @@ const MAX_LAG: Duration = Duration::from_secs(2);
 pub async fn run(
     session: &Session,
     mut world: World,
-    mut perception: impl Perception,
+    mut source: FrameSource,
     keys: KeySpace,
     pace: Pace,
 ) -> anyhow::Result<WorldStats> {
@@ -93,13 +101,19 @@ pub async fn run(
             put(session, &keys.sensors(id), &world.sensors(id)?).await?;
             if camera.due(id.0 as usize, now) {
                 let truth = world.camera(id)?;
-                let identities = perception.identify(&truth, &mut rng);
+                let (jpeg, identities) = match &mut source {
+                    FrameSource::Simulated(p) => (Vec::new(), Some(p.identify(&truth, &mut rng))),
+                    FrameSource::Images(pool) => match pool.draw(&truth, &mut rng)? {
+                        Some((jpeg, _shown)) => (jpeg.as_ref().clone(), None),
+                        None => continue,
+                    },
+                };
                 let frame = protocol::CameraFrame {
                     robot: id,
                     frame_id: truth.frame_id,
                     taken_at: truth.taken_at,
-                    jpeg: Vec::new(),
-                    identities: Some(identities),
+                    jpeg,
+                    identities,
                 };
                 put(session, &keys.camera(id), &frame).await?;
                 stats.frames += 1;

@@ -176,7 +176,12 @@ impl Launcher {
             &self.run,
             &self.endpoint,
             &self.plan,
-            &["--stats-json".into()],
+            // Faults are the subject here, not perception: no model files needed.
+            &[
+                "--stats-json".into(),
+                "--perception".into(),
+                "parametric".into(),
+            ],
         );
         args.extend(launch::world_args(
             self.spec.robots,
