@@ -447,8 +447,12 @@ pub fn parameter_table(spec: &ExperimentSpec) -> Vec<(String, String, String)> {
             "perception",
             spec.perception.describe(),
             match &spec.perception {
-                PerceptionModel::Recorded(_) => "--perception recorded (default); --perception parametric for the model",
-                PerceptionModel::Parametric(_) => "--perception parametric; the default is the real pipeline's recorded outcomes",
+                PerceptionModel::Recorded(_) => {
+                    "--perception recorded (default); --perception parametric for the model"
+                }
+                PerceptionModel::Parametric(_) => {
+                    "--perception parametric; the default is the real pipeline's recorded outcomes"
+                }
             },
         ),
     ]

@@ -93,7 +93,12 @@ pub async fn run(spec: &RunSpec) -> anyhow::Result<RunOutput> {
         for i in 0..spec.face_services {
             let mut args = vec!["serve".to_string()];
             args.extend(common(&[]));
-            faces.push(launch::spawn(&format!("face-{i}"), 100 + i, &face_bin, &args)?);
+            faces.push(launch::spawn(
+                &format!("face-{i}"),
+                100 + i,
+                &face_bin,
+                &args,
+            )?);
         }
         if let Err(e) = wait_for_face_service(&router, &keys, &mut faces).await {
             launch::stop_all(faces.iter_mut(), Duration::from_secs(5)).await;
@@ -146,7 +151,10 @@ pub async fn run(spec: &RunSpec) -> anyhow::Result<RunOutput> {
     tokio::time::sleep(Duration::from_millis(300)).await;
     stop_all(&mut world, &mut agents, &mut faces).await;
     anyhow::ensure!(status.success(), "world-service failed ({status})");
-    for p in std::iter::once(&world).chain(agents.iter()).chain(faces.iter()) {
+    for p in std::iter::once(&world)
+        .chain(agents.iter())
+        .chain(faces.iter())
+    {
         if let Some(v) = p
             .stdout_lines()
             .iter()

@@ -35,7 +35,10 @@ pub fn workload(paths: &ModelPaths, pipeline: &mut Pipeline) -> Result<(Vec<Vec<
     let mut gallery = Gallery::new(0.55, MatchMode::Nearest);
     for i in 0..DEMO_PHOTOS {
         let img = load_image(&paths.demo_photo(i))?;
-        let faces = pipeline.describe_images(&[Ok(img.clone())]).pop().unwrap()?;
+        let faces = pipeline
+            .describe_images(&[Ok(img.clone())])
+            .pop()
+            .unwrap()?;
         for (k, f) in faces.iter().enumerate() {
             let [x, y, w, h] = f.detection.bbox;
             let side = (w.max(h) * 2.5).max(32.0);
@@ -45,7 +48,12 @@ pub fn workload(paths: &ModelPaths, pipeline: &mut Pipeline) -> Result<(Vec<Vec<
             let cw = (side as u32).min(img.width() - x0);
             let ch = (side as u32).min(img.height() - y0);
             let crop = image::imageops::crop_imm(&img, x0, y0, cw, ch).to_image();
-            let crop = image::imageops::resize(&crop, 240, 240 * ch / cw.max(1), image::imageops::FilterType::Triangle);
+            let crop = image::imageops::resize(
+                &crop,
+                240,
+                240 * ch / cw.max(1),
+                image::imageops::FilterType::Triangle,
+            );
             jpegs.push(encode_jpeg(&crop, 85)?);
             gallery.enrol(&format!("demo{}-{k}", i + 1), f.descriptor.clone());
         }
@@ -133,7 +141,10 @@ pub fn run(
     lat.sort_by(f64::total_cmp);
     let batched = count as f64 / elapsed;
     let stats = &batcher.stats;
-    let batches = stats.batches.load(std::sync::atomic::Ordering::Relaxed).max(1);
+    let batches = stats
+        .batches
+        .load(std::sync::atomic::Ordering::Relaxed)
+        .max(1);
     let images = stats.images.load(std::sync::atomic::Ordering::Relaxed);
     Ok(BenchReport {
         images_per_s_unbatched: unbatched,

@@ -39,10 +39,7 @@ pub fn list_people(dir: &Path) -> Result<Vec<PersonPhotos>> {
     }
     people.sort_by(|a, b| a.name.cmp(&b.name));
     if people.is_empty() {
-        bail!(
-            "{} holds no <person>/*.jpg folders",
-            dir.display()
-        );
+        bail!("{} holds no <person>/*.jpg folders", dir.display());
     }
     Ok(people)
 }

@@ -149,8 +149,9 @@ pub fn weighted_nms(mut dets: Vec<Detection>, threshold: f32) -> Vec<Detection> 
     let mut out = Vec::new();
     while !dets.is_empty() {
         let best = dets[0].bbox;
-        let (cluster, rest): (Vec<Detection>, Vec<Detection>) =
-            dets.into_iter().partition(|d| iou(&best, &d.bbox) > threshold);
+        let (cluster, rest): (Vec<Detection>, Vec<Detection>) = dets
+            .into_iter()
+            .partition(|d| iou(&best, &d.bbox) > threshold);
         dets = rest;
         let total: f32 = cluster.iter().map(|d| d.score).sum();
         let mut merged = Detection {

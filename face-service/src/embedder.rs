@@ -110,7 +110,10 @@ impl Embedder {
             .map_err(|e| anyhow!("descriptor output: {e}"))?;
         let dim = *shape.last().unwrap_or(&0) as usize;
         if dim == 0 || values.len() != dim * chips.len() {
-            bail!("descriptor output has shape {shape:?} for {} chips", chips.len());
+            bail!(
+                "descriptor output has shape {shape:?} for {} chips",
+                chips.len()
+            );
         }
         Ok(values.chunks_exact(dim).map(|c| c.to_vec()).collect())
     }

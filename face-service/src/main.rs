@@ -3,9 +3,9 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
+use face_service::batcher::{BatchConfig, Batcher};
 use face_service::dataset::{list_people, split};
 use face_service::{Gallery, MatchMode, ModelPaths, Pipeline, PipelineOptions};
-use face_service::batcher::{BatchConfig, Batcher};
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Duration;
@@ -140,7 +140,9 @@ fn worker_pipelines(paths: &ModelPaths, m: &MatchArgs, b: &BatchArgs) -> Result<
     let mut o = options(m);
     let workers = b.workers();
     o.threads = (o.threads / workers).max(1);
-    (0..workers).map(|_| Pipeline::load(paths, o.clone())).collect()
+    (0..workers)
+        .map(|_| Pipeline::load(paths, o.clone()))
+        .collect()
 }
 
 fn main() {
@@ -189,7 +191,11 @@ fn run(cli: Cli) -> Result<()> {
             let n = face_service::eval::enrol(&mut pipeline, &people, &mut g)?;
             tracing::info!(people = g.people.len(), photos = n, gallery = %gallery_dir.display(), "gallery enrolled");
             drop(pipeline);
-            let batcher = Batcher::spawn(worker_pipelines(&paths, &matching, &batch)?, g, batch.config());
+            let batcher = Batcher::spawn(
+                worker_pipelines(&paths, &matching, &batch)?,
+                g,
+                batch.config(),
+            );
             let keys = run.keys()?;
             let rt = tokio::runtime::Runtime::new()?;
             rt.block_on(async {

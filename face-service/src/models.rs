@@ -113,7 +113,9 @@ impl ModelPaths {
         }
         std::fs::create_dir_all(&self.dir)
             .with_context(|| format!("cannot create the model cache {}", self.dir.display()))?;
-        let work = self.dir.join(".download");
+        // Per process, so that concurrent fetches (parallel tests) never share a scratch dir;
+        // every install below is an atomic rename.
+        let work = self.dir.join(format!(".download-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&work);
         std::fs::create_dir_all(&work)?;
 
@@ -254,7 +256,11 @@ fn which(bin: &str) -> bool {
 fn untar(archive: &Path, into: &Path) -> Result<PathBuf> {
     std::fs::create_dir_all(into)?;
     run(
-        Command::new("tar").arg("xzf").arg(archive).arg("-C").arg(into),
+        Command::new("tar")
+            .arg("xzf")
+            .arg(archive)
+            .arg("-C")
+            .arg(into),
         "tar",
     )?;
     Ok(into.to_path_buf())
@@ -273,13 +279,12 @@ fn unzip(archive: &Path, into: &Path) -> Result<PathBuf> {
 }
 
 fn copy(from: &Path, to: &Path) -> Result<()> {
-    let bytes =
-        std::fs::read(from).with_context(|| format!("package lacks {}", from.display()))?;
+    let bytes = std::fs::read(from).with_context(|| format!("package lacks {}", from.display()))?;
     write_atomic(to, &bytes)
 }
 
 fn write_atomic(to: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp = to.with_extension("partial");
+    let tmp = to.with_extension(format!("partial-{}", std::process::id()));
     std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
     std::fs::rename(&tmp, to)?;
     Ok(())

@@ -51,7 +51,8 @@ impl Pipeline {
     pub fn load(paths: &ModelPaths, options: PipelineOptions) -> Result<Pipeline> {
         paths.check()?;
         let env = runtime::environment(&paths.ort_library())?;
-        let mut detector = Detector::new(runtime::session(env, &paths.detector(), options.threads)?)?;
+        let mut detector =
+            Detector::new(runtime::session(env, &paths.detector(), options.threads)?)?;
         detector.min_score = options.min_score;
         let model = options
             .embedder_model

@@ -57,9 +57,15 @@ fn face_sources(paths: &ModelPaths, pipeline: &mut Pipeline, n: usize) -> Result
     let mut candidates = Vec::new();
     for i in 0..DEMO_PHOTOS {
         let img = load_image(&paths.demo_photo(i))?;
-        let faces = pipeline.describe_images(&[Ok(img.clone())]).pop().unwrap()?;
+        let faces = pipeline
+            .describe_images(&[Ok(img.clone())])
+            .pop()
+            .unwrap()?;
         for (k, f) in faces.into_iter().enumerate() {
-            let (l, r) = (f.detection.keypoints[RIGHT_EYE], f.detection.keypoints[LEFT_EYE]);
+            let (l, r) = (
+                f.detection.keypoints[RIGHT_EYE],
+                f.detection.keypoints[LEFT_EYE],
+            );
             let eye_px = ((l[0] - r[0]).powi(2) + (l[1] - r[1]).powi(2)).sqrt();
             candidates.push((eye_px * f.detection.score, i, k, f, img.clone()));
         }
@@ -221,7 +227,7 @@ pub fn generate(
     }
     let sources = face_sources(paths, pipeline, spec.people.len())?;
     let mut rng = ChaCha8Rng::seed_from_u64(spec.seed);
-    let tmp = dir.with_extension("partial");
+    let tmp = dir.with_extension(format!("partial-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&tmp);
     std::fs::create_dir_all(tmp.join("frames"))?;
 
@@ -246,7 +252,14 @@ pub fn generate(
                     let eye_px = rng.gen_range(12.0..30.0f32).min(slot * 0.3);
                     let cx = slot * (j as f32 + 0.5) + rng.gen_range(-0.15..0.15) * slot;
                     let cy = rng.gen_range(0.3..0.6) * FRAME_H as f32;
-                    paste_face(&mut img, &sources[i], eye_px, cx, cy, rng.gen_range(0.6..1.3));
+                    paste_face(
+                        &mut img,
+                        &sources[i],
+                        eye_px,
+                        cx,
+                        cy,
+                        rng.gen_range(0.6..1.3),
+                    );
                 }
                 degrade(&mut img, &mut rng);
                 let names: Vec<&str> = set.iter().map(|p| p.0.as_str()).collect();
@@ -279,7 +292,13 @@ pub fn generate(
         .collect();
     std::fs::write(tmp.join("sources.txt"), text)?;
     let _ = std::fs::remove_dir_all(dir);
-    std::fs::rename(&tmp, dir).with_context(|| format!("installing the pool at {}", dir.display()))?;
+    if let Err(e) = std::fs::rename(&tmp, dir) {
+        // Another process installed the same pool first: keep theirs.
+        let _ = std::fs::remove_dir_all(&tmp);
+        if !dir.join("manifest.csv").is_file() {
+            return Err(e).with_context(|| format!("installing the pool at {}", dir.display()));
+        }
+    }
     Ok(PoolSummary {
         frames: frames.len(),
         sources: source_list,

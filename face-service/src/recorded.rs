@@ -66,7 +66,13 @@ pub fn record(
         std::fs::write(&path, write_outcomes(&outcomes))?;
     }
     // Which outcomes belong to the models now installed: what simulators read.
-    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or_default();
-    std::fs::write(pool.join(protocol::pool::CURRENT_OUTCOMES), format!("{name}\n"))?;
+    let name = path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .unwrap_or_default();
+    std::fs::write(
+        pool.join(protocol::pool::CURRENT_OUTCOMES),
+        format!("{name}\n"),
+    )?;
     Ok((path.clone(), PoolAccuracy::of(&frames, &outcomes)))
 }

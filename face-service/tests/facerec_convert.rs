@@ -1,8 +1,7 @@
 //! Converts FaceRecognitionNet to ONNX, runs it through ONNX Runtime and checks it against the
-//! independent plain-Rust reference. Needs the face-api.js weights and an ORT library, so it skips
-//! (with a message) unless `FACE_API_MODEL_DIR` and `ORT_DYLIB_PATH` are set.
+//! independent plain-Rust reference. The weights and the ORT library come from the project's own
+//! provisioning (`ModelPaths::fetch`, idempotent; the registries must be reachable once).
 
-use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{anyhow, Context, Result};
@@ -38,14 +37,10 @@ fn max_abs(v: &[f32]) -> f32 {
 
 #[test]
 fn facerec_onnx_matches_reference() -> Result<()> {
-    let (Some(dir), Some(dylib)) = (
-        std::env::var_os("FACE_API_MODEL_DIR"),
-        std::env::var_os("ORT_DYLIB_PATH"),
-    ) else {
-        println!("facerec_convert skipped: set FACE_API_MODEL_DIR (face-api.js model folder) and ORT_DYLIB_PATH (libonnxruntime) to run it");
-        return Ok(());
-    };
-    let dir = PathBuf::from(dir);
+    let paths = face_service::ModelPaths::new(None);
+    paths.fetch()?;
+    let dir = paths.face_api_model_dir();
+    let dylib = paths.ort_library();
     let manifest =
         std::fs::read_to_string(dir.join("face_recognition_model-weights_manifest.json"))
             .with_context(|| format!("reading manifest in {}", dir.display()))?;

@@ -49,10 +49,9 @@ pub fn parse_manifest(text: &str) -> Result<Vec<PoolFrame>, PoolError> {
         let (Some(loc), Some(people), Some(file)) = (cols.next(), cols.next(), cols.next()) else {
             return Err(bad("expected location,people,file"));
         };
-        let location = loc
-            .trim()
-            .parse::<u16>()
-            .map_err(|_| bad("location must be a number (the location's index in the floor plan)"))?;
+        let location = loc.trim().parse::<u16>().map_err(|_| {
+            bad("location must be a number (the location's index in the floor plan)")
+        })?;
         let file = file.trim();
         if file.is_empty() || file.starts_with('/') || file.split('/').any(|c| c == "..") {
             return Err(bad("file must be a path inside the pool folder"));
@@ -167,7 +166,12 @@ mod tests {
     fn draw_shows_only_present_people() {
         let mut frames = Vec::new();
         for loc in 0..2 {
-            for set in [vec![], vec![p("alice")], vec![p("bob")], vec![p("alice"), p("bob")]] {
+            for set in [
+                vec![],
+                vec![p("alice")],
+                vec![p("bob")],
+                vec![p("alice"), p("bob")],
+            ] {
                 frames.push(PoolFrame {
                     location: loc,
                     people: set,

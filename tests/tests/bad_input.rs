@@ -22,6 +22,7 @@ fn garbage_on_every_key_is_counted_and_survived() {
     let out = std::env::temp_dir().join(format!("swarm-bad-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     let swarm = Command::new(bin("swarm"))
+        .env("SWARM_PERCEPTION", "parametric")
         .args([
             "run",
             "--env",

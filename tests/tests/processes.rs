@@ -29,6 +29,7 @@ fn four_agents_gossip_across_processes_and_nothing_is_left_behind() {
     let _ = std::fs::remove_dir_all(&out);
     let run_name = format!("proctest-{}", std::process::id());
     let o = Command::new(bin("swarm"))
+        .env("SWARM_PERCEPTION", "parametric")
         .args([
             "run",
             "--env",
@@ -106,6 +107,7 @@ fn a_taken_router_port_is_a_clear_error() {
     let l = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
     let port = l.local_addr().unwrap().port().to_string();
     let o = Command::new(bin("swarm"))
+        .env("SWARM_PERCEPTION", "parametric")
         .args([
             "run",
             "--robots",
@@ -127,6 +129,7 @@ fn missing_binaries_are_a_clear_error() {
     let empty = std::env::temp_dir().join(format!("swarm-nobin-{}", std::process::id()));
     std::fs::create_dir_all(&empty).unwrap();
     let o = Command::new(bin("swarm"))
+        .env("SWARM_PERCEPTION", "parametric")
         .args(["run", "--robots", "1", "--duration", "1", "--bin-dir"])
         .arg(&empty)
         .output()
@@ -175,6 +178,7 @@ fn up_restarts_killed_processes_and_stops_everything_on_sigterm() {
         .port()
         .to_string();
     let up = Command::new(bin("swarm"))
+        .env("SWARM_PERCEPTION", "parametric")
         .args([
             "up",
             "--robots",

@@ -94,7 +94,7 @@ fn small_experiment(seed: u64) -> ExperimentSpec {
         runs: 2,
         duration_ms: 400_000,
         base_seed: seed,
-        perception: perception(),
+        perception: world_service::PerceptionModel::Parametric(perception()),
         brain: BrainConfig::default(),
         camera_period_ms: 1000,
         world,

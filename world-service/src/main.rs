@@ -5,10 +5,10 @@ mod runtime;
 
 use clap::Parser;
 use protocol::{FloorPlan, KeySpace};
+use runtime::FrameSource;
 use std::process::ExitCode;
 use std::sync::Arc;
 use swarm_net::{RunArgs, ZenohArgs};
-use runtime::FrameSource;
 use world_service::{PerceptionKind, SimArgs, WorldConfig};
 
 #[derive(Debug, Parser)]
@@ -53,9 +53,7 @@ pub struct Args {
 }
 
 impl Args {
-    fn validate(
-        &self,
-    ) -> anyhow::Result<(Arc<FloorPlan>, WorldConfig, FrameSource, KeySpace)> {
+    fn validate(&self) -> anyhow::Result<(Arc<FloorPlan>, WorldConfig, FrameSource, KeySpace)> {
         anyhow::ensure!(self.robots > 0, "--robots must be at least 1");
         anyhow::ensure!(
             self.speed.is_finite() && (0.01..=10_000.0).contains(&self.speed),

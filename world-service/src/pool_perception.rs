@@ -5,9 +5,7 @@
 use crate::camera::FrameTruth;
 use crate::perception::Perception;
 use anyhow::{bail, Context, Result};
-use protocol::pool::{
-    parse_manifest, parse_outcomes, PoolAccuracy, PoolIndex, CURRENT_OUTCOMES,
-};
+use protocol::pool::{parse_manifest, parse_outcomes, PoolAccuracy, PoolIndex, CURRENT_OUTCOMES};
 use protocol::PersonId;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -36,11 +34,16 @@ pub struct RecordedPerception {
 impl RecordedPerception {
     pub fn load(pool: &Path, p_visible: f64) -> Result<RecordedPerception> {
         let index = load_index(pool)?;
-        let current = std::fs::read_to_string(pool.join(CURRENT_OUTCOMES))
-            .with_context(|| format!("the pool {} has no recorded outcomes ({FETCH_HINT})", pool.display()))?;
+        let current = std::fs::read_to_string(pool.join(CURRENT_OUTCOMES)).with_context(|| {
+            format!(
+                "the pool {} has no recorded outcomes ({FETCH_HINT})",
+                pool.display()
+            )
+        })?;
         let file = pool.join(current.trim());
         let outcomes = parse_outcomes(
-            &std::fs::read_to_string(&file).with_context(|| format!("reading {}", file.display()))?,
+            &std::fs::read_to_string(&file)
+                .with_context(|| format!("reading {}", file.display()))?,
         )?;
         let by_file: HashMap<&str, &Vec<PersonId>> = outcomes
             .iter()
@@ -50,7 +53,11 @@ impl RecordedPerception {
         for f in &index.frames {
             match by_file.get(f.file.as_str()) {
                 Some(ids) => identities.push((*ids).clone()),
-                None => bail!("{} has no outcome for {} ({FETCH_HINT})", file.display(), f.file),
+                None => bail!(
+                    "{} has no outcome for {} ({FETCH_HINT})",
+                    file.display(),
+                    f.file
+                ),
             }
         }
         let accuracy = PoolAccuracy::of(&index.frames, &outcomes);
@@ -91,6 +98,12 @@ impl Perception for RecordedPerception {
     }
 }
 
+/// A drawn pool frame: its JPEG and who it shows.
+pub struct PoolShot {
+    pub jpeg: Arc<Vec<u8>>,
+    pub people: Vec<PersonId>,
+}
+
 /// The pool's JPEGs, read on first use and kept.
 pub struct ImagePool {
     dir: PathBuf,
@@ -116,7 +129,7 @@ impl ImagePool {
         &mut self,
         frame: &FrameTruth,
         rng: &mut dyn rand::RngCore,
-    ) -> Result<Option<(Arc<Vec<u8>>, Vec<PersonId>)>> {
+    ) -> Result<Option<PoolShot>> {
         let Some(i) = self
             .index
             .draw(frame.location, &frame.present, self.p_visible, rng)
@@ -125,13 +138,14 @@ impl ImagePool {
         };
         if self.cache[i].is_none() {
             let path = self.dir.join(&self.index.frames[i].file);
-            let bytes =
-                std::fs::read(&path).with_context(|| format!("reading pool frame {}", path.display()))?;
+            let bytes = std::fs::read(&path)
+                .with_context(|| format!("reading pool frame {}", path.display()))?;
             self.cache[i] = Some(Arc::new(bytes));
         }
-        Ok(self.cache[i]
-            .clone()
-            .map(|b| (b, self.index.frames[i].people.clone())))
+        Ok(self.cache[i].clone().map(|jpeg| PoolShot {
+            jpeg,
+            people: self.index.frames[i].people.clone(),
+        }))
     }
 
     pub fn describe(&self) -> String {

@@ -104,7 +104,7 @@ pub async fn run(
                 let (jpeg, identities) = match &mut source {
                     FrameSource::Simulated(p) => (Vec::new(), Some(p.identify(&truth, &mut rng))),
                     FrameSource::Images(pool) => match pool.draw(&truth, &mut rng)? {
-                        Some((jpeg, _shown)) => (jpeg.as_ref().clone(), None),
+                        Some(shot) => (shot.jpeg.as_ref().clone(), None),
                         None => continue,
                     },
                 };

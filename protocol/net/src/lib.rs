@@ -252,6 +252,20 @@ pub async fn shutdown_signal() {
     }
 }
 
+/// The cache of provisioned models and the generated image pool: `$SWARM_MODELS_DIR`, else
+/// `$XDG_CACHE_HOME/swarm-models`, else `~/.cache/swarm-models`. Outside git by design.
+pub fn models_dir() -> std::path::PathBuf {
+    use std::path::PathBuf;
+    if let Some(d) = std::env::var_os("SWARM_MODELS_DIR") {
+        return PathBuf::from(d);
+    }
+    if let Some(d) = std::env::var_os("XDG_CACHE_HOME") {
+        return PathBuf::from(d).join("swarm-models");
+    }
+    let home = std::env::var_os("HOME").unwrap_or_else(|| ".".into());
+    PathBuf::from(home).join(".cache").join("swarm-models")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -280,18 +294,4 @@ mod tests {
             .to_string()
             .contains("zenoh config"));
     }
-}
-
-/// The cache of provisioned models and the generated image pool: `$SWARM_MODELS_DIR`, else
-/// `$XDG_CACHE_HOME/swarm-models`, else `~/.cache/swarm-models`. Outside git by design.
-pub fn models_dir() -> std::path::PathBuf {
-    use std::path::PathBuf;
-    if let Some(d) = std::env::var_os("SWARM_MODELS_DIR") {
-        return PathBuf::from(d);
-    }
-    if let Some(d) = std::env::var_os("XDG_CACHE_HOME") {
-        return PathBuf::from(d).join("swarm-models");
-    }
-    let home = std::env::var_os("HOME").unwrap_or_else(|| ".".into());
-    PathBuf::from(home).join(".cache").join("swarm-models")
 }
