@@ -46,7 +46,8 @@ pub enum Command {
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// Scenarios to run (default: all): agent-crash, world-crash, router-crash, link-cut,
-        /// slow-link, partition, bad-input, overload.
+        /// slow-link, partition, bad-input, overload, face-outage (this one runs the world on real
+        /// images with a face service).
         #[arg(long, value_delimiter = ',')]
         only: Vec<String>,
         /// Print JSON instead of a table.

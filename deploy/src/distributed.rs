@@ -217,7 +217,7 @@ pub async fn run(spec: &RunSpec) -> anyhow::Result<RunOutput> {
 
 /// The face services are up once one answers a query (an empty request gets an error reply:
 /// that is enough). They enrol their gallery first, which takes a few seconds.
-async fn wait_for_face_service(
+pub(crate) async fn wait_for_face_service(
     router: &zenoh::Session,
     keys: &KeySpace,
     faces: &mut [Proc],

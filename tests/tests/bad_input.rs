@@ -55,8 +55,22 @@ fn garbage_on_every_key_is_counted_and_survived() {
             ..Default::default()
         };
         let s = args.open().await.unwrap();
-        tokio::time::sleep(Duration::from_secs(1)).await;
         let keys = KeySpace::new(&run_name).unwrap();
+        // Inject once the world runs and the robots know where they are (a robot without a pose
+        // drops gossip before judging its records, which would hide what this test checks).
+        let clock = s.declare_subscriber(keys.clock()).await.unwrap();
+        let started = std::time::Instant::now();
+        loop {
+            let sample = tokio::time::timeout(Duration::from_secs(30), clock.recv_async())
+                .await
+                .expect("the world never started")
+                .unwrap();
+            let c: protocol::Clock = protocol::decode(&sample.payload().to_bytes()).unwrap();
+            if c.now >= SimTime(3000) || started.elapsed() > Duration::from_secs(30) {
+                break;
+            }
+        }
+        drop(clock);
         let rec = |person: &str, location: u16, seen_at: u64| Record {
             person: person.into(),
             location: LocationId(location),

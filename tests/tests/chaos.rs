@@ -1,6 +1,6 @@
 //! `swarm chaos`: crashes of agents, the world and the router, cut radio links, a partition, bad
-//! input and overload on the real processes. Everything survives (or is brought back),
-//! reconnects, and no record is lost.
+//! input, overload and a face-service outage on the real processes. Everything survives (or is
+//! brought back), reconnects, and no record is lost.
 
 use std::process::Command;
 
@@ -14,7 +14,7 @@ fn the_swarm_survives_every_fault_without_losing_records() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let faults = r["faults"].as_array().unwrap();
-    assert_eq!(faults.len(), 8, "{r}");
+    assert_eq!(faults.len(), 9, "{r}");
     for f in faults {
         let name = f["fault"].as_str().unwrap();
         assert!(f["injected"].as_u64().unwrap() > 0, "{f}");
@@ -33,4 +33,9 @@ fn the_swarm_survives_every_fault_without_losing_records() {
     let tried = r["bad_inputs_tried"].as_u64().unwrap();
     assert!(tried > 100);
     assert_eq!(r["bad_inputs_rejected"].as_u64(), Some(tried), "{r}");
+    // The face service was down for 30 simulated s: nobody was named meanwhile, and the agents'
+    // backoff kept the failed queries few (4 agents, a few seconds of wall time).
+    assert_eq!(r["sightings_during_face_outage"].as_u64(), Some(0), "{r}");
+    let failed = r["face_queries_failed"].as_u64().unwrap();
+    assert!(failed <= 4 * 15, "agents hammered the dead face service: {r}");
 }

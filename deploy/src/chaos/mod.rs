@@ -20,7 +20,9 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use swarm_net::{decode_sample, InputStats, ZenohArgs};
 
-pub const SCENARIOS: [&str; 8] = [
+use protocol::pool::CURRENT_OUTCOMES as CURRENT_POOL_MARK;
+
+pub const SCENARIOS: [&str; 9] = [
     "agent-crash",
     "world-crash",
     "router-crash",
@@ -29,7 +31,11 @@ pub const SCENARIOS: [&str; 8] = [
     "partition",
     "bad-input",
     "overload",
+    "face-outage",
 ];
+
+/// Simulated seconds the face service stays down in the face-outage scenario.
+const FACE_OUTAGE_SIM_S: f64 = 30.0;
 
 #[derive(Debug, Clone)]
 pub struct ChaosSpec {
@@ -60,6 +66,11 @@ pub struct ChaosReport {
     /// merge: p99 and max, ms.
     pub gossip_merge_wait_ms_p99: f64,
     pub gossip_merge_wait_ms_max: f64,
+    /// With the face-outage scenario: identification queries the agents gave up on over the
+    /// whole run (each agent backs off, 200 ms doubling to 5 s, so this stays small).
+    pub face_queries_failed: Option<u64>,
+    /// Sightings stamped while the face service was down (must be 0: nothing else names people).
+    pub sightings_during_face_outage: Option<u64>,
 }
 
 /// What the observer session has seen.
@@ -76,6 +87,8 @@ struct Seen {
     gossip: [HashMap<RobotId, Instant>; 2],
     /// Poses received per robot (the body link), to show cut-off robots keep moving.
     poses: HashMap<RobotId, u64>,
+    /// Every sighting time in any belief: new sightings show identification works.
+    sightings: std::collections::BTreeSet<(SimTime, RobotId)>,
 }
 
 /// The radio network: two routers, A and B, joined through a proxy (cut it: a partition), and
@@ -144,9 +157,22 @@ struct Launcher {
     bins: PathBuf,
     state_dir: PathBuf,
     spec: ChaosSpec,
+    /// Whether frames are real JPEGs for a face service (the face-outage scenario).
+    images: bool,
 }
 
 impl Launcher {
+    fn face(&self) -> anyhow::Result<Proc> {
+        let mut args = vec!["serve".to_string()];
+        args.extend(launch::common_args(
+            &self.run,
+            &self.endpoint,
+            &self.plan,
+            &["--stats-json".into()],
+        ));
+        launch::spawn("face", 9, &self.bins.join("face-service"), &args)
+    }
+
     fn agent(&self, id: usize) -> anyhow::Result<Proc> {
         let mut args = launch::common_args(
             &self.run,
@@ -176,11 +202,12 @@ impl Launcher {
             &self.run,
             &self.endpoint,
             &self.plan,
-            // Faults are the subject here, not perception: no model files needed.
+            // Faults are the subject here; perception is real only where a scenario needs the
+            // face service.
             &[
                 "--stats-json".into(),
                 "--perception".into(),
-                "parametric".into(),
+                if self.images { "images" } else { "parametric" }.into(),
             ],
         );
         args.extend(launch::world_args(
@@ -212,6 +239,8 @@ struct Harness {
     router: Proc,
     world: Proc,
     agents: Vec<Proc>,
+    face: Option<Proc>,
+    keys: KeySpace,
     observer: zenoh::Session,
     seen: Arc<Mutex<Seen>>,
 }
@@ -229,7 +258,7 @@ fn p50_max(v: &[f64]) -> (Option<f64>, Option<f64>) {
 }
 
 impl Harness {
-    async fn start(spec: ChaosSpec) -> anyhow::Result<Harness> {
+    async fn start(spec: ChaosSpec, images: bool) -> anyhow::Result<Harness> {
         let bins = launch::bin_dir(spec.bin_dir.as_deref())?;
         let swarm = launch::binary(&bins, "swarm")?;
         launch::binary(&bins, "world-service")?;
@@ -271,6 +300,9 @@ impl Harness {
                         if fresher {
                             seen.best_ever.insert(r.person.clone(), r.clone());
                         }
+                    }
+                    for r in &b.records {
+                        seen.sightings.insert((r.seen_at, r.seen_by));
                     }
                     seen.latest.insert(b.robot, b.records);
                 }
@@ -335,6 +367,16 @@ impl Harness {
             bins,
             state_dir,
             spec: spec.clone(),
+            images,
+        };
+        let face = if images {
+            launch::binary(&launcher.bins, "face-service")?;
+            let mut f = launcher.face()?;
+            crate::distributed::wait_for_face_service(&observer, &keys, std::slice::from_mut(&mut f))
+                .await?;
+            Some(f)
+        } else {
+            None
         };
         let mut agents = Vec::new();
         for id in 0..spec.robots {
@@ -351,6 +393,8 @@ impl Harness {
             router,
             world,
             agents,
+            face,
+            keys,
             observer,
             seen,
         })
@@ -371,14 +415,17 @@ impl Harness {
         None
     }
 
-    /// Processes of the swarm: the three routers, the world, the agents.
+    /// Processes of the swarm: the three routers, the world, the agents (and the face service).
     fn processes(&self) -> usize {
-        self.agents.len() + 4
+        self.agents.len() + 4 + usize::from(self.face.is_some())
     }
 
     fn alive(&mut self) -> usize {
         let mut n = usize::from(self.world.try_status().is_none())
             + usize::from(self.router.try_status().is_none());
+        if let Some(f) = self.face.as_mut() {
+            n += usize::from(f.try_status().is_none());
+        }
         n += self
             .radio
             .routers
@@ -698,6 +745,74 @@ impl Harness {
             .await
     }
 
+    /// The face service down for 30 simulated seconds: agents keep gossiping (their radio is
+    /// heard during the outage), no sighting is made, and identification resumes once it is
+    /// back. Reconnect: from the restart until the first new sighting.
+    async fn face_outage(&mut self) -> anyhow::Result<(FaultRow, u64)> {
+        let Some(face) = self.face.as_mut() else {
+            anyhow::bail!("face-outage needs the harness started with a face service");
+        };
+        Self::kill9(face).await;
+        let down_at = self.seen.lock().expect("seen").clock;
+        let cut = Instant::now();
+        tokio::time::sleep(Duration::from_secs_f64(FACE_OUTAGE_SIM_S / self.spec.speed)).await;
+        // Every robot was heard on the radio while the service was down.
+        let gossiping = (0..self.agents.len())
+            .filter(|&id| {
+                let seen = self.seen.lock().expect("seen");
+                seen.gossip
+                    .iter()
+                    .any(|g| g.get(&RobotId(id as u32)).is_some_and(|t| *t > cut))
+            })
+            .count();
+        let up_at = self.seen.lock().expect("seen").clock;
+        let mut face = self.launcher.face()?;
+        crate::distributed::wait_for_face_service(
+            &self.observer,
+            &self.keys,
+            std::slice::from_mut(&mut face),
+        )
+        .await?;
+        self.face = Some(face);
+        let restarted = Instant::now();
+        let resumed_at = self.seen.lock().expect("seen").clock;
+        let mut reconnect = Vec::new();
+        while restarted.elapsed() < RECONNECT_LIMIT {
+            let fresh = self
+                .seen
+                .lock()
+                .expect("seen")
+                .sightings
+                .range((resumed_at, RobotId(0))..)
+                .next()
+                .is_some();
+            if fresh {
+                reconnect.push(restarted.elapsed().as_secs_f64() * 1000.0);
+                break;
+            }
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+        // Stamped strictly inside the outage (a frame identified just before the kill may land
+        // at its start).
+        let during = self
+            .seen
+            .lock()
+            .expect("seen")
+            .sightings
+            .range((down_at.plus_ms(1000), RobotId(0))..(up_at, RobotId(0)))
+            .count() as u64;
+        tracing::info!(gossiping, robots = self.agents.len(), during, "face outage over");
+        anyhow::ensure!(
+            gossiping == self.agents.len(),
+            "only {gossiping} of {} robots gossiped while the face service was down",
+            self.agents.len()
+        );
+        let row = self
+            .finish("face-outage", 1, self.processes(), reconnect)
+            .await?;
+        Ok((row, during))
+    }
+
     async fn finish(
         &mut self,
         fault: &str,
@@ -721,15 +836,18 @@ impl Harness {
 
     /// Stop everything; the rejection counters of the processes that stopped gracefully, and the
     /// worst agent's gossip merge wait (p99, max) in ms.
-    async fn stop(mut self) -> (u64, f64, f64) {
+    async fn stop(mut self) -> (u64, f64, f64, u64) {
         let mut procs: Vec<&mut Proc> = self.agents.iter_mut().collect();
         procs.push(&mut self.world);
+        if let Some(f) = self.face.as_mut() {
+            procs.push(f);
+        }
         launch::stop_all(procs, Duration::from_secs(5)).await;
         let _ = self.router.stop(Duration::from_secs(2)).await;
         for r in self.radio.routers.iter_mut() {
             let _ = r.stop(Duration::from_secs(2)).await;
         }
-        let (mut rejected, mut p99, mut max) = (0u64, 0u64, 0u64);
+        let (mut rejected, mut p99, mut max, mut face_failed) = (0u64, 0u64, 0u64, 0u64);
         for p in self.agents.iter().chain(std::iter::once(&self.world)) {
             if let Some(v) = p
                 .stdout_lines()
@@ -741,10 +859,11 @@ impl Harness {
                     + v["commands_rejected"].as_u64().unwrap_or(0);
                 p99 = p99.max(v["gossip_wait_us_p99"].as_u64().unwrap_or(0));
                 max = max.max(v["gossip_wait_us_max"].as_u64().unwrap_or(0));
+                face_failed += v["identify_failures"].as_u64().unwrap_or(0);
             }
         }
         let _ = std::fs::remove_dir_all(&self.launcher.state_dir);
-        (rejected, p99 as f64 / 1000.0, max as f64 / 1000.0)
+        (rejected, p99 as f64 / 1000.0, max as f64 / 1000.0, face_failed)
     }
 }
 
@@ -757,7 +876,15 @@ pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
         );
     }
     let wanted = |s: &str| spec.only.is_empty() || spec.only.iter().any(|o| o == s);
-    let mut h = Harness::start(spec.clone()).await?;
+    let images = wanted("face-outage");
+    if images {
+        let paths = face_service::ModelPaths::new(None);
+        if !paths.is_complete() || !paths.pool_dir().join(CURRENT_POOL_MARK).is_file() {
+            face_service::provision::provision(&paths)?;
+        }
+    }
+    let mut h = Harness::start(spec.clone(), images).await?;
+    let mut during_outage = None;
     let mut faults = Vec::new();
     let mut tried = 0;
     let outcome: anyhow::Result<()> = async {
@@ -787,10 +914,15 @@ pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
         if wanted("overload") {
             faults.push(h.overload().await?);
         }
+        if wanted("face-outage") {
+            let (row, during) = h.face_outage().await?;
+            during_outage = Some(during);
+            faults.push(row);
+        }
         Ok(())
     }
     .await;
-    let (rejected, wait_p99, wait_max) = h.stop().await;
+    let (rejected, wait_p99, wait_max, face_failed) = h.stop().await;
     outcome?;
     Ok(ChaosReport {
         faults,
@@ -798,6 +930,8 @@ pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
         bad_inputs_rejected: rejected,
         gossip_merge_wait_ms_p99: wait_p99,
         gossip_merge_wait_ms_max: wait_max,
+        face_queries_failed: images.then_some(face_failed),
+        sightings_during_face_outage: during_outage,
     })
 }
 
@@ -820,6 +954,11 @@ pub fn table(r: &ChaosReport) -> String {
         "\nbad inputs: {} tried, {} rejected\n",
         r.bad_inputs_tried, r.bad_inputs_rejected
     );
+    if let (Some(failed), Some(during)) = (r.face_queries_failed, r.sightings_during_face_outage) {
+        s += &format!(
+            "face outage: {failed} identification queries given up on (backoff), {during} sightings while the service was down\n"
+        );
+    }
     s += &format!(
         "gossip merge wait in the agents' inbox (worst agent, whole run): p99 {:.2} ms, max {:.2} ms\n",
         r.gossip_merge_wait_ms_p99, r.gossip_merge_wait_ms_max
