@@ -20,8 +20,17 @@ services:
 
   world:
     <<: *image
-    command: ["world-service", "--robots", "12", "--speed", "10", "--env", "A",
-              "--connect", "tcp/router:7447"]
+    command: ["world-service", "--robots", "12", "--speed", "5", "--env", "A",
+              "--perception", "images", "--connect", "tcp/router:7447"]
+    environment:
+      SWARM_RUN: default
+    depends_on:
+      - router
+
+  # Identifies the robots' camera frames; scale it up to share the load.
+  face:
+    <<: *image
+    command: ["face-service", "serve", "--connect", "tcp/router:7447"]
     environment:
       SWARM_RUN: default
     depends_on:

@@ -260,25 +260,16 @@ impl ModelArgs {
     /// One line for reports, for any perception (images included).
     /// Provisions the default pool on first use, when the perception reads it.
     pub fn ensure_provisioned(&self) -> anyhow::Result<()> {
-        use world_service::PerceptionKind;
-        if self.sim.perception == PerceptionKind::Parametric || self.sim.pool.is_some() {
+        if self.sim.perception == world_service::PerceptionKind::Parametric
+            || self.sim.pool.is_some()
+        {
             return Ok(());
         }
-        let paths = face_service::ModelPaths::new(None);
-        let pool = paths.pool_dir();
-        if paths.is_complete() && pool.join(protocol::pool::CURRENT_OUTCOMES).is_file() {
-            return Ok(());
-        }
-        tracing::info!(cache = %paths.dir.display(), "first use: fetching the face models and generating the image pool");
-        face_service::provision::provision(&paths)?;
-        Ok(())
+        ensure_default_pool()
     }
 
     pub fn describe_perception(&self, world: &WorldConfig) -> anyhow::Result<String> {
-        match self.sim.perception {
-            world_service::PerceptionKind::Images => Ok(self.sim.image_pool()?.describe()),
-            _ => Ok(self.perception(world)?.describe()),
-        }
+        Ok(self.perception(world)?.describe())
     }
 
     /// How many face services a distributed run needs.
@@ -454,7 +445,26 @@ pub fn parameter_table(spec: &ExperimentSpec) -> Vec<(String, String, String)> {
                 PerceptionModel::Parametric(_) => {
                     "--perception parametric; the default is the real pipeline's recorded outcomes"
                 }
+                PerceptionModel::FaceService(_) => {
+                    "--perception images: the pipeline itself, in the face-service processes"
+                }
             },
         ),
     ]
+}
+
+/// Models, the default image pool and its recorded outcomes, fetched and generated on first use.
+pub fn ensure_default_pool() -> anyhow::Result<()> {
+    let paths = face_service::ModelPaths::new(None);
+    if paths.is_complete()
+        && paths
+            .pool_dir()
+            .join(protocol::pool::CURRENT_OUTCOMES)
+            .is_file()
+    {
+        return Ok(());
+    }
+    tracing::info!(cache = %paths.dir.display(), "first use: fetching the face models and generating the image pool");
+    face_service::provision::provision(&paths)?;
+    Ok(())
 }

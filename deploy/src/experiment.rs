@@ -59,6 +59,11 @@ impl ExperimentSpec {
 /// Run every cell (in parallel on rayon's pool), calling `on_done` after each; results come back
 /// in `jobs()` order whatever the scheduling, so output files are deterministic.
 pub fn run(spec: &ExperimentSpec, on_done: impl Fn() + Sync) -> anyhow::Result<Vec<RunResult>> {
+    anyhow::ensure!(
+        spec.perception.in_process(),
+        "--perception images sends real JPEGs to a face service: it needs the distributed runtime \
+         (`swarm run`, `swarm experiment --distributed`); in-process, use --perception recorded"
+    );
     spec.jobs()
         .into_par_iter()
         .map(|(e, robots, run, seed)| {

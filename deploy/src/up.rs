@@ -37,6 +37,19 @@ pub struct ComposeFile {
     pub world: Extra,
     #[serde(default)]
     pub robot: Extra,
+    #[serde(default)]
+    pub face: Face,
+}
+
+/// Face services to supervise: needed when the world sends images (`--perception images` in
+/// `[world] args`), harmless otherwise.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Face {
+    #[serde(default)]
+    pub instances: usize,
+    #[serde(default)]
+    pub args: Vec<String>,
 }
 
 #[derive(Debug, Clone, Default, Deserialize)]
@@ -173,6 +186,34 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
     let plan = launch::PlanArg::from_env_str(&c.env)?;
     let common = |extra: &[String]| launch::common_args(&c.run, &endpoint, &plan, extra);
     let mut services = Vec::new();
+    let sends_images = c
+        .world
+        .args
+        .windows(2)
+        .any(|w| w[0] == "--perception" && w[1] == "images")
+        || c.world.args.iter().any(|a| a == "--perception=images");
+    anyhow::ensure!(
+        !sends_images || c.face.instances > 0,
+        "[world] args send images (--perception images) but [face] instances is 0: nobody would identify them"
+    );
+    // The world's default perception reads the pool; a face service its gallery.
+    let parametric = c
+        .world
+        .args
+        .windows(2)
+        .any(|w| w[0] == "--perception" && w[1] == "parametric")
+        || std::env::var("SWARM_PERCEPTION").is_ok_and(|p| p == "parametric");
+    if !parametric || c.face.instances > 0 {
+        crate::cli::ensure_default_pool()?;
+    }
+    if c.face.instances > 0 {
+        let face_bin = launch::binary(&bins, "face-service")?;
+        for i in 0..c.face.instances {
+            let mut a = vec!["serve".to_string()];
+            a.extend(common(&c.face.args));
+            services.push(new_service(format!("face-{i}"), 100 + i, &face_bin, a));
+        }
+    }
     for id in 0..c.robots {
         let mut a = common(&c.robot.args);
         a.extend(launch::agent_speed_args(c.speed));

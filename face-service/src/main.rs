@@ -70,6 +70,18 @@ enum Cmd {
         #[command(flatten)]
         batch: BatchArgs,
     },
+    /// Run every frame of an image pool through the pipeline once and record what it named
+    /// (`--perception recorded --pool DIR` samples these).
+    Record {
+        /// The pool folder (manifest.csv: location,people,file).
+        #[arg(long)]
+        pool: PathBuf,
+        /// People to enrol, `<person>/*.jpg` (default: the pool's own gallery/ folder).
+        #[arg(long)]
+        gallery: Option<PathBuf>,
+        #[command(flatten)]
+        matching: MatchArgs,
+    },
     /// Enrol a gallery and identify probes; prints JSON.
     Eval {
         #[arg(long)]
@@ -79,6 +91,9 @@ enum Cmd {
         /// When gallery and probes are the same folder: photos per person that enrol.
         #[arg(long, default_value_t = 5)]
         enrol_count: usize,
+        /// Enrol only the first N people (the others probe as strangers: an open-set test).
+        #[arg(long)]
+        enrol_people: Option<usize>,
         #[command(flatten)]
         matching: MatchArgs,
     },
@@ -238,18 +253,47 @@ fn run(cli: Cli) -> Result<()> {
             )?;
             println!("{}", serde_json::to_string(&report)?);
         }
+        Cmd::Record {
+            pool,
+            gallery,
+            matching,
+        } => {
+            let mut pipeline = Pipeline::load(&paths, options(&matching))?;
+            let gallery_dir = gallery.unwrap_or_else(|| pool.join("gallery"));
+            let people = list_people(&gallery_dir)?;
+            let mut g = Gallery::new(matching.threshold, matching.match_mode);
+            face_service::eval::enrol(&mut pipeline, &people, &mut g)?;
+            let (file, acc) = face_service::recorded::record(
+                &paths,
+                &mut pipeline,
+                &g,
+                &pool,
+                &|done, total| tracing::info!(done, total, "recording"),
+            )?;
+            println!(
+                "{}: {} frames, {:.1} % of visible faces named right, {:.1} % of names wrong",
+                file.display(),
+                acc.frames,
+                100.0 * acc.recall(),
+                100.0 * acc.false_rate()
+            );
+        }
         Cmd::Eval {
             gallery,
             probes,
             enrol_count,
+            enrol_people,
             matching,
         } => {
             let mut pipeline = Pipeline::load(&paths, options(&matching))?;
-            let (g, p) = if gallery == probes {
+            let (mut g, p) = if gallery == probes {
                 split(list_people(&gallery)?, enrol_count)
             } else {
                 (list_people(&gallery)?, list_people(&probes)?)
             };
+            if let Some(n) = enrol_people {
+                g.truncate(n.max(1));
+            }
             let report = face_service::eval::evaluate(
                 &mut pipeline,
                 &g,

@@ -37,5 +37,8 @@ fn the_swarm_survives_every_fault_without_losing_records() {
     // backoff kept the failed queries few (4 agents, a few seconds of wall time).
     assert_eq!(r["sightings_during_face_outage"].as_u64(), Some(0), "{r}");
     let failed = r["face_queries_failed"].as_u64().unwrap();
-    assert!(failed <= 4 * 15, "agents hammered the dead face service: {r}");
+    assert!(
+        failed <= 4 * 15,
+        "agents hammered the dead face service: {r}"
+    );
 }

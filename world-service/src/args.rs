@@ -109,10 +109,9 @@ impl SimArgs {
                 &self.pool_dir(),
                 self.p_visible,
             )?)),
-            PerceptionKind::Images => anyhow::bail!(
-                "--perception images sends real JPEGs to a face service: it needs the distributed runtime \
-                 (`swarm run`, `swarm experiment --distributed`); in-process, use --perception recorded"
-            ),
+            PerceptionKind::Images => {
+                Ok(PerceptionModel::FaceService(self.image_pool()?.describe()))
+            }
         }
     }
 

@@ -59,6 +59,16 @@ impl Perception for ParametricPerception {
 pub enum PerceptionModel {
     Parametric(ParametricPerception),
     Recorded(crate::pool_perception::RecordedPerception),
+    /// Real JPEGs identified by face-service processes: only a distributed run has those, so an
+    /// in-process simulation refuses it ([`PerceptionModel::in_process`]). Holds its description.
+    FaceService(String),
+}
+
+impl PerceptionModel {
+    /// Whether an in-process simulation can run this perception.
+    pub fn in_process(&self) -> bool {
+        !matches!(self, PerceptionModel::FaceService(_))
+    }
 }
 
 impl Perception for PerceptionModel {
@@ -66,6 +76,7 @@ impl Perception for PerceptionModel {
         match self {
             PerceptionModel::Parametric(p) => p.identify(frame, rng),
             PerceptionModel::Recorded(p) => p.identify(frame, rng),
+            PerceptionModel::FaceService(_) => Vec::new(),
         }
     }
 
@@ -73,6 +84,7 @@ impl Perception for PerceptionModel {
         match self {
             PerceptionModel::Parametric(p) => p.describe(),
             PerceptionModel::Recorded(p) => p.describe(),
+            PerceptionModel::FaceService(d) => d.clone(),
         }
     }
 }

@@ -20,8 +20,6 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use swarm_net::{decode_sample, InputStats, ZenohArgs};
 
-use protocol::pool::CURRENT_OUTCOMES as CURRENT_POOL_MARK;
-
 pub const SCENARIOS: [&str; 9] = [
     "agent-crash",
     "world-crash",
@@ -372,8 +370,12 @@ impl Harness {
         let face = if images {
             launch::binary(&launcher.bins, "face-service")?;
             let mut f = launcher.face()?;
-            crate::distributed::wait_for_face_service(&observer, &keys, std::slice::from_mut(&mut f))
-                .await?;
+            crate::distributed::wait_for_face_service(
+                &observer,
+                &keys,
+                std::slice::from_mut(&mut f),
+            )
+            .await?;
             Some(f)
         } else {
             None
@@ -620,7 +622,9 @@ impl Harness {
 
     /// Garbage on every per-robot key (one subscriber each, so tried = deliveries) and on the
     /// commands; hostile well-formed gossip in every cell of the floor.
-    async fn bad_input(&mut self) -> anyhow::Result<(FaultRow, u64)> {
+    /// Returns the row, the bad inputs tried, and those the face service refused (it answers
+    /// each query, so its refusals are counted here rather than from its exit statistics).
+    async fn bad_input(&mut self) -> anyhow::Result<(FaultRow, u64, u64)> {
         let keys = KeySpace::new(&self.launcher.run)?;
         let mut noise = Noise::new(self.spec.seed);
         let mut tried = 0u64;
@@ -682,11 +686,40 @@ impl Harness {
                 }
             }
         }
+        // The face service's queryable: malformed requests, and well-formed ones whose JPEG is
+        // broken or empty. Each must get an error reply, never a crash or a made-up face.
+        let mut face_refused = 0u64;
+        if self.face.is_some() {
+            let request = IdentifyRequest {
+                robot: RobotId(0),
+                frame_id: 0,
+                jpeg: vec![0xff, 0xd8, 0xff, 0xe0, 0, 16, b'J', b'F', b'I', b'F'],
+            };
+            let mut queries = garbage::malformed(&request, &mut noise);
+            queries.push(encode(&IdentifyRequest {
+                jpeg: Vec::new(),
+                ..request.clone()
+            }));
+            queries.push(encode(&request));
+            for q in queries {
+                tried += 1;
+                let replies = self
+                    .observer
+                    .get(keys.face_identify())
+                    .payload(q)
+                    .timeout(Duration::from_secs(5))
+                    .await
+                    .map_err(|e| anyhow::anyhow!("{e}"))?;
+                if let Ok(reply) = replies.recv_async().await {
+                    face_refused += u64::from(reply.result().is_err());
+                }
+            }
+        }
         tokio::time::sleep(Duration::from_millis(500)).await;
         let row = self
             .finish("bad-input", tried + hostile, self.processes(), vec![])
             .await?;
-        Ok((row, tried))
+        Ok((row, tried, face_refused))
     }
 
     /// Ten times the normal gossip rate from phantom robots next to each real one (old records
@@ -801,7 +834,12 @@ impl Harness {
             .sightings
             .range((down_at.plus_ms(1000), RobotId(0))..(up_at, RobotId(0)))
             .count() as u64;
-        tracing::info!(gossiping, robots = self.agents.len(), during, "face outage over");
+        tracing::info!(
+            gossiping,
+            robots = self.agents.len(),
+            during,
+            "face outage over"
+        );
         anyhow::ensure!(
             gossiping == self.agents.len(),
             "only {gossiping} of {} robots gossiped while the face service was down",
@@ -863,7 +901,12 @@ impl Harness {
             }
         }
         let _ = std::fs::remove_dir_all(&self.launcher.state_dir);
-        (rejected, p99 as f64 / 1000.0, max as f64 / 1000.0, face_failed)
+        (
+            rejected,
+            p99 as f64 / 1000.0,
+            max as f64 / 1000.0,
+            face_failed,
+        )
     }
 }
 
@@ -878,13 +921,11 @@ pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
     let wanted = |s: &str| spec.only.is_empty() || spec.only.iter().any(|o| o == s);
     let images = wanted("face-outage");
     if images {
-        let paths = face_service::ModelPaths::new(None);
-        if !paths.is_complete() || !paths.pool_dir().join(CURRENT_POOL_MARK).is_file() {
-            face_service::provision::provision(&paths)?;
-        }
+        crate::cli::ensure_default_pool()?;
     }
     let mut h = Harness::start(spec.clone(), images).await?;
     let mut during_outage = None;
+    let mut face_refused = 0;
     let mut faults = Vec::new();
     let mut tried = 0;
     let outcome: anyhow::Result<()> = async {
@@ -907,8 +948,9 @@ pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
             faults.push(h.partition().await?);
         }
         if wanted("bad-input") {
-            let (row, t) = h.bad_input().await?;
+            let (row, t, refused) = h.bad_input().await?;
             tried = t;
+            face_refused = refused;
             faults.push(row);
         }
         if wanted("overload") {
@@ -927,7 +969,7 @@ pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
     Ok(ChaosReport {
         faults,
         bad_inputs_tried: tried,
-        bad_inputs_rejected: rejected,
+        bad_inputs_rejected: rejected + face_refused,
         gossip_merge_wait_ms_p99: wait_p99,
         gossip_merge_wait_ms_max: wait_max,
         face_queries_failed: images.then_some(face_failed),
