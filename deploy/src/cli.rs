@@ -253,7 +253,9 @@ impl ModelArgs {
         self.brain.config()
     }
 
+    /// The perception, provisioning the default pool first if it reads it.
     pub fn perception(&self, world: &WorldConfig) -> anyhow::Result<PerceptionModel> {
+        self.ensure_provisioned()?;
         self.sim.perception(world)
     }
 

@@ -109,7 +109,22 @@ fn worker(
 ) {
     while let Some(jobs) = gather(rx, config) {
         let jpegs: Vec<&[u8]> = jobs.iter().map(|j| j.jpeg.as_slice()).collect();
-        let results = pipeline.identify_jpegs(gallery, &jpegs);
+        // A panic deep in a decoder must cost this batch, not the worker (and with it the
+        // service, which would stay registered but never answer).
+        let results = match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            pipeline.identify_jpegs(gallery, &jpegs)
+        })) {
+            Ok(r) => r,
+            Err(_) => {
+                tracing::error!(
+                    images = jobs.len(),
+                    "the pipeline panicked on a batch; refusing it"
+                );
+                jobs.iter()
+                    .map(|_| Err(anyhow!("the face pipeline failed on this batch")))
+                    .collect()
+            }
+        };
         stats.batches.fetch_add(1, Ordering::Relaxed);
         stats.images.fetch_add(jobs.len() as u64, Ordering::Relaxed);
         for (job, result) in jobs.into_iter().zip(results) {

@@ -47,6 +47,9 @@ pub fn workload(paths: &ModelPaths, pipeline: &mut Pipeline) -> Result<(Vec<Vec<
             let y0 = (cy - side / 2.0).clamp(0.0, img.height() as f32 - 1.0) as u32;
             let cw = (side as u32).min(img.width() - x0);
             let ch = (side as u32).min(img.height() - y0);
+            if cw < 8 || ch < 8 {
+                continue;
+            }
             let crop = image::imageops::crop_imm(&img, x0, y0, cw, ch).to_image();
             let crop = image::imageops::resize(
                 &crop,
@@ -113,6 +116,7 @@ pub fn run(
         .build()?;
     let duration = o.duration;
     let clients = o.clients;
+    let phase = Instant::now();
     let (count, mut lat) = rt.block_on(async {
         let t0 = Instant::now();
         let mut tasks = Vec::new();
@@ -137,7 +141,8 @@ pub fn run(
         }
         anyhow::Ok((all.len(), all))
     })?;
-    let elapsed = duration.as_secs_f64();
+    // Until the last in-flight request returned, like the batch-1 phase.
+    let elapsed = phase.elapsed().as_secs_f64();
     lat.sort_by(f64::total_cmp);
     let batched = count as f64 / elapsed;
     let stats = &batcher.stats;

@@ -98,7 +98,8 @@ impl Detector {
         let inv = 1.0 / self.size as f32;
         for (i, (&logit, anchor)) in scores.iter().zip(&self.anchors).enumerate() {
             let score = 1.0 / (1.0 + (-logit.clamp(-80.0, 80.0)).exp());
-            if score < self.min_score {
+            // NaN fails this test too, so a broken output never becomes a detection.
+            if score.is_nan() || score < self.min_score {
                 continue;
             }
             let r = &regs[i * 16..i * 16 + 16];
@@ -112,6 +113,14 @@ impl Detector {
                     to_src(r[4 + 2 * k] * inv + anchor[0]),
                     to_src(r[5 + 2 * k] * inv + anchor[1]),
                 ];
+            }
+            let ok = w > 0.0
+                && h > 0.0
+                && cx.is_finite()
+                && cy.is_finite()
+                && keypoints.iter().flatten().all(|v| v.is_finite());
+            if !ok {
+                continue;
             }
             raw.push(Detection {
                 score,
@@ -149,9 +158,17 @@ pub fn weighted_nms(mut dets: Vec<Detection>, threshold: f32) -> Vec<Detection> 
     let mut out = Vec::new();
     while !dets.is_empty() {
         let best = dets[0].bbox;
-        let (cluster, rest): (Vec<Detection>, Vec<Detection>) = dets
-            .into_iter()
-            .partition(|d| iou(&best, &d.bbox) > threshold);
+        // The best candidate always leads its own cluster (even a degenerate box that does not
+        // overlap itself).
+        let mut cluster = Vec::new();
+        let mut rest = Vec::new();
+        for (i, d) in dets.into_iter().enumerate() {
+            if i == 0 || iou(&best, &d.bbox) > threshold {
+                cluster.push(d);
+            } else {
+                rest.push(d);
+            }
+        }
         dets = rest;
         let total: f32 = cluster.iter().map(|d| d.score).sum();
         let mut merged = Detection {

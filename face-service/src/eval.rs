@@ -17,6 +17,7 @@ pub struct EvalReport {
     /// Over all probes: matched to the wrong person, or a non-enrolled face accepted.
     pub false_accept: f64,
     /// Over probes whose person is enrolled: not accepted as anyone (or no face found).
+    /// `faces_per_s`: faces found per second of pipeline time over the probes.
     pub false_reject: f64,
     pub faces_per_s: f64,
     pub threshold: f32,
@@ -38,13 +39,22 @@ fn describe(
     path: &std::path::Path,
     timer: &mut Timer,
 ) -> Result<Option<crate::pipeline::FoundFace>> {
-    let t0 = Instant::now();
     let img = load_image(path);
+    // The pipeline's time only (reading the file is not the service's cost).
+    let t0 = Instant::now();
     let faces = pipeline
         .describe_images(std::slice::from_ref(&img))
         .pop()
-        .unwrap_or_else(|| Ok(Vec::new()))?;
+        .unwrap_or_else(|| Ok(Vec::new()));
     timer.spent += t0.elapsed();
+    // An unreadable photo counts as one without a face; it does not end the evaluation.
+    let faces = match faces {
+        Ok(f) => f,
+        Err(e) => {
+            tracing::warn!(photo = %path.display(), error = %e, "unreadable photo");
+            Vec::new()
+        }
+    };
     timer.faces += faces.len();
     Ok(best_face(faces))
 }
@@ -85,13 +95,7 @@ pub fn evaluate(
         faces: 0,
         spent: Duration::ZERO,
     };
-    let enrolled_photos = {
-        let t0 = Instant::now();
-        let n = enrol(pipeline, gallery_people, &mut gallery)?;
-        timer.spent += t0.elapsed();
-        timer.faces += n;
-        n
-    };
+    let enrolled_photos = enrol(pipeline, gallery_people, &mut gallery)?;
     let names = gallery.names();
     let (mut probes, mut known, mut rank1, mut fa, mut fr, mut no_face) = (0, 0, 0, 0, 0, 0);
     let mut same_max = 0.0f32;

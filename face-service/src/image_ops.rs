@@ -7,16 +7,21 @@ use std::io::Cursor;
 
 /// Frames larger than this are refused rather than decoded (a hostile JPEG header can claim
 /// gigapixels).
-pub const MAX_SIDE: u32 = 8192;
+pub const MAX_SIDE: u32 = 4096;
 
 pub fn decode_jpeg(bytes: &[u8]) -> Result<RgbImage> {
     let mut reader = ImageReader::with_format(Cursor::new(bytes), ImageFormat::Jpeg);
     let mut limits = image::Limits::default();
     limits.max_image_width = Some(MAX_SIDE);
     limits.max_image_height = Some(MAX_SIDE);
-    limits.max_alloc = Some(512 << 20);
+    limits.max_alloc = Some(128 << 20);
     reader.limits(limits);
-    Ok(reader.decode().context("not a decodable JPEG")?.to_rgb8())
+    let img = reader.decode().context("not a decodable JPEG")?.into_rgb8();
+    anyhow::ensure!(
+        img.width() > 0 && img.height() > 0,
+        "the JPEG has no pixels"
+    );
+    Ok(img)
 }
 
 pub fn load_image(path: &std::path::Path) -> Result<RgbImage> {
@@ -50,6 +55,17 @@ pub fn letterbox(img: &RgbImage, size: u32) -> Letterbox {
 #[inline]
 fn sample(img: &RgbImage, x: f32, y: f32) -> [f32; 3] {
     let (w, h) = (img.width() as i32, img.height() as i32);
+    // Clamped first: a wild transform must sample the border, not overflow.
+    let x = if x.is_finite() {
+        x.clamp(-1.0, w as f32)
+    } else {
+        0.0
+    };
+    let y = if y.is_finite() {
+        y.clamp(-1.0, h as f32)
+    } else {
+        0.0
+    };
     let x0 = x.floor() as i32;
     let y0 = y.floor() as i32;
     let fx = x - x0 as f32;
@@ -90,7 +106,8 @@ impl Similarity {
         let (sx, sy) = (src[1][0] - src[0][0], src[1][1] - src[0][1]);
         let (dx, dy) = (dst[1][0] - dst[0][0], dst[1][1] - dst[0][1]);
         let den = dx * dx + dy * dy;
-        if den < 1e-6 || !(sx.is_finite() && sy.is_finite()) {
+        let finite = src.iter().chain(&dst).flatten().all(|v| v.is_finite());
+        if den < 1e-6 || !finite {
             return None;
         }
         // a = s / d (complex division)

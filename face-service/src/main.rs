@@ -31,6 +31,15 @@ struct MatchArgs {
     /// Intra-op threads per model.
     #[arg(long)]
     threads: Option<usize>,
+    /// Another ONNX descriptor model instead of the converted FaceRecognitionNet (a FaceNet
+    /// export, say); describe it with --embedder-config.
+    #[arg(long)]
+    embedder_model: Option<PathBuf>,
+    /// JSON of the descriptor model's input: {"input": "...", "output": "...", "input_size": 160,
+    /// "layout": "nchw"|"nhwc", "mean": [r,g,b], "divisor": [r,g,b], "eyes": [[x,y],[x,y]]}
+    /// (eye centres as fractions of the chip side).
+    #[arg(long)]
+    embedder_config: Option<PathBuf>,
 }
 
 #[derive(Subcommand)]
@@ -142,17 +151,28 @@ enum ModelsCmd {
     Path,
 }
 
-fn options(m: &MatchArgs) -> PipelineOptions {
+fn options(m: &MatchArgs) -> Result<PipelineOptions> {
     let mut o = PipelineOptions::default();
     if let Some(t) = m.threads {
         o.threads = t;
     }
-    o
+    o.embedder_model = m.embedder_model.clone();
+    if let Some(p) = &m.embedder_config {
+        let text = std::fs::read_to_string(p)
+            .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", p.display()))?;
+        o.embedder = serde_json::from_str(&text)
+            .map_err(|e| anyhow::anyhow!("{}: not an embedder config: {e}", p.display()))?;
+    }
+    anyhow::ensure!(
+        m.embedder_config.is_none() || m.embedder_model.is_some(),
+        "--embedder-config describes a model given with --embedder-model"
+    );
+    Ok(o)
 }
 
 /// One pipeline per batch worker, the intra-op threads split among them.
 fn worker_pipelines(paths: &ModelPaths, m: &MatchArgs, b: &BatchArgs) -> Result<Vec<Pipeline>> {
-    let mut o = options(m);
+    let mut o = options(m)?;
     let workers = b.workers();
     o.threads = (o.threads / workers).max(1);
     (0..workers)
@@ -198,7 +218,7 @@ fn run(cli: Cli) -> Result<()> {
             stats_json,
         } => {
             let gallery_dir = gallery.unwrap_or_else(|| paths.pool_gallery());
-            let mut pipeline = Pipeline::load(&paths, options(&matching))?;
+            let mut pipeline = Pipeline::load(&paths, options(&matching)?)?;
             let mut g = Gallery::new(matching.threshold, matching.match_mode);
             let people = list_people(&gallery_dir).map_err(|e| {
                 anyhow::anyhow!("{e:#} (give --gallery DIR, or run `swarm models fetch` to generate the default pool)")
@@ -236,7 +256,7 @@ fn run(cli: Cli) -> Result<()> {
             matching,
             batch,
         } => {
-            let o = options(&matching);
+            let o = options(&matching)?;
             let threads = o.threads;
             let pipeline = Pipeline::load(&paths, o)?;
             let workers = worker_pipelines(&paths, &matching, &batch)?;
@@ -246,7 +266,11 @@ fn run(cli: Cli) -> Result<()> {
                 workers,
                 &face_service::bench::BenchOptions {
                     clients: clients.max(1),
-                    duration: Duration::from_secs_f64(seconds.max(0.5)),
+                    duration: Duration::from_secs_f64(if seconds.is_finite() {
+                        seconds.clamp(0.5, 3600.0)
+                    } else {
+                        8.0
+                    }),
                     batch: batch.config(),
                     threads,
                 },
@@ -258,7 +282,7 @@ fn run(cli: Cli) -> Result<()> {
             gallery,
             matching,
         } => {
-            let mut pipeline = Pipeline::load(&paths, options(&matching))?;
+            let mut pipeline = Pipeline::load(&paths, options(&matching)?)?;
             let gallery_dir = gallery.unwrap_or_else(|| pool.join("gallery"));
             let people = list_people(&gallery_dir)?;
             let mut g = Gallery::new(matching.threshold, matching.match_mode);
@@ -285,8 +309,12 @@ fn run(cli: Cli) -> Result<()> {
             enrol_people,
             matching,
         } => {
-            let mut pipeline = Pipeline::load(&paths, options(&matching))?;
-            let (mut g, p) = if gallery == probes {
+            let mut pipeline = Pipeline::load(&paths, options(&matching)?)?;
+            let same = match (gallery.canonicalize(), probes.canonicalize()) {
+                (Ok(a), Ok(b)) => a == b,
+                _ => gallery == probes,
+            };
+            let (mut g, p) = if same {
                 split(list_people(&gallery)?, enrol_count)
             } else {
                 (list_people(&gallery)?, list_people(&probes)?)

@@ -11,6 +11,9 @@ use crate::runtime;
 use anyhow::Result;
 use image::RgbImage;
 
+/// Faces identified per image at most.
+pub const MAX_FACES_PER_IMAGE: usize = 16;
+
 #[derive(Debug, Clone)]
 pub struct PipelineOptions {
     /// Intra-op threads per model.
@@ -45,6 +48,7 @@ pub struct Pipeline {
     detector: Detector,
     embedder: Embedder,
     options: PipelineOptions,
+    fingerprint: String,
 }
 
 impl Pipeline {
@@ -62,11 +66,26 @@ impl Pipeline {
             runtime::session(env, &model, options.threads)?,
             options.embedder.clone(),
         )?;
+        let fingerprint = format!(
+            "detector {} embedder {} {:?} min_score {} min_eye_px {}",
+            crate::models::sha256_file(&paths.detector())?,
+            crate::models::sha256_file(&model)?,
+            options.embedder,
+            options.min_score,
+            options.min_eye_px
+        );
         Ok(Pipeline {
             detector,
             embedder,
             options,
+            fingerprint,
         })
+    }
+
+    /// Everything that decides what this pipeline reports for an image (models by SHA-256,
+    /// options), for caches of its outcomes.
+    pub fn fingerprint(&self) -> &str {
+        &self.fingerprint
     }
 
     /// Faces found in each image, with descriptors; an image that fails (undecodable, say)
@@ -86,7 +105,8 @@ impl Pipeline {
             match self.detector.detect(img) {
                 Ok(dets) => {
                     let mut kept = Vec::new();
-                    for d in dets {
+                    // Most confident first (NMS sorted them); a frame of a crowd is capped.
+                    for d in dets.into_iter().take(MAX_FACES_PER_IMAGE) {
                         let (l, r) = (d.keypoints[RIGHT_EYE], d.keypoints[LEFT_EYE]);
                         let eye_px = ((l[0] - r[0]).powi(2) + (l[1] - r[1]).powi(2)).sqrt();
                         if eye_px < self.options.min_eye_px {

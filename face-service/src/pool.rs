@@ -82,10 +82,13 @@ fn face_sources(paths: &ModelPaths, pipeline: &mut Pipeline, n: usize) -> Result
         let [x, y, w, h] = f.detection.bbox;
         let side = w.max(h) * 2.0;
         let (cx, cy) = (x + w / 2.0, y + h / 2.0);
-        let x0 = (cx - side / 2.0).max(0.0) as u32;
-        let y0 = (cy - side / 2.0).max(0.0) as u32;
+        let x0 = ((cx - side / 2.0).max(0.0) as u32).min(img.width() - 1);
+        let y0 = ((cy - side / 2.0).max(0.0) as u32).min(img.height() - 1);
         let cw = (side as u32).min(img.width() - x0);
         let ch = (side as u32).min(img.height() - y0);
+        if cw < 8 || ch < 8 {
+            continue;
+        }
         let crop = image::imageops::crop_imm(&img, x0, y0, cw, ch).to_image();
         let kp = f.detection.keypoints;
         let eyes = [

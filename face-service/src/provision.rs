@@ -4,7 +4,7 @@
 use crate::models::ModelPaths;
 use crate::pipeline::{Pipeline, PipelineOptions};
 use crate::{pool, recorded};
-use anyhow::Result;
+use anyhow::{Context, Result};
 use protocol::pool::PoolAccuracy;
 use std::path::PathBuf;
 
@@ -16,7 +16,14 @@ pub struct Provisioned {
 /// Threshold the pool's outcomes are recorded with (the service's default).
 pub const DEFAULT_THRESHOLD: f32 = 0.55;
 
+/// Idempotent, and safe to run from several processes at once: they take turns on a lock file
+/// in the cache, and whoever comes second finds the work done.
 pub fn provision(paths: &ModelPaths) -> Result<Provisioned> {
+    std::fs::create_dir_all(&paths.dir)
+        .with_context(|| format!("cannot create the model cache {}", paths.dir.display()))?;
+    let lock = std::fs::File::create(paths.dir.join(".lock"))?;
+    lock.lock()
+        .with_context(|| format!("cannot lock {}", paths.dir.join(".lock").display()))?;
     paths.fetch()?;
     let mut pipeline = Pipeline::load(paths, PipelineOptions::default())?;
     pool::ensure_default(paths, &mut pipeline)?;

@@ -76,6 +76,50 @@ pub fn parse_manifest(text: &str) -> Result<Vec<PoolFrame>, PoolError> {
     Ok(frames)
 }
 
+/// A pool laid out as folders, `<location>/<people>/<file>.jpg`, where `<people>` is `nobody` or
+/// the visible names joined by `+` (e.g. `2/alice+bob/0001.jpg`): the frames those paths describe
+/// (paths relative to the pool, `/`-separated). Other files are ignored.
+pub fn frames_from_paths<I: IntoIterator<Item = String>>(
+    paths: I,
+) -> Result<Vec<PoolFrame>, PoolError> {
+    let mut frames = Vec::new();
+    for path in paths {
+        let parts: Vec<&str> = path.split('/').collect();
+        let [loc, people, file] = parts[..] else {
+            continue;
+        };
+        let lower = file.to_ascii_lowercase();
+        if !(lower.ends_with(".jpg") || lower.ends_with(".jpeg")) {
+            continue;
+        }
+        // Other top-level folders (the pool's own gallery/, say) are not frames.
+        let Ok(location) = loc.parse::<u16>() else {
+            continue;
+        };
+        let mut people: Vec<PersonId> = if people == "nobody" {
+            Vec::new()
+        } else {
+            people
+                .split('+')
+                .filter(|p| !p.is_empty())
+                .map(|p| PersonId(p.to_string()))
+                .collect()
+        };
+        people.sort();
+        people.dedup();
+        frames.push(PoolFrame {
+            location,
+            people,
+            file: path.clone(),
+        });
+    }
+    if frames.is_empty() {
+        return Err(PoolError::Empty);
+    }
+    frames.sort_by(|a, b| a.file.cmp(&b.file));
+    Ok(frames)
+}
+
 /// Frames indexed for drawing.
 #[derive(Debug, Clone)]
 pub struct PoolIndex {
@@ -93,7 +137,12 @@ impl PoolIndex {
                 .or_default()
                 .push(i);
         }
-        let locations = frames.iter().map(|f| f.location + 1).max().unwrap_or(1);
+        let locations = frames
+            .iter()
+            .map(|f| u32::from(f.location) + 1)
+            .max()
+            .unwrap_or(1)
+            .min(u32::from(u16::MAX)) as u16;
         PoolIndex {
             frames,
             by_key,
@@ -103,7 +152,7 @@ impl PoolIndex {
 
     /// A frame for a robot at `location` with `present` people there: each present person is in
     /// view with probability `p_visible`; the frame shows exactly the visible ones if the pool
-    /// has such a frame, else the largest visible subset it has (dropping people from the end).
+    /// has such a frame, else one of the largest visible subsets it has.
     /// Locations beyond the pool's wrap around (tiled floor plans); None without any frame.
     pub fn draw(
         &self,
@@ -119,16 +168,37 @@ impl PoolIndex {
             .cloned()
             .collect();
         visible.sort();
-        loop {
-            if let Some(list) = self.by_key.get(&(loc, visible.clone())) {
-                return Some(list[rng.gen_range(0..list.len())]);
-            }
-            if visible.pop().is_none() {
+        visible.dedup();
+        // A crowd beyond what any frame shows is trimmed (bounds the subset search).
+        visible.truncate(8);
+        // The largest subsets of the visible people that this location has frames of; among
+        // those, a frame uniformly at random.
+        let n = visible.len();
+        let mut masks: Vec<u32> = (0..1u32 << n).collect();
+        masks.sort_by_key(|m| std::cmp::Reverse(m.count_ones()));
+        let mut size = None;
+        let mut candidates: Vec<usize> = Vec::new();
+        for mask in masks {
+            if size.is_some_and(|s| s != mask.count_ones()) {
                 break;
             }
+            let set: Vec<PersonId> = (0..n)
+                .filter(|i| mask & (1 << i) != 0)
+                .map(|i| visible[i].clone())
+                .collect();
+            if let Some(list) = self.by_key.get(&(loc, set)) {
+                size = Some(mask.count_ones());
+                candidates.extend(list);
+            }
         }
-        // Nothing for this location at all: any frame with nobody.
-        self.frames.iter().position(|f| f.people.is_empty())
+        if !candidates.is_empty() {
+            return Some(candidates[rng.gen_range(0..candidates.len())]);
+        }
+        // This location has no frame of any subset (not even nobody): any frame of nobody.
+        let empty: Vec<usize> = (0..self.frames.len())
+            .filter(|&i| self.frames[i].people.is_empty())
+            .collect();
+        (!empty.is_empty()).then(|| empty[rng.gen_range(0..empty.len())])
     }
 }
 
@@ -163,6 +233,24 @@ mod tests {
     }
 
     #[test]
+    fn folder_layout() {
+        let f = frames_from_paths(
+            [
+                "0/nobody/a.jpg",
+                "1/bob+alice/b.JPG",
+                "1/alice/notes.txt",
+                "readme.md",
+            ]
+            .map(String::from),
+        )
+        .unwrap();
+        assert_eq!(f.len(), 2);
+        assert_eq!(f[1].people, vec![p("alice"), p("bob")]);
+        assert!(f[0].people.is_empty());
+        assert!(frames_from_paths(["gallery/alice/a.jpg".to_string()]).is_err());
+    }
+
+    #[test]
     fn draw_shows_only_present_people() {
         let mut frames = Vec::new();
         for loc in 0..2 {
@@ -189,15 +277,19 @@ mod tests {
             assert_eq!(f.location, 1);
             assert!(f.people.is_empty() || f.people == vec![p("alice")]);
         }
-        // Someone the pool never shows is dropped rather than failing the draw.
-        let i = idx
-            .draw(Some(LocationId(0)), &[p("alice"), p("zed")], 1.0, &mut rng)
-            .unwrap();
-        assert_eq!(idx.frames[i].people, vec![p("alice")]);
+        // Someone the pool never shows is dropped rather than failing the draw, whatever their
+        // name sorts like.
+        for stranger in ["aaron", "zed"] {
+            let i = idx
+                .draw(Some(LocationId(0)), &[p("bob"), p(stranger)], 1.0, &mut rng)
+                .unwrap();
+            assert_eq!(idx.frames[i].people, vec![p("bob")]);
+        }
     }
 }
 
-/// What the real pipeline reported for one pool frame: `file,sha256,identities`.
+/// What the real pipeline reported for one pool frame: `sha256,identities,file` (the file last, so
+/// it may hold commas).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Outcome {
     pub file: String,
@@ -208,13 +300,13 @@ pub struct Outcome {
 /// A file in the pool naming the outcomes file recorded with the installed models.
 pub const CURRENT_OUTCOMES: &str = "current-outcomes";
 
-pub const OUTCOMES_HEADER: &str = "file,sha256,identities";
+pub const OUTCOMES_HEADER: &str = "sha256,identities,file";
 
 pub fn write_outcomes(outcomes: &[Outcome]) -> String {
     let mut s = format!("{OUTCOMES_HEADER}\n");
     for o in outcomes {
         let names: Vec<&str> = o.identities.iter().map(|p| p.0.as_str()).collect();
-        s.push_str(&format!("{},{},{}\n", o.file, o.sha256, names.join(";")));
+        s.push_str(&format!("{},{},{}\n", o.sha256, names.join(";"), o.file));
     }
     s
 }
@@ -230,13 +322,13 @@ pub fn parse_outcomes(text: &str) -> Result<Vec<Outcome>, PoolError> {
         if cols.len() != 3 {
             return Err(PoolError::Line {
                 line: i + 1,
-                why: "expected file,sha256,identities".into(),
+                why: "expected sha256,identities,file".into(),
             });
         }
         out.push(Outcome {
-            file: cols[0].to_string(),
-            sha256: cols[1].to_string(),
-            identities: cols[2]
+            file: cols[2].to_string(),
+            sha256: cols[0].to_string(),
+            identities: cols[1]
                 .split(';')
                 .filter(|p| !p.is_empty())
                 .map(|p| PersonId(p.to_string()))

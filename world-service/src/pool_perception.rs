@@ -5,21 +5,16 @@
 use crate::camera::FrameTruth;
 use crate::perception::Perception;
 use anyhow::{bail, Context, Result};
-use protocol::pool::{parse_manifest, parse_outcomes, PoolAccuracy, PoolIndex, CURRENT_OUTCOMES};
+use protocol::pool::{parse_outcomes, PoolAccuracy, PoolIndex, CURRENT_OUTCOMES};
 use protocol::PersonId;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-const FETCH_HINT: &str = "run `swarm models fetch` to generate the default pool and its outcomes";
+const FETCH_HINT: &str = "run `swarm models fetch` for the default pool, or `face-service record --pool DIR` for your own";
 
 fn load_index(pool: &Path) -> Result<PoolIndex> {
-    let path = pool.join("manifest.csv");
-    let text = std::fs::read_to_string(&path)
-        .with_context(|| format!("no image pool at {} ({FETCH_HINT})", path.display()))?;
-    Ok(PoolIndex::new(
-        parse_manifest(&text).with_context(|| path.display().to_string())?,
-    ))
+    Ok(PoolIndex::new(swarm_net::load_pool_frames(pool)?))
 }
 
 #[derive(Debug, Clone)]
@@ -140,6 +135,13 @@ impl ImagePool {
             let path = self.dir.join(&self.index.frames[i].file);
             let bytes = std::fs::read(&path)
                 .with_context(|| format!("reading pool frame {}", path.display()))?;
+            // Bigger would be refused by every receiver as malformed: say so here instead.
+            anyhow::ensure!(
+                bytes.len() + 1024 < protocol::MAX_PAYLOAD_BYTES,
+                "pool frame {} is {} bytes, over what a message may carry",
+                path.display(),
+                bytes.len()
+            );
             self.cache[i] = Some(Arc::new(bytes));
         }
         Ok(self.cache[i].clone().map(|jpeg| PoolShot {

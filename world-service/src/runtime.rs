@@ -103,9 +103,14 @@ pub async fn run(
                 let truth = world.camera(id)?;
                 let (jpeg, identities) = match &mut source {
                     FrameSource::Simulated(p) => (Vec::new(), Some(p.identify(&truth, &mut rng))),
-                    FrameSource::Images(pool) => match pool.draw(&truth, &mut rng)? {
-                        Some(shot) => (shot.jpeg.as_ref().clone(), None),
-                        None => continue,
+                    FrameSource::Images(pool) => match pool.draw(&truth, &mut rng) {
+                        Ok(Some(shot)) => (shot.jpeg.as_ref().clone(), None),
+                        Ok(None) => continue,
+                        // One unreadable pool file costs its frame, not the run.
+                        Err(e) => {
+                            tracing::warn!(error = %e, "skipping a camera frame");
+                            continue;
+                        }
                     },
                 };
                 let frame = protocol::CameraFrame {

@@ -832,7 +832,8 @@ impl Harness {
             .lock()
             .expect("seen")
             .sightings
-            .range((down_at.plus_ms(1000), RobotId(0))..(up_at, RobotId(0)))
+            .iter()
+            .filter(|(at, _)| *at > down_at.plus_ms(1000) && *at < up_at)
             .count() as u64;
         tracing::info!(
             gossiping,

@@ -252,6 +252,41 @@ pub async fn shutdown_signal() {
     }
 }
 
+/// The frames of an image pool folder: its `manifest.csv` (`location,people,file`) if it has one,
+/// else its `<location>/<people>/<file>.jpg` folders (see `protocol::pool::frames_from_paths`).
+pub fn load_pool_frames(dir: &std::path::Path) -> anyhow::Result<Vec<protocol::pool::PoolFrame>> {
+    use anyhow::Context;
+    let manifest = dir.join("manifest.csv");
+    if manifest.is_file() {
+        let text = std::fs::read_to_string(&manifest)?;
+        return protocol::pool::parse_manifest(&text)
+            .with_context(|| manifest.display().to_string());
+    }
+    let mut paths = Vec::new();
+    let read = |d: &std::path::Path| {
+        std::fs::read_dir(d).with_context(|| {
+            format!(
+                "no image pool at {} (neither manifest.csv nor <location>/<people>/*.jpg folders; \
+                 `swarm models fetch` generates the default pool)",
+                d.display()
+            )
+        })
+    };
+    for loc in read(dir)?.flatten().filter(|e| e.path().is_dir()) {
+        for people in read(&loc.path())?.flatten().filter(|e| e.path().is_dir()) {
+            for file in read(&people.path())?.flatten() {
+                paths.push(format!(
+                    "{}/{}/{}",
+                    loc.file_name().to_string_lossy(),
+                    people.file_name().to_string_lossy(),
+                    file.file_name().to_string_lossy()
+                ));
+            }
+        }
+    }
+    protocol::pool::frames_from_paths(paths).with_context(|| dir.display().to_string())
+}
+
 /// The cache of provisioned models and the generated image pool: `$SWARM_MODELS_DIR`, else
 /// `$XDG_CACHE_HOME/swarm-models`, else `~/.cache/swarm-models`. Outside git by design.
 pub fn models_dir() -> std::path::PathBuf {
