@@ -149,6 +149,8 @@ pub async fn keepup(
                 world_flags: vec!["--perception".into(), "parametric".into()],
                 agent_flags: vec![],
                 face_services: 0,
+                viewer: None,
+                range: 2.5,
             };
             let out = distributed::run(&spec).await?;
             let world = out

@@ -71,6 +71,28 @@ pub enum Command {
     /// The face models and the image pool (cached outside git, see --help of each).
     #[command(subcommand)]
     Models(ModelsCommand),
+    /// Write DIR/report.html (tables, text and the ECDF plot) from a finished run's report.md.
+    Report {
+        /// The output folder of `swarm experiment` or `swarm run`.
+        dir: PathBuf,
+    },
+}
+
+/// The live viewer of `swarm run` and `swarm up`.
+#[derive(Debug, Clone, Args)]
+pub struct ViewerArgs {
+    /// Serve the live viewer here (open http://ADDR in a browser).
+    #[arg(long = "viewer", default_value = "127.0.0.1:8080")]
+    pub viewer: std::net::SocketAddr,
+    /// Do not serve the viewer.
+    #[arg(long = "no-viewer")]
+    pub no_viewer: bool,
+}
+
+impl ViewerArgs {
+    pub fn addr(&self) -> Option<std::net::SocketAddr> {
+        (!self.no_viewer).then_some(self.viewer)
+    }
 }
 
 #[derive(Debug, Subcommand)]
@@ -112,6 +134,8 @@ pub struct RunArgs {
     /// Gossip cell side, m (default: the range).
     #[arg(long = "cell-size")]
     pub cell_size: Option<f64>,
+    #[command(flatten)]
+    pub viewer: ViewerArgs,
     #[command(flatten)]
     pub model: ModelArgs,
 }

@@ -30,6 +30,9 @@ pub struct RunSpec {
     pub agent_flags: Vec<String>,
     /// face-service processes to start (0: the frames carry identities already).
     pub face_services: usize,
+    /// Serve the live viewer here, drawing radio ranges of `range` m.
+    pub viewer: Option<std::net::SocketAddr>,
+    pub range: f64,
 }
 
 pub use crate::launch::PlanArg;
@@ -56,6 +59,22 @@ pub async fn run(spec: &RunSpec) -> anyhow::Result<RunOutput> {
         spec.router_port
     };
     let (router, endpoint) = launch::open_router(port).await?;
+    let _viewer = match spec.viewer {
+        Some(addr) => {
+            let v = crate::viewer::start(
+                addr,
+                router.clone(),
+                keys.clone(),
+                spec.plan.clone(),
+                spec.robots,
+                spec.range,
+            )
+            .await?;
+            eprintln!("viewer: http://{}", v.addr);
+            Some(v)
+        }
+        None => None,
+    };
 
     // The collector: truth and beliefs, never dropped (unbounded; a run is finite).
     let input = Arc::new(InputStats::default());

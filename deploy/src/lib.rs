@@ -18,3 +18,4 @@ pub mod seeds;
 pub mod sim;
 pub mod trace;
 pub mod up;
+pub mod viewer;

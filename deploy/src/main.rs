@@ -94,6 +94,9 @@ fn main() -> ExitCode {
                 );
             })
         }
+        Command::Report { dir } => deploy::viewer::report::write(dir).map(|p| {
+            println!("wrote {}", p.display());
+        }),
         Command::Models(deploy::cli::ModelsCommand::Path) => {
             println!("{}", face_service::ModelPaths::new(None).dir.display());
             Ok(())

@@ -60,6 +60,8 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         world_flags: args.model.sim.flags(),
         agent_flags: agent_flags(&args.model, args.cell_size),
         face_services: args.model.face_services(),
+        viewer: args.viewer.addr(),
+        range: args.model.brain.range,
     };
     let out = runtime()?.block_on(distributed::run(&spec))?;
     std::fs::create_dir_all(&args.out)
@@ -133,6 +135,9 @@ pub fn experiment(args: &ExperimentArgs) -> anyhow::Result<()> {
             world_flags: args.model.sim.flags(),
             agent_flags: agent_flags(&args.model, None),
             face_services: args.model.face_services(),
+            // A batch of runs: watch one with `swarm run`.
+            viewer: None,
+            range: args.model.brain.range,
         };
         let mut out = rt.block_on(distributed::run(&run_spec))?;
         out.result.run = run;

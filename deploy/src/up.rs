@@ -93,6 +93,8 @@ pub struct UpArgs {
     /// Directory holding world-service and robot-agent (default: beside swarm).
     #[arg(long = "bin-dir")]
     pub bin_dir: Option<PathBuf>,
+    #[command(flatten)]
+    pub viewer: crate::cli::ViewerArgs,
 }
 
 impl UpArgs {
@@ -184,6 +186,27 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
         .map_err(|e| anyhow::anyhow!("subscribing to the clock: {e}"))?;
 
     let plan = launch::PlanArg::from_env_str(&c.env)?;
+    let _viewer = match args.viewer.addr() {
+        Some(addr) => {
+            let floor = std::sync::Arc::new(protocol::FloorPlan::from_file(
+                crate::cli::load_environment_file(&c.env)?,
+            )?);
+            // The robots' radio range, if their flags change it.
+            let range = c
+                .robot
+                .args
+                .windows(2)
+                .find(|w| w[0] == "--range")
+                .and_then(|w| w[1].parse().ok())
+                .unwrap_or(2.5);
+            let v =
+                crate::viewer::start(addr, router.clone(), keys.clone(), floor, c.robots, range)
+                    .await?;
+            eprintln!("viewer: http://{}", v.addr);
+            Some(v)
+        }
+        None => None,
+    };
     let common = |extra: &[String]| launch::common_args(&c.run, &endpoint, &plan, extra);
     let mut services = Vec::new();
     let sends_images = c
@@ -361,6 +384,10 @@ mod tests {
             max_restarts: None,
             status_every: 10.0,
             bin_dir: None,
+            viewer: crate::cli::ViewerArgs {
+                viewer: "127.0.0.1:0".parse().unwrap(),
+                no_viewer: true,
+            },
         };
         let c = args.compose().unwrap();
         assert_eq!(

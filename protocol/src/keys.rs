@@ -65,6 +65,15 @@ impl KeySpace {
     pub fn gossip(&self, cell: Cell) -> String {
         format!("{}/gossip/{}/{}", self.prefix, cell.cx, cell.cy)
     }
+    pub fn control(&self) -> String {
+        format!("{}/control", self.prefix)
+    }
+    pub fn all_poses(&self) -> String {
+        format!("{}/robot/*/pose", self.prefix)
+    }
+    pub fn all_gossip(&self) -> String {
+        format!("{}/gossip/**", self.prefix)
+    }
     pub fn face_identify(&self) -> String {
         format!("{}/face/identify", self.prefix)
     }

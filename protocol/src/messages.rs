@@ -158,6 +158,14 @@ pub struct Clock {
     pub speed: f64,
 }
 
+/// `control`: what an operator (the viewer) asks of the world: pause, or run at another speed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct WorldControl {
+    pub paused: bool,
+    /// Simulated seconds per real second; None keeps the current speed.
+    pub speed: Option<f64>,
+}
+
 /// Where one person truly is.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PersonState {

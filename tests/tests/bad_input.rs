@@ -25,6 +25,7 @@ fn garbage_on_every_key_is_counted_and_survived() {
         .env("SWARM_PERCEPTION", "parametric")
         .args([
             "run",
+            "--no-viewer",
             "--env",
             "A",
             "--robots",

@@ -245,6 +245,7 @@ fn a_distributed_run_identifies_people_through_the_face_service() {
     let o = Command::new(bin("swarm"))
         .args([
             "run",
+            "--no-viewer",
             "--perception",
             "images",
             "--env",

@@ -32,6 +32,7 @@ fn four_agents_gossip_across_processes_and_nothing_is_left_behind() {
         .env("SWARM_PERCEPTION", "parametric")
         .args([
             "run",
+            "--no-viewer",
             "--env",
             "A",
             "--robots",
@@ -110,6 +111,7 @@ fn a_taken_router_port_is_a_clear_error() {
         .env("SWARM_PERCEPTION", "parametric")
         .args([
             "run",
+            "--no-viewer",
             "--robots",
             "1",
             "--duration",
@@ -130,7 +132,15 @@ fn missing_binaries_are_a_clear_error() {
     std::fs::create_dir_all(&empty).unwrap();
     let o = Command::new(bin("swarm"))
         .env("SWARM_PERCEPTION", "parametric")
-        .args(["run", "--robots", "1", "--duration", "1", "--bin-dir"])
+        .args([
+            "run",
+            "--no-viewer",
+            "--robots",
+            "1",
+            "--duration",
+            "1",
+            "--bin-dir",
+        ])
         .arg(&empty)
         .output()
         .unwrap();
@@ -181,6 +191,7 @@ fn up_restarts_killed_processes_and_stops_everything_on_sigterm() {
         .env("SWARM_PERCEPTION", "parametric")
         .args([
             "up",
+            "--no-viewer",
             "--robots",
             "2",
             "--speed",

@@ -71,8 +71,26 @@ pub async fn run(
         .await
         .map_err(|e| anyhow::anyhow!("subscribing to commands: {e}"))?;
 
+    // Operator control (pause, speed): the latest request wins.
+    let (control_tx, control_rx) = tokio::sync::watch::channel(protocol::WorldControl {
+        paused: false,
+        speed: None,
+    });
+    let control_input = input.clone();
+    let _control = session
+        .declare_subscriber(keys.control())
+        .callback(move |sample| {
+            if let Some(c) = decode_sample::<protocol::WorldControl>(&sample, &control_input) {
+                let _ = control_tx.send(c);
+            }
+        })
+        .await
+        .map_err(|e| anyhow::anyhow!("subscribing to control: {e}"))?;
+    let mut speed = pace.speed;
+
     let robots = world.robot_count();
-    let tick = Duration::from_secs_f64(world.config().dt_ms as f64 / 1000.0 / pace.speed);
+    let dt_s = world.config().dt_ms as f64 / 1000.0;
+    let mut tick = Duration::from_secs_f64(dt_s / speed);
     let mut camera = CameraSchedule::new(robots, pace.camera_period_ms);
     let mut rng = ChaCha8Rng::seed_from_u64(pace.seed ^ 0x5EED_CA3E_u64);
     let mut stats = WorldStats::default();
@@ -90,6 +108,33 @@ pub async fn run(
     );
 
     loop {
+        let control = *control_rx.borrow();
+        if let Some(s) = control.speed {
+            if s.is_finite() && (0.01..=10_000.0).contains(&s) && s != speed {
+                tracing::info!(from = speed, to = s, "speed changed by the operator");
+                speed = s;
+                tick = Duration::from_secs_f64(dt_s / speed);
+            }
+        }
+        if control.paused {
+            // Simulated time stands still: nothing is stepped or sensed; the clock is still
+            // published so everyone sees the pause.
+            put(
+                session,
+                &keys.clock(),
+                &Clock {
+                    now: world.now(),
+                    speed: 0.0,
+                },
+            )
+            .await?;
+            tokio::select! {
+                _ = tokio::time::sleep(Duration::from_millis(100)) => {}
+                _ = &mut shutdown => break,
+            }
+            deadline = Instant::now();
+            continue;
+        }
         while let Ok(c) = cmd_rx.try_recv() {
             stats.commands_received += 1;
             if world.set_command(c.robot, c.velocity).is_err() {
@@ -124,15 +169,7 @@ pub async fn run(
                 stats.frames += 1;
             }
         }
-        put(
-            session,
-            &keys.clock(),
-            &Clock {
-                now,
-                speed: pace.speed,
-            },
-        )
-        .await?;
+        put(session, &keys.clock(), &Clock { now, speed }).await?;
         if now >= next_truth {
             let people = TruthPeople {
                 at: now,
@@ -160,7 +197,7 @@ pub async fn run(
                 if last_warning.is_none_or(|t| wall - t > Duration::from_secs(5)) {
                     tracing::warn!(
                         lag_ms = lag.as_millis() as u64,
-                        speed = pace.speed,
+                        speed,
                         "world is falling behind its speed target; re-basing the schedule"
                     );
                     last_warning = Some(wall);

@@ -1,0 +1,217 @@
+//! The live viewer: a web page served by `swarm run` / `swarm up` (axum), fed from Zenoh
+//! subscriptions. The server folds every message into [`state::LiveState`] and publishes a
+//! snapshot at most 5 times a second to each page over Server-Sent Events, so a fast swarm
+//! never floods a browser (updates are coalesced: a slow page just gets the latest).
+
+pub mod report;
+pub mod state;
+
+use axum::extract::State;
+use axum::response::sse::{Event, KeepAlive, Sse};
+use axum::response::{Html, IntoResponse};
+use axum::routing::{get, post};
+use axum::{Json, Router};
+use protocol::{
+    Belief, Clock, FloorPlan, Gossip, KeySpace, MoveEvent, PoseReport, TruthPeople, WorldControl,
+};
+use serde::{Deserialize, Serialize};
+use state::LiveState;
+use std::net::SocketAddr;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+use swarm_net::{decode_sample, InputStats};
+use tokio::sync::watch;
+use tokio_stream::wrappers::WatchStream;
+use tokio_stream::StreamExt;
+
+const PAGE: &str = include_str!("page.html");
+/// Snapshots per second at most, whatever the swarm's message rate.
+const SNAPSHOT_HZ: u64 = 5;
+
+#[derive(Clone)]
+struct App {
+    snapshots: watch::Receiver<Arc<String>>,
+    plan: Arc<String>,
+    session: zenoh::Session,
+    keys: KeySpace,
+}
+
+/// The running viewer; dropping it stops the server and the subscriptions.
+pub struct Viewer {
+    pub addr: SocketAddr,
+    tasks: Vec<tokio::task::JoinHandle<()>>,
+    _subscribers: Vec<zenoh::pubsub::Subscriber<()>>,
+}
+
+impl Drop for Viewer {
+    fn drop(&mut self) {
+        for t in &self.tasks {
+            t.abort();
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct PlanView {
+    name: String,
+    locations: Vec<LocationView>,
+    walls: Vec<[f64; 4]>,
+    doors: Vec<[f64; 4]>,
+    bounds: [f64; 4],
+}
+
+#[derive(Serialize)]
+struct LocationView {
+    name: String,
+    room: bool,
+    polygon: Vec<[f64; 2]>,
+}
+
+fn plan_json(plan: &FloorPlan) -> String {
+    let seg = |s: &protocol::Segment| [s.a.x, s.a.y, s.b.x, s.b.y];
+    let (lo, hi) = plan.bounds();
+    let view = PlanView {
+        name: plan.name.clone(),
+        locations: plan
+            .locations
+            .iter()
+            .map(|l| LocationView {
+                name: l.name.clone(),
+                room: plan.is_room(l.id),
+                polygon: l.polygon.iter().map(|p| [p.x, p.y]).collect(),
+            })
+            .collect(),
+        walls: plan.walls.iter().map(seg).collect(),
+        doors: plan.doors.iter().map(|d| seg(&d.segment)).collect(),
+        bounds: [lo.x, lo.y, hi.x, hi.y],
+    };
+    serde_json::to_string(&view).unwrap_or_else(|_| "{}".into())
+}
+
+/// Binds `addr` (a clear error if it is taken), subscribes on `session`, serves until dropped.
+pub async fn start(
+    addr: SocketAddr,
+    session: zenoh::Session,
+    keys: KeySpace,
+    plan: Arc<FloorPlan>,
+    robots: usize,
+    range: f64,
+) -> anyhow::Result<Viewer> {
+    let listener = tokio::net::TcpListener::bind(addr).await.map_err(|e| {
+        anyhow::anyhow!("the viewer cannot listen on {addr}: {e} (choose another with --viewer ADDR, or --no-viewer)")
+    })?;
+    let addr = listener.local_addr()?;
+    let live = Arc::new(Mutex::new(LiveState::new(plan.clone(), robots, range)));
+    let input = Arc::new(InputStats::default());
+    let mut subscribers = Vec::new();
+    macro_rules! feed {
+        ($key:expr, $ty:ty, |$s:ident, $m:ident| $body:expr) => {{
+            let (live, input) = (live.clone(), input.clone());
+            subscribers.push(
+                session
+                    .declare_subscriber($key)
+                    .callback(move |sample| {
+                        if let Some($m) = decode_sample::<$ty>(&sample, &input) {
+                            let mut $s = live.lock().unwrap_or_else(|p| p.into_inner());
+                            $body;
+                        }
+                    })
+                    .await
+                    .map_err(|e| anyhow::anyhow!("viewer subscription: {e}"))?,
+            );
+        }};
+    }
+    feed!(keys.clock(), Clock, |s, m| s.clock(m));
+    feed!(keys.all_poses(), PoseReport, |s, m| s.pose(m));
+    feed!(keys.all_beliefs(), Belief, |s, m| s.belief(m));
+    feed!(keys.all_gossip(), Gossip, |s, m| s.gossip(&m));
+    feed!(keys.truth_people(), TruthPeople, |s, m| s.truth(m));
+    feed!(keys.truth_events(), MoveEvent, |s, m| s.moved(m));
+
+    let (tx, rx) = watch::channel(Arc::new(String::from("{}")));
+    let ticker = {
+        let live = live.clone();
+        tokio::spawn(async move {
+            let mut tick = tokio::time::interval(Duration::from_millis(1000 / SNAPSHOT_HZ));
+            loop {
+                tick.tick().await;
+                let snap = live.lock().unwrap_or_else(|p| p.into_inner()).snapshot();
+                if let Ok(json) = serde_json::to_string(&snap) {
+                    if tx.send(Arc::new(json)).is_err() {
+                        return;
+                    }
+                }
+            }
+        })
+    };
+    let app = App {
+        snapshots: rx,
+        plan: Arc::new(plan_json(&plan)),
+        session,
+        keys,
+    };
+    let router = Router::new()
+        .route("/", get(|| async { Html(PAGE) }))
+        .route("/plan", get(plan_route))
+        .route("/state", get(state_route))
+        .route("/events", get(events_route))
+        .route("/control", post(control_route))
+        .with_state(app);
+    let server = tokio::spawn(async move {
+        if let Err(e) = axum::serve(listener, router).await {
+            tracing::error!(error = %e, "viewer server stopped");
+        }
+    });
+    tracing::info!(url = %format!("http://{addr}"), "viewer");
+    Ok(Viewer {
+        addr,
+        tasks: vec![ticker, server],
+        _subscribers: subscribers,
+    })
+}
+
+async fn plan_route(State(app): State<App>) -> impl IntoResponse {
+    (
+        [("content-type", "application/json")],
+        app.plan.as_ref().clone(),
+    )
+}
+
+async fn state_route(State(app): State<App>) -> impl IntoResponse {
+    let json = app.snapshots.borrow().as_ref().clone();
+    ([("content-type", "application/json")], json)
+}
+
+async fn events_route(
+    State(app): State<App>,
+) -> Sse<impl tokio_stream::Stream<Item = Result<Event, std::convert::Infallible>>> {
+    let stream =
+        WatchStream::new(app.snapshots).map(|json| Ok(Event::default().data(json.as_str())));
+    Sse::new(stream).keep_alive(KeepAlive::default())
+}
+
+#[derive(Deserialize)]
+struct ControlRequest {
+    paused: bool,
+    speed: Option<f64>,
+}
+
+async fn control_route(State(app): State<App>, Json(c): Json<ControlRequest>) -> impl IntoResponse {
+    if let Some(s) = c.speed {
+        if !(s.is_finite() && (0.01..=10_000.0).contains(&s)) {
+            return (
+                axum::http::StatusCode::BAD_REQUEST,
+                "speed must be within [0.01, 10000]",
+            )
+                .into_response();
+        }
+    }
+    let msg = WorldControl {
+        paused: c.paused,
+        speed: c.speed,
+    };
+    match swarm_net::put_reliable(&app.session, &app.keys.control(), &msg).await {
+        Ok(()) => (axum::http::StatusCode::OK, "ok").into_response(),
+        Err(e) => (axum::http::StatusCode::BAD_GATEWAY, format!("{e}")).into_response(),
+    }
+}
