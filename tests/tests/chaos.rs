@@ -14,7 +14,13 @@ fn the_swarm_survives_every_fault_without_losing_records() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let faults = r["faults"].as_array().unwrap();
-    assert_eq!(faults.len(), 9, "{r}");
+    // Ten scenarios; random loss needs root and iptables (CI has both) and is skipped without.
+    let expected = if unsafe { libc::geteuid() } == 0 {
+        10
+    } else {
+        9
+    };
+    assert_eq!(faults.len(), expected, "{r}");
     for f in faults {
         let name = f["fault"].as_str().unwrap();
         assert!(f["injected"].as_u64().unwrap() > 0, "{f}");

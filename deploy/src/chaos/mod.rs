@@ -8,6 +8,7 @@
 //! still has it when it comes back.
 
 pub mod garbage;
+pub mod netns;
 pub mod proxy;
 
 use crate::launch::{self, PlanArg, Proc};
@@ -20,11 +21,12 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use swarm_net::{decode_sample, InputStats, ZenohArgs};
 
-pub const SCENARIOS: [&str; 9] = [
+pub const SCENARIOS: [&str; 10] = [
     "agent-crash",
     "world-crash",
     "router-crash",
     "link-cut",
+    "random-loss",
     "slow-link",
     "partition",
     "bad-input",
@@ -171,13 +173,8 @@ impl Launcher {
         launch::spawn("face", 9, &self.bins.join("face-service"), &args)
     }
 
-    fn agent(&self, id: usize) -> anyhow::Result<Proc> {
-        let mut args = launch::common_args(
-            &self.run,
-            &self.endpoint,
-            &self.plan,
-            &["--stats-json".into()],
-        );
+    fn agent_args(&self, id: usize, body: &str, radio: &str) -> Vec<String> {
+        let mut args = launch::common_args(&self.run, body, &self.plan, &["--stats-json".into()]);
         args.extend(launch::agent_speed_args(self.spec.speed));
         args.extend([
             "--id".into(),
@@ -185,12 +182,42 @@ impl Launcher {
             "--state-dir".into(),
             self.state_dir.display().to_string(),
             "--radio-connect".into(),
-            self.radio[id].clone(),
+            radio.to_string(),
         ]);
+        args
+    }
+
+    fn agent(&self, id: usize) -> anyhow::Result<Proc> {
+        let args = self.agent_args(id, &self.endpoint, &self.radio[id]);
         launch::spawn(
             &format!("robot-{id}"),
             id + 1,
             &self.bins.join("robot-agent"),
+            &args,
+        )
+    }
+
+    /// The agent on a host of its own (a network namespace), reaching the swarm at `body` and
+    /// `radio` (forwarders on this side of the veth pair).
+    fn agent_in(
+        &self,
+        id: usize,
+        host: &netns::LossyHost,
+        body: &str,
+        radio: &str,
+    ) -> anyhow::Result<Proc> {
+        let [ip, netns, exec, name] = host.exec();
+        let mut args = vec![
+            netns,
+            exec,
+            name,
+            self.bins.join("robot-agent").display().to_string(),
+        ];
+        args.extend(self.agent_args(id, body, radio));
+        launch::spawn(
+            &format!("robot-{id}"),
+            id + 1,
+            std::path::Path::new(&ip),
             &args,
         )
     }
@@ -579,6 +606,80 @@ impl Harness {
             .await
     }
 
+    /// One agent moved onto a host of its own whose links drop 30 % of packets each way
+    /// (iptables in a network namespace) for 10 s: it keeps moving and gossiping through the
+    /// loss, and once the loss stops its gossip flows at once. Injected: packets dropped.
+    async fn random_loss(&mut self) -> anyhow::Result<FaultRow> {
+        let victim = 1.min(self.agents.len() - 1);
+        let host = netns::LossyHost::create(std::process::id())?;
+        // Forwarders on our end of the veth: to the body router and to the agent's radio link.
+        let body =
+            proxy::Proxy::start_on(host.host_ip, socket_of(&self.launcher.endpoint)?).await?;
+        let radio =
+            proxy::Proxy::start_on(host.host_ip, socket_of(&self.launcher.radio[victim])?).await?;
+        Self::kill9(&mut self.agents[victim]).await;
+        self.agents[victim] =
+            self.launcher
+                .agent_in(victim, &host, &body.endpoint(), &radio.endpoint())?;
+        let t = Instant::now();
+        anyhow::ensure!(
+            self.heard_after(&format!("robot-{victim}"), t)
+                .await
+                .is_some(),
+            "the agent in its own network namespace was never heard"
+        );
+        let poses_before = self
+            .seen
+            .lock()
+            .expect("seen")
+            .poses
+            .get(&RobotId(victim as u32))
+            .copied()
+            .unwrap_or(0);
+        host.set_loss(0.3)?;
+        let lossy = Instant::now();
+        tokio::time::sleep(Duration::from_secs(10)).await;
+        let dropped = host.dropped();
+        let (poses_after, gossiped) = {
+            let seen = self.seen.lock().expect("seen");
+            (
+                seen.poses
+                    .get(&RobotId(victim as u32))
+                    .copied()
+                    .unwrap_or(0),
+                seen.gossip
+                    .iter()
+                    .any(|g| g.get(&RobotId(victim as u32)).is_some_and(|at| *at > lossy)),
+            )
+        };
+        host.clear_loss()?;
+        let healed = Instant::now();
+        let reconnect: Vec<f64> = self
+            .gossip_after(group(victim), victim, healed)
+            .await
+            .into_iter()
+            .collect();
+        tracing::info!(
+            dropped,
+            poses = poses_after - poses_before,
+            gossiped,
+            "random loss over"
+        );
+        anyhow::ensure!(
+            poses_after > poses_before,
+            "robot {victim} fell silent under 30 % loss (poses {poses_before} then {poses_after})"
+        );
+        // Back to its normal host (the records stay in its state dir).
+        Self::kill9(&mut self.agents[victim]).await;
+        drop((body, radio));
+        drop(host);
+        self.agents[victim] = self.launcher.agent(victim)?;
+        let back = Instant::now();
+        self.heard_after(&format!("robot-{victim}"), back).await;
+        self.finish("random-loss", dropped, self.processes(), reconnect)
+            .await
+    }
+
     /// Slow the radio links of the odd robots (200 ms + up to 100 ms jitter each way) for a while:
     /// gossip still gets through, late.
     async fn slow_link(&mut self) -> anyhow::Result<FaultRow> {
@@ -941,6 +1042,15 @@ pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
         }
         if wanted("link-cut") {
             faults.push(h.link_cut().await?);
+        }
+        if wanted("random-loss") {
+            match netns::unavailable() {
+                None => faults.push(h.random_loss().await?),
+                Some(why) if spec.only.is_empty() => {
+                    tracing::warn!("skipping random-loss: {why}");
+                }
+                Some(why) => anyhow::bail!("random-loss: {why}"),
+            }
         }
         if wanted("slow-link") {
             faults.push(h.slow_link().await?);

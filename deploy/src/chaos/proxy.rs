@@ -20,6 +20,7 @@ pub enum LinkState {
 }
 
 pub struct Proxy {
+    ip: std::net::IpAddr,
     port: u16,
     up: watch::Sender<LinkState>,
     accept: JoinHandle<()>,
@@ -28,7 +29,13 @@ pub struct Proxy {
 impl Proxy {
     /// A proxy on a free loopback port forwarding to `upstream`.
     pub async fn start(upstream: SocketAddr) -> anyhow::Result<Proxy> {
-        let listener = TcpListener::bind("127.0.0.1:0").await?;
+        Self::start_on(std::net::Ipv4Addr::LOCALHOST, upstream).await
+    }
+
+    /// The same on a free port of `ip` (an address of this host, e.g. a veth end).
+    pub async fn start_on(ip: std::net::Ipv4Addr, upstream: SocketAddr) -> anyhow::Result<Proxy> {
+        let listener = TcpListener::bind((ip, 0)).await?;
+        let ip = listener.local_addr()?.ip();
         let port = listener.local_addr()?.port();
         let (up, state) = watch::channel(LinkState::Up);
         let accept = tokio::spawn(async move {
@@ -40,11 +47,16 @@ impl Proxy {
                 tokio::spawn(pump(sock, upstream, state.clone()));
             }
         });
-        Ok(Proxy { port, up, accept })
+        Ok(Proxy {
+            ip,
+            port,
+            up,
+            accept,
+        })
     }
 
     pub fn endpoint(&self) -> String {
-        format!("tcp/127.0.0.1:{}", self.port)
+        format!("tcp/{}:{}", self.ip, self.port)
     }
 
     pub fn cut(&self) {
