@@ -85,12 +85,8 @@ fn main() -> ExitCode {
             let paths = face_service::ModelPaths::new(None);
             face_service::provision::provision(&paths).map(|p| {
                 println!(
-                    "models and image pool ready in {}\npool outcomes: {} ({} frames; {:.1} % of visible faces named right, {:.1} % of names wrong)",
-                    paths.dir.display(),
-                    p.outcomes.display(),
-                    p.accuracy.frames,
-                    100.0 * p.accuracy.recall(),
-                    100.0 * p.accuracy.false_rate()
+                    "models and image pool ready in {}\n{p}",
+                    paths.dir.display()
                 );
             })
         }

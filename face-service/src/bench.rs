@@ -4,8 +4,8 @@
 
 use crate::batcher::{BatchConfig, Batcher};
 use crate::gallery::{Gallery, MatchMode};
-use crate::image_ops::{encode_jpeg, load_image};
-use crate::models::{ModelPaths, DEMO_PHOTOS};
+use crate::image_ops::encode_jpeg;
+use crate::models::ModelPaths;
 use crate::pipeline::Pipeline;
 use anyhow::{bail, Result};
 use serde::Serialize;
@@ -33,12 +33,7 @@ pub struct BenchReport {
 pub fn workload(paths: &ModelPaths, pipeline: &mut Pipeline) -> Result<(Vec<Vec<u8>>, Gallery)> {
     let mut jpegs = Vec::new();
     let mut gallery = Gallery::new(0.55, MatchMode::Nearest);
-    for i in 0..DEMO_PHOTOS {
-        let img = load_image(&paths.demo_photo(i))?;
-        let faces = pipeline
-            .describe_images(&[Ok(img.clone())])
-            .pop()
-            .unwrap()?;
+    for (i, img, faces) in crate::pool::demo_faces(paths, pipeline)? {
         for (k, f) in faces.iter().enumerate() {
             let [x, y, w, h] = f.detection.bbox;
             let side = (w.max(h) * 2.5).max(32.0);

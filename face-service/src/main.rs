@@ -196,12 +196,8 @@ fn run(cli: Cli) -> Result<()> {
             ModelsCmd::Fetch => {
                 let p = face_service::provision::provision(&paths)?;
                 println!(
-                    "models and image pool ready in {}; pool outcomes {}: {} frames, {:.1} % of visible faces named right, {:.1} % of names wrong",
-                    paths.dir.display(),
-                    p.outcomes.display(),
-                    p.accuracy.frames,
-                    100.0 * p.accuracy.recall(),
-                    100.0 * p.accuracy.false_rate()
+                    "models and image pool ready in {}\n{p}",
+                    paths.dir.display()
                 );
             }
             ModelsCmd::Path => {

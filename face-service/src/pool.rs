@@ -53,14 +53,26 @@ struct FaceSource {
 
 /// The clearest faces of the demo photos, one per person, all of different people (their
 /// descriptors at least `min_apart` from each other).
-fn face_sources(paths: &ModelPaths, pipeline: &mut Pipeline, n: usize) -> Result<Vec<FaceSource>> {
-    let mut candidates = Vec::new();
+/// Each demo photo with the faces the pipeline finds in it.
+pub fn demo_faces(
+    paths: &ModelPaths,
+    pipeline: &mut Pipeline,
+) -> Result<Vec<(usize, RgbImage, Vec<crate::pipeline::FoundFace>)>> {
+    let mut out = Vec::new();
     for i in 0..DEMO_PHOTOS {
         let img = load_image(&paths.demo_photo(i))?;
         let faces = pipeline
             .describe_images(&[Ok(img.clone())])
             .pop()
-            .unwrap()?;
+            .unwrap_or_else(|| Ok(Vec::new()))?;
+        out.push((i, img, faces));
+    }
+    Ok(out)
+}
+
+fn face_sources(paths: &ModelPaths, pipeline: &mut Pipeline, n: usize) -> Result<Vec<FaceSource>> {
+    let mut candidates = Vec::new();
+    for (i, img, faces) in demo_faces(paths, pipeline)? {
         for (k, f) in faces.into_iter().enumerate() {
             let (l, r) = (
                 f.detection.keypoints[RIGHT_EYE],

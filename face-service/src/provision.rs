@@ -13,6 +13,19 @@ pub struct Provisioned {
     pub accuracy: PoolAccuracy,
 }
 
+impl std::fmt::Display for Provisioned {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "pool outcomes {}: {} frames, {:.1} % of visible faces named right, {:.1} % of names wrong",
+            self.outcomes.display(),
+            self.accuracy.frames,
+            100.0 * self.accuracy.recall(),
+            100.0 * self.accuracy.false_rate()
+        )
+    }
+}
+
 /// Threshold the pool's outcomes are recorded with (the service's default).
 pub const DEFAULT_THRESHOLD: f32 = 0.55;
 

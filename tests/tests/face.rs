@@ -5,10 +5,10 @@
 use face_service::ModelPaths;
 use protocol::pool::{parse_manifest, parse_outcomes, CURRENT_OUTCOMES};
 use protocol::{IdentifyReply, IdentifyRequest, RobotId};
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
-use swarm_tests::bin;
+use swarm_tests::{bin, free_port, Reaper};
 
 fn provisioned() -> &'static ModelPaths {
     static PATHS: OnceLock<ModelPaths> = OnceLock::new();
@@ -28,24 +28,6 @@ fn faces_dir() -> Option<std::path::PathBuf> {
             None
         }
     }
-}
-
-/// Kills the child when dropped, so a failing assertion leaves nothing behind.
-struct Reaper(Child);
-
-impl Drop for Reaper {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
 }
 
 #[test]
