@@ -64,6 +64,10 @@ pub enum Command {
         /// Other routers to connect to (other hosts).
         #[arg(long, value_delimiter = ',')]
         connect: Vec<String>,
+        /// A Zenoh JSON5 configuration (e.g. `transport/auth/usrpwd` to admit only sessions with
+        /// a user and password); the flags above override it.
+        #[arg(long = "zenoh-config")]
+        zenoh_config: Option<PathBuf>,
     },
     /// Benchmarks.
     #[command(subcommand)]

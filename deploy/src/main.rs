@@ -97,9 +97,15 @@ fn main() -> ExitCode {
             println!("{}", face_service::ModelPaths::new(None).dir.display());
             Ok(())
         }
-        Command::Router { listen, connect } => {
-            block_on(deploy::router::run(listen.clone(), connect.clone()))
-        }
+        Command::Router {
+            listen,
+            connect,
+            zenoh_config,
+        } => block_on(deploy::router::run(
+            listen.clone(),
+            connect.clone(),
+            zenoh_config.clone(),
+        )),
         Command::Bench(BenchCommand::Sim(args)) => bench::run(args).map(|rows| {
             if args.json {
                 println!(

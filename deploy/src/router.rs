@@ -3,7 +3,11 @@
 
 use swarm_net::{Mode, ZenohArgs};
 
-pub async fn run(listen: Vec<String>, connect: Vec<String>) -> anyhow::Result<()> {
+pub async fn run(
+    listen: Vec<String>,
+    connect: Vec<String>,
+    config: Option<std::path::PathBuf>,
+) -> anyhow::Result<()> {
     anyhow::ensure!(
         !listen.is_empty(),
         "--listen needs at least one endpoint, e.g. tcp/0.0.0.0:7447"
@@ -12,6 +16,7 @@ pub async fn run(listen: Vec<String>, connect: Vec<String>) -> anyhow::Result<()
         mode: Some(Mode::Router),
         listen: listen.clone(),
         connect,
+        config,
         ..ZenohArgs::default()
     }
     .open()
