@@ -46,3 +46,46 @@ impl Drop for Reaper {
         let _ = self.0.wait();
     }
 }
+
+/// A Zenoh client config for a router on loopback `port`, with user/password credentials if
+/// given (multicast scouting off, as everywhere in the tests).
+pub fn zenoh_client(port: u16, credentials: Option<(&str, &str)>) -> zenoh::Config {
+    let mut c = zenoh::Config::default();
+    let set = |c: &mut zenoh::Config, k: &str, v: String| {
+        c.insert_json5(k, &v)
+            .unwrap_or_else(|e| panic!("zenoh config {k}: {e}"))
+    };
+    set(&mut c, "mode", "\"client\"".into());
+    set(
+        &mut c,
+        "connect/endpoints",
+        format!("[\"tcp/127.0.0.1:{port}\"]"),
+    );
+    set(&mut c, "scouting/multicast/enabled", "false".into());
+    if let Some((user, password)) = credentials {
+        set(&mut c, "transport/auth/usrpwd/user", format!("{user:?}"));
+        set(
+            &mut c,
+            "transport/auth/usrpwd/password",
+            format!("{password:?}"),
+        );
+    }
+    c
+}
+
+/// Opens a session, retrying for up to 30 s while the router starts.
+pub async fn open_retrying(config: impl Fn() -> zenoh::Config) -> zenoh::Session {
+    let t0 = std::time::Instant::now();
+    loop {
+        match zenoh::open(config()).await {
+            Ok(s) => return s,
+            Err(e) => {
+                assert!(
+                    t0.elapsed() < std::time::Duration::from_secs(30),
+                    "router unreachable: {e}"
+                );
+                tokio::time::sleep(std::time::Duration::from_millis(200)).await;
+            }
+        }
+    }
+}

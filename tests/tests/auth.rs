@@ -3,24 +3,8 @@
 
 use protocol::{Cell, Gossip, KeySpace, LocationId, PersonId, Pose, Record, RobotId, SimTime};
 use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
-use swarm_tests::{bin, free_port, Reaper};
-
-fn client(port: u16, credentials: Option<(&str, &str)>) -> zenoh::Config {
-    let mut c = zenoh::Config::default();
-    c.insert_json5("mode", "\"client\"").unwrap();
-    c.insert_json5("connect/endpoints", &format!("[\"tcp/127.0.0.1:{port}\"]"))
-        .unwrap();
-    c.insert_json5("scouting/multicast/enabled", "false")
-        .unwrap();
-    if let Some((user, password)) = credentials {
-        c.insert_json5("transport/auth/usrpwd/user", &format!("{user:?}"))
-            .unwrap();
-        c.insert_json5("transport/auth/usrpwd/password", &format!("{password:?}"))
-            .unwrap();
-    }
-    c
-}
+use std::time::Duration;
+use swarm_tests::{bin, free_port, open_retrying, zenoh_client, Reaper};
 
 fn gossip(from: u32) -> Gossip {
     Gossip {
@@ -68,31 +52,19 @@ fn only_sessions_with_credentials_can_publish_records() {
     let key = keys.gossip(Cell { cx: 0, cy: 0 });
     tokio::runtime::Runtime::new().unwrap().block_on(async {
         // The authenticated listener (retrying while the router starts).
-        let t0 = Instant::now();
-        let listener = loop {
-            match zenoh::open(client(port, Some(("robot", "s3cret")))).await {
-                Ok(s) => break s,
-                Err(e) => {
-                    assert!(
-                        t0.elapsed() < Duration::from_secs(30),
-                        "router unreachable: {e}"
-                    );
-                    tokio::time::sleep(Duration::from_millis(200)).await;
-                }
-            }
-        };
+        let listener = open_retrying(|| zenoh_client(port, Some(("robot", "s3cret")))).await;
         let sub = listener.declare_subscriber(&key).await.unwrap();
 
         // No credentials, or wrong ones: no session (or, if one opened, nothing it sends arrives).
         for creds in [None, Some(("robot", "wrong"))] {
-            if let Ok(intruder) = zenoh::open(client(port, creds)).await {
+            if let Ok(intruder) = zenoh::open(zenoh_client(port, creds)).await {
                 intruder.put(&key, protocol::encode(&gossip(66))).await.ok();
                 tokio::time::sleep(Duration::from_millis(500)).await;
                 let _ = intruder.close().await;
             }
         }
         // With credentials: it arrives.
-        let friend = zenoh::open(client(port, Some(("robot", "s3cret"))))
+        let friend = zenoh::open(zenoh_client(port, Some(("robot", "s3cret"))))
             .await
             .unwrap();
         tokio::time::sleep(Duration::from_millis(300)).await;

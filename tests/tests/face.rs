@@ -8,7 +8,7 @@ use protocol::{IdentifyReply, IdentifyRequest, RobotId};
 use std::process::{Command, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
-use swarm_tests::{bin, free_port, Reaper};
+use swarm_tests::{bin, free_port, open_retrying, zenoh_client, Reaper};
 
 fn provisioned() -> &'static ModelPaths {
     static PATHS: OnceLock<ModelPaths> = OnceLock::new();
@@ -82,16 +82,6 @@ fn people_who_are_not_enrolled_are_mostly_unknown() {
     assert!(r.false_accept <= 0.05, "{r:?}");
 }
 
-fn zenoh_client(port: u16) -> zenoh::Config {
-    let mut c = zenoh::Config::default();
-    c.insert_json5("mode", "\"client\"").unwrap();
-    c.insert_json5("connect/endpoints", &format!("[\"tcp/127.0.0.1:{port}\"]"))
-        .unwrap();
-    c.insert_json5("scouting/multicast/enabled", "false")
-        .unwrap();
-    c
-}
-
 async fn ask(
     session: &zenoh::Session,
     key: &str,
@@ -139,20 +129,7 @@ fn the_service_answers_like_the_recorded_pipeline_and_refuses_garbage() {
     let key = format!("swarm/{run}/face/identify");
 
     tokio::runtime::Runtime::new().unwrap().block_on(async {
-        // The router may still be starting: a client session fails until it listens.
-        let t0 = Instant::now();
-        let session = loop {
-            match zenoh::open(zenoh_client(port)).await {
-                Ok(s) => break s,
-                Err(e) => {
-                    assert!(
-                        t0.elapsed() < Duration::from_secs(30),
-                        "router unreachable: {e}"
-                    );
-                    tokio::time::sleep(Duration::from_millis(200)).await;
-                }
-            }
-        };
+        let session = open_retrying(|| zenoh_client(port, None)).await;
         // Ready once anything answers (the gallery is enrolled first).
         let t0 = Instant::now();
         while ask(&session, &key, vec![]).await.is_none() {
