@@ -209,24 +209,13 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
     };
     let common = |extra: &[String]| launch::common_args(&c.run, &endpoint, &plan, extra);
     let mut services = Vec::new();
-    let sends_images = c
-        .world
-        .args
-        .windows(2)
-        .any(|w| w[0] == "--perception" && w[1] == "images")
-        || c.world.args.iter().any(|a| a == "--perception=images");
+    let perception = world_perception(&c.world.args);
     anyhow::ensure!(
-        !sends_images || c.face.instances > 0,
+        perception != "images" || c.face.instances > 0,
         "[world] args send images (--perception images) but [face] instances is 0: nobody would identify them"
     );
     // The world's default perception reads the pool; a face service its gallery.
-    let parametric = c
-        .world
-        .args
-        .windows(2)
-        .any(|w| w[0] == "--perception" && w[1] == "parametric")
-        || std::env::var("SWARM_PERCEPTION").is_ok_and(|p| p == "parametric");
-    if !parametric || c.face.instances > 0 {
+    if perception != "parametric" || c.face.instances > 0 {
         crate::cli::ensure_default_pool()?;
     }
     if c.face.instances > 0 {
@@ -337,6 +326,21 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The perception the world will run with: its `--perception` flag (either form), else
+/// `SWARM_PERCEPTION` (which it inherits), else the default.
+fn world_perception(args: &[String]) -> String {
+    let flag = args
+        .iter()
+        .enumerate()
+        .find_map(|(i, a)| match a.strip_prefix("--perception") {
+            Some("") => args.get(i + 1).cloned(),
+            Some(v) => v.strip_prefix('=').map(str::to_string),
+            None => None,
+        });
+    flag.or_else(|| std::env::var("SWARM_PERCEPTION").ok())
+        .unwrap_or_else(|| "recorded".into())
+}
+
 /// Replace any `--start-at` in a command line with the given time.
 trait ResumeAt {
     fn retain_resume(&mut self, t: f64);
@@ -368,6 +372,13 @@ fn new_service(name: String, index: usize, program: &Path, args: Vec<String>) ->
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_world_perception_is_read_in_either_flag_form() {
+        let v = |a: &[&str]| world_perception(&a.iter().map(|s| s.to_string()).collect::<Vec<_>>());
+        assert_eq!(v(&["--perception", "images"]), "images");
+        assert_eq!(v(&["--seed", "1", "--perception=parametric"]), "parametric");
+    }
 
     #[test]
     fn the_checked_in_compose_file_parses_and_flags_override_it() {

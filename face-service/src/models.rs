@@ -186,15 +186,6 @@ impl ModelPaths {
         write_atomic(&self.embedder(), &onnx)?;
         Ok(())
     }
-
-    /// A short digest of the model files, for caches keyed by model.
-    pub fn model_hash(&self) -> Result<String> {
-        let mut h = Sha256::new();
-        for p in [self.detector(), self.embedder()] {
-            h.update(std::fs::read(&p).with_context(|| format!("reading {}", p.display()))?);
-        }
-        Ok(hex(&h.finalize()[..8]))
-    }
 }
 
 fn hex(b: &[u8]) -> String {

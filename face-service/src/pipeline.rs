@@ -48,7 +48,8 @@ pub struct Pipeline {
     detector: Detector,
     embedder: Embedder,
     options: PipelineOptions,
-    fingerprint: String,
+    /// The model files in use (hashed only when a cache of outcomes asks).
+    models: [std::path::PathBuf; 2],
 }
 
 impl Pipeline {
@@ -66,26 +67,25 @@ impl Pipeline {
             runtime::session(env, &model, options.threads)?,
             options.embedder.clone(),
         )?;
-        let fingerprint = format!(
-            "detector {} embedder {} {:?} min_score {} min_eye_px {}",
-            crate::models::sha256_file(&paths.detector())?,
-            crate::models::sha256_file(&model)?,
-            options.embedder,
-            options.min_score,
-            options.min_eye_px
-        );
         Ok(Pipeline {
             detector,
             embedder,
             options,
-            fingerprint,
+            models: [paths.detector(), model],
         })
     }
 
     /// Everything that decides what this pipeline reports for an image (models by SHA-256,
-    /// options), for caches of its outcomes.
-    pub fn fingerprint(&self) -> &str {
-        &self.fingerprint
+    /// options), for caches of its outcomes. Reads the models: not for the request path.
+    pub fn fingerprint(&self) -> Result<String> {
+        Ok(format!(
+            "detector {} embedder {} {:?} min_score {} min_eye_px {}",
+            crate::models::sha256_file(&self.models[0])?,
+            crate::models::sha256_file(&self.models[1])?,
+            self.options.embedder,
+            self.options.min_score,
+            self.options.min_eye_px
+        ))
     }
 
     /// Faces found in each image, with descriptors; an image that fails (undecodable, say)

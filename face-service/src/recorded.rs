@@ -20,7 +20,7 @@ pub fn outcomes_path(pool: &Path, key: &str) -> PathBuf {
 pub fn outcomes_key(pipeline: &Pipeline, gallery: &Gallery) -> Result<String> {
     use sha2::{Digest, Sha256};
     let mut h = Sha256::new();
-    h.update(pipeline.fingerprint().as_bytes());
+    h.update(pipeline.fingerprint()?.as_bytes());
     h.update(serde_json::to_vec(gallery)?);
     Ok(h.finalize()[..8]
         .iter()
