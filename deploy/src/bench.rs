@@ -1,11 +1,11 @@
 //! `swarm bench sim`: how fast the in-process simulation runs, by swarm size.
 
-use crate::cli::{load_environment_file, BenchSimArgs};
-use crate::sim::{self, SimConfig};
+use crate::cli::BenchSimArgs;
 use protocol::FloorPlan;
 use serde::Serialize;
 use std::sync::Arc;
 use std::time::Instant;
+use swarm_sim::driver::{self as sim, SimConfig};
 
 #[derive(Debug, Clone, Serialize)]
 pub struct SimBench {
@@ -26,7 +26,7 @@ pub fn run(args: &BenchSimArgs) -> anyhow::Result<Vec<SimBench>> {
         "--robots-per-copy must be at least 1"
     );
     anyhow::ensure!(args.sim_seconds > 0.0, "--sim-seconds must be positive");
-    let file = load_environment_file(&args.env)?;
+    let file = swarm_files::PlanSource::from_name_or_path(&args.env)?.read()?;
     let world = args.model.world();
     let mut out = Vec::new();
     for &robots in &args.robots {

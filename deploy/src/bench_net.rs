@@ -1,11 +1,10 @@
 //! `swarm bench net` and `swarm bench keepup`: Zenoh costs on loopback, and how fast the
 //! distributed swarm can run before the world falls behind.
 
-use crate::distributed::{self, PlanArg, RunSpec};
+use crate::distributed::{self, RunSpec};
 use crate::launch;
 use protocol::{Gossip, LocationId, Pose, Record, RobotId, SimTime};
 use serde::Serialize;
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 use swarm_net::{Mode, ZenohArgs};
 
@@ -131,13 +130,13 @@ pub async fn keepup(
     wall_seconds: f64,
     bin_dir: Option<std::path::PathBuf>,
 ) -> anyhow::Result<Vec<KeepUp>> {
-    let plan = Arc::new(protocol::builtin_environment("A").map_err(anyhow::Error::msg)?);
+    let plan = swarm_files::PlanSource::Builtin("A".into()).load()?;
     let mut rows = Vec::new();
     for &robots in sizes {
         for &speed in speeds {
             let spec = RunSpec {
                 plan: plan.clone(),
-                plan_arg: PlanArg::Builtin("A".into()),
+                plan_arg: swarm_files::PlanSource::Builtin("A".into()),
                 robots,
                 duration_s: (speed * wall_seconds).round().max(1.0),
                 speed,

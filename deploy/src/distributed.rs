@@ -2,22 +2,22 @@
 //! one robot-agent process per robot — scored by the same metrics as the in-process experiment,
 //! from what the agents published (`belief`) and the world's truth (`truth/events`).
 
-use crate::experiment::RunResult;
 use crate::launch::{self, Proc};
-use crate::metrics;
-use crate::trace::{BeliefUpdate, Trace};
 use protocol::{Belief, FloorPlan, KeySpace, MoveEvent, SimTime};
 use std::path::PathBuf;
 use std::sync::{mpsc, Arc};
 use std::time::Duration;
 use swarm_net::{decode_sample, InputStats};
+use swarm_sim::experiment::RunResult;
+use swarm_sim::metrics;
+use swarm_sim::trace::{BeliefUpdate, Trace};
 
 /// Everything one distributed run needs.
 #[derive(Debug, Clone)]
 pub struct RunSpec {
     pub plan: Arc<FloorPlan>,
     /// Built-in environment name, or a floor-plan file, passed on to the processes.
-    pub plan_arg: PlanArg,
+    pub plan_arg: swarm_files::PlanSource,
     pub robots: usize,
     pub duration_s: f64,
     pub speed: f64,
@@ -34,8 +34,6 @@ pub struct RunSpec {
     pub viewer: Option<std::net::SocketAddr>,
     pub range: f64,
 }
-
-pub use crate::launch::PlanArg;
 
 /// What a distributed run leaves behind besides the metrics.
 pub struct RunOutput {

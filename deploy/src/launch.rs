@@ -212,33 +212,13 @@ pub fn check_port_free(port: u16) -> anyhow::Result<()> {
         })
 }
 
-/// How the processes learn the floor plan: a built-in environment or a file.
-#[derive(Debug, Clone)]
-pub enum PlanArg {
-    Builtin(String),
-    File(PathBuf),
-}
-
-impl PlanArg {
-    /// A path if such a file exists, else a built-in environment name.
-    pub fn from_env_str(env: &str) -> anyhow::Result<PlanArg> {
-        Ok(if Path::new(env).exists() {
-            PlanArg::File(std::fs::canonicalize(env)?)
-        } else {
-            PlanArg::Builtin(env.to_string())
-        })
-    }
-
-    pub fn flags(&self) -> Vec<String> {
-        match self {
-            PlanArg::Builtin(n) => vec!["--env".into(), n.clone()],
-            PlanArg::File(p) => vec!["--floor-plan".into(), p.display().to_string()],
-        }
-    }
-}
-
 /// Flags every swarm process gets: run name, router endpoint, floor plan, then `extra`.
-pub fn common_args(run: &str, endpoint: &str, plan: &PlanArg, extra: &[String]) -> Vec<String> {
+pub fn common_args(
+    run: &str,
+    endpoint: &str,
+    plan: &swarm_files::PlanSource,
+    extra: &[String],
+) -> Vec<String> {
     let mut v = vec![
         "--run".to_string(),
         run.to_string(),

@@ -2,11 +2,12 @@
 
 use clap::Parser;
 use deploy::cli::{parameter_table, BenchCommand, Cli, Command, ExperimentArgs};
-use deploy::perception::Perception;
-use deploy::{bench, experiment, report};
+use deploy::{bench, report};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::process::ExitCode;
 use std::time::Instant;
+use swarm_sim::experiment;
+use world_service::Perception;
 
 fn main() -> ExitCode {
     swarm_net::init_logging();
@@ -81,16 +82,8 @@ fn main() -> ExitCode {
             Ok(())
         }),
         Command::Up(args) => block_on(deploy::up::up(args)),
-        Command::Models(deploy::cli::ModelsCommand::Fetch) => {
-            let paths = face_service::ModelPaths::new(None);
-            face_service::provision::provision(&paths).map(|p| {
-                println!(
-                    "models and image pool ready in {}\n{p}",
-                    paths.dir.display()
-                );
-            })
-        }
-        Command::Report { dir } => deploy::viewer::report::write(dir).map(|p| {
+        Command::Models(deploy::cli::ModelsCommand::Fetch) => models_fetch(),
+        Command::Report { dir } => deploy::report::html::write(dir).map(|p| {
             println!("wrote {}", p.display());
         }),
         Command::Models(deploy::cli::ModelsCommand::Path) => {
@@ -183,6 +176,35 @@ fn run_experiment(args: &ExperimentArgs) -> anyhow::Result<()> {
         "wrote {}/{{events.csv,summary.json,report.md,ecdf.svg,ecdf.png}}",
         args.out.display()
     );
+    Ok(())
+}
+
+/// `swarm models fetch`: provision, then check the real pipeline's outcomes on the default pool
+/// against the copy embedded in the binary (what `swarm experiment` runs on).
+fn models_fetch() -> anyhow::Result<()> {
+    let paths = face_service::ModelPaths::new(None);
+    let summary = face_service::provision::provision(&paths)?;
+    println!(
+        "models and image pool ready in {}\n{summary}",
+        paths.dir.display()
+    );
+    let check = deploy::provisioning::check_embedded_outcomes()?;
+    if check.agrees() {
+        println!(
+            "the recorded outcomes agree with the embedded copy ({} frames)",
+            check.frames
+        );
+    } else {
+        eprintln!(
+            "warning: the recorded outcomes differ from the embedded copy: {} frames differ, {} \
+             frames named other people (of {}); in-process runs use the embedded copy, or these \
+             with --pool {}",
+            check.other_frames.len(),
+            check.other_identities.len(),
+            check.frames,
+            swarm_files::default_pool_dir().display()
+        );
+    }
     Ok(())
 }
 

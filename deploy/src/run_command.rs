@@ -1,25 +1,19 @@
 //! `swarm run` and `swarm experiment --distributed`: distributed runs, reported like the
 //! in-process experiment.
 
-use crate::cli::{load_environment_file, parameter_table, ExperimentArgs, ModelArgs, RunArgs};
-use crate::distributed::{self, PlanArg, RunSpec};
-use crate::experiment::RunResult;
-use crate::perception::Perception;
+use crate::cli::{parameter_table, ExperimentArgs, ModelArgs, RunCommandArgs};
+use crate::distributed::{self, RunSpec};
 use crate::report;
 use anyhow::Context;
-use protocol::FloorPlan;
-use std::sync::Arc;
+use swarm_files::PlanSource;
+use swarm_sim::experiment::RunResult;
+use world_service::perception::Perception;
 
 fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
     tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()
         .context("starting the async runtime")
-}
-
-fn plan_and_arg(env: &str) -> anyhow::Result<(Arc<FloorPlan>, PlanArg)> {
-    let plan = Arc::new(FloorPlan::from_file(load_environment_file(env)?)?);
-    Ok((plan, PlanArg::from_env_str(env)?))
 }
 
 fn agent_flags(model: &ModelArgs, cell_size: Option<f64>) -> Vec<String> {
@@ -34,7 +28,7 @@ fn unique_run_name() -> String {
     format!("run-{}", std::process::id())
 }
 
-pub fn run(args: &RunArgs) -> anyhow::Result<()> {
+pub fn run(args: &RunCommandArgs) -> anyhow::Result<()> {
     args.model.validate()?;
     args.model.ensure_provisioned()?;
     anyhow::ensure!(args.robots > 0, "--robots must be at least 1");
@@ -46,7 +40,8 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         args.speed.is_finite() && args.speed > 0.0,
         "--speed must be positive"
     );
-    let (plan, plan_arg) = plan_and_arg(&args.env)?;
+    let plan_arg = PlanSource::from_name_or_path(&args.env)?;
+    let plan = plan_arg.load()?;
     let spec = RunSpec {
         plan: plan.clone(),
         plan_arg,
@@ -124,7 +119,7 @@ pub fn experiment(args: &ExperimentArgs) -> anyhow::Result<()> {
         let plan = spec.environments[e].clone();
         let run_spec = RunSpec {
             plan: plan.clone(),
-            plan_arg: PlanArg::Builtin(plan.name.clone()),
+            plan_arg: PlanSource::Builtin(plan.name.clone()),
             robots,
             duration_s: spec.duration_ms as f64 / 1000.0,
             speed: args.speed,

@@ -94,7 +94,7 @@ pub struct UpArgs {
     #[arg(long = "bin-dir")]
     pub bin_dir: Option<PathBuf>,
     #[command(flatten)]
-    pub viewer: crate::cli::ViewerArgs,
+    pub viewer: crate::viewer::ViewerArgs,
 }
 
 impl UpArgs {
@@ -185,12 +185,10 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
         .await
         .map_err(|e| anyhow::anyhow!("subscribing to the clock: {e}"))?;
 
-    let plan = launch::PlanArg::from_env_str(&c.env)?;
+    let plan = swarm_files::PlanSource::from_name_or_path(&c.env)?;
     let _viewer = match args.viewer.addr() {
         Some(addr) => {
-            let floor = std::sync::Arc::new(protocol::FloorPlan::from_file(
-                crate::cli::load_environment_file(&c.env)?,
-            )?);
+            let floor = plan.load()?;
             // The robots' radio range, if their flags change it.
             let range = c
                 .robot
@@ -214,9 +212,10 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
         perception != "images" || c.face.instances > 0,
         "[world] args send images (--perception images) but [face] instances is 0: nobody would identify them"
     );
-    // The world's default perception reads the pool; a face service its gallery.
-    if perception != "parametric" || c.face.instances > 0 {
-        crate::cli::ensure_default_pool()?;
+    // Real images come from the pool; a face service needs its gallery and models. The recorded
+    // perception's outcomes of the default pool are embedded.
+    if perception == "images" || c.face.instances > 0 {
+        crate::provisioning::ensure_default_pool()?;
     }
     if c.face.instances > 0 {
         let face_bin = launch::binary(&bins, "face-service")?;
@@ -395,7 +394,7 @@ mod tests {
             max_restarts: None,
             status_every: 10.0,
             bin_dir: None,
-            viewer: crate::cli::ViewerArgs {
+            viewer: crate::viewer::ViewerArgs {
                 viewer: "127.0.0.1:0".parse().unwrap(),
                 no_viewer: true,
             },

@@ -9,7 +9,7 @@ use face_service::{Gallery, MatchMode, ModelPaths, Pipeline, PipelineOptions};
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Duration;
-use swarm_net::{RunArgs, ZenohArgs};
+use swarm_net::{SwarmArgs, ZenohArgs};
 
 #[derive(Parser)]
 #[command(name = "face-service", version, about)]
@@ -54,7 +54,7 @@ enum Cmd {
         #[command(flatten)]
         zenoh: ZenohArgs,
         #[command(flatten)]
-        run: RunArgs,
+        run: SwarmArgs,
         /// People to enrol, `<person>/*.jpg` (default: the generated image pool's gallery).
         #[arg(long)]
         gallery: Option<PathBuf>,

@@ -64,7 +64,7 @@ impl ModelPaths {
     /// The cache dir: `$SWARM_MODELS_DIR`, else `$XDG_CACHE_HOME/swarm-models`, else
     /// `~/.cache/swarm-models`.
     pub fn default_dir() -> PathBuf {
-        swarm_net::models_dir()
+        swarm_files::models_dir()
     }
 
     pub fn new(dir: Option<PathBuf>) -> ModelPaths {

@@ -36,7 +36,7 @@ pub fn record(
     pool: &Path,
     progress: &dyn Fn(usize, usize),
 ) -> Result<(PathBuf, PoolAccuracy)> {
-    let frames = swarm_net::load_pool_frames(pool)?;
+    let frames = swarm_files::pool_frames(pool)?;
     let path = outcomes_path(pool, &outcomes_key(pipeline, gallery)?);
     let known: HashMap<String, Outcome> = std::fs::read_to_string(&path)
         .ok()

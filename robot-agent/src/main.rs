@@ -9,7 +9,7 @@ use protocol::RobotId;
 use robot_agent::{BrainArgs, BrainConfig};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use swarm_net::{RunArgs, ZenohArgs};
+use swarm_net::{SwarmArgs, ZenohArgs};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -27,7 +27,7 @@ pub struct Args {
     pub id: Option<u32>,
     /// Run and floor plan (the robot localises in the plan).
     #[command(flatten)]
-    pub swarm: RunArgs,
+    pub swarm: SwarmArgs,
     #[command(flatten)]
     pub brain: BrainArgs,
     /// Side of a gossip cell, m (at least the range; the whole floor on a real radio).

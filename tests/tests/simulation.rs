@@ -1,13 +1,13 @@
 //! Deterministic whole-swarm simulations: physical sanity, determinism, convergence.
 
-use deploy::experiment::{self, ExperimentSpec};
-use deploy::metrics::DEFAULT_EXCLUDED_TAIL_MS;
-use deploy::perception::ParametricPerception;
 use deploy::report::files::events_csv;
-use deploy::sim::{self, SimConfig};
 use protocol::{RecordTable, Segment};
 use robot_agent::BrainConfig;
 use std::sync::Arc;
+use swarm_sim::driver::{self as sim, SimConfig};
+use swarm_sim::experiment::{self, ExperimentSpec};
+use swarm_sim::metrics::DEFAULT_EXCLUDED_TAIL_MS;
+use world_service::ParametricPerception;
 use world_service::{builtin_environment, WorldConfig, BUILTIN_ENVIRONMENTS};
 
 fn perception() -> ParametricPerception {

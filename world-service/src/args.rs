@@ -2,8 +2,7 @@
 //! shared by the `world-service` binary and every `swarm` command that simulates.
 
 use crate::config::WorldConfig;
-use crate::perception::{ParametricPerception, PerceptionModel};
-use crate::pool_perception::{ImagePool, RecordedPerception};
+use crate::perception::{ImagePool, ParametricPerception, PerceptionModel, RecordedPerception};
 use clap::Args;
 use std::path::PathBuf;
 
@@ -13,7 +12,7 @@ pub enum PerceptionKind {
     /// Each present person identified with --p-detect, mistaken with --p-wrong.
     Parametric,
     /// A pool frame drawn for (location, people in view), with the identities the real face
-    /// pipeline reported for it (recorded by `swarm models fetch`).
+    /// pipeline reported for it (embedded for the default pool; `face-service record` for yours).
     Recorded,
     /// The pool frame's JPEG itself, sent to the robot, identified by the face service.
     Images,
@@ -98,21 +97,25 @@ impl SimArgs {
     pub fn pool_dir(&self) -> PathBuf {
         self.pool
             .clone()
-            .unwrap_or_else(|| swarm_net::models_dir().join("pool"))
+            .unwrap_or_else(swarm_files::default_pool_dir)
     }
 
-    /// The perception of an in-process simulation.
+    /// The perception these flags choose. Only `images`, or a pool of the user's, reads files.
     pub fn perception(&self, world: &WorldConfig) -> anyhow::Result<PerceptionModel> {
-        match self.perception {
-            PerceptionKind::Parametric => Ok(PerceptionModel::Parametric(self.parametric(world))),
-            PerceptionKind::Recorded => Ok(PerceptionModel::Recorded(RecordedPerception::load(
-                &self.pool_dir(),
-                self.p_visible,
-            )?)),
-            PerceptionKind::Images => {
-                Ok(PerceptionModel::FaceService(self.image_pool()?.describe()))
-            }
-        }
+        Ok(match self.perception {
+            PerceptionKind::Parametric => PerceptionModel::Parametric(self.parametric(world)),
+            PerceptionKind::Recorded => PerceptionModel::Recorded(match &self.pool {
+                Some(dir) => RecordedPerception::load(dir, self.p_visible)?,
+                None => RecordedPerception::embedded(self.p_visible)?,
+            }),
+            PerceptionKind::Images => PerceptionModel::Images(self.image_pool()?),
+        })
+    }
+
+    /// Whether these flags need the provisioned models and JPEGs (`swarm models fetch`): real
+    /// images from the default pool do; the embedded outcomes and the parametric model do not.
+    pub fn needs_default_pool(&self) -> bool {
+        self.perception == PerceptionKind::Images && self.pool.is_none()
     }
 
     pub fn image_pool(&self) -> anyhow::Result<ImagePool> {

@@ -2,8 +2,10 @@
 //! an IMU, the people automatons, the camera frame model and the ground-truth event log.
 //!
 //! Sans-IO: [`World`] advances only when [`World::step`] is called; time is simulated. The Zenoh
-//! shell (the `world-service` binary) and the in-process experiment both drive this same model.
+//! shell (the `world-service` binary, feature `shell`) and the in-process experiment both drive
+//! this same model; without default features this crate builds without Zenoh, tokio and clap.
 
+#[cfg(feature = "cli")]
 pub mod args;
 pub mod camera;
 pub mod config;
@@ -12,22 +14,16 @@ pub mod kinematics;
 pub mod lidar;
 pub mod people;
 pub mod perception;
-pub mod pool_perception;
 pub mod world;
 
+#[cfg(feature = "cli")]
 pub use args::{PerceptionKind, SimArgs};
 pub use camera::{CameraSchedule, FrameTruth};
 pub use config::{PeopleConfig, RobotConfig, WorldConfig};
-pub use perception::{ParametricPerception, Perception, PerceptionModel};
-pub use pool_perception::{ImagePool, RecordedPerception};
+pub use perception::{
+    FrameContent, ImagePool, ParametricPerception, Perception, PerceptionModel, RecordedPerception,
+};
 pub use protocol::plans::{
     builtin_environment, builtin_source, parse_plan, parse_plan_file, tiled, BUILTIN_ENVIRONMENTS,
 };
 pub use world::{World, WorldError};
-
-/// A plan from a TOML file.
-pub fn load_plan_file(path: &std::path::Path) -> Result<protocol::FloorPlan, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read floor plan {}: {e}", path.display()))?;
-    parse_plan(&text).map_err(|e| format!("{}: {e}", path.display()))
-}

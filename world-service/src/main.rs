@@ -5,11 +5,10 @@ mod runtime;
 
 use clap::Parser;
 use protocol::{FloorPlan, KeySpace};
-use runtime::FrameSource;
 use std::process::ExitCode;
 use std::sync::Arc;
-use swarm_net::{RunArgs, ZenohArgs};
-use world_service::{PerceptionKind, SimArgs, WorldConfig};
+use swarm_net::{SwarmArgs, ZenohArgs};
+use world_service::{PerceptionModel, SimArgs, WorldConfig};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -22,7 +21,7 @@ applies the latest swarm/<run>/robot/<id>/cmd of each robot. Logs: RUST_LOG."
 )]
 pub struct Args {
     #[command(flatten)]
-    pub swarm: RunArgs,
+    pub swarm: SwarmArgs,
     /// Number of robots (ids 0..N-1).
     #[arg(long, default_value_t = 4, env = "SWARM_ROBOTS")]
     pub robots: usize,
@@ -53,7 +52,7 @@ pub struct Args {
 }
 
 impl Args {
-    fn validate(&self) -> anyhow::Result<(Arc<FloorPlan>, WorldConfig, FrameSource, KeySpace)> {
+    fn validate(&self) -> anyhow::Result<(Arc<FloorPlan>, WorldConfig, PerceptionModel, KeySpace)> {
         anyhow::ensure!(self.robots > 0, "--robots must be at least 1");
         anyhow::ensure!(
             self.speed.is_finite() && (0.01..=10_000.0).contains(&self.speed),
@@ -68,11 +67,8 @@ impl Args {
         let plan = self.swarm.plan()?;
         let mut world = self.sim.world();
         world.robot.command_timeout_ms = self.command_timeout_ms;
-        let source = match self.sim.perception {
-            PerceptionKind::Images => FrameSource::Images(self.sim.image_pool()?),
-            _ => FrameSource::Simulated(self.sim.perception(&world)?),
-        };
-        Ok((plan, world, source, keys))
+        let perception = self.sim.perception(&world)?;
+        Ok((plan, world, perception, keys))
     }
 }
 

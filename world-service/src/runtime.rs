@@ -10,16 +10,8 @@ use std::time::Duration;
 use swarm_net::{decode_sample, put, put_reliable, shutdown_signal, InputStats};
 use tokio::sync::mpsc;
 use tokio::time::Instant;
-use world_service::{CameraSchedule, ImagePool, Perception, PerceptionModel, World};
+use world_service::{CameraSchedule, FrameContent, PerceptionModel, World};
 use zenoh::Session;
-
-/// Where a frame's content comes from.
-pub enum FrameSource {
-    /// Identities from a perception model, no image.
-    Simulated(PerceptionModel),
-    /// A pool JPEG, identified by the robot through the face service.
-    Images(ImagePool),
-}
 
 pub struct Pace {
     pub speed: f64,
@@ -52,7 +44,7 @@ const MAX_LAG: Duration = Duration::from_secs(2);
 pub async fn run(
     session: &Session,
     mut world: World,
-    mut source: FrameSource,
+    mut perception: PerceptionModel,
     keys: KeySpace,
     pace: Pace,
 ) -> anyhow::Result<WorldStats> {
@@ -146,17 +138,15 @@ pub async fn run(
             put(session, &keys.sensors(id), &world.sensors(id)?).await?;
             if camera.due(id.0 as usize, now) {
                 let truth = world.camera(id)?;
-                let (jpeg, identities) = match &mut source {
-                    FrameSource::Simulated(p) => (Vec::new(), Some(p.identify(&truth, &mut rng))),
-                    FrameSource::Images(pool) => match pool.draw(&truth, &mut rng) {
-                        Ok(Some(shot)) => (shot.jpeg.as_ref().clone(), None),
-                        Ok(None) => continue,
-                        // One unreadable pool file costs its frame, not the run.
-                        Err(e) => {
-                            tracing::warn!(error = %e, "skipping a camera frame");
-                            continue;
-                        }
-                    },
+                let (jpeg, identities) = match perception.frame(&truth, &mut rng) {
+                    Ok(FrameContent::Identities(ids)) => (Vec::new(), Some(ids)),
+                    Ok(FrameContent::Jpeg(jpeg)) => (jpeg.as_ref().clone(), None),
+                    Ok(FrameContent::Nothing) => continue,
+                    // One unreadable pool file costs its frame, not the run.
+                    Err(e) => {
+                        tracing::warn!(error = %e, "skipping a camera frame");
+                        continue;
+                    }
                 };
                 let frame = protocol::CameraFrame {
                     robot: id,

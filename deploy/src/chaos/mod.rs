@@ -11,7 +11,7 @@ pub mod garbage;
 pub mod netns;
 pub mod proxy;
 
-use crate::launch::{self, PlanArg, Proc};
+use crate::launch::{self, Proc};
 use garbage::Noise;
 use protocol::*;
 use serde::Serialize;
@@ -19,6 +19,7 @@ use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
+use swarm_files::PlanSource as PlanArg;
 use swarm_net::{decode_sample, InputStats, ZenohArgs};
 
 pub const SCENARIOS: [&str; 10] = [
@@ -1023,7 +1024,7 @@ pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
     let wanted = |s: &str| spec.only.is_empty() || spec.only.iter().any(|o| o == s);
     let images = wanted("face-outage");
     if images {
-        crate::cli::ensure_default_pool()?;
+        crate::provisioning::ensure_default_pool()?;
     }
     let mut h = Harness::start(spec.clone(), images).await?;
     let mut during_outage = None;

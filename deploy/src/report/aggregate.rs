@@ -1,11 +1,11 @@
 //! Per swarm size: fractions of events detected / propagated, aggregated over environments (as
 //! the paper does), with 95 % bootstrap confidence intervals over runs.
 
-use crate::experiment::RunResult;
-use crate::seeds;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::collections::BTreeMap;
+use swarm_sim::experiment::RunResult;
+use swarm_sim::seeds;
 
 /// Resamples for the bootstrap.
 const BOOTSTRAP_RESAMPLES: usize = 2000;
@@ -123,9 +123,9 @@ pub fn summarize(results: &[RunResult]) -> Vec<SizeSummary> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::metrics::EventOutcome;
-    use crate::sim::SimStats;
     use protocol::{LocationId, SimTime};
+    use swarm_sim::metrics::EventOutcome;
+    use swarm_sim::SimStats;
 
     fn run_with(robots: usize, detected: &[Option<f64>]) -> RunResult {
         RunResult {

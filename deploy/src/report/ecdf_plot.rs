@@ -2,12 +2,12 @@
 //! 25 / 50 / 75 % of the swarm, one curve per swarm size, y = fraction of *all* events (so a curve
 //! plateaus at the fraction of events that ever got there).
 
-use crate::experiment::RunResult;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::Once;
+use swarm_sim::experiment::RunResult;
 
 const PANELS: [&str; 4] = [
     "a) detection",

@@ -1,23 +1,13 @@
 //! Writing the output files of an experiment or a run.
 
 use super::aggregate::{summarize, SizeSummary};
+use super::context::ReportContext;
 use super::{ecdf_plot, markdown};
-use crate::experiment::RunResult;
 use anyhow::Context;
 use serde_json::{json, Value};
 use std::fmt::Write as _;
 use std::path::Path;
-
-/// What the report says about how the results were produced.
-#[derive(Debug, Clone)]
-pub struct ReportContext {
-    pub title: String,
-    pub perception: String,
-    /// `(name, value, why)` for every parameter.
-    pub parameters: Vec<(String, String, String)>,
-    pub wall_seconds: f64,
-    pub sim_seconds: f64,
-}
+use swarm_sim::experiment::RunResult;
 
 /// A CSV field, quoted when it needs to be (names come from user floor plans and galleries).
 fn field(s: &str) -> String {

@@ -1,7 +1,7 @@
 //! `report.md`: our numbers beside the paper's headline results.
 
 use super::aggregate::SizeSummary;
-use super::files::ReportContext;
+use super::context::ReportContext;
 use std::fmt::Write as _;
 
 /// The paper's headline figures (read off its text; it gives no confidence intervals).

@@ -1,9 +1,13 @@
-//! Reports of a finished experiment: `events.csv`, `summary.json`, `report.md`, `ecdf.svg/.png`.
+//! Reports of a finished experiment: `events.csv`, `summary.json`, `report.md`, `ecdf.svg/.png`,
+//! and `report.html` (`swarm report DIR`).
 
 pub mod aggregate;
+pub mod context;
 pub mod ecdf_plot;
 pub mod files;
+pub mod html;
 pub mod markdown;
 
 pub use aggregate::{summarize, SizeSummary};
-pub use files::{write_all, ReportContext};
+pub use context::ReportContext;
+pub use files::write_all;

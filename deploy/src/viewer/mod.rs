@@ -3,8 +3,10 @@
 //! snapshot at most 5 times a second to each page over Server-Sent Events, so a fast swarm
 //! never floods a browser (updates are coalesced: a slow page just gets the latest).
 
-pub mod report;
+mod args;
 pub mod state;
+
+pub use args::ViewerArgs;
 
 use axum::extract::State;
 use axum::response::sse::{Event, KeepAlive, Sse};
@@ -18,8 +20,8 @@ use serde::{Deserialize, Serialize};
 use state::LiveState;
 use std::net::SocketAddr;
 use std::sync::{Arc, Mutex};
-use std::time::Duration;
-use swarm_net::{decode_sample, InputStats};
+use std::time::{Duration, Instant};
+use swarm_net::{subscribe, InputStats};
 use tokio::sync::watch;
 use tokio_stream::wrappers::WatchStream;
 use tokio_stream::StreamExt;
@@ -105,28 +107,24 @@ pub async fn start(
     let input = Arc::new(InputStats::default());
     let mut subscribers = Vec::new();
     macro_rules! feed {
-        ($key:expr, $ty:ty, |$s:ident, $m:ident| $body:expr) => {{
-            let (live, input) = (live.clone(), input.clone());
+        ($key:expr, |$s:ident, $m:ident: $ty:ty| $body:expr) => {{
+            let live = live.clone();
             subscribers.push(
-                session
-                    .declare_subscriber($key)
-                    .callback(move |sample| {
-                        if let Some($m) = decode_sample::<$ty>(&sample, &input) {
-                            let mut $s = live.lock().unwrap_or_else(|p| p.into_inner());
-                            $body;
-                        }
-                    })
-                    .await
-                    .map_err(|e| anyhow::anyhow!("viewer subscription: {e}"))?,
+                subscribe(&session, $key, &input, move |$m: $ty| {
+                    let mut $s = live.lock().unwrap_or_else(|p| p.into_inner());
+                    $body;
+                })
+                .await?,
             );
         }};
     }
-    feed!(keys.clock(), Clock, |s, m| s.clock(m));
-    feed!(keys.all_poses(), PoseReport, |s, m| s.pose(m));
-    feed!(keys.all_beliefs(), Belief, |s, m| s.belief(m));
-    feed!(keys.all_gossip(), Gossip, |s, m| s.gossip(&m));
-    feed!(keys.truth_people(), TruthPeople, |s, m| s.truth(m));
-    feed!(keys.truth_events(), MoveEvent, |s, m| s.moved(m));
+    feed!(keys.clock(), |s, m: Clock| s.clock(m));
+    feed!(keys.all_poses(), |s, m: PoseReport| s.pose(m));
+    feed!(keys.all_beliefs(), |s, m: Belief| s.belief(m));
+    feed!(keys.all_gossip(), |s, m: Gossip| s
+        .gossip(&m, Instant::now()));
+    feed!(keys.truth_people(), |s, m: TruthPeople| s.truth(m));
+    feed!(keys.truth_events(), |s, m: MoveEvent| s.moved(m));
 
     let (tx, rx) = watch::channel(Arc::new(String::from("{}")));
     let ticker = {
@@ -135,7 +133,10 @@ pub async fn start(
             let mut tick = tokio::time::interval(Duration::from_millis(1000 / SNAPSHOT_HZ));
             loop {
                 tick.tick().await;
-                let snap = live.lock().unwrap_or_else(|p| p.into_inner()).snapshot();
+                let snap = live
+                    .lock()
+                    .unwrap_or_else(|p| p.into_inner())
+                    .snapshot(Instant::now());
                 if let Ok(json) = serde_json::to_string(&snap) {
                     if tx.send(Arc::new(json)).is_err() {
                         return;

@@ -1,6 +1,8 @@
 //! What the viewer knows, folded from the swarm's messages: robots (pose, records, last gossip),
 //! the people's true whereabouts, and each move event with its detection and 25 / 50 / 75 %
-//! propagation marks as they happen. Pure: the server feeds it and renders snapshots.
+//! propagation marks. The marks come from `swarm_sim::metrics`, the code that scores the run's
+//! report, so the timeline and the report of a run agree. No clock and no I/O: the server feeds
+//! it messages and the wall time, and renders snapshots.
 
 use protocol::{
     Belief, Clock, FloorPlan, Gossip, MoveEvent, PersonId, PoseReport, Record, RobotId, SimTime,
@@ -9,6 +11,8 @@ use protocol::{
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::time::Instant;
+use swarm_sim::metrics::{self, EventOutcome};
+use swarm_sim::{BeliefUpdate, Trace};
 
 /// Events kept for the timeline.
 const TIMELINE: usize = 40;
@@ -34,12 +38,6 @@ pub struct EventView {
     pub knowing: f64,
     /// Superseded by the person's next move.
     pub closed: bool,
-    #[serde(skip)]
-    person_id: PersonId,
-    #[serde(skip)]
-    location: protocol::LocationId,
-    #[serde(skip)]
-    at: SimTime,
 }
 
 #[derive(Debug)]
@@ -50,7 +48,9 @@ pub struct LiveState {
     clock: Option<Clock>,
     robots: BTreeMap<RobotId, RobotView>,
     truth: Option<TruthPeople>,
-    events: Vec<EventView>,
+    /// The timeline's moves (the last [`TIMELINE`]) and the belief changes since the oldest.
+    moves: Vec<MoveEvent>,
+    beliefs: Vec<BeliefUpdate>,
 }
 
 #[derive(Debug, Serialize)]
@@ -104,7 +104,8 @@ impl LiveState {
             clock: None,
             robots: BTreeMap::new(),
             truth: None,
-            events: Vec::new(),
+            moves: Vec::new(),
+            beliefs: Vec::new(),
         }
     }
 
@@ -113,6 +114,11 @@ impl LiveState {
             .locations
             .get(l.0 as usize)
             .map_or_else(|| format!("#{}", l.0), |x| x.name.clone())
+    }
+
+    /// The swarm's size as the metrics count it.
+    fn swarm_size(&self) -> usize {
+        self.robots_expected.max(self.robots.len()).max(1)
     }
 
     pub fn clock(&mut self, c: Clock) {
@@ -126,11 +132,12 @@ impl LiveState {
         }
     }
 
-    pub fn gossip(&mut self, g: &Gossip) {
+    /// Gossip from `g.sender`, heard at wall time `at`.
+    pub fn gossip(&mut self, g: &Gossip, at: Instant) {
         // Phantom senders (chaos tests, bad input) are not robots of this run.
         if (g.sender.0 as usize) < self.robots_expected.max(1) * 4 {
             if let Some(r) = self.robots.get_mut(&g.sender) {
-                r.last_gossip = Some(Instant::now());
+                r.last_gossip = Some(at);
             }
         }
     }
@@ -140,68 +147,73 @@ impl LiveState {
     }
 
     pub fn moved(&mut self, m: MoveEvent) {
-        for e in self.events.iter_mut().filter(|e| e.person_id == m.person) {
-            e.closed = true;
+        let at = self.moves.partition_point(|x| x.at <= m.at);
+        self.moves.insert(at, m);
+        let excess = self.moves.len().saturating_sub(TIMELINE);
+        self.moves.drain(..excess);
+        // Beliefs older than the oldest event kept can no longer mark anything.
+        if let Some(oldest) = self.moves.first().map(|m| m.at) {
+            self.beliefs.retain(|b| b.at >= oldest);
         }
-        self.events.push(EventView {
-            person: m.person.0.clone(),
-            to: self.name(m.to),
-            room: self.plan.is_room(m.to),
-            at_s: m.at.as_secs_f64(),
-            detect_s: None,
-            p25_s: None,
-            p50_s: None,
-            p75_s: None,
-            knowing: 0.0,
-            closed: false,
-            person_id: m.person,
-            location: m.to,
-            at: m.at,
-        });
-        let excess = self.events.len().saturating_sub(TIMELINE);
-        self.events.drain(..excess);
     }
 
     pub fn belief(&mut self, b: Belief) {
-        let at = b.at.as_secs_f64();
-        self.robots.entry(b.robot).or_default().records = b.records;
-        let n = self.robots_expected.max(self.robots.len()).max(1) as f64;
-        for i in 0..self.events.len() {
-            if self.events[i].closed {
-                continue;
-            }
-            let (person, location, since) = {
-                let e = &self.events[i];
-                (e.person_id.clone(), e.location, e.at)
-            };
-            let knowing = self
-                .robots
-                .values()
-                .filter(|r| {
-                    r.records.iter().any(|rec| {
-                        rec.person == person && rec.location == location && rec.seen_at >= since
-                    })
-                })
-                .count() as f64
-                / n;
-            let e = &mut self.events[i];
-            e.knowing = knowing;
-            if knowing > 0.0 && e.detect_s.is_none() {
-                e.detect_s = Some(at - e.at_s);
-            }
-            for (mark, q) in [
-                (&mut e.p25_s, 0.25),
-                (&mut e.p50_s, 0.5),
-                (&mut e.p75_s, 0.75),
-            ] {
-                if knowing >= q && mark.is_none() {
-                    *mark = Some(at - e.at_s);
-                }
-            }
+        self.robots.entry(b.robot).or_default().records = b.records.clone();
+        if self.moves.first().is_some_and(|m| b.at >= m.at) {
+            self.beliefs.push(BeliefUpdate::from(b));
         }
     }
 
-    pub fn snapshot(&self) -> Snapshot {
+    /// The timeline, newest first: each event's marks as the run's report will score them.
+    fn events(&self) -> Vec<EventView> {
+        let last_move = self.moves.last().map_or(SimTime::ZERO, |m| m.at);
+        let now = self.clock.map_or(last_move, |c| c.now.max(last_move));
+        let trace = Trace {
+            robots: self.swarm_size(),
+            duration: now,
+            moves: self.moves.clone(),
+            beliefs: self.beliefs.clone(),
+        };
+        // Every event so far counts while the run goes on (the report leaves out its last 180 s).
+        let outcomes = metrics::evaluate(&trace, |l| self.plan.is_room(l), 0);
+        let n = self.swarm_size() as f64;
+        self.moves
+            .iter()
+            .enumerate()
+            .rev()
+            .map(|(k, m)| {
+                let closed = self.moves[k + 1..].iter().any(|n| n.person == m.person);
+                let outcome: Option<&EventOutcome> = outcomes
+                    .iter()
+                    .find(|o| o.person == m.person && o.t_event == m.at && o.location == m.to);
+                let knowing = if closed {
+                    0.0
+                } else {
+                    self.robots
+                        .values()
+                        .filter(|r| r.records.iter().any(|rec| metrics::holds(rec, m)))
+                        .count() as f64
+                        / n
+                };
+                let mark = |i: usize| outcome.and_then(|o| o.reach[i]);
+                EventView {
+                    person: m.person.0.clone(),
+                    to: self.name(m.to),
+                    room: self.plan.is_room(m.to),
+                    at_s: m.at.as_secs_f64(),
+                    detect_s: outcome.and_then(|o| o.detect),
+                    p25_s: mark(0),
+                    p50_s: mark(1),
+                    p75_s: mark(2),
+                    knowing,
+                    closed,
+                }
+            })
+            .collect()
+    }
+
+    /// What the page shows, at wall time `wall_now`.
+    pub fn snapshot(&self, wall_now: Instant) -> Snapshot {
         let now = self.clock.map_or(SimTime::ZERO, |c| c.now);
         let truth_of = |p: &PersonId| {
             self.truth
@@ -219,7 +231,9 @@ impl LiveState {
                     x,
                     y,
                     theta,
-                    gossip_ms_ago: r.last_gossip.map(|t| t.elapsed().as_millis() as u64),
+                    gossip_ms_ago: r
+                        .last_gossip
+                        .map(|t| wall_now.saturating_duration_since(t).as_millis() as u64),
                     records: r
                         .records
                         .iter()
@@ -268,7 +282,7 @@ impl LiveState {
             robots_expected: self.robots_expected,
             robots,
             people,
-            events: self.events.iter().rev().cloned().collect(),
+            events: self.events(),
         }
     }
 }
@@ -313,12 +327,25 @@ mod tests {
         s.belief(belief(1, 15_000, vec![rec("alice", 1, 11_000, 0)]));
         // An old record of the same place does not count.
         s.belief(belief(2, 16_000, vec![rec("alice", 1, 1_000, 2)]));
-        let e = &s.snapshot().events[0];
+        let e = &s.snapshot(Instant::now()).events[0];
         assert_eq!(e.detect_s, Some(2.0));
         assert_eq!(e.p25_s, Some(2.0));
         assert_eq!(e.p50_s, Some(5.0));
         assert_eq!(e.p75_s, None);
         assert_eq!(e.knowing, 0.5);
-        assert_eq!(s.snapshot().robots.len(), 4);
+        assert_eq!(s.snapshot(Instant::now()).robots.len(), 4);
+        // A relayed record is not a detection, whatever the fraction (the report's rule).
+        s.moved(MoveEvent {
+            at: SimTime(20_000),
+            person: PersonId("bob".into()),
+            from: LocationId(0),
+            to: LocationId(2),
+        });
+        s.belief(belief(3, 21_000, vec![rec("bob", 2, 20_500, 1)]));
+        let e = &s.snapshot(Instant::now()).events[0];
+        assert_eq!(
+            (e.person.as_str(), e.detect_s, e.p25_s),
+            ("bob", None, Some(1.0))
+        );
     }
 }

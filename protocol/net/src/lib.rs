@@ -121,7 +121,7 @@ impl ZenohArgs {
 
 /// Which run and which floor plan: the flags every process of a swarm shares.
 #[derive(Debug, Clone, Args)]
-pub struct RunArgs {
+pub struct SwarmArgs {
     /// Run name: all keys live under swarm/<run>/.
     #[arg(long, default_value = "default", env = "SWARM_RUN")]
     pub run: String,
@@ -133,22 +133,14 @@ pub struct RunArgs {
     pub floor_plan: Option<PathBuf>,
 }
 
-impl RunArgs {
+impl SwarmArgs {
     pub fn keys(&self) -> anyhow::Result<protocol::KeySpace> {
         Ok(protocol::KeySpace::new(&self.run)?)
     }
 
     /// The floor plan: the file if given, else the built-in environment.
     pub fn plan(&self) -> anyhow::Result<std::sync::Arc<protocol::FloorPlan>> {
-        let plan = match &self.floor_plan {
-            Some(p) => {
-                let text = std::fs::read_to_string(p)
-                    .map_err(|e| anyhow::anyhow!("cannot read floor plan {}: {e}", p.display()))?;
-                protocol::parse_plan(&text).map_err(|e| format!("{}: {e}", p.display()))
-            }
-            None => protocol::builtin_environment(&self.env),
-        };
-        plan.map(std::sync::Arc::new).map_err(anyhow::Error::msg)
+        swarm_files::PlanSource::from_flags(&self.env, self.floor_plan.as_deref()).load()
     }
 }
 
@@ -175,6 +167,32 @@ impl InputStats {
     pub fn rejected(&self) -> u64 {
         self.rejected.load(Ordering::Relaxed)
     }
+}
+
+/// Subscribe to `key`: every sample is decoded through the envelope and handed to `forward`; a bad
+/// one is counted in `stats` and dropped (see [`decode_sample`]). The subscription lasts as long
+/// as the returned handle.
+pub async fn subscribe<T, F>(
+    session: &Session,
+    key: impl Into<String>,
+    stats: &std::sync::Arc<InputStats>,
+    forward: F,
+) -> anyhow::Result<zenoh::pubsub::Subscriber<()>>
+where
+    T: DeserializeOwned,
+    F: Fn(T) + Send + Sync + 'static,
+{
+    let key = key.into();
+    let stats = stats.clone();
+    session
+        .declare_subscriber(key.clone())
+        .callback(move |s| {
+            if let Some(v) = decode_sample::<T>(&s, &stats) {
+                forward(v);
+            }
+        })
+        .await
+        .map_err(|e| anyhow::anyhow!("subscribing to {key}: {e}"))
 }
 
 /// Decode a sample's payload; a bad one is counted, logged at debug level, and dropped.
@@ -250,55 +268,6 @@ pub async fn shutdown_signal() {
         _ = ctrl_c => {}
         _ = term.recv() => {}
     }
-}
-
-/// The frames of an image pool folder: its `manifest.csv` (`location,people,file`) if it has one,
-/// else its `<location>/<people>/<file>.jpg` folders (see `protocol::pool::frames_from_paths`).
-pub fn load_pool_frames(dir: &std::path::Path) -> anyhow::Result<Vec<protocol::pool::PoolFrame>> {
-    use anyhow::Context;
-    let manifest = dir.join("manifest.csv");
-    if manifest.is_file() {
-        let text = std::fs::read_to_string(&manifest)?;
-        return protocol::pool::parse_manifest(&text)
-            .with_context(|| manifest.display().to_string());
-    }
-    let mut paths = Vec::new();
-    let read = |d: &std::path::Path| {
-        std::fs::read_dir(d).with_context(|| {
-            format!(
-                "no image pool at {} (neither manifest.csv nor <location>/<people>/*.jpg folders; \
-                 `swarm models fetch` generates the default pool)",
-                d.display()
-            )
-        })
-    };
-    for loc in read(dir)?.flatten().filter(|e| e.path().is_dir()) {
-        for people in read(&loc.path())?.flatten().filter(|e| e.path().is_dir()) {
-            for file in read(&people.path())?.flatten() {
-                paths.push(format!(
-                    "{}/{}/{}",
-                    loc.file_name().to_string_lossy(),
-                    people.file_name().to_string_lossy(),
-                    file.file_name().to_string_lossy()
-                ));
-            }
-        }
-    }
-    protocol::pool::frames_from_paths(paths).with_context(|| dir.display().to_string())
-}
-
-/// The cache of provisioned models and the generated image pool: `$SWARM_MODELS_DIR`, else
-/// `$XDG_CACHE_HOME/swarm-models`, else `~/.cache/swarm-models`. Outside git by design.
-pub fn models_dir() -> std::path::PathBuf {
-    use std::path::PathBuf;
-    if let Some(d) = std::env::var_os("SWARM_MODELS_DIR") {
-        return PathBuf::from(d);
-    }
-    if let Some(d) = std::env::var_os("XDG_CACHE_HOME") {
-        return PathBuf::from(d).join("swarm-models");
-    }
-    let home = std::env::var_os("HOME").unwrap_or_else(|| ".".into());
-    PathBuf::from(home).join(".cache").join("swarm-models")
 }
 
 #[cfg(test)]

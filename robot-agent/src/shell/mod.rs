@@ -17,13 +17,13 @@ use protocol::{
     Belief, CameraFrame, Cell, Command, FloorPlan, Gossip, KeySpace, PersonId, PoseReport, RobotId,
     SensorReading, SimTime,
 };
-use robot_agent::{Action, Brain, BrainConfig, BrainStats, Event};
+use robot_agent::{Body, Brain, BrainConfig, BrainStats, Driver, Event};
 use serde::Serialize;
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
-use swarm_net::{decode_sample, put, put_reliable, shutdown_signal, InputStats};
+use swarm_net::{decode_sample, put, put_reliable, shutdown_signal, subscribe, InputStats};
 use tokio::sync::{mpsc, watch};
 use zenoh::pubsub::Subscriber;
 use zenoh::Session;
@@ -153,31 +153,37 @@ pub async fn run(
     let (belief_tx, belief_rx) = mpsc::channel::<Belief>(BELIEF_QUEUE);
     let (face_tx, face_rx) = mpsc::channel::<CameraFrame>(FACE_QUEUE);
 
-    let i = input.clone();
-    let _sensors = session
-        .declare_subscriber(keys.sensors(id))
-        .callback(move |s| {
-            if let Some(r) = decode_sample::<SensorReading>(&s, &i) {
-                sensors_tx.send_replace(Some(r));
-            }
-        })
-        .await
-        .map_err(zerr("subscribing to sensors"))?;
-    let i = input.clone();
-    let _camera = session
-        .declare_subscriber(keys.camera(id))
-        .callback(move |s| {
-            if let Some(f) = decode_sample::<CameraFrame>(&s, &i) {
-                camera_tx.send_replace(Some(f));
-            }
-        })
-        .await
-        .map_err(zerr("subscribing to the camera"))?;
+    let _sensors = subscribe(
+        session,
+        keys.sensors(id),
+        &input,
+        move |r: SensorReading| {
+            sensors_tx.send_replace(Some(r));
+        },
+    )
+    .await?;
+    let _camera = subscribe(session, keys.camera(id), &input, move |f: CameraFrame| {
+        camera_tx.send_replace(Some(f));
+    })
+    .await?;
 
     let (radio_tx, radio_rx) = mpsc::channel::<(Cell, Gossip)>(RADIO_QUEUE);
     let outbox = tokio::spawn(outbox(session.clone(), keys.clone(), out_rx));
     let radio_out = tokio::spawn(radio_outbox(radio.clone(), keys.clone(), radio_rx));
-    let beliefs = tokio::spawn(publish_beliefs(session.clone(), keys.clone(), belief_rx));
+    let state = match &setup.state_dir {
+        Some(dir) => Some(state::StateFile::new(dir, id.0)?),
+        None => None,
+    };
+    let remembered = state
+        .as_ref()
+        .map(state::StateFile::load)
+        .unwrap_or_default();
+    let beliefs = tokio::spawn(publish_beliefs(
+        session.clone(),
+        keys.clone(),
+        belief_rx,
+        state,
+    ));
     let face_failures = Arc::new(AtomicU64::new(0));
     let face = perception::Client::new(
         session.clone(),
@@ -188,22 +194,15 @@ pub async fn run(
     let face_task = tokio::spawn(face.run(face_rx, in_tx.clone()));
 
     let mut brain = Brain::new(id, setup.plan.clone(), setup.brain.clone(), setup.seed);
-    let state = match &setup.state_dir {
-        Some(dir) => Some(state::StateFile::new(dir, id.0)?),
-        None => None,
-    };
     // Restored records are announced as a belief with the first sensor reading (the clock).
     let mut announce_restored = false;
-    if let Some(st) = &state {
-        let remembered = st.load();
-        if !remembered.is_empty() {
-            tracing::info!(
-                records = remembered.len(),
-                "restored records from the last run"
-            );
-            brain.restore(remembered, SimTime::ZERO);
-            announce_restored = true;
-        }
+    if !remembered.is_empty() {
+        tracing::info!(
+            records = remembered.len(),
+            "restored records from the last run"
+        );
+        brain.restore(remembered, SimTime::ZERO);
+        announce_restored = true;
     }
     let mut stats = AgentStats {
         robot: id.0,
@@ -218,9 +217,18 @@ pub async fn run(
         inbox: in_tx.clone(),
         shed: inbox_shed.clone(),
     };
-    let mut now = SimTime::ZERO;
-    let mut actions = Vec::new();
-    let mut outbox_shed = 0u64;
+    let mut body = ShellBody {
+        id,
+        now: SimTime::ZERO,
+        cell_size: setup.cell_size,
+        frame: None,
+        commands: out_tx.clone(),
+        radio: radio_tx,
+        beliefs: belief_tx.clone(),
+        face: face_tx,
+        counts: ShellCounts::default(),
+    };
+    let mut driver = Driver::new();
     let mut waits = Waits::default();
     let shutdown = shutdown_signal();
     tokio::pin!(shutdown);
@@ -232,19 +240,20 @@ pub async fn run(
             changed = sensors_rx.changed() => {
                 if changed.is_err() { break; }
                 let Some(reading) = sensors_rx.borrow_and_update().clone() else { continue };
-                if reading.at.0.saturating_add(5_000) < now.0 {
+                if reading.at.0.saturating_add(5_000) < body.now.0 {
                     // The world restarted its clock: follow it (records keep their old stamps).
                     stats.clock_resets += 1;
-                    tracing::warn!(from = %now, to = %reading.at, "world clock went backwards");
+                    tracing::warn!(from = %body.now, to = %reading.at, "world clock went backwards");
                 }
-                now = reading.at;
+                body.now = reading.at;
+                let now = body.now;
                 stats.sensor_readings += 1;
                 if std::mem::take(&mut announce_restored) {
                     let _ = belief_tx.try_send(Belief { robot: id, at: now, records: brain.table().to_vec() });
                 }
                 let pose = reading.pose;
-                brain.handle(Event::Sensors(reading), now, &mut actions);
-                brain.handle(Event::Timer, now, &mut actions);
+                driver.handle(&mut brain, Event::Sensors(reading), now, &mut body);
+                driver.handle(&mut brain, Event::Timer, now, &mut body);
                 if stats.sensor_readings.is_multiple_of(POSE_EVERY) {
                     let _ = out_tx.try_send(Outbound::Pose(PoseReport { robot: id, at: now, pose }));
                 }
@@ -261,13 +270,10 @@ pub async fn run(
             changed = camera_rx.changed() => {
                 if changed.is_err() { break; }
                 let Some(frame) = camera_rx.borrow_and_update().clone() else { continue };
-                let before = actions.len();
-                brain.handle(Event::CameraFrame { frame_id: frame.frame_id, taken_at: frame.taken_at }, now, &mut actions);
-                if actions[before..].iter().any(|a| matches!(a, Action::Identify { .. })) {
-                    stats.identify_requests += 1;
-                    // A full queue means the face service is slow: this frame is skipped.
-                    let _ = face_tx.try_send(frame);
-                }
+                let event = Event::CameraFrame { frame_id: frame.frame_id, taken_at: frame.taken_at };
+                body.frame = Some(frame);
+                driver.handle(&mut brain, event, body.now, &mut body);
+                body.frame = None;
             }
             Some(msg) = in_rx.recv() => match msg {
                 Inbound::Gossip(g, arrived) => {
@@ -275,47 +281,18 @@ pub async fn run(
                     if cell.is_some() && cell != first_cell {
                         stats.gossip_after_cell_change += 1;
                     }
-                    brain.handle(Event::Gossip(g), now, &mut actions);
+                    driver.handle(&mut brain, Event::Gossip(g), body.now, &mut body);
                 }
                 Inbound::Identified { frame_id, people } => {
-                    brain.handle(Event::Identified { frame_id, people }, now, &mut actions);
+                    driver.handle(&mut brain, Event::Identified { frame_id, people }, body.now, &mut body);
                 }
             },
         }
-        for a in actions.drain(..) {
-            let out = match a {
-                Action::Drive(velocity) => Outbound::Cmd(Command {
-                    robot: id,
-                    at: now,
-                    velocity,
-                }),
-                Action::Broadcast(g) => {
-                    let c = Cell::of(g.sender_pose.x, g.sender_pose.y, setup.cell_size);
-                    if radio_tx.try_send((c, g)).is_err() {
-                        stats.gossip_shed += 1;
-                    }
-                    continue;
-                }
-                Action::BeliefChanged(b) => {
-                    if let Some(st) = &state {
-                        st.save(&b.records);
-                    }
-                    if belief_tx.try_send(b).is_err() {
-                        stats.beliefs_shed += 1;
-                    }
-                    continue;
-                }
-                Action::Identify { .. } => continue,
-            };
-            if out_tx.try_send(out).is_err() {
-                outbox_shed += 1;
-            }
-        }
     }
     drop(gossip_subs);
+    let ShellBody { counts, .. } = body;
     drop(out_tx);
     drop(belief_tx);
-    drop(radio_tx);
     let _ = outbox.await;
     radio_out.abort();
     let _ = beliefs.await;
@@ -326,9 +303,73 @@ pub async fn run(
     stats.messages_received = input.received();
     stats.messages_rejected = input.rejected();
     stats.inbox_shed = inbox_shed.load(Ordering::Relaxed);
-    stats.outbox_shed = outbox_shed;
+    stats.outbox_shed = counts.outbox_shed;
+    stats.gossip_shed = counts.gossip_shed;
+    stats.beliefs_shed = counts.beliefs_shed;
+    stats.identify_requests = counts.identify_requests;
     tracing::info!(?stats, "agent stopped");
     Ok(stats)
+}
+
+/// What the shell counts while carrying out the brain's actions.
+#[derive(Debug, Default)]
+struct ShellCounts {
+    outbox_shed: u64,
+    gossip_shed: u64,
+    beliefs_shed: u64,
+    identify_requests: u64,
+}
+
+/// The agent's body over Zenoh: every action becomes a message on a bounded queue, never a wait.
+/// Beliefs go to the beliefs task, which also writes the records file: the brain never waits on
+/// the disk.
+struct ShellBody {
+    id: RobotId,
+    /// The robot's clock: the time of its last sensor reading.
+    now: SimTime,
+    cell_size: f64,
+    /// The camera frame being handled (its JPEG goes to the face service on `identify`).
+    frame: Option<CameraFrame>,
+    commands: mpsc::Sender<Outbound>,
+    radio: mpsc::Sender<(Cell, Gossip)>,
+    beliefs: mpsc::Sender<Belief>,
+    face: mpsc::Sender<CameraFrame>,
+    counts: ShellCounts,
+}
+
+impl Body for ShellBody {
+    fn drive(&mut self, velocity: protocol::Velocity) {
+        let cmd = Command {
+            robot: self.id,
+            at: self.now,
+            velocity,
+        };
+        if self.commands.try_send(Outbound::Cmd(cmd)).is_err() {
+            self.counts.outbox_shed += 1;
+        }
+    }
+
+    fn broadcast(&mut self, g: Gossip) {
+        let c = Cell::of(g.sender_pose.x, g.sender_pose.y, self.cell_size);
+        if self.radio.try_send((c, g)).is_err() {
+            self.counts.gossip_shed += 1;
+        }
+    }
+
+    fn belief(&mut self, b: Belief) {
+        if self.beliefs.try_send(b).is_err() {
+            self.counts.beliefs_shed += 1;
+        }
+    }
+
+    fn identify(&mut self, frame_id: u64) -> Option<Vec<PersonId>> {
+        let frame = self.frame.take().filter(|f| f.frame_id == frame_id)?;
+        self.counts.identify_requests += 1;
+        // A full queue means the face service is slow: this frame is skipped. The answer, if
+        // any, comes back through the inbox.
+        let _ = self.face.try_send(frame);
+        None
+    }
 }
 
 /// Where a gossip subscription delivers: the brain's inbox, counting what is refused or shed.
@@ -382,11 +423,30 @@ async fn subscribe_gossip(
     Ok(())
 }
 
-/// Publishes every belief change, in order.
-async fn publish_beliefs(session: Session, keys: KeySpace, mut rx: mpsc::Receiver<Belief>) {
-    while let Some(b) = rx.recv().await {
-        if let Err(e) = put_reliable(&session, &keys.belief(b.robot), &b).await {
-            tracing::debug!(error = %e, "publishing a belief failed");
+/// Publishes every belief change, in order, each only once the records file holds it (or a newer
+/// table): a robot killed right after publishing still has what it published when it restarts.
+/// Beliefs that queued up meanwhile cost one write, of the newest table, not one each.
+async fn publish_beliefs(
+    session: Session,
+    keys: KeySpace,
+    mut rx: mpsc::Receiver<Belief>,
+    file: Option<state::StateFile>,
+) {
+    let file = file.map(Arc::new);
+    let mut batch = Vec::new();
+    while let Some(first) = rx.recv().await {
+        batch.push(first);
+        while let Ok(b) = rx.try_recv() {
+            batch.push(b);
+        }
+        if let (Some(f), Some(last)) = (&file, batch.last()) {
+            let (f, records) = (f.clone(), last.records.clone());
+            let _ = tokio::task::spawn_blocking(move || f.save(&records)).await;
+        }
+        for b in batch.drain(..) {
+            if let Err(e) = put_reliable(&session, &keys.belief(b.robot), &b).await {
+                tracing::debug!(error = %e, "publishing a belief failed");
+            }
         }
     }
 }

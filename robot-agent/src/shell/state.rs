@@ -1,5 +1,6 @@
 //! What an agent remembers across its own restart: its records table, in a small file written
-//! atomically (temp file + rename) on every change. Records are the swarm's knowledge; if the
+//! atomically (temp file + rename) on every change, by the beliefs task (see `publish_beliefs`),
+//! never by the brain's. Records are the swarm's knowledge; if the
 //! only robot holding the newest sighting crashes before gossiping it, the sighting would be
 //! lost without this. The walk state, pending frames and gossip schedule are not kept: they are
 //! rebuilt from the next sensor reading within a control step.

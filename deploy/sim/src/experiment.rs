@@ -1,13 +1,13 @@
 //! The paper's experiment in one process: environments x swarm sizes x runs, in parallel.
 
+use crate::driver::{self, SimConfig, SimStats};
 use crate::metrics::{self, EventOutcome};
-use crate::perception::PerceptionModel;
 use crate::seeds;
-use crate::sim::{self, SimConfig, SimStats};
 use protocol::FloorPlan;
 use rayon::prelude::*;
 use robot_agent::BrainConfig;
 use std::sync::Arc;
+use world_service::PerceptionModel;
 use world_service::WorldConfig;
 
 #[derive(Debug, Clone)]
@@ -78,7 +78,7 @@ pub fn run(spec: &ExperimentSpec, on_done: impl Fn() + Sync) -> anyhow::Result<V
                 camera_period_ms: spec.camera_period_ms,
             };
             let mut perception = spec.perception.clone();
-            let (trace, stats) = sim::run(&cfg, &mut perception).map_err(|err| {
+            let (trace, stats) = driver::run(&cfg, &mut perception).map_err(|err| {
                 anyhow::anyhow!("environment {}, {robots} robots: {err}", plan.name)
             })?;
             let outcomes = metrics::evaluate(&trace, |l| plan.is_room(l), spec.excluded_tail_ms);

@@ -10,7 +10,7 @@
 //! An event superseded by the person's next move before a level is reached never reaches it.
 
 use crate::trace::Trace;
-use protocol::{LocationId, PersonId, RobotId, SimTime};
+use protocol::{LocationId, MoveEvent, PersonId, Record, RobotId, SimTime};
 use std::collections::HashSet;
 
 /// Propagation levels, as fractions of the swarm.
@@ -33,6 +33,12 @@ pub struct EventOutcome {
 /// Robots needed for a level: `ceil(level * robots)`, at least one.
 pub fn robots_needed(level: f64, robots: usize) -> usize {
     ((level * robots as f64) - 1e-9).ceil().max(1.0) as usize
+}
+
+/// Whether `record` tells of event `m`: the same person, in the room entered, seen at or after
+/// the entry.
+pub fn holds(record: &Record, m: &MoveEvent) -> bool {
+    record.person == m.person && record.location == m.to && record.seen_at >= m.at
 }
 
 /// Evaluate every event of a run.
@@ -64,8 +70,7 @@ pub fn evaluate(
         let delay = |t: SimTime| t.saturating_sub(m.at).as_secs_f64();
         for b in beliefs[start..].iter().take_while(|b| b.at < superseded) {
             let rec = b.records.iter().find(|r| r.person == m.person);
-            let holds = rec.is_some_and(|r| r.location == m.to && r.seen_at >= m.at);
-            if holds {
+            if rec.is_some_and(|r| holds(r, m)) {
                 holders.insert(b.robot);
                 if detect.is_none() && rec.is_some_and(|r| r.seen_by == b.robot) {
                     detect = Some(delay(b.at));

@@ -1,20 +1,9 @@
-//! The perception seam: what a robot's camera frame yields as identities.
-//!
-//! A simulator calls a [`Perception`] with a frame's ground truth (location and people present):
-//! the in-process experiment directly, the world-service to fill `CameraFrame::identities`. The
-//! parametric model stands in until the real face pipeline's recorded outcomes are plugged in
-//! behind the same trait (the face-service issue).
+//! The parametric perception: identification as a coin flip per present person.
 
+use super::model::Perception;
 use crate::camera::FrameTruth;
 use protocol::PersonId;
 use rand::Rng;
-
-pub trait Perception: Send {
-    /// Identities the pipeline reports for this frame.
-    fn identify(&mut self, frame: &FrameTruth, rng: &mut dyn rand::RngCore) -> Vec<PersonId>;
-    /// One line for reports: which perception was used and with what parameters.
-    fn describe(&self) -> String;
-}
 
 /// Each present person is recognised with probability `p_detect` per frame; a recognised face is
 /// given a wrong identity (another enrolled person) with probability `p_wrong`.
@@ -51,41 +40,6 @@ impl Perception for ParametricPerception {
             "parametric (p_detect = {} per present person per frame, p_wrong = {})",
             self.p_detect, self.p_wrong
         )
-    }
-}
-
-/// The perceptions an in-process simulation can run: cloneable, one per run.
-#[derive(Debug, Clone)]
-pub enum PerceptionModel {
-    Parametric(ParametricPerception),
-    Recorded(crate::pool_perception::RecordedPerception),
-    /// Real JPEGs identified by face-service processes: only a distributed run has those, so an
-    /// in-process simulation refuses it ([`PerceptionModel::in_process`]). Holds its description.
-    FaceService(String),
-}
-
-impl PerceptionModel {
-    /// Whether an in-process simulation can run this perception.
-    pub fn in_process(&self) -> bool {
-        !matches!(self, PerceptionModel::FaceService(_))
-    }
-}
-
-impl Perception for PerceptionModel {
-    fn identify(&mut self, frame: &FrameTruth, rng: &mut dyn rand::RngCore) -> Vec<PersonId> {
-        match self {
-            PerceptionModel::Parametric(p) => p.identify(frame, rng),
-            PerceptionModel::Recorded(p) => p.identify(frame, rng),
-            PerceptionModel::FaceService(_) => Vec::new(),
-        }
-    }
-
-    fn describe(&self) -> String {
-        match self {
-            PerceptionModel::Parametric(p) => p.describe(),
-            PerceptionModel::Recorded(p) => p.describe(),
-            PerceptionModel::FaceService(d) => d.clone(),
-        }
     }
 }
 

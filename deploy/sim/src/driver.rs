@@ -1,15 +1,14 @@
 //! The in-process simulation: N brains + the world model + a perception model + an in-memory
 //! radio, stepped on simulated time. Deterministic: the same seed gives the same trace.
 
-use crate::perception::Perception;
 use crate::seeds;
 use crate::trace::{BeliefUpdate, Trace};
-use protocol::{FloorPlan, Gossip, RobotId, SimTime};
+use protocol::{Belief, FloorPlan, Gossip, PersonId, RobotId, SimTime, Velocity};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use robot_agent::{Action, Brain, BrainConfig, Event};
+use robot_agent::{Body, Brain, BrainConfig, Driver, Event};
 use std::sync::Arc;
-use world_service::{CameraSchedule, World, WorldConfig, WorldError};
+use world_service::{CameraSchedule, FrameTruth, Perception, World, WorldConfig, WorldError};
 
 #[derive(Debug, Clone)]
 pub struct SimConfig {
@@ -69,7 +68,7 @@ pub fn run_observed(
         beliefs: Vec::new(),
     };
     let mut camera = CameraSchedule::new(brains.len(), cfg.camera_period_ms);
-    let mut actions = Vec::new();
+    let mut driver = Driver::new();
     let mut outbox: Vec<Gossip> = Vec::new();
     let mut stats = SimStats::default();
     let mut last_location: Vec<_> = brains.iter().map(|_| None).collect();
@@ -78,64 +77,70 @@ pub fn run_observed(
     // Sense -> think -> act, then physics.
     loop {
         let now = world.now();
-        for i in 0..brains.len() {
+        for (i, brain) in brains.iter_mut().enumerate() {
             let id = RobotId(i as u32);
             let reading = world.sensors(id)?;
-            actions.clear();
-            brains[i].handle(Event::Sensors(reading), now, &mut actions);
-            if camera.due(i, now) {
+            let frame = if camera.due(i, now) {
                 let frame = world.camera(id)?;
                 // Mixing, sampled at the camera rate: how often robots change location.
                 if frame.location.is_some() && frame.location != last_location[i] {
                     stats.location_changes += u64::from(last_location[i].is_some());
                     last_location[i] = frame.location;
                 }
-                brains[i].handle(
-                    Event::CameraFrame {
-                        frame_id: frame.frame_id,
-                        taken_at: frame.taken_at,
-                    },
-                    now,
-                    &mut actions,
-                );
-                if actions.iter().any(|a| matches!(a, Action::Identify { .. })) {
-                    let people = perception.identify(&frame, &mut perception_rng);
-                    brains[i].handle(
-                        Event::Identified {
-                            frame_id: frame.frame_id,
-                            people,
-                        },
-                        now,
-                        &mut actions,
-                    );
-                }
+                Some(frame)
+            } else {
+                None
+            };
+            let mut body = SimBody {
+                id,
+                world: &mut world,
+                outbox: &mut outbox,
+                beliefs: &mut trace.beliefs,
+                frame: frame.as_ref(),
+                perception: &mut *perception,
+                rng: &mut perception_rng,
+                error: None,
+            };
+            driver.handle(brain, Event::Sensors(reading), now, &mut body);
+            if let Some(f) = &frame {
+                let event = Event::CameraFrame {
+                    frame_id: f.frame_id,
+                    taken_at: f.taken_at,
+                };
+                driver.handle(brain, event, now, &mut body);
             }
-            brains[i].handle(Event::Timer, now, &mut actions);
-            for a in actions.drain(..) {
-                match a {
-                    Action::Drive(v) => world.set_command(id, v)?,
-                    Action::Broadcast(g) => outbox.push(g),
-                    Action::BeliefChanged(b) => trace.beliefs.push(BeliefUpdate::from(b)),
-                    Action::Identify { .. } => {}
-                }
+            driver.handle(brain, Event::Timer, now, &mut body);
+            if let Some(e) = body.error {
+                return Err(e);
             }
         }
         // The radio: every broadcast of this step reaches every robot within range now.
-        for g in outbox.drain(..) {
+        for g in std::mem::take(&mut outbox) {
             stats.gossip_sent += 1;
             world.robots_within(&g.sender_pose.position(), cfg.brain.range, &mut hearers);
             for &j in &hearers {
                 if j == g.sender {
                     continue;
                 }
-                let brain = &mut brains[j.0 as usize];
                 stats.gossip_delivered += 1;
-                actions.clear();
-                brain.handle(Event::Gossip(g.clone()), now, &mut actions);
-                for a in actions.drain(..) {
-                    if let Action::BeliefChanged(b) = a {
-                        trace.beliefs.push(BeliefUpdate::from(b));
-                    }
+                let mut body = SimBody {
+                    id: j,
+                    world: &mut world,
+                    outbox: &mut outbox,
+                    beliefs: &mut trace.beliefs,
+                    frame: None,
+                    perception: &mut *perception,
+                    rng: &mut perception_rng,
+                    error: None,
+                };
+                driver.handle(
+                    &mut brains[j.0 as usize],
+                    Event::Gossip(g.clone()),
+                    now,
+                    &mut body,
+                );
+                if let Some(e) = body.error {
+                    return Err(e);
                 }
             }
         }
@@ -155,4 +160,40 @@ pub fn run_observed(
         stats.bumps += world.bumps(RobotId(i as u32));
     }
     Ok((trace, stats))
+}
+
+/// A simulated robot's body: motors into the world model, broadcasts into the in-memory radio,
+/// beliefs into the trace, and identification answered at once by the perception model.
+struct SimBody<'a> {
+    id: RobotId,
+    world: &'a mut World,
+    outbox: &'a mut Vec<Gossip>,
+    beliefs: &'a mut Vec<BeliefUpdate>,
+    /// The frame the camera took this step, if it took one.
+    frame: Option<&'a FrameTruth>,
+    perception: &'a mut dyn Perception,
+    rng: &'a mut ChaCha8Rng,
+    /// The first command the world refused (reported after the step).
+    error: Option<WorldError>,
+}
+
+impl Body for SimBody<'_> {
+    fn drive(&mut self, velocity: Velocity) {
+        if let Err(e) = self.world.set_command(self.id, velocity) {
+            self.error.get_or_insert(e);
+        }
+    }
+
+    fn broadcast(&mut self, gossip: Gossip) {
+        self.outbox.push(gossip);
+    }
+
+    fn belief(&mut self, belief: Belief) {
+        self.beliefs.push(BeliefUpdate::from(belief));
+    }
+
+    fn identify(&mut self, frame_id: u64) -> Option<Vec<PersonId>> {
+        let frame = self.frame.filter(|f| f.frame_id == frame_id)?;
+        Some(self.perception.identify(frame, &mut *self.rng))
+    }
 }

@@ -1,0 +1,12 @@
+//! What a report says about the run besides its events: title, perception, parameters, times.
+
+/// What the report says about how the results were produced.
+#[derive(Debug, Clone)]
+pub struct ReportContext {
+    pub title: String,
+    pub perception: String,
+    /// `(name, value, why)` for every parameter.
+    pub parameters: Vec<(String, String, String)>,
+    pub wall_seconds: f64,
+    pub sim_seconds: f64,
+}
