@@ -1,8 +1,8 @@
 //! `swarm bench net` and `swarm bench keepup`: Zenoh costs on loopback, and how fast the
 //! distributed swarm can run before the world falls behind.
 
-use crate::distributed::{self, RunSpec};
-use crate::launch;
+use crate::procs::child as launch;
+use crate::procs::distributed::{self, RunSpec};
 use protocol::{Gossip, LocationId, Pose, Record, RobotId, SimTime};
 use serde::Serialize;
 use std::time::{Duration, Instant};

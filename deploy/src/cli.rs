@@ -33,7 +33,7 @@ pub enum Command {
     Run(RunCommandArgs),
     /// Start the router, world-service and robot-agents (like docker-compose up), supervise them,
     /// and stop them all on Ctrl-C.
-    Up(crate::up::UpArgs),
+    Up(crate::procs::up::UpArgs),
     /// Fault injection on the real processes: crashes, bad input, overload; prints what
     /// survived, reconnect times and records lost.
     Chaos {

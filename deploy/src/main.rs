@@ -81,7 +81,7 @@ fn main() -> ExitCode {
             }
             Ok(())
         }),
-        Command::Up(args) => block_on(deploy::up::up(args)),
+        Command::Up(args) => block_on(deploy::procs::up::up(args)),
         Command::Models(deploy::cli::ModelsCommand::Fetch) => models_fetch(),
         Command::Report { dir } => deploy::report::html::write(dir).map(|p| {
             println!("wrote {}", p.display());
@@ -94,7 +94,7 @@ fn main() -> ExitCode {
             listen,
             connect,
             zenoh_config,
-        } => block_on(deploy::router::run(
+        } => block_on(deploy::procs::router::run(
             listen.clone(),
             connect.clone(),
             zenoh_config.clone(),

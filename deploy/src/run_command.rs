@@ -2,7 +2,7 @@
 //! in-process experiment.
 
 use crate::cli::{parameter_table, ExperimentArgs, ModelArgs, RunCommandArgs};
-use crate::distributed::{self, RunSpec};
+use crate::procs::distributed::{self, RunSpec};
 use crate::report;
 use anyhow::Context;
 use swarm_files::PlanSource;

@@ -1,44 +1,107 @@
-//! `swarm chaos`: crashes of agents, the world and the router, cut radio links, a partition, bad
-//! input, overload and a face-service outage on the real processes. Everything survives (or is
-//! brought back), reconnects, and no record is lost.
+//! `swarm chaos`, one test per scenario, so a failure names the fault: crashes of agents, the
+//! world and the router, cut radio links, random loss, slow links, a partition, bad input,
+//! overload and a face-service outage on the real processes. Everything survives (or is brought
+//! back), reconnects, and no record is lost.
+//!
+//! The scenarios run one at a time (each starts a whole swarm; two at once on a 2-core machine
+//! would measure the machine, not the swarm).
 
 use std::process::Command;
+use std::sync::Mutex;
 
-#[test]
-fn the_swarm_survives_every_fault_without_losing_records() {
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+
+/// Run one scenario; the JSON report, after the checks every scenario must pass.
+fn scenario(name: &str) -> serde_json::Value {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
     let o = Command::new(swarm_tests::bin("swarm"))
-        .args(["chaos", "--json", "--robots", "4", "--speed", "10"])
+        .args([
+            "chaos", "--json", "--robots", "4", "--speed", "10", "--only", name,
+        ])
         .env("RUST_LOG", "error")
         .output()
         .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "{name}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let faults = r["faults"].as_array().unwrap();
-    // Ten scenarios; random loss needs root and iptables (CI has both) and is skipped without.
-    let expected = if unsafe { libc::geteuid() } == 0 {
-        10
-    } else {
-        9
-    };
-    assert_eq!(faults.len(), expected, "{r}");
-    for f in faults {
-        let name = f["fault"].as_str().unwrap();
-        assert!(f["injected"].as_u64().unwrap() > 0, "{f}");
-        assert_eq!(
-            f["survived"], f["processes"],
-            "{name}: not every process is up: {f}"
+    assert_eq!(faults.len(), 1, "{r}");
+    let f = &faults[0];
+    assert_eq!(f["fault"], name, "{r}");
+    assert!(f["injected"].as_u64().unwrap() > 0, "{f}");
+    assert_eq!(
+        f["survived"], f["processes"],
+        "{name}: not every process is up: {f}"
+    );
+    assert_eq!(f["records_lost"].as_u64(), Some(0), "{name}: {f}");
+    if name != "bad-input" && name != "overload" {
+        assert!(
+            f["reconnect_ms_max"].as_f64().is_some(),
+            "{name}: something never came back: {f}"
         );
-        assert_eq!(f["records_lost"].as_u64(), Some(0), "{name}: {f}");
-        if name != "bad-input" && name != "overload" {
-            assert!(
-                f["reconnect_ms_max"].as_f64().is_some(),
-                "{name}: something never came back: {f}"
-            );
-        }
     }
+    r
+}
+
+#[test]
+fn agent_crash() {
+    scenario("agent-crash");
+}
+
+#[test]
+fn world_crash() {
+    scenario("world-crash");
+}
+
+#[test]
+fn router_crash() {
+    scenario("router-crash");
+}
+
+#[test]
+fn link_cut() {
+    scenario("link-cut");
+}
+
+#[test]
+fn random_loss() {
+    // iptables in a network namespace needs root (CI has it, and iptables).
+    if unsafe { libc::geteuid() } != 0 {
+        eprintln!("skipped: random-loss needs root for its network namespace");
+        return;
+    }
+    scenario("random-loss");
+}
+
+#[test]
+fn slow_link() {
+    scenario("slow-link");
+}
+
+#[test]
+fn partition() {
+    scenario("partition");
+}
+
+#[test]
+fn bad_input() {
+    let r = scenario("bad-input");
     let tried = r["bad_inputs_tried"].as_u64().unwrap();
-    assert!(tried > 100);
+    assert!(tried > 100, "{r}");
     assert_eq!(r["bad_inputs_rejected"].as_u64(), Some(tried), "{r}");
+}
+
+#[test]
+fn overload() {
+    scenario("overload");
+}
+
+#[test]
+fn face_outage() {
+    let r = scenario("face-outage");
     // The face service was down for 30 simulated s: nobody was named meanwhile, and the agents'
     // backoff kept the failed queries few (4 agents, a few seconds of wall time).
     assert_eq!(r["sightings_during_face_outage"].as_u64(), Some(0), "{r}");

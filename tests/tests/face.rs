@@ -30,6 +30,22 @@ fn faces_dir() -> Option<std::path::PathBuf> {
     }
 }
 
+/// The in-process experiment runs on the outcomes embedded in the binary; the real pipeline,
+/// provisioned from the registries, must name the same people in the same frames.
+#[test]
+fn the_embedded_outcomes_are_what_the_real_pipeline_records() {
+    provisioned();
+    let check = deploy::provisioning::check_embedded_outcomes().unwrap();
+    assert!(check.frames >= 100, "{check:?}");
+    assert!(check.agrees(), "{check:?}");
+    // And the check can fail: one frame named differently is caught.
+    let mut embedded = world_service::perception::embedded_outcomes().unwrap();
+    embedded[0].identities.push("mallory".into());
+    let recorded = world_service::perception::embedded_outcomes().unwrap();
+    let sabotaged = deploy::provisioning::OutcomesCheck::compare(&recorded, &embedded);
+    assert_eq!(sabotaged.other_identities.len(), 1, "{sabotaged:?}");
+}
+
 #[test]
 fn lfw_rank1_is_at_least_97_percent() {
     let Some(faces) = faces_dir() else { return };

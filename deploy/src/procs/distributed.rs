@@ -2,12 +2,13 @@
 //! one robot-agent process per robot — scored by the same metrics as the in-process experiment,
 //! from what the agents published (`belief`) and the world's truth (`truth/events`).
 
-use crate::launch::{self, Proc};
+use super::child::{self, Proc};
+use super::recipe::{Recipe, WorldRun};
 use protocol::{Belief, FloorPlan, KeySpace, MoveEvent, SimTime};
 use std::path::PathBuf;
 use std::sync::{mpsc, Arc};
 use std::time::Duration;
-use swarm_net::{decode_sample, InputStats};
+use swarm_net::{subscribe, InputStats};
 use swarm_sim::experiment::RunResult;
 use swarm_sim::metrics;
 use swarm_sim::trace::{BeliefUpdate, Trace};
@@ -47,16 +48,27 @@ pub struct RunOutput {
 pub async fn run(spec: &RunSpec) -> anyhow::Result<RunOutput> {
     let started = std::time::Instant::now();
     let keys = KeySpace::new(&spec.run_name)?;
-    let bins = launch::bin_dir(spec.bin_dir.as_deref())?;
-    let world_bin = launch::binary(&bins, "world-service")?;
-    let agent_bin = launch::binary(&bins, "robot-agent")?;
     let port = if spec.router_port == 0 {
-        launch::free_port()?
+        child::free_port()?
     } else {
-        launch::check_port_free(spec.router_port)?;
+        child::check_port_free(spec.router_port)?;
         spec.router_port
     };
-    let (router, endpoint) = launch::open_router(port).await?;
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let recipe = Recipe {
+        stats_json: true,
+        world_flags: spec.world_flags.clone(),
+        agent_flags: spec.agent_flags.clone(),
+        ..Recipe::new(
+            &spec.run_name,
+            &endpoint,
+            spec.plan_arg.clone(),
+            child::bin_dir(spec.bin_dir.as_deref())?,
+            spec.speed,
+        )
+    };
+    recipe.check_binaries(spec.face_services > 0)?;
+    let router = child::open_router(port).await?;
     let _viewer = match spec.viewer {
         Some(addr) => {
             let v = crate::viewer::start(
@@ -78,72 +90,38 @@ pub async fn run(spec: &RunSpec) -> anyhow::Result<RunOutput> {
     let input = Arc::new(InputStats::default());
     let (move_tx, move_rx) = mpsc::channel::<MoveEvent>();
     let (belief_tx, belief_rx) = mpsc::channel::<Belief>();
-    let i = input.clone();
-    let _truth = router
-        .declare_subscriber(keys.truth_events())
-        .callback(move |s| {
-            if let Some(m) = decode_sample::<MoveEvent>(&s, &i) {
-                let _ = move_tx.send(m);
-            }
-        })
-        .await
-        .map_err(|e| anyhow::anyhow!("subscribing to truth: {e}"))?;
-    let i = input.clone();
-    let _beliefs = router
-        .declare_subscriber(keys.all_beliefs())
-        .callback(move |s| {
-            if let Some(b) = decode_sample::<Belief>(&s, &i) {
-                let _ = belief_tx.send(b);
-            }
-        })
-        .await
-        .map_err(|e| anyhow::anyhow!("subscribing to beliefs: {e}"))?;
+    let _truth = subscribe(&router, keys.truth_events(), &input, move |m: MoveEvent| {
+        let _ = move_tx.send(m);
+    })
+    .await?;
+    let _beliefs = subscribe(&router, keys.all_beliefs(), &input, move |b: Belief| {
+        let _ = belief_tx.send(b);
+    })
+    .await?;
 
-    let common = |extra: &[String]| {
-        let mut v = launch::common_args(&spec.run_name, &endpoint, &spec.plan_arg, extra);
-        v.push("--stats-json".into());
-        v
-    };
     let mut faces: Vec<Proc> = Vec::new();
     if spec.face_services > 0 {
-        let face_bin = launch::binary(&bins, "face-service")?;
         for i in 0..spec.face_services {
-            let mut args = vec!["serve".to_string()];
-            args.extend(common(&[]));
-            faces.push(launch::spawn(
-                &format!("face-{i}"),
-                100 + i,
-                &face_bin,
-                &args,
-            )?);
+            faces.push(recipe.face(i).spawn()?);
         }
         if let Err(e) = wait_for_face_service(&router, &keys, &mut faces).await {
-            launch::stop_all(faces.iter_mut(), Duration::from_secs(5)).await;
+            child::stop_all(faces.iter_mut(), Duration::from_secs(5)).await;
             return Err(e);
         }
     }
     let mut agents: Vec<Proc> = Vec::new();
     for id in 0..spec.robots {
-        let mut args = common(&spec.agent_flags);
-        args.extend(launch::agent_speed_args(spec.speed));
-        args.extend(["--id".into(), id.to_string()]);
-        agents.push(launch::spawn(
-            &format!("robot-{id}"),
-            id + 1,
-            &agent_bin,
-            &args,
-        )?);
+        agents.push(recipe.agent(id).spawn()?);
     }
     // Let the agents subscribe before the world's clock starts.
     tokio::time::sleep(Duration::from_millis(500)).await;
-    let mut world_args = common(&spec.world_flags);
-    world_args.extend(launch::world_args(
-        spec.robots,
-        spec.speed,
-        spec.seed,
-        spec.duration_s,
-    ));
-    let mut world = launch::spawn("world", 0, &world_bin, &world_args)?;
+    let mut world = recipe
+        .world(WorldRun {
+            robots: spec.robots,
+            seed: spec.seed,
+            duration_s: spec.duration_s,
+        })
+        .spawn()?;
 
     // The world ends the run; give it generous slack over its nominal wall time.
     let limit = Duration::from_secs_f64(spec.duration_s / spec.speed * 3.0 + 60.0);
@@ -234,7 +212,7 @@ pub async fn run(spec: &RunSpec) -> anyhow::Result<RunOutput> {
 
 /// The face services are up once one answers a query (an empty request gets an error reply:
 /// that is enough). They enrol their gallery first, which takes a few seconds.
-pub(crate) async fn wait_for_face_service(
+pub async fn wait_for_face_service(
     router: &zenoh::Session,
     keys: &KeySpace,
     faces: &mut [Proc],
@@ -268,7 +246,7 @@ pub(crate) async fn wait_for_face_service(
 
 /// Stop everything together (SIGTERM, SIGKILL after a shared grace period).
 async fn stop_all(world: &mut Proc, agents: &mut [Proc], faces: &mut [Proc]) {
-    launch::stop_all(
+    child::stop_all(
         std::iter::once(world)
             .chain(agents.iter_mut())
             .chain(faces.iter_mut()),

@@ -1,4 +1,4 @@
-//! Starting, watching and stopping the swarm's processes (the docker-compose part of `swarm`).
+//! Starting, watching and stopping child processes (what they are started with is the recipe's).
 //!
 //! Every child gets `PR_SET_PDEATHSIG`, so none outlives `swarm` even if `swarm` is killed with
 //! SIGKILL; its stderr is prefixed with its name (coloured on a terminal) and its stdout lines are
@@ -212,55 +212,13 @@ pub fn check_port_free(port: u16) -> anyhow::Result<()> {
         })
 }
 
-/// Flags every swarm process gets: run name, router endpoint, floor plan, then `extra`.
-pub fn common_args(
-    run: &str,
-    endpoint: &str,
-    plan: &swarm_files::PlanSource,
-    extra: &[String],
-) -> Vec<String> {
-    let mut v = vec![
-        "--run".to_string(),
-        run.to_string(),
-        "--connect".into(),
-        endpoint.to_string(),
-    ];
-    v.extend(plan.flags());
-    v.extend(extra.iter().cloned());
-    v
-}
-
-/// Agent flags that depend on the speed: at `speed` x real time the robots' clocks (their last
-/// sensor readings) differ by their lag times the speed, so the future-record tolerance allows
-/// half a wall second of it.
-pub fn agent_speed_args(speed: f64) -> Vec<String> {
-    let tolerance = (500.0 * speed).max(2000.0).round() as u64;
-    vec!["--future-tolerance-ms".into(), tolerance.to_string()]
-}
-
-/// The world-service's own flags.
-pub fn world_args(robots: usize, speed: f64, seed: u64, duration_s: f64) -> Vec<String> {
-    vec![
-        "--robots".into(),
-        robots.to_string(),
-        "--speed".into(),
-        speed.to_string(),
-        "--seed".into(),
-        seed.to_string(),
-        "--duration".into(),
-        duration_s.to_string(),
-    ]
-}
-
-/// A router-mode Zenoh session on 127.0.0.1:`port`, and its endpoint for the clients.
-pub async fn open_router(port: u16) -> anyhow::Result<(zenoh::Session, String)> {
-    let endpoint = format!("tcp/127.0.0.1:{port}");
-    let session = swarm_net::ZenohArgs {
+/// A router-mode Zenoh session listening on `tcp/127.0.0.1:port` (the router inside `swarm`).
+pub async fn open_router(port: u16) -> anyhow::Result<zenoh::Session> {
+    swarm_net::ZenohArgs {
         mode: Some(swarm_net::Mode::Router),
-        listen: vec![endpoint.clone()],
+        listen: vec![format!("tcp/127.0.0.1:{port}")],
         ..swarm_net::ZenohArgs::default()
     }
     .open()
-    .await?;
-    Ok((session, endpoint))
+    .await
 }

@@ -2,7 +2,8 @@
 //! (`deploy/swarm.toml`) or flags, supervise them (restart per policy, with backoff), show status,
 //! and stop everything cleanly on Ctrl-C or SIGTERM.
 
-use crate::launch::{self, Proc};
+use super::child::{self, Proc};
+use super::recipe::{ProcSpec, Recipe, WorldRun};
 use anyhow::Context;
 use clap::{Args, ValueEnum};
 use protocol::{Clock, KeySpace};
@@ -10,7 +11,7 @@ use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-use swarm_net::{decode_sample, InputStats};
+use swarm_net::{subscribe, InputStats};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, ValueEnum)]
 #[serde(rename_all = "kebab-case")]
@@ -61,7 +62,7 @@ pub struct Extra {
 
 /// The compose file compiled in, used when `--file` is not given and `deploy/swarm.toml` is not
 /// in the current directory.
-const DEFAULT_FILE: &str = include_str!("../swarm.toml");
+const DEFAULT_FILE: &str = include_str!("../../swarm.toml");
 
 #[derive(Debug, Args)]
 pub struct UpArgs {
@@ -139,9 +140,7 @@ impl UpArgs {
 /// One supervised process: how to start it, and its restart bookkeeping.
 struct Service {
     name: String,
-    index: usize,
-    program: PathBuf,
-    args: Vec<String>,
+    spec: ProcSpec,
     proc: Option<Proc>,
     restarts: u32,
     retry_at: Option<Instant>,
@@ -151,41 +150,42 @@ struct Service {
 
 impl Service {
     fn start(&mut self) -> anyhow::Result<()> {
-        self.proc = Some(launch::spawn(
-            &self.name,
-            self.index,
-            &self.program,
-            &self.args,
-        )?);
+        self.proc = Some(self.spec.spawn()?);
         Ok(())
     }
 }
 
 pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
     let c = args.compose()?;
-    let bins = launch::bin_dir(args.bin_dir.as_deref())?;
-    let world_bin = launch::binary(&bins, "world-service")?;
-    let agent_bin = launch::binary(&bins, "robot-agent")?;
     anyhow::ensure!(
         c.router_port != 0,
         "router_port must be a fixed port (other hosts connect to it)"
     );
-    launch::check_port_free(c.router_port)?;
-    let (router, endpoint) = launch::open_router(c.router_port).await?;
+    let plan = swarm_files::PlanSource::from_name_or_path(&c.env)?;
+    let endpoint = format!("tcp/127.0.0.1:{}", c.router_port);
+    let recipe = Recipe {
+        world_flags: c.world.args.clone(),
+        agent_flags: c.robot.args.clone(),
+        face_flags: c.face.args.clone(),
+        ..Recipe::new(
+            &c.run,
+            &endpoint,
+            plan.clone(),
+            child::bin_dir(args.bin_dir.as_deref())?,
+            c.speed,
+        )
+    };
+    recipe.check_binaries(c.face.instances > 0)?;
+    child::check_port_free(c.router_port)?;
+    let router = child::open_router(c.router_port).await?;
     let keys = KeySpace::new(&c.run)?;
     let sim_now = Arc::new(Mutex::new(None::<Clock>));
     let (now2, input) = (sim_now.clone(), Arc::new(InputStats::default()));
-    let _clock = router
-        .declare_subscriber(keys.clock())
-        .callback(move |s| {
-            if let Some(clock) = decode_sample::<Clock>(&s, &input) {
-                *now2.lock().expect("clock slot") = Some(clock);
-            }
-        })
-        .await
-        .map_err(|e| anyhow::anyhow!("subscribing to the clock: {e}"))?;
+    let _clock = subscribe(&router, keys.clock(), &input, move |clock: Clock| {
+        *now2.lock().expect("clock slot") = Some(clock);
+    })
+    .await?;
 
-    let plan = swarm_files::PlanSource::from_name_or_path(&c.env)?;
     let _viewer = match args.viewer.addr() {
         Some(addr) => {
             let floor = plan.load()?;
@@ -205,7 +205,6 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
         }
         None => None,
     };
-    let common = |extra: &[String]| launch::common_args(&c.run, &endpoint, &plan, extra);
     let mut services = Vec::new();
     let perception = world_perception(&c.world.args);
     anyhow::ensure!(
@@ -217,23 +216,17 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
     if perception == "images" || c.face.instances > 0 {
         crate::provisioning::ensure_default_pool()?;
     }
-    if c.face.instances > 0 {
-        let face_bin = launch::binary(&bins, "face-service")?;
-        for i in 0..c.face.instances {
-            let mut a = vec!["serve".to_string()];
-            a.extend(common(&c.face.args));
-            services.push(new_service(format!("face-{i}"), 100 + i, &face_bin, a));
-        }
+    for i in 0..c.face.instances {
+        services.push(new_service(recipe.face(i)));
     }
     for id in 0..c.robots {
-        let mut a = common(&c.robot.args);
-        a.extend(launch::agent_speed_args(c.speed));
-        a.extend(["--id".into(), id.to_string()]);
-        services.push(new_service(format!("robot-{id}"), id + 1, &agent_bin, a));
+        services.push(new_service(recipe.agent(id)));
     }
-    let mut w = common(&c.world.args);
-    w.extend(launch::world_args(c.robots, c.speed, c.seed, c.duration));
-    services.push(new_service("world".into(), 0, &world_bin, w));
+    services.push(new_service(recipe.world(WorldRun {
+        robots: c.robots,
+        seed: c.seed,
+        duration_s: c.duration,
+    })));
     for s in &mut services {
         s.start()?;
     }
@@ -278,7 +271,7 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
                         .lock()
                         .expect("clock slot")
                         .map_or(0.0, |c| c.now.as_secs_f64());
-                    s.args.retain_resume(t);
+                    s.spec.resume_at(t);
                 }
                 s.restarts += 1;
                 s.backoff = (s.backoff * 2).min(Duration::from_secs(30));
@@ -293,7 +286,7 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
             break;
         }
         if services.iter().any(|s| s.name == "world" && s.gave_up) {
-            launch::stop_all(
+            child::stop_all(
                 services.iter_mut().filter_map(|s| s.proc.as_mut()),
                 Duration::from_secs(5),
             )
@@ -316,7 +309,7 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
         }
     }
     tracing::info!("stopping");
-    launch::stop_all(
+    child::stop_all(
         services.iter_mut().filter_map(|s| s.proc.as_mut()),
         Duration::from_secs(5),
     )
@@ -340,26 +333,10 @@ fn world_perception(args: &[String]) -> String {
         .unwrap_or_else(|| "recorded".into())
 }
 
-/// Replace any `--start-at` in a command line with the given time.
-trait ResumeAt {
-    fn retain_resume(&mut self, t: f64);
-}
-
-impl ResumeAt for Vec<String> {
-    fn retain_resume(&mut self, t: f64) {
-        if let Some(i) = self.iter().position(|a| a == "--start-at") {
-            self.drain(i..(i + 2).min(self.len()));
-        }
-        self.extend(["--start-at".to_string(), format!("{t:.3}")]);
-    }
-}
-
-fn new_service(name: String, index: usize, program: &Path, args: Vec<String>) -> Service {
+fn new_service(spec: ProcSpec) -> Service {
     Service {
-        name,
-        index,
-        program: program.to_path_buf(),
-        args,
+        name: spec.name.clone(),
+        spec,
         proc: None,
         restarts: 0,
         retry_at: None,

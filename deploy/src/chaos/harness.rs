@@ -1,0 +1,426 @@
+//! The chaos swarm: a separate router, a radio network of two routers with a proxy per robot
+//! link, the world, N agents (and a face service), and an observer that records what they publish.
+//! The scenarios (`crash`, `link`, `input`) inject faults into it; [`Harness::finish`] scores each.
+
+use super::report::{p50_max, FaultRow};
+use super::{netns, proxy, ChaosSpec};
+use crate::procs::child::{self, Proc};
+use crate::procs::recipe::{ProcSpec, Recipe, WorldRun};
+use protocol::*;
+use std::collections::HashMap;
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+use swarm_net::{subscribe, InputStats, ZenohArgs};
+
+pub(super) const SETTLE: Duration = Duration::from_secs(3);
+pub(super) const RECONNECT_LIMIT: Duration = Duration::from_secs(30);
+
+/// What the observer session has seen.
+#[derive(Default)]
+pub(super) struct Seen {
+    /// Last message from each process ("robot-3": pose or belief; "world": clock).
+    pub(super) last: HashMap<String, Instant>,
+    pub(super) clock: SimTime,
+    /// The freshest record of each person in any belief ever published.
+    pub(super) best_ever: HashMap<PersonId, Record>,
+    /// Each robot's latest belief.
+    pub(super) latest: HashMap<RobotId, Vec<Record>>,
+    /// Last gossip heard from each robot on each radio router (index 0: A, 1: B).
+    pub(super) gossip: [HashMap<RobotId, Instant>; 2],
+    /// Poses received per robot (the body link), to show cut-off robots keep moving.
+    pub(super) poses: HashMap<RobotId, u64>,
+    /// Every sighting time in any belief: new sightings show identification works.
+    pub(super) sightings: std::collections::BTreeSet<(SimTime, RobotId)>,
+}
+
+/// The radio network: two routers, A and B, joined through a proxy (cut it: a partition), and
+/// each robot's radio link through its own proxy to router A (even ids) or B (odd ids).
+pub(super) struct Radio {
+    pub(super) routers: [Proc; 2],
+    pub(super) endpoints: [String; 2],
+    pub(super) between: proxy::Proxy,
+    pub(super) links: Vec<proxy::Proxy>,
+}
+
+pub(super) fn socket_of(endpoint: &str) -> anyhow::Result<std::net::SocketAddr> {
+    Ok(endpoint.trim_start_matches("tcp/").parse()?)
+}
+
+/// Radio group of a robot: 0 (router A) or 1 (router B).
+pub(super) fn group(id: usize) -> usize {
+    id % 2
+}
+
+impl Radio {
+    async fn start(recipe: &Recipe, robots: usize) -> anyhow::Result<Radio> {
+        let a = format!("tcp/127.0.0.1:{}", child::free_port()?);
+        let b = format!("tcp/127.0.0.1:{}", child::free_port()?);
+        let ra = recipe.router("radio-a", 8, &a, &[]).spawn()?;
+        let between = proxy::Proxy::start(socket_of(&a)?).await?;
+        let rb = recipe
+            .router("radio-b", 9, &b, &[between.endpoint()])
+            .spawn()?;
+        let mut links = Vec::new();
+        for id in 0..robots {
+            let target = if group(id) == 0 { &a } else { &b };
+            links.push(proxy::Proxy::start(socket_of(target)?).await?);
+        }
+        Ok(Radio {
+            routers: [ra, rb],
+            endpoints: [a, b],
+            between,
+            links,
+        })
+    }
+}
+
+/// How the chaos swarm's processes are started: the recipe (with `--state-dir` for every agent),
+/// each robot's radio link, and what the world is told.
+pub(super) struct Launcher {
+    pub(super) recipe: Recipe,
+    /// Each robot's radio endpoint (its proxy).
+    pub(super) radio: Vec<String>,
+    pub(super) state_dir: PathBuf,
+    world: WorldRun,
+}
+
+impl Launcher {
+    pub(super) fn face(&self) -> anyhow::Result<Proc> {
+        self.recipe.face(0).spawn()
+    }
+
+    fn agent_spec(&self, id: usize, body: &str, radio: &str) -> ProcSpec {
+        self.recipe
+            .agent_via(id, body, &["--radio-connect".into(), radio.to_string()])
+    }
+
+    pub(super) fn agent(&self, id: usize) -> anyhow::Result<Proc> {
+        self.agent_spec(id, &self.recipe.endpoint, &self.radio[id])
+            .spawn()
+    }
+
+    /// The agent on a host of its own (a network namespace), reaching the swarm at `body` and
+    /// `radio` (forwarders on this side of the veth pair).
+    pub(super) fn agent_in(
+        &self,
+        id: usize,
+        host: &netns::LossyHost,
+        body: &str,
+        radio: &str,
+    ) -> anyhow::Result<Proc> {
+        self.agent_spec(id, body, radio)
+            .wrapped(&host.exec())
+            .spawn()
+    }
+
+    pub(super) fn world(&self, start_at: f64) -> anyhow::Result<Proc> {
+        let mut w = self.recipe.world(self.world);
+        w.resume_at(start_at);
+        w.spawn()
+    }
+
+    pub(super) fn router(&self) -> anyhow::Result<Proc> {
+        self.recipe
+            .router("router", 7, &self.recipe.endpoint, &[])
+            .spawn()
+    }
+}
+
+pub(super) struct Harness {
+    pub(super) spec: ChaosSpec,
+    pub(super) launcher: Launcher,
+    pub(super) radio: Radio,
+    /// Sessions on the two radio routers: they watch gossip and inject bad or flooding gossip.
+    pub(super) radio_observers: Vec<zenoh::Session>,
+    pub(super) router: Proc,
+    pub(super) world: Proc,
+    pub(super) agents: Vec<Proc>,
+    pub(super) face: Option<Proc>,
+    pub(super) keys: KeySpace,
+    pub(super) observer: zenoh::Session,
+    pub(super) seen: Arc<Mutex<Seen>>,
+    _subscribers: Vec<zenoh::pubsub::Subscriber<()>>,
+}
+
+impl Harness {
+    pub(super) async fn start(spec: ChaosSpec, images: bool) -> anyhow::Result<Harness> {
+        let port = child::free_port()?;
+        let endpoint = format!("tcp/127.0.0.1:{port}");
+        let run = format!("chaos-{}", std::process::id());
+        let state_dir = std::env::temp_dir().join(format!("swarm-{run}-state"));
+        let _ = std::fs::remove_dir_all(&state_dir);
+        let recipe = Recipe {
+            stats_json: true,
+            agent_flags: vec!["--state-dir".into(), state_dir.display().to_string()],
+            // Faults are the subject here; perception is real only where a scenario needs the
+            // face service.
+            world_flags: vec![
+                "--perception".into(),
+                if images { "images" } else { "parametric" }.into(),
+            ],
+            ..Recipe::new(
+                &run,
+                &endpoint,
+                swarm_files::PlanSource::Builtin("A".into()),
+                child::bin_dir(spec.bin_dir.as_deref())?,
+                spec.speed,
+            )
+        };
+        recipe.check_binaries(images)?;
+        child::binary(&recipe.bins, "swarm")?;
+        let router = recipe.router("router", 7, &endpoint, &[]).spawn()?;
+        let observer = ZenohArgs {
+            connect: vec![endpoint.clone()],
+            ..ZenohArgs::default()
+        }
+        .open()
+        .await?;
+        let seen = Arc::new(Mutex::new(Seen::default()));
+        let input = Arc::new(InputStats::default());
+        let keys = KeySpace::new(&run)?;
+        let mut subscribers = Vec::new();
+        let s1 = seen.clone();
+        subscribers.push(
+            subscribe(&observer, keys.all_beliefs(), &input, move |b: Belief| {
+                let mut seen = s1.lock().expect("seen");
+                seen.last
+                    .insert(format!("robot-{}", b.robot.0), Instant::now());
+                for r in &b.records {
+                    let fresher = seen
+                        .best_ever
+                        .get(&r.person)
+                        .is_none_or(|held| r.freshness_cmp(held).is_gt());
+                    if fresher {
+                        seen.best_ever.insert(r.person.clone(), r.clone());
+                    }
+                }
+                for r in &b.records {
+                    seen.sightings.insert((r.seen_at, r.seen_by));
+                }
+                seen.latest.insert(b.robot, b.records);
+            })
+            .await?,
+        );
+        let s2 = seen.clone();
+        subscribers.push(
+            subscribe(&observer, keys.all_poses(), &input, move |p: PoseReport| {
+                let mut seen = s2.lock().expect("seen");
+                *seen.poses.entry(p.robot).or_default() += 1;
+                seen.last
+                    .insert(format!("robot-{}", p.robot.0), Instant::now());
+            })
+            .await?,
+        );
+        let s3 = seen.clone();
+        subscribers.push(
+            subscribe(&observer, keys.clock(), &input, move |c: Clock| {
+                let mut seen = s3.lock().expect("seen");
+                seen.last.insert("world".into(), Instant::now());
+                seen.clock = c.now;
+            })
+            .await?,
+        );
+
+        let radio = Radio::start(&recipe, spec.robots).await?;
+        let mut radio_observers = Vec::new();
+        for (g, ep) in radio.endpoints.iter().enumerate() {
+            let o = ZenohArgs {
+                connect: vec![ep.clone()],
+                ..ZenohArgs::default()
+            }
+            .open()
+            .await?;
+            let sg = seen.clone();
+            subscribers.push(
+                subscribe(&o, keys.all_gossip(), &input, move |m: Gossip| {
+                    sg.lock().expect("seen").gossip[g].insert(m.sender, Instant::now());
+                })
+                .await?,
+            );
+            radio_observers.push(o);
+        }
+        let launcher = Launcher {
+            radio: radio.links.iter().map(|p| p.endpoint()).collect(),
+            recipe,
+            state_dir,
+            world: WorldRun {
+                robots: spec.robots,
+                seed: spec.seed,
+                duration_s: 0.0,
+            },
+        };
+        let face = if images {
+            let mut f = launcher.face()?;
+            crate::procs::distributed::wait_for_face_service(
+                &observer,
+                &keys,
+                std::slice::from_mut(&mut f),
+            )
+            .await?;
+            Some(f)
+        } else {
+            None
+        };
+        let mut agents = Vec::new();
+        for id in 0..spec.robots {
+            agents.push(launcher.agent(id)?);
+        }
+        tokio::time::sleep(Duration::from_millis(500)).await;
+        let world = launcher.world(0.0)?;
+        tokio::time::sleep(SETTLE).await;
+        Ok(Harness {
+            spec,
+            launcher,
+            radio,
+            radio_observers,
+            router,
+            world,
+            agents,
+            face,
+            keys,
+            observer,
+            seen,
+            _subscribers: subscribers,
+        })
+    }
+
+    pub(super) fn last_seen(&self, name: &str) -> Option<Instant> {
+        self.seen.lock().expect("seen").last.get(name).copied()
+    }
+
+    /// Wait until `name` is heard from after `since`; the time it took, in ms.
+    pub(super) async fn heard_after(&self, name: &str, since: Instant) -> Option<f64> {
+        while since.elapsed() < RECONNECT_LIMIT {
+            if self.last_seen(name).is_some_and(|t| t > since) {
+                return Some(since.elapsed().as_secs_f64() * 1000.0);
+            }
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+        None
+    }
+
+    /// When robot `id` is next heard gossiping on radio router `g` after `since`, in ms.
+    pub(super) async fn gossip_after(&self, g: usize, id: usize, since: Instant) -> Option<f64> {
+        while since.elapsed() < RECONNECT_LIMIT {
+            let t = self.seen.lock().expect("seen").gossip[g]
+                .get(&RobotId(id as u32))
+                .copied();
+            if t.is_some_and(|t| t > since) {
+                return Some(since.elapsed().as_secs_f64() * 1000.0);
+            }
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+        None
+    }
+
+    /// Processes of the swarm: the three routers, the world, the agents (and the face service).
+    pub(super) fn processes(&self) -> usize {
+        self.agents.len() + 4 + usize::from(self.face.is_some())
+    }
+
+    pub(super) fn alive(&mut self) -> usize {
+        let mut n = usize::from(self.world.try_status().is_none())
+            + usize::from(self.router.try_status().is_none());
+        if let Some(f) = self.face.as_mut() {
+            n += usize::from(f.try_status().is_none());
+        }
+        n += self
+            .radio
+            .routers
+            .iter_mut()
+            .map(|r| r.try_status().is_none())
+            .filter(|up| *up)
+            .count();
+        n += self
+            .agents
+            .iter_mut()
+            .map(|a| a.try_status().is_none())
+            .filter(|up| *up)
+            .count();
+        n
+    }
+
+    /// Persons whose freshest-ever record no live agent holds (nor anything fresher).
+    pub(super) fn records_lost(&self) -> u64 {
+        let seen = self.seen.lock().expect("seen");
+        seen.best_ever
+            .values()
+            .filter(|best| {
+                !seen
+                    .latest
+                    .values()
+                    .flatten()
+                    .any(|r| r.person == best.person && !r.freshness_cmp(best).is_lt())
+            })
+            .count() as u64
+    }
+
+    pub(super) async fn kill9(p: &mut Proc) {
+        if let Some(pid) = p.pid() {
+            // SAFETY: signalling our own child.
+            unsafe {
+                libc::kill(pid as i32, libc::SIGKILL);
+            }
+        }
+        let _ = p.wait().await;
+    }
+
+    pub(super) async fn finish(
+        &mut self,
+        fault: &str,
+        injected: u64,
+        processes: usize,
+        reconnect: Vec<f64>,
+    ) -> anyhow::Result<FaultRow> {
+        tokio::time::sleep(SETTLE).await;
+        let (p50, max) = p50_max(&reconnect);
+        let survived = self.alive();
+        Ok(FaultRow {
+            fault: fault.into(),
+            injected,
+            processes,
+            survived,
+            reconnect_ms_p50: p50,
+            reconnect_ms_max: max,
+            records_lost: self.records_lost(),
+        })
+    }
+
+    /// Stop everything; the rejection counters of the processes that stopped gracefully, and the
+    /// worst agent's gossip merge wait (p99, max) in ms.
+    pub(super) async fn stop(mut self) -> (u64, f64, f64, u64) {
+        let mut procs: Vec<&mut Proc> = self.agents.iter_mut().collect();
+        procs.push(&mut self.world);
+        if let Some(f) = self.face.as_mut() {
+            procs.push(f);
+        }
+        child::stop_all(procs, Duration::from_secs(5)).await;
+        let _ = self.router.stop(Duration::from_secs(2)).await;
+        for r in self.radio.routers.iter_mut() {
+            let _ = r.stop(Duration::from_secs(2)).await;
+        }
+        let (mut rejected, mut p99, mut max, mut face_failed) = (0u64, 0u64, 0u64, 0u64);
+        for p in self.agents.iter().chain(std::iter::once(&self.world)) {
+            if let Some(v) = p
+                .stdout_lines()
+                .iter()
+                .rev()
+                .find_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+            {
+                rejected += v["messages_rejected"].as_u64().unwrap_or(0)
+                    + v["commands_rejected"].as_u64().unwrap_or(0);
+                p99 = p99.max(v["gossip_wait_us_p99"].as_u64().unwrap_or(0));
+                max = max.max(v["gossip_wait_us_max"].as_u64().unwrap_or(0));
+                face_failed += v["identify_failures"].as_u64().unwrap_or(0);
+            }
+        }
+        let _ = std::fs::remove_dir_all(&self.launcher.state_dir);
+        (
+            rejected,
+            p99 as f64 / 1000.0,
+            max as f64 / 1000.0,
+            face_failed,
+        )
+    }
+}

@@ -1,0 +1,70 @@
+//! What a chaos run reports: one row per fault, and the whole run's counters.
+
+use serde::Serialize;
+
+#[derive(Debug, Clone, Serialize)]
+pub struct FaultRow {
+    pub fault: String,
+    pub injected: u64,
+    pub processes: usize,
+    pub survived: usize,
+    pub reconnect_ms_p50: Option<f64>,
+    pub reconnect_ms_max: Option<f64>,
+    pub records_lost: u64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct ChaosReport {
+    pub faults: Vec<FaultRow>,
+    pub bad_inputs_tried: u64,
+    pub bad_inputs_rejected: u64,
+    /// Over the whole chaos run (flood included), the worst agent's inbox wait before a gossip
+    /// merge: p99 and max, ms.
+    pub gossip_merge_wait_ms_p99: f64,
+    pub gossip_merge_wait_ms_max: f64,
+    /// With the face-outage scenario: identification queries the agents gave up on over the
+    /// whole run (each agent backs off, 200 ms doubling to 5 s, so this stays small).
+    pub face_queries_failed: Option<u64>,
+    /// Sightings stamped while the face service was down (must be 0: nothing else names people).
+    pub sightings_during_face_outage: Option<u64>,
+}
+
+pub fn table(r: &ChaosReport) -> String {
+    let ms = |v: Option<f64>| v.map_or("-".into(), |x| format!("{x:.0}"));
+    let mut s = String::from("| fault | injected | processes | survived | reconnect ms p50 | reconnect ms max | records lost |\n|---|---:|---:|---:|---:|---:|---:|\n");
+    for f in &r.faults {
+        s += &format!(
+            "| {} | {} | {} | {} | {} | {} | {} |\n",
+            f.fault,
+            f.injected,
+            f.processes,
+            f.survived,
+            ms(f.reconnect_ms_p50),
+            ms(f.reconnect_ms_max),
+            f.records_lost
+        );
+    }
+    s += &format!(
+        "\nbad inputs: {} tried, {} rejected\n",
+        r.bad_inputs_tried, r.bad_inputs_rejected
+    );
+    if let (Some(failed), Some(during)) = (r.face_queries_failed, r.sightings_during_face_outage) {
+        s += &format!(
+            "face outage: {failed} identification queries given up on (backoff), {during} sightings while the service was down\n"
+        );
+    }
+    s += &format!(
+        "gossip merge wait in the agents' inbox (worst agent, whole run): p99 {:.2} ms, max {:.2} ms\n",
+        r.gossip_merge_wait_ms_p99, r.gossip_merge_wait_ms_max
+    );
+    s
+}
+
+pub(super) fn p50_max(v: &[f64]) -> (Option<f64>, Option<f64>) {
+    if v.is_empty() {
+        return (None, None);
+    }
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    (Some(s[s.len() / 2]), s.last().copied())
+}
