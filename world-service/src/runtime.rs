@@ -7,7 +7,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use std::sync::Arc;
 use std::time::Duration;
-use swarm_net::{decode_sample, put, put_reliable, shutdown_signal, InputStats};
+use swarm_net::{put, put_reliable, shutdown_signal, subscribe, InputStats};
 use tokio::sync::mpsc;
 use tokio::time::Instant;
 use world_service::{CameraSchedule, FrameContent, PerceptionModel, World};
@@ -52,32 +52,25 @@ pub async fn run(
     // Commands arrive on Zenoh's threads; the loop drains them at each tick. Bounded: a flood
     // of commands is shed here, and only the latest per robot matters anyway.
     let (cmd_tx, mut cmd_rx) = mpsc::channel::<Command>(4096);
-    let cmd_input = input.clone();
-    let _commands = session
-        .declare_subscriber(keys.all_cmds())
-        .callback(move |sample| {
-            if let Some(c) = decode_sample::<Command>(&sample, &cmd_input) {
-                let _ = cmd_tx.try_send(c);
-            }
-        })
-        .await
-        .map_err(|e| anyhow::anyhow!("subscribing to commands: {e}"))?;
+    let _commands = subscribe(session, keys.all_cmds(), &input, move |c: Command| {
+        let _ = cmd_tx.try_send(c);
+    })
+    .await?;
 
     // Operator control (pause, speed): the latest request wins.
     let (control_tx, control_rx) = tokio::sync::watch::channel(protocol::WorldControl {
         paused: false,
         speed: None,
     });
-    let control_input = input.clone();
-    let _control = session
-        .declare_subscriber(keys.control())
-        .callback(move |sample| {
-            if let Some(c) = decode_sample::<protocol::WorldControl>(&sample, &control_input) {
-                let _ = control_tx.send(c);
-            }
-        })
-        .await
-        .map_err(|e| anyhow::anyhow!("subscribing to control: {e}"))?;
+    let _control = subscribe(
+        session,
+        keys.control(),
+        &input,
+        move |c: protocol::WorldControl| {
+            let _ = control_tx.send(c);
+        },
+    )
+    .await?;
     let mut speed = pace.speed;
 
     let robots = world.robot_count();

@@ -1,10 +1,10 @@
 //! The live viewer: a web page served by `swarm run` / `swarm up` (axum), fed from Zenoh
-//! subscriptions. The server folds every message into [`state::LiveState`] and publishes a
+//! subscriptions. The server folds every message into [`live::LiveState`] and publishes a
 //! snapshot at most 5 times a second to each page over Server-Sent Events, so a fast swarm
 //! never floods a browser (updates are coalesced: a slow page just gets the latest).
 
 mod args;
-pub mod state;
+pub mod live;
 
 pub use args::ViewerArgs;
 
@@ -13,11 +13,11 @@ use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::response::{Html, IntoResponse};
 use axum::routing::{get, post};
 use axum::{Json, Router};
+use live::LiveState;
 use protocol::{
     Belief, Clock, FloorPlan, Gossip, KeySpace, MoveEvent, PoseReport, TruthPeople, WorldControl,
 };
 use serde::{Deserialize, Serialize};
-use state::LiveState;
 use std::net::SocketAddr;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};

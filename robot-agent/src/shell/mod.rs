@@ -10,8 +10,8 @@
 //! Nothing here blocks on a peer: if the world, a peer or the face service disappears, the tasks
 //! idle and pick up again when messages return.
 
-mod perception;
-mod state;
+mod face_client;
+mod records_file;
 
 use protocol::{
     Belief, CameraFrame, Cell, Command, FloorPlan, Gossip, KeySpace, PersonId, PoseReport, RobotId,
@@ -23,7 +23,7 @@ use std::collections::HashMap;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
-use swarm_net::{decode_sample, put, put_reliable, shutdown_signal, subscribe, InputStats};
+use swarm_net::{put, put_reliable, shutdown_signal, subscribe, InputStats};
 use tokio::sync::{mpsc, watch};
 use zenoh::pubsub::Subscriber;
 use zenoh::Session;
@@ -129,10 +129,6 @@ const RADIO_QUEUE: usize = 64;
 /// (deeper, and not behind commands), published with congestion control Block.
 const BELIEF_QUEUE: usize = 4096;
 
-fn zerr(what: &str) -> impl FnOnce(zenoh::Error) -> anyhow::Error + '_ {
-    move |e| anyhow::anyhow!("{what}: {e}")
-}
-
 /// `session` carries the robot's body (sensors, camera, commands), its telemetry (pose, belief)
 /// and the face service; `radio` carries gossip. They are the same session unless the robot's
 /// peer network is separate from its body link (as on a real robot, or in a chaos test).
@@ -171,12 +167,12 @@ pub async fn run(
     let outbox = tokio::spawn(outbox(session.clone(), keys.clone(), out_rx));
     let radio_out = tokio::spawn(radio_outbox(radio.clone(), keys.clone(), radio_rx));
     let state = match &setup.state_dir {
-        Some(dir) => Some(state::StateFile::new(dir, id.0)?),
+        Some(dir) => Some(records_file::StateFile::new(dir, id.0)?),
         None => None,
     };
     let remembered = state
         .as_ref()
-        .map(state::StateFile::load)
+        .map(records_file::StateFile::load)
         .unwrap_or_default();
     let beliefs = tokio::spawn(publish_beliefs(
         session.clone(),
@@ -185,7 +181,7 @@ pub async fn run(
         state,
     ));
     let face_failures = Arc::new(AtomicU64::new(0));
-    let face = perception::Client::new(
+    let face = face_client::Client::new(
         session.clone(),
         keys.clone(),
         setup.face_timeout,
@@ -290,7 +286,9 @@ pub async fn run(
         }
     }
     drop(gossip_subs);
-    let ShellBody { counts, .. } = body;
+    // The body holds senders of the queues below: they must be gone for those tasks to end.
+    let counts = std::mem::take(&mut body.counts);
+    drop(body);
     drop(out_tx);
     drop(belief_tx);
     let _ = outbox.await;
@@ -402,21 +400,16 @@ async fn subscribe_gossip(
             inbox,
             shed,
         } = sink.clone();
-        let sub = session
-            .declare_subscriber(keys.gossip(c))
-            .callback(move |s| {
-                if let Some(g) = decode_sample::<Gossip>(&s, &input) {
-                    if g.sender != me
-                        && inbox
-                            .try_send(Inbound::Gossip(g, std::time::Instant::now()))
-                            .is_err()
-                    {
-                        shed.fetch_add(1, Ordering::Relaxed);
-                    }
-                }
-            })
-            .await
-            .map_err(zerr("subscribing to gossip"))?;
+        let sub = subscribe(session, keys.gossip(c), &input, move |g: Gossip| {
+            if g.sender != me
+                && inbox
+                    .try_send(Inbound::Gossip(g, std::time::Instant::now()))
+                    .is_err()
+            {
+                shed.fetch_add(1, Ordering::Relaxed);
+            }
+        })
+        .await?;
         subs.insert(c, sub);
     }
     subs.retain(|c, _| wanted.contains(c));
@@ -430,7 +423,7 @@ async fn publish_beliefs(
     session: Session,
     keys: KeySpace,
     mut rx: mpsc::Receiver<Belief>,
-    file: Option<state::StateFile>,
+    file: Option<records_file::StateFile>,
 ) {
     let file = file.map(Arc::new);
     let mut batch = Vec::new();
