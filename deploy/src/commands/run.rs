@@ -1,22 +1,21 @@
-//! `swarm run` and `swarm experiment --distributed`: distributed runs, reported like the
-//! in-process experiment.
+//! `swarm run`: one distributed run, reported like the in-process experiment, plus `beliefs.csv`
+//! and `processes.json`.
 
-use crate::cli::{parameter_table, ExperimentArgs, ModelArgs, RunCommandArgs};
+use super::print_summary;
+use crate::cli::{ModelArgs, RunCommandArgs};
 use crate::procs::distributed::{self, RunSpec};
 use crate::report;
 use anyhow::Context;
 use swarm_files::PlanSource;
-use swarm_sim::experiment::RunResult;
-use world_service::perception::Perception;
 
-fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
+pub(super) fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
     tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()
         .context("starting the async runtime")
 }
 
-fn agent_flags(model: &ModelArgs, cell_size: Option<f64>) -> Vec<String> {
+pub(super) fn agent_flags(model: &ModelArgs, cell_size: Option<f64>) -> Vec<String> {
     let mut v = model.brain.flags();
     if let Some(c) = cell_size {
         v.extend(["--cell-size".to_string(), c.to_string()]);
@@ -24,7 +23,7 @@ fn agent_flags(model: &ModelArgs, cell_size: Option<f64>) -> Vec<String> {
     v
 }
 
-fn unique_run_name() -> String {
+pub(super) fn unique_run_name() -> String {
     format!("run-{}", std::process::id())
 }
 
@@ -97,75 +96,4 @@ pub fn run(args: &RunCommandArgs) -> anyhow::Result<()> {
     print_summary(&summaries);
     println!("wrote {}/{{events.csv,summary.json,report.md,ecdf.svg,ecdf.png,beliefs.csv,processes.json}}", args.out.display());
     Ok(())
-}
-
-/// `swarm experiment --distributed`: every configuration of the preset as a distributed run.
-pub fn experiment(args: &ExperimentArgs) -> anyhow::Result<()> {
-    let spec = args.spec()?;
-    anyhow::ensure!(
-        args.speed.is_finite() && args.speed > 0.0,
-        "--speed must be positive"
-    );
-    anyhow::ensure!(
-        args.floor_plans.is_empty(),
-        "--distributed takes built-in environments (--env) only"
-    );
-    let rt = runtime()?;
-    let jobs = spec.jobs();
-    let started = std::time::Instant::now();
-    let bar = indicatif::ProgressBar::new(jobs.len() as u64);
-    let mut results: Vec<RunResult> = Vec::new();
-    for (e, robots, run, seed) in jobs {
-        let plan = spec.environments[e].clone();
-        let run_spec = RunSpec {
-            plan: plan.clone(),
-            plan_arg: PlanSource::Builtin(plan.name.clone()),
-            robots,
-            duration_s: spec.duration_ms as f64 / 1000.0,
-            speed: args.speed,
-            seed,
-            run_name: format!("{}-{}-{robots}-{run}", unique_run_name(), plan.name),
-            router_port: 0,
-            bin_dir: args.bin_dir.clone(),
-            world_flags: args.model.sim.flags(),
-            agent_flags: agent_flags(&args.model, None),
-            face_services: args.model.face_services(),
-            // A batch of runs: watch one with `swarm run`.
-            viewer: None,
-            range: args.model.brain.range,
-        };
-        let mut out = rt.block_on(distributed::run(&run_spec))?;
-        out.result.run = run;
-        results.push(out.result);
-        bar.inc(1);
-    }
-    bar.finish_and_clear();
-    let ctx = report::ReportContext {
-        title: "Collective perception for tracking people: distributed reproduction".into(),
-        perception: spec.perception.describe(),
-        parameters: parameter_table(&spec),
-        wall_seconds: started.elapsed().as_secs_f64(),
-        sim_seconds: spec.sim_seconds(),
-    };
-    let summaries = report::write_all(&args.out, &results, &ctx)?;
-    print_summary(&summaries);
-    Ok(())
-}
-
-pub fn print_summary(summaries: &[report::SizeSummary]) {
-    println!("robots  events  detected  reach25  reach50  reach75  median_detect");
-    for s in summaries {
-        println!(
-            "{:>6}  {:>6}  {:>7.0}%  {:>6.0}%  {:>6.0}%  {:>6.0}%  {:>12}",
-            s.robots,
-            s.events,
-            100.0 * s.detected,
-            100.0 * s.reach[0],
-            100.0 * s.reach[1],
-            100.0 * s.reach[2],
-            s.median_detect_s
-                .map(|v| format!("{v:.0} s"))
-                .unwrap_or("-".into())
-        );
-    }
 }

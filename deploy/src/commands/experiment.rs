@@ -1,0 +1,127 @@
+//! `swarm experiment`: the paper's grid in one process (on the experiment core), or as real
+//! processes over Zenoh one configuration after another (`--distributed`).
+
+use super::print_summary;
+use super::run::{agent_flags, runtime, unique_run_name};
+use crate::cli::{parameter_table, ExperimentArgs};
+use crate::procs::distributed::{self, RunSpec};
+use crate::report;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::time::Instant;
+use swarm_files::PlanSource;
+use swarm_sim::experiment::{self, RunResult};
+use world_service::Perception;
+
+/// The in-process experiment.
+pub fn in_process(args: &ExperimentArgs) -> anyhow::Result<()> {
+    let spec = args.spec()?;
+    if let Some(jobs) = args.jobs {
+        anyhow::ensure!(jobs > 0, "--jobs must be at least 1");
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(jobs)
+            .build_global()
+            .map_err(|e| anyhow::anyhow!("thread pool: {e}"))?;
+    }
+    let jobs = spec.jobs().len();
+    tracing::info!(
+        runs = jobs,
+        sim_seconds = spec.sim_seconds(),
+        out = %args.out.display(),
+        "experiment starting"
+    );
+    let bar = ProgressBar::new(jobs as u64).with_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} runs ({eta} left)")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    let start = Instant::now();
+    let results = experiment::run(&spec, || bar.inc(1))?;
+    bar.finish_and_clear();
+    let wall = start.elapsed().as_secs_f64();
+    let ctx = report::ReportContext {
+        title: "Collective perception for tracking people: in-process reproduction".into(),
+        perception: spec.perception.describe(),
+        parameters: parameter_table(&spec),
+        wall_seconds: wall,
+        sim_seconds: spec.sim_seconds(),
+    };
+    let summaries = report::write_all(&args.out, &results, &ctx)?;
+    println!(
+        "{jobs} runs, {:.0} simulated s in {wall:.1} s wall",
+        spec.sim_seconds()
+    );
+    print_summary(&summaries);
+    let robot_hours: f64 = results
+        .iter()
+        .map(|r| r.robots as f64 * spec.duration_ms as f64 / 3.6e6)
+        .sum();
+    let changes: u64 = results.iter().map(|r| r.stats.location_changes).sum();
+    let bumps: u64 = results.iter().map(|r| r.stats.bumps).sum();
+    let turns: u64 = results.iter().map(|r| r.stats.turns).sum();
+    let stalls: u64 = results.iter().map(|r| r.stats.stalls).sum();
+    println!(
+        "mixing: {:.1} location changes, {:.0} turns ({:.0} unsticking), {:.0} bumps per robot-hour",
+        changes as f64 / robot_hours,
+        turns as f64 / robot_hours,
+        stalls as f64 / robot_hours,
+        bumps as f64 / robot_hours
+    );
+    println!(
+        "wrote {}/{{events.csv,summary.json,report.md,ecdf.svg,ecdf.png}}",
+        args.out.display()
+    );
+    Ok(())
+}
+
+/// `swarm experiment --distributed`: every configuration of the preset as a distributed run.
+pub fn distributed(args: &ExperimentArgs) -> anyhow::Result<()> {
+    let spec = args.spec()?;
+    anyhow::ensure!(
+        args.speed.is_finite() && args.speed > 0.0,
+        "--speed must be positive"
+    );
+    anyhow::ensure!(
+        args.floor_plans.is_empty(),
+        "--distributed takes built-in environments (--env) only"
+    );
+    let rt = runtime()?;
+    let jobs = spec.jobs();
+    let started = std::time::Instant::now();
+    let bar = indicatif::ProgressBar::new(jobs.len() as u64);
+    let mut results: Vec<RunResult> = Vec::new();
+    for (e, robots, run, seed) in jobs {
+        let plan = spec.environments[e].clone();
+        let run_spec = RunSpec {
+            plan: plan.clone(),
+            plan_arg: PlanSource::Builtin(plan.name.clone()),
+            robots,
+            duration_s: spec.duration_ms as f64 / 1000.0,
+            speed: args.speed,
+            seed,
+            run_name: format!("{}-{}-{robots}-{run}", unique_run_name(), plan.name),
+            router_port: 0,
+            bin_dir: args.bin_dir.clone(),
+            world_flags: args.model.sim.flags(),
+            agent_flags: agent_flags(&args.model, None),
+            face_services: args.model.face_services(),
+            // A batch of runs: watch one with `swarm run`.
+            viewer: None,
+            range: args.model.brain.range,
+        };
+        let mut out = rt.block_on(distributed::run(&run_spec))?;
+        out.result.run = run;
+        results.push(out.result);
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let ctx = report::ReportContext {
+        title: "Collective perception for tracking people: distributed reproduction".into(),
+        perception: spec.perception.describe(),
+        parameters: parameter_table(&spec),
+        wall_seconds: started.elapsed().as_secs_f64(),
+        sim_seconds: spec.sim_seconds(),
+    };
+    let summaries = report::write_all(&args.out, &results, &ctx)?;
+    print_summary(&summaries);
+    Ok(())
+}
