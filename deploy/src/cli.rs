@@ -78,6 +78,17 @@ pub enum Command {
         /// The output folder of `swarm experiment` or `swarm run`.
         dir: PathBuf,
     },
+    /// Print a docker-compose file for the swarm, written from the same process recipe as
+    /// `swarm run` and `swarm up` (deploy/docker-compose.yml is its output for 12 robots).
+    Compose {
+        #[arg(long, default_value_t = 12)]
+        robots: usize,
+        #[arg(long, default_value_t = 5.0)]
+        speed: f64,
+        /// Built-in environment.
+        #[arg(long, default_value = "A")]
+        env: String,
+    },
 }
 
 #[derive(Debug, Subcommand)]

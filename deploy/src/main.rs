@@ -81,6 +81,19 @@ fn main() -> ExitCode {
         }),
         Command::Up(args) => block_on(deploy::procs::up::up(args)),
         Command::Models(deploy::cli::ModelsCommand::Fetch) => deploy::commands::models::fetch(),
+        Command::Compose { robots, speed, env } => (|| {
+            anyhow::ensure!(*robots > 0, "--robots must be at least 1");
+            anyhow::ensure!(
+                speed.is_finite() && *speed > 0.0,
+                "--speed must be positive"
+            );
+            swarm_files::PlanSource::Builtin(env.clone()).load()?;
+            print!(
+                "{}",
+                deploy::procs::compose::docker_compose(*robots, *speed, env)
+            );
+            Ok(())
+        })(),
         Command::Report { dir } => deploy::report::html::write(dir).map(|p| {
             println!("wrote {}", p.display());
         }),

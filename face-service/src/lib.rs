@@ -17,7 +17,6 @@ pub mod pool;
 pub mod provision;
 pub mod recorded;
 pub mod runtime;
-pub mod service;
 
 pub use gallery::{Gallery, MatchMode};
 pub use models::ModelPaths;

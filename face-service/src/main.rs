@@ -1,6 +1,8 @@
 //! `face-service`: serve identification over Zenoh, evaluate on photo folders, benchmark, and
 //! provision the models.
 
+mod service;
+
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 use face_service::batcher::{BatchConfig, Batcher};
@@ -231,8 +233,8 @@ fn run(cli: Cli) -> Result<()> {
             let rt = tokio::runtime::Runtime::new()?;
             rt.block_on(async {
                 let session = zenoh.open().await?;
-                let stats = Arc::new(face_service::service::ServiceStats::default());
-                face_service::service::serve(
+                let stats = Arc::new(service::ServiceStats::default());
+                service::serve(
                     &session,
                     &keys,
                     batcher.clone(),
@@ -241,7 +243,7 @@ fn run(cli: Cli) -> Result<()> {
                 )
                 .await?;
                 if stats_json {
-                    println!("{}", face_service::service::stats_json(&stats, &batcher));
+                    println!("{}", service::stats_json(&stats, &batcher));
                 }
                 swarm_net::close(session).await
             })?;

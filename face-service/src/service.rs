@@ -2,7 +2,7 @@
 //! Several instances may serve one swarm; each query is answered by one of them. A malformed
 //! request gets an error reply and is counted; it never reaches the pipeline.
 
-use crate::batcher::Batcher;
+use face_service::batcher::Batcher;
 use protocol::{IdentifyReply, IdentifyRequest, KeySpace};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;

@@ -68,9 +68,9 @@ fn link_cut() {
 
 #[test]
 fn random_loss() {
-    // iptables in a network namespace needs root (CI has it, and iptables).
-    if unsafe { libc::geteuid() } != 0 {
-        eprintln!("skipped: random-loss needs root for its network namespace");
+    // iptables in a network namespace needs root and iptables (CI has both).
+    if let Some(why) = deploy::chaos::netns::unavailable() {
+        println!("skipped: {why}");
         return;
     }
     scenario("random-loss");

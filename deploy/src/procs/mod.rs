@@ -3,6 +3,7 @@
 //! ([`distributed`]), supervision (`swarm up`, [`up`]) and a bare router ([`router`]).
 
 pub mod child;
+pub mod compose;
 pub mod distributed;
 pub mod recipe;
 pub mod router;
