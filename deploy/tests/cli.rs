@@ -150,3 +150,49 @@ fn bench_reports_simulation_speed() {
         assert!(r["sim_seconds_per_wall_second"].as_f64().unwrap() > 0.0);
     }
 }
+
+/// The README's first command needs nothing but the binary: no npm or pip on PATH, an empty model
+/// cache, and the cache stays empty (the default pool's outcomes are embedded).
+#[test]
+fn the_experiment_needs_no_models_no_npm_and_no_cache() {
+    let out = TempDir::new("bare-out");
+    let cache = TempDir::new("bare-cache");
+    std::fs::create_dir_all(&cache.0).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_swarm"))
+        .args(["experiment", "--preset", "quick", "--out", out.path()])
+        .env_clear()
+        .env("PATH", "/nonexistent")
+        .env("HOME", cache.path())
+        .env("SWARM_MODELS_DIR", cache.path())
+        .env("RUST_LOG", "warn")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.0.join("events.csv").is_file());
+    assert_eq!(
+        std::fs::read_dir(&cache.0).unwrap().count(),
+        0,
+        "something was provisioned"
+    );
+    let report = std::fs::read_to_string(out.0.join("report.md")).unwrap();
+    assert!(report.contains("the default pool, embedded"), "{report}");
+    // Real images do need the models: without npm that is a clear error, not a panic.
+    let o = Command::new(env!("CARGO_BIN_EXE_swarm"))
+        .args([
+            "run",
+            "--perception",
+            "images",
+            "--robots",
+            "1",
+            "--no-viewer",
+        ])
+        .env_clear()
+        .env("PATH", "/nonexistent")
+        .env("SWARM_MODELS_DIR", cache.path())
+        .env("RUST_LOG", "error")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("npm"), "{err}");
+}
