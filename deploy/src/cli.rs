@@ -269,8 +269,24 @@ impl ModelArgs {
         self.sim.world()
     }
 
+    /// The brain's configuration; its roster is the world's people unless `--people` says.
     pub fn brain(&self) -> anyhow::Result<BrainConfig> {
-        self.brain.config()
+        Ok(self.brain_args().config()?)
+    }
+
+    /// The brain's flags as the agents get them: with the world's people as the roster.
+    pub fn brain_args(&self) -> BrainArgs {
+        let mut b = self.brain.clone();
+        if b.people.is_empty() {
+            b.people = self
+                .world()
+                .people
+                .names
+                .iter()
+                .map(|p| p.0.clone())
+                .collect();
+        }
+        b
     }
 
     /// The perception, provisioning the default pool first if it reads it.

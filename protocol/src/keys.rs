@@ -53,6 +53,12 @@ impl KeySpace {
     pub fn all_cmds(&self) -> String {
         format!("{}/robot/*/cmd", self.prefix)
     }
+    /// The robot a per-robot key of this run names (`.../robot/<id>/...`), if it is one.
+    pub fn robot_of(&self, key: &str) -> Option<RobotId> {
+        let rest = key.strip_prefix(&self.prefix)?.strip_prefix("/robot/")?;
+        let (id, _) = rest.split_once('/')?;
+        id.parse().ok().map(RobotId)
+    }
     pub fn pose(&self, robot: RobotId) -> String {
         format!("{}/robot/{}/pose", self.prefix, robot.0)
     }
@@ -126,6 +132,15 @@ impl Cell {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn the_robot_a_key_names() {
+        let k = KeySpace::new("r").unwrap();
+        assert_eq!(k.robot_of(&k.cmd(RobotId(3))), Some(RobotId(3)));
+        assert_eq!(k.robot_of("swarm/r/robot/x/cmd"), None);
+        assert_eq!(k.robot_of("swarm/other/robot/3/cmd"), None);
+        assert_eq!(k.robot_of(&k.clock()), None);
+    }
     use super::*;
 
     #[test]

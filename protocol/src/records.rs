@@ -116,6 +116,10 @@ impl RecordTable {
     pub fn get(&self, person: &PersonId) -> Option<&Record> {
         self.records.get(person)
     }
+    /// Forget a person (to make room under a size bound; not part of the merge rule).
+    pub fn remove(&mut self, person: &PersonId) -> Option<Record> {
+        self.records.remove(person)
+    }
     pub fn iter(&self) -> impl Iterator<Item = &Record> {
         self.records.values()
     }

@@ -21,6 +21,10 @@ pub struct BrainArgs {
     /// Gossip period, simulated s.
     #[arg(long = "gossip-period", default_value_t = 1.0)]
     pub gossip_period: f64,
+    /// The people this run tracks, comma-separated: records of anybody else are refused (default:
+    /// any name; `swarm` passes the world's people).
+    #[arg(long, value_delimiter = ',')]
+    pub people: Vec<String>,
 }
 
 impl BrainArgs {
@@ -42,9 +46,22 @@ impl BrainArgs {
             "--front-angle must be within (0, 90] degrees, got {}",
             self.front_angle
         );
+        anyhow::ensure!(
+            self.people.iter().all(|p| !p.trim().is_empty()),
+            "--people takes names separated by commas"
+        );
+        let roster = (!self.people.is_empty()).then(|| {
+            std::sync::Arc::new(
+                self.people
+                    .iter()
+                    .map(|p| protocol::PersonId(p.trim().to_string()))
+                    .collect(),
+            )
+        });
         let mut b = BrainConfig {
             range: self.range,
             gossip_period_ms: (self.gossip_period * 1000.0).round() as u64,
+            roster,
             ..BrainConfig::default()
         };
         b.walk.cruise_speed = self.speed_cruise;
@@ -64,6 +81,12 @@ impl BrainArgs {
         ]
         .iter()
         .flat_map(|(k, v)| [k.to_string(), v.to_string()])
+        .chain(
+            (!self.people.is_empty())
+                .then(|| ["--people".to_string(), self.people.join(",")])
+                .into_iter()
+                .flatten(),
+        )
         .collect()
     }
 }

@@ -21,11 +21,14 @@ pub struct BrainConfig {
     pub future_tolerance_ms: u64,
     /// Frames awaiting identification beyond this are forgotten, oldest first (*: 8).
     pub max_pending_frames: usize,
-    /// Bounds against hostile or broken peers: records per gossip message, distinct persons in
-    /// the table, bytes of a person's name (*: far above an office's population).
-    pub max_records_per_message: usize,
+    /// Bounds against hostile or broken peers. One cap for the table and for a gossip message, so
+    /// a robot's own gossip is never too big for its peers to accept (*: far above an office's
+    /// population); bytes of a person's name.
     pub max_persons: usize,
     pub max_person_name: usize,
+    /// The people this run tracks (the world's, or the face gallery's on real robots): records
+    /// of anybody else are refused. None: any name (within the bounds).
+    pub roster: Option<Arc<Vec<PersonId>>>,
 }
 
 impl Default for BrainConfig {
@@ -36,9 +39,9 @@ impl Default for BrainConfig {
             gossip_period_ms: 1000,
             future_tolerance_ms: 2000,
             max_pending_frames: 8,
-            max_records_per_message: 256,
-            max_persons: 1024,
+            max_persons: 256,
             max_person_name: 64,
+            roster: None,
         }
     }
 }
@@ -91,6 +94,12 @@ pub struct BrainStats {
     pub records_rejected_location: u64,
     /// Records refused by the size bounds (oversized message, name or table).
     pub records_rejected_bounds: u64,
+    /// Records of people the run does not track (not in the roster).
+    pub records_rejected_person: u64,
+    /// Records forgotten to make room for others (names outside the roster, oldest first).
+    pub records_evicted: u64,
+    /// Camera frames stamped later than the future tolerance allows.
+    pub frames_rejected_future: u64,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -133,11 +142,71 @@ impl Brain {
         }
     }
 
-    /// Start from records remembered across a restart (they pass the same checks as gossip).
+    /// Start from records remembered across a restart, at `now` (the first sensor reading's
+    /// time): they pass the same checks as gossip, so a damaged or planted file cannot freeze a
+    /// person with a stamp from the future.
     pub fn restore(&mut self, records: Vec<Record>, now: SimTime) {
-        let locations = self.plan.locations.len();
         for r in records {
-            let _ = self.table.merge_checked(r, now, u64::MAX / 4, locations);
+            let _ = self.admit(r, now);
+        }
+    }
+
+    /// The one door into the table for records from outside the brain's own camera and from it
+    /// alike: name bounds, the roster, the future tolerance, the floor plan, and the table's cap.
+    fn admit(&mut self, r: Record, now: SimTime) -> MergeOutcome {
+        if r.person.0.len() > self.cfg.max_person_name {
+            self.stats.records_rejected_bounds += 1;
+            return MergeOutcome::Kept;
+        }
+        if self
+            .cfg
+            .roster
+            .as_ref()
+            .is_some_and(|people| !people.contains(&r.person))
+        {
+            self.stats.records_rejected_person += 1;
+            return MergeOutcome::Kept;
+        }
+        if self.table.get(&r.person).is_none()
+            && self.table.len() >= self.cfg.max_persons
+            && !self.make_room()
+        {
+            self.stats.records_rejected_bounds += 1;
+            return MergeOutcome::Kept;
+        }
+        let locations = self.plan.locations.len();
+        let outcome = self
+            .table
+            .merge_checked(r, now, self.cfg.future_tolerance_ms, locations);
+        match outcome {
+            MergeOutcome::Rejected(RejectReason::FromTheFuture) => {
+                self.stats.records_rejected_future += 1
+            }
+            MergeOutcome::Rejected(RejectReason::UnknownLocation) => {
+                self.stats.records_rejected_location += 1
+            }
+            _ => {}
+        }
+        outcome
+    }
+
+    /// Forget the oldest record of a name outside the roster (any name, without a roster), so a
+    /// full table still takes news. The roster's people are never evicted.
+    fn make_room(&mut self) -> bool {
+        let roster = self.cfg.roster.clone();
+        let victim = self
+            .table
+            .iter()
+            .filter(|r| roster.as_ref().is_none_or(|p| !p.contains(&r.person)))
+            .min_by(|a, b| a.freshness_cmp(b))
+            .map(|r| r.person.clone());
+        match victim {
+            Some(person) => {
+                self.table.remove(&person);
+                self.stats.records_evicted += 1;
+                true
+            }
+            None => false,
         }
     }
 
@@ -167,7 +236,9 @@ impl Brain {
     pub fn handle(&mut self, event: Event, now: SimTime, out: &mut Vec<Action>) {
         match event {
             Event::Sensors(s) => self.on_sensors(s, out),
-            Event::CameraFrame { frame_id, taken_at } => self.on_frame(frame_id, taken_at, out),
+            Event::CameraFrame { frame_id, taken_at } => {
+                self.on_frame(frame_id, taken_at, now, out)
+            }
             Event::Identified { frame_id, people } => {
                 self.on_identified(frame_id, people, now, out)
             }
@@ -187,8 +258,13 @@ impl Brain {
         out.push(Action::Drive(v));
     }
 
-    fn on_frame(&mut self, frame_id: u64, taken_at: SimTime, out: &mut Vec<Action>) {
+    fn on_frame(&mut self, frame_id: u64, taken_at: SimTime, now: SimTime, out: &mut Vec<Action>) {
         self.stats.frames += 1;
+        // Its sightings would carry this stamp: the camera gets the same tolerance as gossip.
+        if taken_at > now.plus_ms(self.cfg.future_tolerance_ms) {
+            self.stats.frames_rejected_future += 1;
+            return;
+        }
         let Some(location) = self.location() else {
             self.stats.frames_unlocated += 1;
             return;
@@ -218,15 +294,23 @@ impl Brain {
         };
         let frame = self.pending.remove(i).expect("index from position");
         let mut changed = false;
+        // A frame names a few people; a longer answer is broken or hostile.
+        if people.len() > self.cfg.max_persons {
+            self.stats.records_rejected_bounds += people.len() as u64;
+            return;
+        }
         for person in people {
             self.stats.sightings += 1;
             // The record is stamped with when the photo was taken, not when the answer came.
-            let outcome = self.table.merge(Record {
-                person,
-                location: frame.location,
-                seen_at: frame.taken_at,
-                seen_by: self.id,
-            });
+            let outcome = self.admit(
+                Record {
+                    person,
+                    location: frame.location,
+                    seen_at: frame.taken_at,
+                    seen_by: self.id,
+                },
+                now,
+            );
             changed |= outcome.changed();
         }
         if changed {
@@ -251,34 +335,14 @@ impl Brain {
             }
         }
         let mut changed = false;
-        let locations = self.plan.locations.len();
-        if g.records.len() > self.cfg.max_records_per_message {
+        if g.records.len() > self.cfg.max_persons {
             self.stats.records_rejected_bounds += g.records.len() as u64;
             return;
         }
         for r in g.records {
-            let new_person = self.table.get(&r.person).is_none();
-            if r.person.0.len() > self.cfg.max_person_name
-                || (new_person && self.table.len() >= self.cfg.max_persons)
-            {
-                self.stats.records_rejected_bounds += 1;
-                continue;
-            }
-            match self
-                .table
-                .merge_checked(r, now, self.cfg.future_tolerance_ms, locations)
-            {
-                MergeOutcome::Rejected(RejectReason::FromTheFuture) => {
-                    self.stats.records_rejected_future += 1
-                }
-                MergeOutcome::Rejected(RejectReason::UnknownLocation) => {
-                    self.stats.records_rejected_location += 1
-                }
-                o if o.changed() => {
-                    self.stats.records_merged += 1;
-                    changed = true;
-                }
-                _ => {}
+            if self.admit(r, now).changed() {
+                self.stats.records_merged += 1;
+                changed = true;
             }
         }
         if changed {

@@ -5,9 +5,10 @@ use protocol::{Clock, Command, KeySpace, SimTime, TruthPeople};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
-use swarm_net::{put, put_reliable, shutdown_signal, subscribe, InputStats};
+use swarm_net::{put, put_reliable, shutdown_signal, subscribe, subscribe_keyed, InputStats};
 use tokio::sync::mpsc;
 use tokio::time::Instant;
 use world_service::{CameraSchedule, FrameContent, PerceptionModel, World};
@@ -52,8 +53,16 @@ pub async fn run(
     // Commands arrive on Zenoh's threads; the loop drains them at each tick. Bounded: a flood
     // of commands is shed here, and only the latest per robot matters anyway.
     let (cmd_tx, mut cmd_rx) = mpsc::channel::<Command>(4096);
-    let _commands = subscribe(session, keys.all_cmds(), &input, move |c: Command| {
-        let _ = cmd_tx.try_send(c);
+    // A command obeys the robot its key names: one robot's session may not steer another by
+    // naming it in the payload (access control then decides who may use which key).
+    let misaddressed = Arc::new(AtomicU64::new(0));
+    let (m, k) = (misaddressed.clone(), keys.clone());
+    let _commands = subscribe_keyed(session, keys.all_cmds(), &input, move |key, c: Command| {
+        if k.robot_of(key) == Some(c.robot) {
+            let _ = cmd_tx.try_send(c);
+        } else {
+            m.fetch_add(1, Ordering::Relaxed);
+        }
     })
     .await?;
 
@@ -198,7 +207,7 @@ pub async fn run(
     }
     stats.sim_seconds = world.now().as_secs_f64();
     stats.wall_seconds = started.elapsed().as_secs_f64();
-    stats.commands_rejected += input.rejected();
+    stats.commands_rejected += input.rejected() + misaddressed.load(Ordering::Relaxed);
     tracing::info!(?stats, "world stopped");
     Ok(stats)
 }

@@ -16,7 +16,7 @@ pub(super) fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
 }
 
 pub(super) fn agent_flags(model: &ModelArgs, cell_size: Option<f64>) -> Vec<String> {
-    let mut v = model.brain.flags();
+    let mut v = model.brain_args().flags();
     if let Some(c) = cell_size {
         v.extend(["--cell-size".to_string(), c.to_string()]);
     }

@@ -13,6 +13,11 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use zenoh::sample::Sample;
 use zenoh::Session;
 
+/// The largest message any session of the swarm takes from the network: the envelope's payload
+/// limit plus room for the key and Zenoh's own headers. Bigger messages are dropped by the
+/// transport, before they are reassembled.
+pub const MAX_MESSAGE_BYTES: usize = protocol::MAX_PAYLOAD_BYTES + 64 * 1024;
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Mode {
     /// Connect to a router and route through it (the default: works without multicast).
@@ -89,6 +94,13 @@ impl ZenohArgs {
         if !self.listen.is_empty() {
             set(&mut c, "listen/endpoints", json_list(&self.listen))?;
         }
+        // The largest legitimate message is a camera frame under the envelope's limit; Zenoh
+        // would otherwise reassemble up to 1 GiB from a peer before our decoder sees it.
+        set(
+            &mut c,
+            "transport/link/rx/max_message_size",
+            MAX_MESSAGE_BYTES.to_string(),
+        )?;
         if self.mode == Some(Mode::Client) || (self.mode.is_none() && !from_file) {
             // Wait for the router forever, retrying quickly: processes may start in any order and
             // the router may restart under us.
@@ -189,6 +201,31 @@ where
         .callback(move |s| {
             if let Some(v) = decode_sample::<T>(&s, &stats) {
                 forward(v);
+            }
+        })
+        .await
+        .map_err(|e| anyhow::anyhow!("subscribing to {key}: {e}"))
+}
+
+/// [`subscribe`], handing `forward` the sample's key too (for checks the key decides, such as
+/// which robot a message is for).
+pub async fn subscribe_keyed<T, F>(
+    session: &Session,
+    key: impl Into<String>,
+    stats: &std::sync::Arc<InputStats>,
+    forward: F,
+) -> anyhow::Result<zenoh::pubsub::Subscriber<()>>
+where
+    T: DeserializeOwned,
+    F: Fn(&str, T) + Send + Sync + 'static,
+{
+    let key = key.into();
+    let stats = stats.clone();
+    session
+        .declare_subscriber(key.clone())
+        .callback(move |s| {
+            if let Some(v) = decode_sample::<T>(&s, &stats) {
+                forward(s.key_expr().as_str(), v);
             }
         })
         .await

@@ -20,7 +20,7 @@ use protocol::{
 use robot_agent::{Body, Brain, BrainConfig, BrainStats, Driver, Event};
 use serde::Serialize;
 use std::collections::HashMap;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 use swarm_net::{put, put_reliable, shutdown_signal, subscribe, InputStats};
@@ -31,6 +31,9 @@ use zenoh::Session;
 /// Gossip and identification results waiting for the brain. Gossip is full-state and repeated
 /// every period, so what is shed under a flood is healed by the next round.
 const INBOX: usize = 1024;
+/// ... and bounded in bytes too: a gossip message holds at most the table's cap of records, so
+/// the count alone would allow tens of megabytes of names.
+const INBOX_BYTES: usize = 4 << 20;
 const OUTBOX: usize = 1024;
 /// Frames waiting for the face service; more are dropped (the brain forgets them too).
 const FACE_QUEUE: usize = 2;
@@ -63,6 +66,8 @@ pub struct AgentStats {
     /// Own gossip rounds dropped because the radio was not keeping up (the next round has it all).
     pub gossip_shed: u64,
     pub cell_changes: u64,
+    /// Sensor readings or frames whose payload names another robot than the key (refused).
+    pub misaddressed: u64,
     /// Gossip merged while in a cell other than the first: proof that re-subscription works.
     pub gossip_after_cell_change: u64,
     pub identify_requests: u64,
@@ -141,6 +146,7 @@ pub async fn run(
     let keys = setup.keys.clone();
     let input = Arc::new(InputStats::default());
     let inbox_shed = Arc::new(AtomicU64::new(0));
+    let queued_bytes = Arc::new(AtomicUsize::new(0));
 
     let (sensors_tx, mut sensors_rx) = watch::channel::<Option<SensorReading>>(None);
     let (camera_tx, mut camera_rx) = watch::channel::<Option<CameraFrame>>(None);
@@ -149,17 +155,29 @@ pub async fn run(
     let (belief_tx, belief_rx) = mpsc::channel::<Belief>(BELIEF_QUEUE);
     let (face_tx, face_rx) = mpsc::channel::<CameraFrame>(FACE_QUEUE);
 
+    // A reading or frame for another robot, even on our key, is not ours to act on.
+    let misaddressed = Arc::new(AtomicU64::new(0));
+    let m = misaddressed.clone();
     let _sensors = subscribe(
         session,
         keys.sensors(id),
         &input,
         move |r: SensorReading| {
-            sensors_tx.send_replace(Some(r));
+            if r.robot == id {
+                sensors_tx.send_replace(Some(r));
+            } else {
+                m.fetch_add(1, Ordering::Relaxed);
+            }
         },
     )
     .await?;
+    let m = misaddressed.clone();
     let _camera = subscribe(session, keys.camera(id), &input, move |f: CameraFrame| {
-        camera_tx.send_replace(Some(f));
+        if f.robot == id {
+            camera_tx.send_replace(Some(f));
+        } else {
+            m.fetch_add(1, Ordering::Relaxed);
+        }
     })
     .await?;
 
@@ -190,16 +208,9 @@ pub async fn run(
     let face_task = tokio::spawn(face.run(face_rx, in_tx.clone()));
 
     let mut brain = Brain::new(id, setup.plan.clone(), setup.brain.clone(), setup.seed);
-    // Restored records are announced as a belief with the first sensor reading (the clock).
-    let mut announce_restored = false;
-    if !remembered.is_empty() {
-        tracing::info!(
-            records = remembered.len(),
-            "restored records from the last run"
-        );
-        brain.restore(remembered, SimTime::ZERO);
-        announce_restored = true;
-    }
+    // Restored records enter the table with the first sensor reading (the clock: they pass
+    // the future check against it) and are announced as a belief then.
+    let mut remembered = Some(remembered).filter(|r| !r.is_empty());
     let mut stats = AgentStats {
         robot: id.0,
         ..AgentStats::default()
@@ -212,6 +223,7 @@ pub async fn run(
         input: input.clone(),
         inbox: in_tx.clone(),
         shed: inbox_shed.clone(),
+        queued_bytes: queued_bytes.clone(),
     };
     let mut body = ShellBody {
         id,
@@ -244,7 +256,10 @@ pub async fn run(
                 body.now = reading.at;
                 let now = body.now;
                 stats.sensor_readings += 1;
-                if std::mem::take(&mut announce_restored) {
+                if let Some(records) = remembered.take() {
+                    let n = records.len();
+                    brain.restore(records, now);
+                    tracing::info!(records = n, kept = brain.table().len(), "restored records from the last run");
                     let _ = belief_tx.try_send(Belief { robot: id, at: now, records: brain.table().to_vec() });
                 }
                 let pose = reading.pose;
@@ -273,6 +288,7 @@ pub async fn run(
             }
             Some(msg) = in_rx.recv() => match msg {
                 Inbound::Gossip(g, arrived) => {
+                    queued_bytes.fetch_sub(gossip_bytes(&g), Ordering::Relaxed);
                     waits.record(arrived.elapsed());
                     if cell.is_some() && cell != first_cell {
                         stats.gossip_after_cell_change += 1;
@@ -301,6 +317,7 @@ pub async fn run(
     stats.messages_received = input.received();
     stats.messages_rejected = input.rejected();
     stats.inbox_shed = inbox_shed.load(Ordering::Relaxed);
+    stats.misaddressed = misaddressed.load(Ordering::Relaxed);
     stats.outbox_shed = counts.outbox_shed;
     stats.gossip_shed = counts.gossip_shed;
     stats.beliefs_shed = counts.beliefs_shed;
@@ -377,6 +394,17 @@ struct GossipSink {
     input: Arc<InputStats>,
     inbox: mpsc::Sender<Inbound>,
     shed: Arc<AtomicU64>,
+    /// Bytes of gossip waiting in the inbox (see [`INBOX_BYTES`]).
+    queued_bytes: Arc<AtomicUsize>,
+}
+
+/// What a gossip message weighs in the inbox: its records, names included.
+fn gossip_bytes(g: &Gossip) -> usize {
+    64 + g
+        .records
+        .iter()
+        .map(|r| std::mem::size_of::<protocol::Record>() + r.person.0.len())
+        .sum::<usize>()
 }
 
 /// Keep `subs` on exactly the 3x3 gossip cells around `here`: cells that stay in the
@@ -399,13 +427,20 @@ async fn subscribe_gossip(
             input,
             inbox,
             shed,
+            queued_bytes,
         } = sink.clone();
         let sub = subscribe(session, keys.gossip(c), &input, move |g: Gossip| {
-            if g.sender != me
-                && inbox
+            if g.sender == me {
+                return;
+            }
+            let bytes = gossip_bytes(&g);
+            // Over the byte budget: shed (the sender repeats its whole table next round).
+            if queued_bytes.fetch_add(bytes, Ordering::Relaxed) + bytes > INBOX_BYTES
+                || inbox
                     .try_send(Inbound::Gossip(g, std::time::Instant::now()))
                     .is_err()
             {
+                queued_bytes.fetch_sub(bytes, Ordering::Relaxed);
                 shed.fetch_add(1, Ordering::Relaxed);
             }
         })
