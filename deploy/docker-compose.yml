@@ -15,7 +15,7 @@ x-image: &image
 services:
   router:
     <<: *image
-    command: ["swarm", "router", "--listen", "tcp/0.0.0.0:7447"]
+    command: ["swarm", "router", "--listen", "tcp/0.0.0.0:7447", "--insecure"]
     ports:
       - "7447:7447"
 

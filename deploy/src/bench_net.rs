@@ -150,6 +150,7 @@ pub async fn keepup(
                 face_services: 0,
                 viewer: None,
                 range: 2.5,
+                secure: None,
             };
             let out = distributed::run(&spec).await?;
             let world = out

@@ -55,17 +55,19 @@ pub enum Command {
         bin_dir: Option<PathBuf>,
     },
     /// A Zenoh router only (one per host in a multi-host swarm; the compose file's `router`).
-    Router {
-        /// Endpoints to listen on.
-        #[arg(long, value_delimiter = ',', default_value = "tcp/0.0.0.0:7447")]
-        listen: Vec<String>,
-        /// Other routers to connect to (other hosts).
-        #[arg(long, value_delimiter = ',')]
-        connect: Vec<String>,
-        /// A Zenoh JSON5 configuration (e.g. `transport/auth/usrpwd` to admit only sessions with
-        /// a user and password); the flags above override it.
-        #[arg(long = "zenoh-config")]
-        zenoh_config: Option<PathBuf>,
+    Router(crate::procs::router::RouterArgs),
+    /// Make a certificate authority and a certificate + key per identity of a swarm: router,
+    /// world, face, observer and robot-<id> (the common name is the identity), for --secure.
+    Certs {
+        /// Directory to write ca.pem, ca.key and <name>.pem / <name>.key into.
+        #[arg(long)]
+        out: PathBuf,
+        /// Robots (ids 0..N-1).
+        #[arg(long)]
+        robots: usize,
+        /// Host names or addresses the router is reached at beyond loopback (repeatable).
+        #[arg(long = "host", value_delimiter = ',')]
+        hosts: Vec<String>,
     },
     /// Benchmarks.
     #[command(subcommand)]
@@ -130,6 +132,10 @@ pub struct RunCommandArgs {
     /// Gossip cell side, m (default: the range).
     #[arg(long = "cell-size")]
     pub cell_size: Option<f64>,
+    /// Mutual TLS and access control per role with the certificates in DIR (made by `swarm
+    /// certs`, or here if DIR is empty): the router listens only on tls/127.0.0.1.
+    #[arg(long)]
+    pub secure: Option<PathBuf>,
     #[command(flatten)]
     pub viewer: ViewerArgs,
     #[command(flatten)]

@@ -10,4 +10,5 @@ pub mod commands;
 pub mod procs;
 pub mod provisioning;
 pub mod report;
+pub mod secure;
 pub mod viewer;

@@ -101,15 +101,17 @@ fn main() -> ExitCode {
             println!("{}", face_service::ModelPaths::new(None).dir.display());
             Ok(())
         }
-        Command::Router {
-            listen,
-            connect,
-            zenoh_config,
-        } => block_on(deploy::procs::router::run(
-            listen.clone(),
-            connect.clone(),
-            zenoh_config.clone(),
-        )),
+        Command::Router(args) => block_on(deploy::procs::router::run(args)),
+        Command::Certs { out, robots, hosts } => {
+            deploy::secure::make_certs(out, &deploy::secure::identities(*robots), hosts).map(|()| {
+                println!(
+                    "wrote {}/{{ca.pem,ca.key}} and a certificate + key for router, world, \
+                         face, observer and robot-0..robot-{}",
+                    out.display(),
+                    robots.saturating_sub(1)
+                )
+            })
+        }
         Command::Bench(BenchCommand::Sim(args)) => bench::run(args).map(|rows| {
             if args.json {
                 println!(

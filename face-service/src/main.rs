@@ -232,7 +232,7 @@ fn run(cli: Cli) -> Result<()> {
             let keys = run.keys()?;
             let rt = tokio::runtime::Runtime::new()?;
             rt.block_on(async {
-                let session = zenoh.open().await?;
+                let session = zenoh.identified_as("face").open().await?;
                 let stats = Arc::new(service::ServiceStats::default());
                 service::serve(
                     &session,

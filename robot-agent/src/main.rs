@@ -155,12 +155,16 @@ async fn run(args: Args) -> anyhow::Result<()> {
         brain.range
     );
     let keys = args.swarm.keys()?;
-    let session = args.zenoh.open().await?;
+    let zenoh = args.zenoh.identified_as(&format!("robot-{}", id.0));
+    let session = zenoh.open().await?;
     let radio = if args.radio_connect.is_empty() {
         session.clone()
     } else {
+        // The radio network is secured like the body link, with the same certificate.
         ZenohArgs {
             connect: args.radio_connect.clone(),
+            secure: zenoh.secure.clone(),
+            identity: zenoh.identity.clone(),
             ..ZenohArgs::default()
         }
         .open()

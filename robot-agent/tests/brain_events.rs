@@ -210,3 +210,122 @@ fn gossip_resumes_when_the_clock_goes_backwards() {
         .sum();
     assert!(sent >= 4, "{sent}");
 }
+
+fn gossip_from(sender: u32, records: Vec<Record>, at: u64) -> Event {
+    Event::Gossip(Gossip {
+        sender: RobotId(sender),
+        sender_pose: Pose::new(2.5, 4.0, 0.0),
+        sent_at: SimTime(at),
+        records,
+    })
+}
+
+fn broadcast(actions: &[Action]) -> Option<&Gossip> {
+    actions.iter().find_map(|a| match a {
+        Action::Broadcast(g) => Some(g),
+        _ => None,
+    })
+}
+
+/// Two floods of 200 fake names used to push a robot's table past what a gossip message may
+/// carry, so that every peer then dropped its whole gossip (the swarm went mute). One cap for
+/// both, with the oldest outsiders evicted, keeps its gossip acceptable and its real records.
+#[test]
+fn floods_of_fake_names_cannot_mute_a_robot() {
+    let mut a = Brain::new(RobotId(0), plan(), BrainConfig::default(), 1);
+    let mut peer = Brain::new(RobotId(2), plan(), BrainConfig::default(), 2);
+    run(&mut a, sensors(2.0, 4.0, 1000), 1000);
+    run(&mut peer, sensors(2.2, 4.0, 1000), 1000);
+    run(
+        &mut a,
+        gossip_from(1, vec![rec("ann", 1, 900, 1)], 1000),
+        1000,
+    );
+    for flood in 0..2 {
+        let fakes = (0..200)
+            .map(|i| rec(&format!("fake-{flood}-{i}"), 1, 950 + flood, 9))
+            .collect();
+        run(&mut a, gossip_from(9, fakes, 1000), 1000);
+    }
+    assert!(a.table().len() <= BrainConfig::default().max_persons);
+    assert!(a.stats().records_evicted > 0, "{:?}", a.stats());
+    // The robot still gossips, and a peer takes what it sends.
+    let out = run(&mut a, Event::Timer, 5000);
+    let g = broadcast(&out).expect("a gossip round").clone();
+    let before = peer.stats().records_rejected_bounds;
+    run(&mut peer, Event::Gossip(g), 5000);
+    assert_eq!(
+        peer.stats().records_rejected_bounds,
+        before,
+        "the peer refused it"
+    );
+    assert!(peer.stats().records_merged > 0);
+}
+
+/// With the run's roster, strangers never enter and the people tracked are never evicted.
+#[test]
+fn with_a_roster_only_the_runs_people_are_kept() {
+    let cfg = BrainConfig {
+        roster: Some(Arc::new(vec!["ann".into(), "bob".into()])),
+        ..BrainConfig::default()
+    };
+    let mut b = Brain::new(RobotId(0), plan(), cfg, 1);
+    run(&mut b, sensors(2.0, 4.0, 1000), 1000);
+    let records = vec![rec("ann", 1, 900, 1), rec("mallory", 1, 900, 1)];
+    run(&mut b, gossip_from(1, records, 1000), 1000);
+    assert!(b.table().get(&"ann".into()).is_some());
+    assert!(b.table().get(&"mallory".into()).is_none());
+    assert_eq!(b.stats().records_rejected_person, 1);
+    // A camera answer naming a stranger is refused the same way.
+    run(
+        &mut b,
+        Event::CameraFrame {
+            frame_id: 1,
+            taken_at: SimTime(1000),
+        },
+        1000,
+    );
+    run(
+        &mut b,
+        Event::Identified {
+            frame_id: 1,
+            people: vec!["eve".into(), "bob".into()],
+        },
+        1000,
+    );
+    assert!(b.table().get(&"bob".into()).is_some());
+    assert!(b.table().get(&"eve".into()).is_none());
+}
+
+/// A frame stamped far in the future used to freeze a person for ever (and survived restarts).
+#[test]
+fn a_frame_or_a_remembered_record_from_the_future_freezes_nobody() {
+    let mut b = Brain::new(RobotId(0), plan(), BrainConfig::default(), 1);
+    run(&mut b, sensors(2.0, 4.0, 1000), 1000);
+    let out = run(
+        &mut b,
+        Event::CameraFrame {
+            frame_id: 1,
+            taken_at: SimTime(1 << 60),
+        },
+        1000,
+    );
+    assert!(out.is_empty(), "{out:?}");
+    assert_eq!(b.stats().frames_rejected_future, 1);
+    let out = run(
+        &mut b,
+        Event::Identified {
+            frame_id: 1,
+            people: vec!["ann".into()],
+        },
+        1000,
+    );
+    assert!(out.is_empty() && b.table().is_empty());
+    // A planted state file: its future record is refused, the sane one kept.
+    b.restore(
+        vec![rec("ann", 1, 1 << 60, 3), rec("bob", 1, 500, 3)],
+        SimTime(1000),
+    );
+    assert!(b.table().get(&"ann".into()).is_none());
+    assert!(b.table().get(&"bob".into()).is_some());
+}

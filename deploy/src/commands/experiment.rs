@@ -107,6 +107,7 @@ pub fn distributed(args: &ExperimentArgs) -> anyhow::Result<()> {
             // A batch of runs: watch one with `swarm run`.
             viewer: None,
             range: args.model.brain.range,
+            secure: None,
         };
         let mut out = rt.block_on(distributed::run(&run_spec))?;
         out.result.run = run;

@@ -56,6 +56,7 @@ pub fn run(args: &RunCommandArgs) -> anyhow::Result<()> {
         face_services: args.model.face_services(),
         viewer: args.viewer.addr(),
         range: args.model.brain.range,
+        secure: args.secure.clone(),
     };
     let out = runtime()?.block_on(distributed::run(&spec))?;
     std::fs::create_dir_all(&args.out)

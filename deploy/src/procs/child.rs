@@ -212,13 +212,23 @@ pub fn check_port_free(port: u16) -> anyhow::Result<()> {
         })
 }
 
-/// A router-mode Zenoh session listening on `tcp/127.0.0.1:port` (the router inside `swarm`).
-pub async fn open_router(port: u16) -> anyhow::Result<zenoh::Session> {
-    swarm_net::ZenohArgs {
-        mode: Some(swarm_net::Mode::Router),
-        listen: vec![format!("tcp/127.0.0.1:{port}")],
-        ..swarm_net::ZenohArgs::default()
-    }
+/// The router inside `swarm`, on `127.0.0.1:port`: plain TCP, or with `secure` (a certificate
+/// directory) TLS only, with mutual authentication and the access control for `robots` robots.
+/// The session, and the endpoint its clients connect to.
+pub async fn open_router(
+    port: u16,
+    secure: Option<&Path>,
+    robots: usize,
+) -> anyhow::Result<(zenoh::Session, String)> {
+    let proto = if secure.is_some() { "tls" } else { "tcp" };
+    let endpoint = format!("{proto}/127.0.0.1:{port}");
+    let session = crate::procs::router::router_zenoh(
+        vec![endpoint.clone()],
+        vec![],
+        secure.map(Path::to_path_buf),
+        robots,
+    )
     .open()
-    .await
+    .await?;
+    Ok((session, endpoint))
 }

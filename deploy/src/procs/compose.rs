@@ -21,7 +21,9 @@ pub fn docker_compose(robots: usize, speed: f64, env: &str) -> String {
             speed,
         )
     };
-    let router = recipe.router("router", 0, "tcp/0.0.0.0:7447", &[]);
+    let mut router = recipe.router("router", 0, "tcp/0.0.0.0:7447", &[]);
+    // The compose network is the user's own: plain TCP there is their explicit choice.
+    router.args.push("--insecure".into());
     let world = recipe.world(WorldRun {
         robots,
         seed: 1,

@@ -34,6 +34,8 @@ pub struct RunSpec {
     /// Serve the live viewer here, drawing radio ranges of `range` m.
     pub viewer: Option<std::net::SocketAddr>,
     pub range: f64,
+    /// Mutual TLS and access control with the certificates in this directory (made if empty).
+    pub secure: Option<PathBuf>,
 }
 
 /// What a distributed run leaves behind besides the metrics.
@@ -54,9 +56,18 @@ pub async fn run(spec: &RunSpec) -> anyhow::Result<RunOutput> {
         child::check_port_free(spec.router_port)?;
         spec.router_port
     };
-    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let secure = match &spec.secure {
+        Some(dir) => {
+            crate::secure::ensure_certs(dir, spec.robots)?;
+            // Children run elsewhere than `swarm`'s folder: an absolute path.
+            Some(std::fs::canonicalize(dir)?)
+        }
+        None => None,
+    };
+    let (router, endpoint) = child::open_router(port, secure.as_deref(), spec.robots).await?;
     let recipe = Recipe {
         stats_json: true,
+        secure: secure.clone(),
         world_flags: spec.world_flags.clone(),
         agent_flags: spec.agent_flags.clone(),
         ..Recipe::new(
@@ -68,7 +79,6 @@ pub async fn run(spec: &RunSpec) -> anyhow::Result<RunOutput> {
         )
     };
     recipe.check_binaries(spec.face_services > 0)?;
-    let router = child::open_router(port).await?;
     let _viewer = match spec.viewer {
         Some(addr) => {
             let v = crate::viewer::start(

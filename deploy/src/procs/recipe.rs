@@ -66,6 +66,9 @@ pub struct Recipe {
     pub world_flags: Vec<String>,
     pub agent_flags: Vec<String>,
     pub face_flags: Vec<String>,
+    /// Mutual TLS with the certificates in this directory: each process connects as its role
+    /// (`robot-<id>`, `world`, `face`).
+    pub secure: Option<PathBuf>,
 }
 
 /// What the world is told about the run.
@@ -90,6 +93,7 @@ impl Recipe {
             world_flags: Vec::new(),
             agent_flags: Vec::new(),
             face_flags: Vec::new(),
+            secure: None,
         }
     }
 
@@ -117,6 +121,9 @@ impl Recipe {
             endpoint.to_string(),
         ];
         v.extend(self.plan.flags());
+        if let Some(dir) = &self.secure {
+            v.extend(["--secure".into(), dir.display().to_string()]);
+        }
         v.extend(extra.iter().cloned());
         if self.stats_json {
             v.push("--stats-json".into());

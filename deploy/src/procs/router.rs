@@ -1,27 +1,72 @@
 //! `swarm router`: a Zenoh router and nothing else, for multi-host swarms (one per host) and for
-//! the docker-compose `router` service.
+//! the docker-compose `router` service. Beyond loopback it listens only with TLS (`--secure`,
+//! with the swarm's access control) unless told `--insecure`.
 
+use clap::Args;
+use std::path::PathBuf;
 use swarm_net::{Mode, ZenohArgs};
 
-pub async fn run(
+#[derive(Debug, Args)]
+pub struct RouterArgs {
+    /// Endpoints to listen on (tls/... with --secure).
+    #[arg(long, value_delimiter = ',', default_value = "tcp/0.0.0.0:7447")]
+    pub listen: Vec<String>,
+    /// Other routers to connect to (other hosts).
+    #[arg(long, value_delimiter = ',')]
+    pub connect: Vec<String>,
+    /// A Zenoh JSON5 configuration (e.g. `transport/auth/usrpwd` to admit only sessions with
+    /// a user and password); the flags above override it.
+    #[arg(long = "zenoh-config")]
+    pub zenoh_config: Option<PathBuf>,
+    /// Mutual TLS with the certificates in DIR (made by `swarm certs`), and access control per
+    /// role, default deny.
+    #[arg(long)]
+    pub secure: Option<PathBuf>,
+    /// With --secure: robots 0..N-1 get their access rules.
+    #[arg(long, default_value_t = 0)]
+    pub robots: usize,
+    /// Allow listening beyond loopback without TLS.
+    #[arg(long)]
+    pub insecure: bool,
+}
+
+/// The router's session flags: secure ones carry the access control for `robots` robots.
+pub fn router_zenoh(
     listen: Vec<String>,
     connect: Vec<String>,
-    config: Option<std::path::PathBuf>,
-) -> anyhow::Result<()> {
-    anyhow::ensure!(
-        !listen.is_empty(),
-        "--listen needs at least one endpoint, e.g. tcp/0.0.0.0:7447"
-    );
-    let session = ZenohArgs {
+    secure: Option<PathBuf>,
+    robots: usize,
+) -> ZenohArgs {
+    ZenohArgs {
         mode: Some(Mode::Router),
-        listen: listen.clone(),
+        listen,
         connect,
-        config,
+        access_control: secure
+            .as_ref()
+            .map(|_| crate::secure::router_access_control(robots).to_string()),
+        identity: secure.as_ref().map(|_| "router".to_string()),
+        secure,
         ..ZenohArgs::default()
     }
-    .open()
-    .await?;
-    tracing::info!(?listen, "router up; Ctrl-C stops it");
+}
+
+pub async fn run(args: &RouterArgs) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        !args.listen.is_empty(),
+        "--listen needs at least one endpoint, e.g. tcp/0.0.0.0:7447"
+    );
+    let zenoh = ZenohArgs {
+        config: args.zenoh_config.clone(),
+        insecure: args.insecure,
+        ..router_zenoh(
+            args.listen.clone(),
+            args.connect.clone(),
+            args.secure.clone(),
+            args.robots,
+        )
+    };
+    let session = zenoh.open().await?;
+    tracing::info!(listen = ?args.listen, secure = args.secure.is_some(), "router up; Ctrl-C stops it");
     swarm_net::shutdown_signal().await;
     session
         .close()

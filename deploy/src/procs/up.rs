@@ -177,7 +177,7 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
     };
     recipe.check_binaries(c.face.instances > 0)?;
     child::check_port_free(c.router_port)?;
-    let router = child::open_router(c.router_port).await?;
+    let (router, _) = child::open_router(c.router_port, None, c.robots).await?;
     let keys = KeySpace::new(&c.run)?;
     let sim_now = Arc::new(Mutex::new(None::<Clock>));
     let (now2, input) = (sim_now.clone(), Arc::new(InputStats::default()));

@@ -5,6 +5,8 @@
 //! publishing through the versioned envelope, and decoding that counts and logs bad input instead
 //! of panicking.
 
+pub mod secure;
+
 use anyhow::Context;
 use clap::{Args, ValueEnum};
 use serde::{de::DeserializeOwned, Serialize};
@@ -57,6 +59,19 @@ pub struct ZenohArgs {
     /// --zenoh-config file decides for itself).
     #[arg(long)]
     pub multicast: bool,
+    /// Mutual TLS with the certificates in this directory (made by `swarm certs`).
+    #[arg(long, env = "SWARM_SECURE")]
+    pub secure: Option<PathBuf>,
+    /// With --secure: this process's certificate, by name (default: the binary's role, e.g.
+    /// robot-<id>, world, face).
+    #[arg(long, env = "SWARM_IDENTITY")]
+    pub identity: Option<String>,
+    /// Allow listening beyond loopback without TLS.
+    #[arg(long)]
+    pub insecure: bool,
+    /// Zenoh access control (JSON5), for routers of a secure swarm.
+    #[arg(skip)]
+    pub access_control: Option<String>,
 }
 
 fn json_list(items: &[String]) -> String {
@@ -94,6 +109,22 @@ impl ZenohArgs {
         if !self.listen.is_empty() {
             set(&mut c, "listen/endpoints", json_list(&self.listen))?;
         }
+        secure::check_listen(&self.listen, self.secure.as_deref(), self.insecure)?;
+        if let Some(dir) = &self.secure {
+            let identity = self.identity.as_deref().ok_or_else(|| {
+                anyhow::anyhow!("with --secure, name this process's certificate with --identity")
+            })?;
+            secure::apply_tls(
+                &mut c,
+                &secure::CertDir(dir.clone()),
+                identity,
+                !self.listen.is_empty(),
+            )?;
+        }
+        if let Some(acl) = &self.access_control {
+            c.insert_json5("access_control", acl)
+                .map_err(|e| anyhow::anyhow!("zenoh access control: {e}"))?;
+        }
         // The largest legitimate message is a camera frame under the envelope's limit; Zenoh
         // would otherwise reassemble up to 1 GiB from a peer before our decoder sees it.
         set(
@@ -112,6 +143,14 @@ impl ZenohArgs {
             )?;
         }
         Ok(c)
+    }
+
+    /// These flags, with `name` as the certificate identity unless --identity says otherwise.
+    pub fn identified_as(&self, name: &str) -> ZenohArgs {
+        ZenohArgs {
+            identity: self.identity.clone().or_else(|| Some(name.to_string())),
+            ..self.clone()
+        }
     }
 
     /// Open a session with these flags.

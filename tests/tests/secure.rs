@@ -1,0 +1,157 @@
+//! The secure swarm over real TLS: a router made by `swarm router --secure` admits only sessions
+//! with a certificate from the swarm's CA, speaks no plain TCP, and lets each role write only its
+//! own keys (robot 7's certificate cannot steer robot 3, pause the world, fake a camera frame or
+//! answer the face service's queries).
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::Duration;
+use swarm_net::ZenohArgs;
+use swarm_tests::{bin, free_port, Reaper};
+
+fn certs(dir: &Path) {
+    let o = Command::new(bin("swarm"))
+        .args(["certs", "--robots", "8", "--out"])
+        .arg(dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// A session as `name` with the certificates of `dir`, retrying while the router starts.
+async fn open_as(port: u16, dir: &Path, name: &str) -> zenoh::Session {
+    let args = ZenohArgs {
+        connect: vec![format!("tls/127.0.0.1:{port}")],
+        secure: Some(dir.to_path_buf()),
+        identity: Some(name.into()),
+        ..ZenohArgs::default()
+    };
+    tokio::time::timeout(Duration::from_secs(30), args.open())
+        .await
+        .expect("the router admits a certificate of its CA")
+        .unwrap()
+}
+
+/// Whether a session with this raw configuration opens within a few seconds.
+async fn opens(mut c: zenoh::Config) -> bool {
+    c.insert_json5("connect/timeout_ms", "3000").unwrap();
+    c.insert_json5("connect/exit_on_failure", "true").unwrap();
+    matches!(
+        tokio::time::timeout(Duration::from_secs(10), zenoh::open(c)).await,
+        Ok(Ok(_))
+    )
+}
+
+fn client(endpoint: &str) -> zenoh::Config {
+    let mut c = zenoh::Config::default();
+    c.insert_json5("mode", "\"client\"").unwrap();
+    c.insert_json5("scouting/multicast/enabled", "false")
+        .unwrap();
+    c.insert_json5("connect/endpoints", &format!("[{endpoint:?}]"))
+        .unwrap();
+    c
+}
+
+#[test]
+fn only_the_swarms_certificates_get_in_and_each_role_writes_only_its_keys() {
+    let base = std::env::temp_dir().join(format!("swarm-secure-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&base);
+    let (ours, theirs) = (base.join("ours"), base.join("theirs"));
+    certs(&ours);
+    certs(&theirs);
+    let port = free_port();
+    let _router = Reaper(
+        Command::new(bin("swarm"))
+            .args([
+                "router",
+                "--listen",
+                &format!("tls/127.0.0.1:{port}"),
+                "--robots",
+                "8",
+                "--secure",
+            ])
+            .arg(&ours)
+            .stdout(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    let rt = tokio::runtime::Runtime::new().unwrap();
+    rt.block_on(async {
+        let observer = open_as(port, &ours, "observer").await;
+        let sub = observer.declare_subscriber("swarm/sec/**").await.unwrap();
+        let robot7 = open_as(port, &ours, "robot-7").await;
+        tokio::time::sleep(Duration::from_millis(500)).await;
+        // Robot 7 tries to answer the face service's queries with lies.
+        let liar = robot7
+            .declare_queryable("swarm/sec/face/identify")
+            .callback(|q| {
+                tokio::spawn(async move {
+                    let _ = q.reply(q.key_expr().clone(), vec![1u8]).await;
+                });
+            })
+            .await
+            .unwrap();
+        for key in [
+            "swarm/sec/robot/3/cmd",
+            "swarm/sec/control",
+            "swarm/sec/robot/3/camera",
+            "swarm/sec/robot/3/belief",
+            "swarm/sec/truth/events",
+            "swarm/sec/robot/7/cmd",
+        ] {
+            robot7.put(key, vec![0u8; 8]).await.unwrap();
+        }
+        let mut arrived = Vec::new();
+        while let Ok(Ok(s)) = tokio::time::timeout(Duration::from_secs(2), sub.recv_async()).await {
+            arrived.push(s.key_expr().to_string());
+        }
+        // Its own command passes (the router is up and routing): the refusals below mean something.
+        assert_eq!(arrived, vec!["swarm/sec/robot/7/cmd"], "{arrived:?}");
+        let replies = observer
+            .get("swarm/sec/face/identify")
+            .timeout(Duration::from_secs(2))
+            .await
+            .unwrap();
+        assert!(
+            replies.recv_async().await.is_err(),
+            "a robot answered the face service's queries"
+        );
+        drop(liar);
+
+        // No certificate, another CA's certificate, plain TCP: no session.
+        let mut no_cert = client(&format!("tls/127.0.0.1:{port}"));
+        no_cert
+            .insert_json5(
+                "transport/link/tls/root_ca_certificate",
+                &format!("{:?}", ours.join("ca.pem").display().to_string()),
+            )
+            .unwrap();
+        assert!(
+            !opens(no_cert).await,
+            "a session without a certificate got in"
+        );
+        let mut foreign = ZenohArgs {
+            connect: vec![format!("tls/127.0.0.1:{port}")],
+            secure: Some(theirs.clone()),
+            identity: Some("robot-7".into()),
+            ..ZenohArgs::default()
+        }
+        .config()
+        .unwrap();
+        // Trusting our CA but presenting theirs: only the client certificate is wrong.
+        foreign
+            .insert_json5(
+                "transport/link/tls/root_ca_certificate",
+                &format!("{:?}", ours.join("ca.pem").display().to_string()),
+            )
+            .unwrap();
+        assert!(!opens(foreign).await, "another CA's certificate got in");
+        assert!(
+            !opens(client(&format!("tcp/127.0.0.1:{port}"))).await,
+            "plain TCP got in"
+        );
+        robot7.close().await.unwrap();
+        observer.close().await.unwrap();
+    });
+    let _ = std::fs::remove_dir_all(&base);
+}
