@@ -155,3 +155,55 @@ fn only_the_swarms_certificates_get_in_and_each_role_writes_only_its_keys() {
     });
     let _ = std::fs::remove_dir_all(&base);
 }
+
+/// The whole swarm over TLS with its access control: the world, four agents and the collector
+/// do their work (sensors in, commands out, gossip, beliefs) with nothing denied that they need.
+#[test]
+fn a_secure_run_works_end_to_end() {
+    let base = std::env::temp_dir().join(format!("swarm-secure-run-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&base);
+    let (certs, out) = (base.join("certs"), base.join("out"));
+    std::fs::create_dir_all(&certs).unwrap();
+    let o = Command::new(bin("swarm"))
+        .args([
+            "run",
+            "--robots",
+            "4",
+            "--duration",
+            "240",
+            "--speed",
+            "20",
+            "--perception",
+            "parametric",
+            "--no-viewer",
+            "--secure",
+        ])
+        .arg(&certs)
+        .arg("--out")
+        .arg(&out)
+        .env("RUST_LOG", "warn")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        certs.join("robot-3.pem").is_file(),
+        "the empty directory got its certificates"
+    );
+    let stats: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("processes.json")).unwrap())
+            .unwrap();
+    assert!(
+        stats["world"]["commands_received"].as_u64().unwrap() > 100,
+        "{stats}"
+    );
+    let mut gossip = 0;
+    for r in 0..4 {
+        let a = &stats[format!("robot-{r}")];
+        assert!(a["sensor_readings"].as_u64().unwrap() > 100, "{a}");
+        gossip += a["brain"]["gossip_received"].as_u64().unwrap();
+    }
+    assert!(gossip > 0, "no gossip crossed the secure router: {stats}");
+    let beliefs = std::fs::read_to_string(out.join("beliefs.csv")).unwrap();
+    assert!(beliefs.lines().count() > 1, "the collector saw no belief");
+    let _ = std::fs::remove_dir_all(&base);
+}

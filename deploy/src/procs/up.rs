@@ -40,6 +40,9 @@ pub struct ComposeFile {
     pub robot: Extra,
     #[serde(default)]
     pub face: Face,
+    /// Mutual TLS and access control with the certificates in this directory (made if empty).
+    #[serde(default)]
+    pub secure: Option<PathBuf>,
 }
 
 /// Face services to supervise: needed when the world sends images (`--perception images` in
@@ -94,6 +97,10 @@ pub struct UpArgs {
     /// Directory holding world-service and robot-agent (default: beside swarm).
     #[arg(long = "bin-dir")]
     pub bin_dir: Option<PathBuf>,
+    /// Mutual TLS and access control per role with the certificates in DIR (made by `swarm
+    /// certs`, or here if DIR is empty).
+    #[arg(long)]
+    pub secure: Option<PathBuf>,
     #[command(flatten)]
     pub viewer: crate::viewer::ViewerArgs,
 }
@@ -123,6 +130,9 @@ impl UpArgs {
             restart,
             max_restarts
         );
+        if let Some(dir) = &self.secure {
+            c.secure = Some(dir.clone());
+        }
         anyhow::ensure!(c.robots > 0, "robots must be at least 1");
         anyhow::ensure!(
             c.speed.is_finite() && c.speed > 0.0,
@@ -162,8 +172,17 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
         "router_port must be a fixed port (other hosts connect to it)"
     );
     let plan = swarm_files::PlanSource::from_name_or_path(&c.env)?;
-    let endpoint = format!("tcp/127.0.0.1:{}", c.router_port);
+    let secure = match &c.secure {
+        Some(dir) => {
+            crate::secure::ensure_certs(dir, c.robots)?;
+            Some(std::fs::canonicalize(dir)?)
+        }
+        None => None,
+    };
+    let proto = if secure.is_some() { "tls" } else { "tcp" };
+    let endpoint = format!("{proto}/127.0.0.1:{}", c.router_port);
     let recipe = Recipe {
+        secure,
         world_flags: c.world.args.clone(),
         agent_flags: c.robot.args.clone(),
         face_flags: c.face.args.clone(),
@@ -177,7 +196,7 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
     };
     recipe.check_binaries(c.face.instances > 0)?;
     child::check_port_free(c.router_port)?;
-    let (router, _) = child::open_router(c.router_port, None, c.robots).await?;
+    let (router, _) = child::open_router(c.router_port, recipe.secure.as_deref(), c.robots).await?;
     let keys = KeySpace::new(&c.run)?;
     let sim_now = Arc::new(Mutex::new(None::<Clock>));
     let (now2, input) = (sim_now.clone(), Arc::new(InputStats::default()));
@@ -371,6 +390,7 @@ mod tests {
             max_restarts: None,
             status_every: 10.0,
             bin_dir: None,
+            secure: None,
             viewer: crate::viewer::ViewerArgs {
                 viewer: "127.0.0.1:0".parse().unwrap(),
                 no_viewer: true,
