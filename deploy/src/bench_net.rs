@@ -31,6 +31,7 @@ pub fn sample_gossip(people: usize) -> Gossip {
                 location: LocationId(i as u16),
                 seen_at: SimTime(120_000 + i as u64),
                 seen_by: RobotId(i as u32),
+                signature: None,
             })
             .collect(),
     }

@@ -133,7 +133,7 @@ pub struct RunCommandArgs {
     #[arg(long = "cell-size")]
     pub cell_size: Option<f64>,
     /// Mutual TLS and access control per role with the certificates in DIR (made by `swarm
-    /// certs`, or here if DIR is empty): the router listens only on tls/127.0.0.1.
+    /// certs`, or here if DIR is empty): the router listens only on quic/127.0.0.1 (TLS 1.3).
     #[arg(long)]
     pub secure: Option<PathBuf>,
     #[command(flatten)]
@@ -277,7 +277,7 @@ impl ModelArgs {
 
     /// The brain's configuration; its roster is the world's people unless `--people` says.
     pub fn brain(&self) -> anyhow::Result<BrainConfig> {
-        Ok(self.brain_args().config()?)
+        self.brain_args().config()
     }
 
     /// The brain's flags as the agents get them: with the world's people as the roster.

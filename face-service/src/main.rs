@@ -44,6 +44,8 @@ struct MatchArgs {
     embedder_config: Option<PathBuf>,
 }
 
+// Parsed once at start: the size of the biggest variant costs nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Subcommand)]
 enum Cmd {
     /// Fetch, check and convert the models (idempotent).

@@ -7,7 +7,8 @@ use serde::{de::DeserializeOwned, Serialize};
 use thiserror::Error;
 
 /// Bumped on any incompatible change of a message type.
-pub const PROTOCOL_VERSION: u16 = 1;
+/// 2: records carry an optional signature of their observer.
+pub const PROTOCOL_VERSION: u16 = 2;
 
 /// Largest payload accepted (a camera JPEG is the biggest legitimate message, well under this).
 pub const MAX_PAYLOAD_BYTES: usize = 4 * 1024 * 1024;
@@ -68,6 +69,7 @@ mod tests {
                 location: LocationId(2),
                 seen_at: SimTime(1000),
                 seen_by: RobotId(3),
+                signature: None,
             }],
         }
     }

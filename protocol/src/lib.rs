@@ -13,6 +13,7 @@ pub mod messages;
 pub mod plans;
 pub mod pool;
 pub mod records;
+pub mod sighting;
 
 pub use envelope::{decode, encode, DecodeError, MAX_PAYLOAD_BYTES, PROTOCOL_VERSION};
 pub use floorplan::{Door, FloorPlan, FloorPlanError, Location, LocationKind};
@@ -25,3 +26,4 @@ pub use plans::{
     builtin_environment, builtin_source, parse_plan, parse_plan_file, tiled, BUILTIN_ENVIRONMENTS,
 };
 pub use records::{MergeOutcome, Record, RecordTable, RejectReason};
+pub use sighting::{SightingKeys, SightingSigner, Signature};

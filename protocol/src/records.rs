@@ -7,6 +7,7 @@
 //! whatever the order or duplication of the messages.
 
 use crate::ids::{LocationId, PersonId, RobotId, SimTime};
+use crate::sighting::Signature;
 use serde::{Deserialize, Serialize};
 use std::cmp::Ordering;
 use std::collections::BTreeMap;
@@ -18,6 +19,9 @@ pub struct Record {
     pub location: LocationId,
     pub seen_at: SimTime,
     pub seen_by: RobotId,
+    /// `seen_by`'s signature over the other fields, in a secure swarm (see `sighting`); not
+    /// part of the merge order.
+    pub signature: Option<Signature>,
 }
 
 impl Record {
@@ -154,6 +158,7 @@ mod tests {
             location: LocationId(loc),
             seen_at: SimTime(at),
             seen_by: RobotId(by),
+            signature: None,
         }
     }
 

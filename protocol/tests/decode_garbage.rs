@@ -9,6 +9,7 @@ fn sample_messages() -> Vec<Vec<u8>> {
         location: LocationId(1),
         seen_at: SimTime(5000),
         seen_by: RobotId(2),
+        signature: None,
     };
     vec![
         encode(&Gossip {

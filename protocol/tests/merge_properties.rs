@@ -11,6 +11,7 @@ fn record() -> impl Strategy<Value = Record> {
         location: LocationId(l),
         seen_at: SimTime(t * 1000),
         seen_by: RobotId(r),
+        signature: None,
     })
 }
 

@@ -3,7 +3,7 @@
 use crate::walk::{BallisticWalk, WalkConfig};
 use protocol::{
     Belief, FloorPlan, Gossip, LocationId, MergeOutcome, PersonId, Pose, Record, RecordTable,
-    RejectReason, RobotId, SensorReading, SimTime, Velocity,
+    RejectReason, RobotId, SensorReading, SightingKeys, SightingSigner, SimTime, Velocity,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -29,6 +29,10 @@ pub struct BrainConfig {
     /// The people this run tracks (the world's, or the face gallery's on real robots): records
     /// of anybody else are refused. None: any name (within the bounds).
     pub roster: Option<Arc<Vec<PersonId>>>,
+    /// In a secure swarm: this robot signs its sightings, and merges only records whose
+    /// signature verifies against their observer's key. None: unsigned (loopback, in-process).
+    pub signer: Option<Arc<SightingSigner>>,
+    pub sighting_keys: Option<Arc<SightingKeys>>,
 }
 
 impl Default for BrainConfig {
@@ -42,6 +46,8 @@ impl Default for BrainConfig {
             max_persons: 256,
             max_person_name: 64,
             roster: None,
+            signer: None,
+            sighting_keys: None,
         }
     }
 }
@@ -100,6 +106,8 @@ pub struct BrainStats {
     pub records_evicted: u64,
     /// Camera frames stamped later than the future tolerance allows.
     pub frames_rejected_future: u64,
+    /// Records whose signature does not verify against their `seen_by` (forged or edited).
+    pub records_rejected_signature: u64,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -165,6 +173,15 @@ impl Brain {
             .is_some_and(|people| !people.contains(&r.person))
         {
             self.stats.records_rejected_person += 1;
+            return MergeOutcome::Kept;
+        }
+        if self
+            .cfg
+            .sighting_keys
+            .as_ref()
+            .is_some_and(|keys| !keys.verify(&r))
+        {
+            self.stats.records_rejected_signature += 1;
             return MergeOutcome::Kept;
         }
         if self.table.get(&r.person).is_none()
@@ -302,15 +319,17 @@ impl Brain {
         for person in people {
             self.stats.sightings += 1;
             // The record is stamped with when the photo was taken, not when the answer came.
-            let outcome = self.admit(
-                Record {
-                    person,
-                    location: frame.location,
-                    seen_at: frame.taken_at,
-                    seen_by: self.id,
-                },
-                now,
-            );
+            let mut record = Record {
+                person,
+                location: frame.location,
+                seen_at: frame.taken_at,
+                seen_by: self.id,
+                signature: None,
+            };
+            if let Some(signer) = &self.cfg.signer {
+                signer.sign(&mut record);
+            }
+            let outcome = self.admit(record, now);
             changed |= outcome.changed();
         }
         if changed {

@@ -130,9 +130,20 @@ impl Args {
             })
     }
 
-    fn brain(&self) -> anyhow::Result<BrainConfig> {
+    /// The brain's configuration; in a secure swarm it signs and checks sightings with the keys
+    /// of the certificate directory.
+    fn brain(&self, id: RobotId) -> anyhow::Result<BrainConfig> {
+        let (signer, sighting_keys) = match &self.zenoh.secure {
+            Some(dir) => {
+                let (s, k) = swarm_net::secure::CertDir(dir.clone()).sighting(id)?;
+                (Some(std::sync::Arc::new(s)), Some(std::sync::Arc::new(k)))
+            }
+            None => (None, None),
+        };
         Ok(BrainConfig {
             future_tolerance_ms: self.future_tolerance_ms,
+            signer,
+            sighting_keys,
             ..self.brain.config()?
         })
     }
@@ -147,7 +158,7 @@ async fn main() -> ExitCode {
 async fn run(args: Args) -> anyhow::Result<()> {
     let id = args.robot_id()?;
     let plan = args.swarm.plan()?;
-    let brain = args.brain()?;
+    let brain = args.brain(id)?;
     let cell_size = args.cell_size.unwrap_or(args.brain.range);
     anyhow::ensure!(
         cell_size.is_finite() && cell_size >= brain.range,

@@ -49,6 +49,7 @@ fn rec(p: &str, loc: u16, at: u64, by: u32) -> Record {
         location: LocationId(loc),
         seen_at: SimTime(at),
         seen_by: RobotId(by),
+        signature: None,
     }
 }
 
@@ -328,4 +329,75 @@ fn a_frame_or_a_remembered_record_from_the_future_freezes_nobody() {
     );
     assert!(b.table().get(&"ann".into()).is_none());
     assert!(b.table().get(&"bob".into()).is_some());
+}
+
+/// In a secure swarm every sighting is signed by its observer: a relay that names another
+/// `seen_by` (or edits a record) is refused by every robot, while honest relays pass.
+#[test]
+fn forged_sightings_are_refused_and_relayed_ones_kept() {
+    let signers: Vec<SightingSigner> = (0..8u32)
+        .map(|i| SightingSigner::from_seed(RobotId(i), &[i as u8 + 1; 32]).unwrap())
+        .collect();
+    let mut keys = SightingKeys::default();
+    for s in &signers {
+        keys.insert(s.robot(), s.public_key());
+    }
+    let keys = Arc::new(keys);
+    let secure = |i: usize| BrainConfig {
+        signer: Some(Arc::new(
+            SightingSigner::from_seed(RobotId(i as u32), &[i as u8 + 1; 32]).unwrap(),
+        )),
+        sighting_keys: Some(keys.clone()),
+        ..BrainConfig::default()
+    };
+    let mut b = Brain::new(RobotId(0), plan(), secure(0), 1);
+    run(&mut b, sensors(2.0, 4.0, 1000), 1000);
+    // Robot 7 forges "robot 3 saw ann" (the newest record, highest id wins ties: it would win).
+    let mut forged = rec("ann", 1, 2900, u32::MAX);
+    signers[7].sign(&mut forged);
+    let mut renamed = rec("ann", 1, 2900, 3);
+    signers[7].sign(&mut renamed);
+    let unsigned = rec("bob", 1, 2900, 3);
+    run(
+        &mut b,
+        gossip_from(7, vec![forged, renamed, unsigned], 1000),
+        1000,
+    );
+    assert!(b.table().is_empty(), "{:?}", b.table());
+    assert_eq!(b.stats().records_rejected_signature, 3);
+    // Robot 3's own signed sighting, relayed by robot 7, is merged; editing it breaks it.
+    let mut honest = rec("ann", 1, 900, 3);
+    signers[3].sign(&mut honest);
+    let mut edited = honest.clone();
+    edited.person = "bob".into();
+    run(
+        &mut b,
+        gossip_from(7, vec![honest.clone(), edited], 1000),
+        1000,
+    );
+    assert_eq!(b.table().get(&"ann".into()), Some(&honest));
+    assert!(b.table().get(&"bob".into()).is_none());
+    // The robot's own sightings are signed, so its peers take them.
+    run(
+        &mut b,
+        Event::CameraFrame {
+            frame_id: 1,
+            taken_at: SimTime(1000),
+        },
+        1000,
+    );
+    run(
+        &mut b,
+        Event::Identified {
+            frame_id: 1,
+            people: vec!["carol".into()],
+        },
+        1000,
+    );
+    let mine = b.table().get(&"carol".into()).unwrap().clone();
+    assert!(keys.verify(&mine));
+    let mut peer = Brain::new(RobotId(5), plan(), secure(5), 2);
+    run(&mut peer, sensors(2.2, 4.0, 1000), 1000);
+    run(&mut peer, gossip_from(0, vec![mine], 1000), 1000);
+    assert!(peer.table().get(&"carol".into()).is_some());
 }

@@ -16,6 +16,7 @@ fn gossip(from: u32) -> Gossip {
             location: LocationId(1),
             seen_at: SimTime(900),
             seen_by: RobotId(from),
+            signature: None,
         }],
     }
 }

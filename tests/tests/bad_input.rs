@@ -77,6 +77,7 @@ fn garbage_on_every_key_is_counted_and_survived() {
             location: LocationId(location),
             seen_at: SimTime(seen_at),
             seen_by: RobotId(99),
+            signature: None,
         };
         let mut n = 0u64;
         for round in 0..6u64 {

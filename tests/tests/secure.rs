@@ -1,4 +1,4 @@
-//! The secure swarm over real TLS: a router made by `swarm router --secure` admits only sessions
+//! The secure swarm over real TLS (1.3, over QUIC): a router made by `swarm router --secure` admits only sessions
 //! with a certificate from the swarm's CA, speaks no plain TCP, and lets each role write only its
 //! own keys (robot 7's certificate cannot steer robot 3, pause the world, fake a camera frame or
 //! answer the face service's queries).
@@ -21,7 +21,7 @@ fn certs(dir: &Path) {
 /// A session as `name` with the certificates of `dir`, retrying while the router starts.
 async fn open_as(port: u16, dir: &Path, name: &str) -> zenoh::Session {
     let args = ZenohArgs {
-        connect: vec![format!("tls/127.0.0.1:{port}")],
+        connect: vec![format!("quic/127.0.0.1:{port}")],
         secure: Some(dir.to_path_buf()),
         identity: Some(name.into()),
         ..ZenohArgs::default()
@@ -65,7 +65,7 @@ fn only_the_swarms_certificates_get_in_and_each_role_writes_only_its_keys() {
             .args([
                 "router",
                 "--listen",
-                &format!("tls/127.0.0.1:{port}"),
+                &format!("quic/127.0.0.1:{port}"),
                 "--robots",
                 "8",
                 "--secure",
@@ -119,7 +119,7 @@ fn only_the_swarms_certificates_get_in_and_each_role_writes_only_its_keys() {
         drop(liar);
 
         // No certificate, another CA's certificate, plain TCP: no session.
-        let mut no_cert = client(&format!("tls/127.0.0.1:{port}"));
+        let mut no_cert = client(&format!("quic/127.0.0.1:{port}"));
         no_cert
             .insert_json5(
                 "transport/link/tls/root_ca_certificate",
@@ -131,7 +131,7 @@ fn only_the_swarms_certificates_get_in_and_each_role_writes_only_its_keys() {
             "a session without a certificate got in"
         );
         let mut foreign = ZenohArgs {
-            connect: vec![format!("tls/127.0.0.1:{port}")],
+            connect: vec![format!("quic/127.0.0.1:{port}")],
             secure: Some(theirs.clone()),
             identity: Some("robot-7".into()),
             ..ZenohArgs::default()
@@ -156,8 +156,9 @@ fn only_the_swarms_certificates_get_in_and_each_role_writes_only_its_keys() {
     let _ = std::fs::remove_dir_all(&base);
 }
 
-/// The whole swarm over TLS with its access control: the world, four agents and the collector
-/// do their work (sensors in, commands out, gossip, beliefs) with nothing denied that they need.
+/// The whole swarm over TLS with its access control and signed sightings: the world, four agents
+/// and the collector do their work (sensors in, commands out, gossip, beliefs) with nothing
+/// denied that they need, and every relayed sighting verifies.
 #[test]
 fn a_secure_run_works_end_to_end() {
     let base = std::env::temp_dir().join(format!("swarm-secure-run-{}", std::process::id()));
@@ -196,13 +197,22 @@ fn a_secure_run_works_end_to_end() {
         stats["world"]["commands_received"].as_u64().unwrap() > 100,
         "{stats}"
     );
-    let mut gossip = 0;
+    let mut merged = 0;
     for r in 0..4 {
         let a = &stats[format!("robot-{r}")];
         assert!(a["sensor_readings"].as_u64().unwrap() > 100, "{a}");
-        gossip += a["brain"]["gossip_received"].as_u64().unwrap();
+        // Every sighting is signed by its robot and verifies at every other.
+        assert_eq!(
+            a["brain"]["records_rejected_signature"].as_u64(),
+            Some(0),
+            "{a}"
+        );
+        merged += a["brain"]["records_merged"].as_u64().unwrap();
     }
-    assert!(gossip > 0, "no gossip crossed the secure router: {stats}");
+    assert!(
+        merged > 0,
+        "no signed record crossed the secure router: {stats}"
+    );
     let beliefs = std::fs::read_to_string(out.join("beliefs.csv")).unwrap();
     assert!(beliefs.lines().count() > 1, "the collector saw no belief");
     let _ = std::fs::remove_dir_all(&base);

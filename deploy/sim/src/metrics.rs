@@ -128,6 +128,7 @@ mod tests {
                     location: *l,
                     seen_at: SimTime(t * 1000),
                     seen_by: RobotId(*by),
+                    signature: None,
                 })
                 .collect(),
         }

@@ -48,6 +48,7 @@ pub fn hostile_gossip(at: Pose) -> Vec<Gossip> {
         location: LocationId(location),
         seen_at: SimTime(seen_at),
         seen_by: HOSTILE_ROBOT,
+        signature: None,
     };
     let g = |pose: Pose, records: Vec<Record>| Gossip {
         sender: HOSTILE_ROBOT,

@@ -133,6 +133,7 @@ impl Harness {
                                 location: LocationId(1),
                                 seen_at: SimTime(0),
                                 seen_by: RobotId(5_000),
+                                signature: None,
                             })
                             .collect(),
                     };

@@ -213,14 +213,18 @@ pub fn check_port_free(port: u16) -> anyhow::Result<()> {
 }
 
 /// The router inside `swarm`, on `127.0.0.1:port`: plain TCP, or with `secure` (a certificate
-/// directory) TLS only, with mutual authentication and the access control for `robots` robots.
+/// directory) QUIC (TLS 1.3) only, with mutual authentication and the access control for `robots` robots.
 /// The session, and the endpoint its clients connect to.
 pub async fn open_router(
     port: u16,
     secure: Option<&Path>,
     robots: usize,
 ) -> anyhow::Result<(zenoh::Session, String)> {
-    let proto = if secure.is_some() { "tls" } else { "tcp" };
+    let proto = if secure.is_some() {
+        swarm_net::secure::SECURE_PROTOCOL
+    } else {
+        "tcp"
+    };
     let endpoint = format!("{proto}/127.0.0.1:{port}");
     let session = crate::procs::router::router_zenoh(
         vec![endpoint.clone()],

@@ -8,7 +8,7 @@ use swarm_net::{Mode, ZenohArgs};
 
 #[derive(Debug, Args)]
 pub struct RouterArgs {
-    /// Endpoints to listen on (tls/... with --secure).
+    /// Endpoints to listen on (quic/... with --secure).
     #[arg(long, value_delimiter = ',', default_value = "tcp/0.0.0.0:7447")]
     pub listen: Vec<String>,
     /// Other routers to connect to (other hosts).

@@ -179,7 +179,11 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
         }
         None => None,
     };
-    let proto = if secure.is_some() { "tls" } else { "tcp" };
+    let proto = if secure.is_some() {
+        swarm_net::secure::SECURE_PROTOCOL
+    } else {
+        "tcp"
+    };
     let endpoint = format!("{proto}/127.0.0.1:{}", c.router_port);
     let recipe = Recipe {
         secure,

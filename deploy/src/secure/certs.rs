@@ -1,8 +1,11 @@
 //! `swarm certs`: a certificate authority and one certificate + key per identity of the swarm
 //! (`router`, `world`, `face`, `observer`, `robot-<id>`), the common name being the identity, so
-//! the router's access control knows who is speaking. ECDSA P-256, through `rcgen`.
+//! the router's access control knows who is speaking. ECDSA P-256, through `rcgen`. Each robot
+//! also gets an ed25519 key for its sightings (`robot-<id>.sighting`), and every robot the public
+//! keys of all (`sighting-keys.txt`).
 
 use anyhow::Context;
+use protocol::{sighting, RobotId, SightingKeys, SightingSigner};
 use rcgen::{BasicConstraints, CertificateParams, DnType, IsCa, Issuer, KeyPair, SanType};
 use std::path::Path;
 use swarm_net::secure::CertDir;
@@ -48,6 +51,7 @@ pub fn make_certs(dir: &Path, names: &[String], hosts: &[String]) -> anyhow::Res
     std::fs::write(out.ca(), ca_cert.pem())?;
     write_private(&dir.join("ca.key"), &ca_key.serialize_pem())?;
     let issuer = Issuer::new(ca, ca_key);
+    let mut keys = SightingKeys::default();
     let mut sans: Vec<String> = vec!["localhost".into(), "127.0.0.1".into(), "::1".into()];
     sans.extend(hosts.iter().cloned());
     for name in names {
@@ -64,7 +68,21 @@ pub fn make_certs(dir: &Path, names: &[String], hosts: &[String]) -> anyhow::Res
         let cert = p.signed_by(&key, &issuer).map_err(rc)?;
         std::fs::write(out.cert(name), cert.pem())?;
         write_private(&out.key(name), &key.serialize_pem())?;
+        // Robots also sign their sightings, with a key of their own.
+        if let Some(id) = name
+            .strip_prefix("robot-")
+            .and_then(|n| n.parse::<u32>().ok())
+        {
+            let mut seed = [0u8; 32];
+            ring::rand::SecureRandom::fill(&ring::rand::SystemRandom::new(), &mut seed)
+                .map_err(|_| anyhow::anyhow!("no system randomness for a sighting key"))?;
+            let signer =
+                SightingSigner::from_seed(RobotId(id), &seed).map_err(anyhow::Error::msg)?;
+            write_private(&out.sighting_seed(name), &(sighting::hex(&seed) + "\n"))?;
+            keys.insert(RobotId(id), signer.public_key());
+        }
     }
+    std::fs::write(out.sighting_keys(), keys.to_text())?;
     Ok(())
 }
 
@@ -79,6 +97,9 @@ pub fn ensure_certs(dir: &Path, robots: usize) -> anyhow::Result<()> {
     let d = CertDir(dir.to_path_buf());
     for name in identities(robots) {
         d.check(&name)?;
+    }
+    for id in 0..robots {
+        d.sighting(RobotId(id as u32))?;
     }
     Ok(())
 }

@@ -298,6 +298,7 @@ mod tests {
             location: LocationId(loc),
             seen_at: SimTime(at),
             seen_by: RobotId(by),
+            signature: None,
         }
     }
 

@@ -1,6 +1,10 @@
 //! Mutual TLS for the swarm's sessions: a directory made by `swarm certs` (a CA, and one
 //! certificate and key per identity whose common name is the identity) applied to a Zenoh
 //! configuration, and the rule that nothing listens beyond loopback in the clear.
+//!
+//! The secure transport is QUIC (TLS 1.3 inside, `quic/host:port` endpoints). Zenoh's `tls/` link
+//! shares one rustls stream between a reading and a writing task through an `UnsafeCell`, which
+//! rustls does not support (zenoh issue 2557): under a swarm's traffic we saw it corrupt memory.
 
 use std::path::{Path, PathBuf};
 
@@ -17,6 +21,37 @@ impl CertDir {
     }
     pub fn key(&self, name: &str) -> PathBuf {
         self.0.join(format!("{name}.key"))
+    }
+    /// A robot's sighting signing key (an ed25519 seed, hex).
+    pub fn sighting_seed(&self, name: &str) -> PathBuf {
+        self.0.join(format!("{name}.sighting"))
+    }
+    /// Every robot's public sighting key (`robot-<id> <hex>` per line).
+    pub fn sighting_keys(&self) -> PathBuf {
+        self.0.join("sighting-keys.txt")
+    }
+
+    /// Robot `id`'s signer and the swarm's sighting keys.
+    pub fn sighting(
+        &self,
+        id: protocol::RobotId,
+    ) -> anyhow::Result<(protocol::SightingSigner, protocol::SightingKeys)> {
+        let name = format!("robot-{}", id.0);
+        let read = |p: PathBuf| {
+            std::fs::read_to_string(&p).map_err(|e| {
+                anyhow::anyhow!(
+                    "{}: {e} (make the directory with `swarm certs --out {} --robots N`)",
+                    p.display(),
+                    self.0.display()
+                )
+            })
+        };
+        let seed = protocol::sighting::unhex(read(self.sighting_seed(&name))?.trim())
+            .ok_or_else(|| anyhow::anyhow!("{} is not hex", self.sighting_seed(&name).display()))?;
+        let signer = protocol::SightingSigner::from_seed(id, &seed).map_err(anyhow::Error::msg)?;
+        let keys = protocol::SightingKeys::parse(&read(self.sighting_keys())?)
+            .map_err(anyhow::Error::msg)?;
+        Ok((signer, keys))
     }
 
     /// The CA and `name`'s certificate and key are there, or an error that names the command.
@@ -86,7 +121,10 @@ pub fn is_loopback_endpoint(endpoint: &str) -> bool {
             .is_ok_and(|ip| ip.is_loopback())
 }
 
-/// The protocol of an endpoint (`tcp`, `tls`, ...).
+/// The transport of a secure swarm.
+pub const SECURE_PROTOCOL: &str = "quic";
+
+/// The protocol of an endpoint (`tcp`, `quic`, ...).
 pub fn protocol_of(endpoint: &str) -> &str {
     endpoint.split_once('/').map_or("", |(p, _)| p)
 }
@@ -102,13 +140,13 @@ pub fn check_listen(
     for ep in listen {
         let proto = protocol_of(ep);
         match (secure, proto) {
-            (Some(_), "tls") => {}
+            (Some(_), SECURE_PROTOCOL) => {}
             (Some(dir), _) => anyhow::bail!(
-                "with --secure {} every listener must be tls/ (plain {proto} would bypass the \
-                 certificates): {ep}",
+                "with --secure {} every listener must be {SECURE_PROTOCOL}/ (TLS 1.3 over QUIC; \
+                 {proto} would bypass the certificates or, for tls/, is unsound in Zenoh): {ep}",
                 dir.display()
             ),
-            (None, "tls") => anyhow::bail!(
+            (None, "tls" | SECURE_PROTOCOL) => anyhow::bail!(
                 "{ep} needs certificates: pass --secure DIR (a directory made by `swarm certs`)"
             ),
             (None, _) if !insecure && !is_loopback_endpoint(ep) => anyhow::bail!(
@@ -143,8 +181,9 @@ mod tests {
         let open = check_listen(&l("tcp/0.0.0.0:1"), None, false).unwrap_err();
         assert!(open.to_string().contains("--insecure"), "{open}");
         assert!(check_listen(&l("tcp/0.0.0.0:1"), None, true).is_ok());
-        assert!(check_listen(&l("tls/0.0.0.0:1"), Some(dir), false).is_ok());
+        assert!(check_listen(&l("quic/0.0.0.0:1"), Some(dir), false).is_ok());
         assert!(check_listen(&l("tcp/127.0.0.1:1"), Some(dir), false).is_err());
-        assert!(check_listen(&l("tls/127.0.0.1:1"), None, false).is_err());
+        assert!(check_listen(&l("tls/127.0.0.1:1"), Some(dir), false).is_err());
+        assert!(check_listen(&l("quic/127.0.0.1:1"), None, false).is_err());
     }
 }
