@@ -11,6 +11,8 @@ use swarm_net::{Mode, ZenohArgs};
 #[derive(Debug, Serialize)]
 pub struct NetBench {
     pub gossip_bytes: usize,
+    /// Bytes a record costs in a gossip message (names, stamps, and its signature if signed).
+    pub bytes_per_record: f64,
     pub round_trips: usize,
     pub one_way_us_p50: f64,
     pub one_way_us_p99: f64,
@@ -61,22 +63,108 @@ pub async fn net(
         ..ZenohArgs::default()
     };
     let (a, b) = (client().open().await?, client().open().await?);
-    let payload = protocol::encode(&sample_gossip(people));
+    let gossip = sample_gossip(people);
+    ping_pong(&a, &b, &gossip, round_trips, gossip_period_s).await
+}
+
+/// The plain and the secure swarm's gossip, measured in one run.
+#[derive(Debug, Serialize)]
+pub struct SecureNetBench {
+    pub plain: NetBench,
+    /// Mutual TLS 1.3 over QUIC through a router with the swarm's access control, every record
+    /// signed (ed25519).
+    pub secure: NetBench,
+    pub one_way_p50_ratio: f64,
+    pub one_way_p99_ratio: f64,
+    pub bytes_per_record_ratio: f64,
+    /// What signing one sighting and verifying one record cost, microseconds (mean).
+    pub sign_us: f64,
+    pub verify_us: f64,
+}
+
+/// [`net`] again over the secure swarm, beside `plain` (measured just before, same machine).
+pub async fn secure_vs_plain(
+    plain: NetBench,
+    round_trips: usize,
+    people: usize,
+    gossip_period_s: f64,
+) -> anyhow::Result<SecureNetBench> {
+    let dir = std::env::temp_dir().join(format!("swarm-bench-certs-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    crate::secure::make_certs(&dir, &crate::secure::identities(2), &[])?;
+    let result = async {
+        let port = launch::free_port()?;
+        let (_router, endpoint) = launch::open_router(port, Some(&dir), 2).await?;
+        let client = |name: &str| ZenohArgs {
+            connect: vec![endpoint.clone()],
+            secure: Some(dir.clone()),
+            identity: Some(name.into()),
+            ..ZenohArgs::default()
+        };
+        let (a, b) = (
+            client("robot-0").open().await?,
+            client("robot-1").open().await?,
+        );
+        let certs = swarm_net::secure::CertDir(dir.clone());
+        let (signer, keys) = certs.sighting(RobotId(0))?;
+        let mut gossip = sample_gossip(people);
+        let t = Instant::now();
+        for r in gossip.records.iter_mut() {
+            r.seen_by = RobotId(0);
+            signer.sign(r);
+        }
+        let sign_us = t.elapsed().as_secs_f64() * 1e6 / people.max(1) as f64;
+        let t = Instant::now();
+        let valid = gossip.records.iter().filter(|r| keys.verify(r)).count();
+        let verify_us = t.elapsed().as_secs_f64() * 1e6 / people.max(1) as f64;
+        anyhow::ensure!(valid == people, "a freshly signed record did not verify");
+        let secure = ping_pong(&a, &b, &gossip, round_trips, gossip_period_s).await?;
+        Ok(SecureNetBench {
+            one_way_p50_ratio: secure.one_way_us_p50 / plain.one_way_us_p50,
+            one_way_p99_ratio: secure.one_way_us_p99 / plain.one_way_us_p99,
+            bytes_per_record_ratio: secure.bytes_per_record / plain.bytes_per_record,
+            plain,
+            secure,
+            sign_us,
+            verify_us,
+        })
+    }
+    .await;
+    let _ = std::fs::remove_dir_all(&dir);
+    result
+}
+
+/// Robot 0 pings robot 1 on a gossip cell, robot 1 echoes on another (keys any robot of a secure
+/// swarm may use); one-way time is half the round trip.
+async fn ping_pong(
+    a: &zenoh::Session,
+    b: &zenoh::Session,
+    gossip: &Gossip,
+    round_trips: usize,
+    gossip_period_s: f64,
+) -> anyhow::Result<NetBench> {
+    let keys = protocol::KeySpace::new("bench")?;
+    let (ping, pong) = (
+        keys.gossip(protocol::Cell { cx: 0, cy: 0 }),
+        keys.gossip(protocol::Cell { cx: 1, cy: 0 }),
+    );
+    let payload = protocol::encode(gossip);
+    let people = gossip.records.len();
     let zerr = |e: zenoh::Error| anyhow::anyhow!("{e}");
     // B echoes pings back as pongs.
-    let b2 = b.clone();
+    let (b2, pong2) = (b.clone(), pong.clone());
     let _echo = b
-        .declare_subscriber("bench/ping")
+        .declare_subscriber(&ping)
         .callback(move |s| {
-            let _ = zenoh::Wait::wait(b2.put("bench/pong", s.payload().clone()));
+            let _ = zenoh::Wait::wait(b2.put(&pong2, s.payload().clone()));
         })
         .await
         .map_err(zerr)?;
-    let pongs = a.declare_subscriber("bench/pong").await.map_err(zerr)?;
+    let pongs = a.declare_subscriber(&pong).await.map_err(zerr)?;
     // Warm up until the routes exist.
     let warm_until = Instant::now() + Duration::from_secs(5);
     loop {
-        a.put("bench/ping", payload.clone()).await.map_err(zerr)?;
+        a.put(&ping, payload.clone()).await.map_err(zerr)?;
         if tokio::time::timeout(Duration::from_millis(100), pongs.recv_async())
             .await
             .is_ok()
@@ -91,7 +179,7 @@ pub async fn net(
     let mut one_way = Vec::with_capacity(round_trips);
     for _ in 0..round_trips {
         let t = Instant::now();
-        a.put("bench/ping", payload.clone()).await.map_err(zerr)?;
+        a.put(&ping, payload.clone()).await.map_err(zerr)?;
         tokio::time::timeout(Duration::from_secs(2), pongs.recv_async())
             .await
             .map_err(|_| anyhow::anyhow!("a pong was lost"))?
@@ -101,6 +189,7 @@ pub async fn net(
     one_way.sort_by(f64::total_cmp);
     Ok(NetBench {
         gossip_bytes: payload.len(),
+        bytes_per_record: payload.len() as f64 / people.max(1) as f64,
         round_trips,
         one_way_us_p50: percentile(&one_way, 0.5),
         one_way_us_p99: percentile(&one_way, 0.99),

@@ -156,6 +156,10 @@ pub enum BenchCommand {
         people: usize,
         #[arg(long = "gossip-period", default_value_t = 1.0)]
         gossip_period: f64,
+        /// Also measure the secure swarm (mutual TLS over QUIC through a router with the access
+        /// control, records signed) in the same run, and print both side by side.
+        #[arg(long)]
+        secure: bool,
     },
     /// The highest speed at which the distributed swarm keeps up, per swarm size.
     Keepup {

@@ -18,13 +18,25 @@ fn main() -> ExitCode {
             round_trips,
             people,
             gossip_period,
+            secure,
         }) => block_on(async {
             anyhow::ensure!(
                 *round_trips > 0 && *gossip_period > 0.0,
                 "--round-trips and --gossip-period must be positive"
             );
-            let r = deploy::bench_net::net(*round_trips, *people, *gossip_period).await?;
-            println!("{}", serde_json::to_string_pretty(&r)?);
+            let plain = deploy::bench_net::net(*round_trips, *people, *gossip_period).await?;
+            if *secure {
+                let r = deploy::bench_net::secure_vs_plain(
+                    plain,
+                    *round_trips,
+                    *people,
+                    *gossip_period,
+                )
+                .await?;
+                println!("{}", serde_json::to_string_pretty(&r)?);
+            } else {
+                println!("{}", serde_json::to_string_pretty(&plain)?);
+            }
             Ok(())
         }),
         Command::Bench(BenchCommand::Keepup {

@@ -196,3 +196,18 @@ fn the_experiment_needs_no_models_no_npm_and_no_cache() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("npm"), "{err}");
 }
+
+/// `swarm bench net --secure` measures both transports in one run; a signed record is bigger.
+#[test]
+fn bench_net_secure_measures_both_side_by_side() {
+    let o = swarm(&["bench", "net", "--secure", "--round-trips", "20"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let (plain, secure) = (&r["plain"], &r["secure"]);
+    assert!(plain["one_way_us_p50"].as_f64().unwrap() > 0.0, "{r}");
+    assert!(secure["one_way_us_p50"].as_f64().unwrap() > 0.0, "{r}");
+    // Each record carries a 64-byte ed25519 signature in the secure swarm.
+    let extra =
+        secure["bytes_per_record"].as_f64().unwrap() - plain["bytes_per_record"].as_f64().unwrap();
+    assert!(extra >= 64.0, "{r}");
+}
