@@ -4,6 +4,8 @@
 # Each robot takes its id from its container name (<project>-robot-N or <project>_robot_N,
 # found through Docker's DNS). The world's --robots must match the scale. Without Docker,
 # `swarm up` does the same.
+# Mutual TLS over QUIC and access control per role: make the certificates first,
+#   swarm certs --out deploy/certs --robots 12 --host router
 version: "3.8"
 
 x-image: &image
@@ -15,25 +17,33 @@ x-image: &image
 services:
   router:
     <<: *image
-    command: ["swarm", "router", "--listen", "tcp/0.0.0.0:7447", "--insecure"]
+    command: ["swarm", "router", "--listen", "quic/0.0.0.0:7447", "--secure", "/certs", "--robots", "12"]
     ports:
-      - "7447:7447"
+      - "7447:7447/udp"
+    volumes:
+      - ./certs:/certs:ro
 
   world:
     <<: *image
-    command: ["world-service", "--run", "default", "--connect", "tcp/router:7447", "--env", "A", "--perception", "images", "--robots", "12", "--speed", "5", "--seed", "1", "--duration", "0"]
+    command: ["world-service", "--run", "default", "--connect", "quic/router:7447", "--env", "A", "--secure", "/certs", "--perception", "images", "--robots", "12", "--speed", "5", "--seed", "1", "--duration", "0"]
+    volumes:
+      - ./certs:/certs:ro
     depends_on:
       - router
 
   # Identifies the robots' camera frames; scale it up to share the load.
   face:
     <<: *image
-    command: ["face-service", "serve", "--run", "default", "--connect", "tcp/router:7447", "--env", "A"]
+    command: ["face-service", "serve", "--run", "default", "--connect", "quic/router:7447", "--env", "A", "--secure", "/certs"]
+    volumes:
+      - ./certs:/certs:ro
     depends_on:
       - router
 
   robot:
     <<: *image
-    command: ["robot-agent", "--run", "default", "--connect", "tcp/router:7447", "--env", "A", "--future-tolerance-ms", "2500"]
+    command: ["robot-agent", "--run", "default", "--connect", "quic/router:7447", "--env", "A", "--secure", "/certs", "--future-tolerance-ms", "2500"]
+    volumes:
+      - ./certs:/certs:ro
     depends_on:
       - router

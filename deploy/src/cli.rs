@@ -90,6 +90,9 @@ pub enum Command {
         /// Built-in environment.
         #[arg(long, default_value = "A")]
         env: String,
+        /// Plain TCP on the compose network instead of mutual TLS with a certificate volume.
+        #[arg(long)]
+        insecure: bool,
     },
 }
 

@@ -93,7 +93,12 @@ fn main() -> ExitCode {
         }),
         Command::Up(args) => block_on(deploy::procs::up::up(args)),
         Command::Models(deploy::cli::ModelsCommand::Fetch) => deploy::commands::models::fetch(),
-        Command::Compose { robots, speed, env } => (|| {
+        Command::Compose {
+            robots,
+            speed,
+            env,
+            insecure,
+        } => (|| {
             anyhow::ensure!(*robots > 0, "--robots must be at least 1");
             anyhow::ensure!(
                 speed.is_finite() && *speed > 0.0,
@@ -102,7 +107,7 @@ fn main() -> ExitCode {
             swarm_files::PlanSource::Builtin(env.clone()).load()?;
             print!(
                 "{}",
-                deploy::procs::compose::docker_compose(*robots, *speed, env)
+                deploy::procs::compose::docker_compose(*robots, *speed, env, *insecure)
             );
             Ok(())
         })(),

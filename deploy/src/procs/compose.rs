@@ -1,29 +1,51 @@
 //! `deploy/docker-compose.yml`, written from the process recipe: the same command lines as
 //! `swarm run` and `swarm up`, one service per role, robots scaled by Docker (each takes its id
 //! from its container name, so the agent's command has no `--id`). `swarm compose` prints it; a
-//! test keeps the checked-in file equal to it.
+//! test keeps the checked-in file equal to it. By default the swarm is secure: mutual TLS over QUIC
+//! with the certificates of a `./certs` volume (`swarm certs --out deploy/certs --host router`) and
+//! the router's access control; `--insecure` writes the plain-TCP variant.
 
 use super::recipe::{ProcSpec, Recipe, WorldRun};
 use std::path::PathBuf;
 use swarm_files::PlanSource;
 
+/// Where the certificate volume is mounted in every container.
+const CERTS: &str = "/certs";
+
 /// The compose file for `robots` robots at `speed` x real time on environment `env`.
-pub fn docker_compose(robots: usize, speed: f64, env: &str) -> String {
+pub fn docker_compose(robots: usize, speed: f64, env: &str, insecure: bool) -> String {
+    let proto = if insecure {
+        "tcp"
+    } else {
+        swarm_net::secure::SECURE_PROTOCOL
+    };
     let recipe = Recipe {
         // Images to the face service: the whole system, as deployed.
         world_flags: vec!["--perception".into(), "images".into()],
+        secure: (!insecure).then(|| PathBuf::from(CERTS)),
         ..Recipe::new(
             "default",
-            "tcp/router:7447",
+            &format!("{proto}/router:7447"),
             PlanSource::Builtin(env.to_string()),
             // Inside the image the binaries are on PATH.
             PathBuf::new(),
             speed,
         )
     };
-    let mut router = recipe.router("router", 0, "tcp/0.0.0.0:7447", &[]);
-    // The compose network is the user's own: plain TCP there is their explicit choice.
-    router.args.push("--insecure".into());
+    let mut router = recipe.router("router", 0, &format!("{proto}/0.0.0.0:7447"), &[]);
+    if insecure {
+        // Asked for: plain TCP on the compose network.
+        router.args.push("--insecure".into());
+    } else {
+        router.args.extend([
+            "--secure".into(),
+            CERTS.into(),
+            "--robots".into(),
+            robots.to_string(),
+        ]);
+    }
+    let volume = (!insecure).then(|| format!("volumes:\n      - ./certs:{CERTS}:ro"));
+    let volumes: Vec<String> = volume.into_iter().collect();
     let world = recipe.world(WorldRun {
         robots,
         seed: 1,
@@ -34,27 +56,40 @@ pub fn docker_compose(robots: usize, speed: f64, env: &str) -> String {
     if let Some(i) = robot.args.iter().position(|a| a == "--id") {
         robot.args.drain(i..i + 2);
     }
+    let flags = if insecure { " --insecure" } else { "" };
+    let certs_note = if insecure {
+        "# Plain TCP on the compose network (--insecure): anyone on it can drive the robots.\n"
+            .to_string()
+    } else {
+        format!(
+            "# Mutual TLS over QUIC and access control per role: make the certificates first,\n\
+             #   swarm certs --out deploy/certs --robots {robots} --host router\n"
+        )
+    };
     let mut s = format!(
-        "# Written by `swarm compose --robots {robots} --speed {speed} --env {env}` from the process recipe\n\
+        "# Written by `swarm compose --robots {robots} --speed {speed} --env {env}{flags}` from the process recipe\n\
          # (deploy/src/procs/recipe.rs); a test keeps it so. Robots are scaled with\n\
          #   docker compose -f deploy/docker-compose.yml up --scale robot={robots}\n\
          # Each robot takes its id from its container name (<project>-robot-N or <project>_robot_N,\n\
          # found through Docker's DNS). The world's --robots must match the scale. Without Docker,\n\
          # `swarm up` does the same.\n\
+         {certs_note}\
          version: \"3.8\"\n\n\
          x-image: &image\n  image: swarm:latest\n  build:\n    context: ..\n    dockerfile: deploy/Dockerfile\n\n\
          services:\n"
     );
-    s += &service(
-        "router",
-        &router,
-        &["ports:\n      - \"7447:7447\"".into()],
-        None,
-    );
-    s += &service("world", &world, &[], Some("router"));
+    let port = if insecure {
+        "7447:7447"
+    } else {
+        "7447:7447/udp"
+    };
+    let mut router_extra = vec![format!("ports:\n      - \"{port}\"")];
+    router_extra.extend(volumes.iter().cloned());
+    s += &service("router", &router, &router_extra, None);
+    s += &service("world", &world, &volumes, Some("router"));
     s += "  # Identifies the robots' camera frames; scale it up to share the load.\n";
-    s += &service("face", &face, &[], Some("router"));
-    s += &service("robot", &robot, &[], Some("router"));
+    s += &service("face", &face, &volumes, Some("router"));
+    s += &service("robot", &robot, &volumes, Some("router"));
     s.truncate(s.trim_end().len());
     s + "\n"
 }
@@ -84,12 +119,16 @@ mod tests {
     #[test]
     fn the_checked_in_compose_file_is_the_recipes() {
         let file = include_str!("../../docker-compose.yml");
-        let generated = docker_compose(12, 5.0, "A");
+        let generated = docker_compose(12, 5.0, "A", false);
         assert_eq!(
             file, generated,
             "deploy/docker-compose.yml is stale: run `swarm compose --robots 12 --speed 5 --env A > deploy/docker-compose.yml`"
         );
         assert!(generated.contains("\"robot-agent\", \"--run\", \"default\""));
         assert!(!generated.contains("--id"));
+        assert!(generated.contains("\"--secure\", \"/certs\""));
+        assert!(!generated.contains("--insecure") && !generated.contains("tcp/"));
+        let plain = docker_compose(12, 5.0, "A", true);
+        assert!(plain.contains("--insecure") && !plain.contains("/certs"));
     }
 }
