@@ -5,7 +5,7 @@
 # found through Docker's DNS). The world's --robots must match the scale. Without Docker,
 # `swarm up` does the same.
 # Mutual TLS over QUIC and access control per role: make the certificates first,
-#   swarm certs --out deploy/certs --robots 12 --host router
+#   swarm certs --out deploy/certs --robots 13 --host router
 version: "3.8"
 
 x-image: &image
@@ -17,7 +17,7 @@ x-image: &image
 services:
   router:
     <<: *image
-    command: ["swarm", "router", "--listen", "quic/0.0.0.0:7447", "--secure", "/certs", "--robots", "12"]
+    command: ["swarm", "router", "--listen", "quic/0.0.0.0:7447", "--secure", "/certs", "--robots", "13"]
     ports:
       - "7447:7447/udp"
     volumes:

@@ -37,11 +37,12 @@ pub fn docker_compose(robots: usize, speed: f64, env: &str, insecure: bool) -> S
         // Asked for: plain TCP on the compose network.
         router.args.push("--insecure".into());
     } else {
+        // Docker numbers replicas from 1: ids 1..=robots get their access rules.
         router.args.extend([
             "--secure".into(),
             CERTS.into(),
             "--robots".into(),
-            robots.to_string(),
+            (robots + 1).to_string(),
         ]);
     }
     let volume = (!insecure).then(|| format!("volumes:\n      - ./certs:{CERTS}:ro"));
@@ -63,7 +64,8 @@ pub fn docker_compose(robots: usize, speed: f64, env: &str, insecure: bool) -> S
     } else {
         format!(
             "# Mutual TLS over QUIC and access control per role: make the certificates first,\n\
-             #   swarm certs --out deploy/certs --robots {robots} --host router\n"
+             #   swarm certs --out deploy/certs --robots {} --host router\n",
+            robots + 1
         )
     };
     let mut s = format!(
