@@ -221,6 +221,24 @@ fn gossip_from(sender: u32, records: Vec<Record>, at: u64) -> Event {
     })
 }
 
+/// Frame 1 taken at 1 s and named `people` by the face service.
+fn sight(b: &mut Brain, people: &[&str]) {
+    let frame = Event::CameraFrame {
+        frame_id: 1,
+        taken_at: SimTime(1000),
+    };
+    run(b, frame, 1000);
+    let people = people.iter().map(|p| (*p).into()).collect();
+    run(
+        b,
+        Event::Identified {
+            frame_id: 1,
+            people,
+        },
+        1000,
+    );
+}
+
 fn broadcast(actions: &[Action]) -> Option<&Gossip> {
     actions.iter().find_map(|a| match a {
         Action::Broadcast(g) => Some(g),
@@ -278,22 +296,7 @@ fn with_a_roster_only_the_runs_people_are_kept() {
     assert!(b.table().get(&"mallory".into()).is_none());
     assert_eq!(b.stats().records_rejected_person, 1);
     // A camera answer naming a stranger is refused the same way.
-    run(
-        &mut b,
-        Event::CameraFrame {
-            frame_id: 1,
-            taken_at: SimTime(1000),
-        },
-        1000,
-    );
-    run(
-        &mut b,
-        Event::Identified {
-            frame_id: 1,
-            people: vec!["eve".into(), "bob".into()],
-        },
-        1000,
-    );
+    sight(&mut b, &["eve", "bob"]);
     assert!(b.table().get(&"bob".into()).is_some());
     assert!(b.table().get(&"eve".into()).is_none());
 }
@@ -378,22 +381,7 @@ fn forged_sightings_are_refused_and_relayed_ones_kept() {
     assert_eq!(b.table().get(&"ann".into()), Some(&honest));
     assert!(b.table().get(&"bob".into()).is_none());
     // The robot's own sightings are signed, so its peers take them.
-    run(
-        &mut b,
-        Event::CameraFrame {
-            frame_id: 1,
-            taken_at: SimTime(1000),
-        },
-        1000,
-    );
-    run(
-        &mut b,
-        Event::Identified {
-            frame_id: 1,
-            people: vec!["carol".into()],
-        },
-        1000,
-    );
+    sight(&mut b, &["carol"]);
     let mine = b.table().get(&"carol".into()).unwrap().clone();
     assert!(keys.verify(&mine));
     let mut peer = Brain::new(RobotId(5), plan(), secure(5), 2);

@@ -233,17 +233,7 @@ where
     T: DeserializeOwned,
     F: Fn(T) + Send + Sync + 'static,
 {
-    let key = key.into();
-    let stats = stats.clone();
-    session
-        .declare_subscriber(key.clone())
-        .callback(move |s| {
-            if let Some(v) = decode_sample::<T>(&s, &stats) {
-                forward(v);
-            }
-        })
-        .await
-        .map_err(|e| anyhow::anyhow!("subscribing to {key}: {e}"))
+    subscribe_keyed(session, key, stats, move |_, v| forward(v)).await
 }
 
 /// [`subscribe`], handing `forward` the sample's key too (for checks the key decides, such as
