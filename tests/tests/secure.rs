@@ -217,3 +217,62 @@ fn a_secure_run_works_end_to_end() {
     assert!(beliefs.lines().count() > 1, "the collector saw no belief");
     let _ = std::fs::remove_dir_all(&base);
 }
+
+/// Two hosts' secure routers joined: a robot on one reaches an observer on the other, and the
+/// first router's access control still refuses what the robot may not write.
+#[test]
+fn secure_routers_of_two_hosts_relay_for_each_other() {
+    let base = std::env::temp_dir().join(format!("swarm-secure-hosts-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&base);
+    certs(&base);
+    let (pa, pb) = (free_port(), free_port());
+    let router = |listen: u16, connect: Option<u16>| {
+        let mut c = Command::new(bin("swarm"));
+        c.args(["router", "--listen", &format!("quic/127.0.0.1:{listen}")]);
+        if let Some(p) = connect {
+            c.args(["--connect", &format!("quic/127.0.0.1:{p}")]);
+        }
+        c.args(["--robots", "8", "--secure"])
+            .arg(&base)
+            .stdout(Stdio::null());
+        Reaper(c.spawn().unwrap())
+    };
+    let _a = router(pa, None);
+    let _b = router(pb, Some(pa));
+    tokio::runtime::Runtime::new().unwrap().block_on(async {
+        let observer = open_as(pb, &base, "observer").await;
+        let sub = observer.declare_subscriber("swarm/hosts/**").await.unwrap();
+        let robot = open_as(pa, &base, "robot-3").await;
+        let mut arrived = Vec::new();
+        // The routers find each other: keep sending until the relay carries it.
+        for _ in 0..50 {
+            robot
+                .put("swarm/hosts/robot/3/cmd", vec![1u8])
+                .await
+                .unwrap();
+            robot
+                .put("swarm/hosts/robot/4/cmd", vec![1u8])
+                .await
+                .unwrap();
+            if let Ok(Ok(s)) =
+                tokio::time::timeout(Duration::from_millis(200), sub.recv_async()).await
+            {
+                arrived.push(s.key_expr().to_string());
+                break;
+            }
+        }
+        while let Ok(Ok(s)) =
+            tokio::time::timeout(Duration::from_millis(500), sub.recv_async()).await
+        {
+            arrived.push(s.key_expr().to_string());
+        }
+        assert!(!arrived.is_empty(), "nothing crossed the two routers");
+        assert!(
+            arrived.iter().all(|k| k == "swarm/hosts/robot/3/cmd"),
+            "{arrived:?}"
+        );
+        robot.close().await.unwrap();
+        observer.close().await.unwrap();
+    });
+    let _ = std::fs::remove_dir_all(&base);
+}

@@ -7,6 +7,7 @@
 //! | `world` | `robot/*/{sensors,camera}`, `clock`, `truth/**` | `robot/*/cmd`, `control` | |
 //! | `face` | | | answers `face/identify` |
 //! | `observer` | `control` | everything | asks `face/identify` |
+//! | `router` (another host's) | relays everything; its own access control checks its processes | | |
 //!
 //! Each rule is stated for both directions at the router: what a role may send in (`ingress`)
 //! and what the router may hand it (`egress`), including the declarations Zenoh exchanges to
@@ -157,6 +158,31 @@ pub fn router_access_control(robots: usize) -> Value {
             keys(&["face/identify"]),
             vec![],
         ),
+    );
+    // Other hosts' routers relay for their own processes, which their own access control checks.
+    role(
+        "router",
+        ["ingress", "egress"]
+            .iter()
+            .map(|flow| {
+                rule(
+                    &format!("router-relays-{flow}"),
+                    flow,
+                    &[
+                        "put",
+                        "delete",
+                        "declare_subscriber",
+                        "query",
+                        "reply",
+                        "declare_queryable",
+                        "liveliness_token",
+                        "liveliness_query",
+                        "declare_liveliness_subscriber",
+                    ],
+                    keys(&["**"]),
+                )
+            })
+            .collect(),
     );
     json!({
         "enabled": true,
