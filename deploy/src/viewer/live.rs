@@ -48,9 +48,9 @@ pub struct LiveState {
     clock: Option<Clock>,
     robots: BTreeMap<RobotId, RobotView>,
     truth: Option<TruthPeople>,
-    /// The timeline's moves (the last [`TIMELINE`]) and the belief changes since the oldest.
-    moves: Vec<MoveEvent>,
-    beliefs: Vec<BeliefUpdate>,
+    /// The timeline's moves (the last [`TIMELINE`]) and the belief changes since the oldest,
+    /// as the metrics read them.
+    trace: Trace,
 }
 
 #[derive(Debug, Serialize)]
@@ -104,8 +104,7 @@ impl LiveState {
             clock: None,
             robots: BTreeMap::new(),
             truth: None,
-            moves: Vec::new(),
-            beliefs: Vec::new(),
+            trace: Trace::default(),
         }
     }
 
@@ -147,42 +146,41 @@ impl LiveState {
     }
 
     pub fn moved(&mut self, m: MoveEvent) {
-        let at = self.moves.partition_point(|x| x.at <= m.at);
-        self.moves.insert(at, m);
-        let excess = self.moves.len().saturating_sub(TIMELINE);
-        self.moves.drain(..excess);
+        let at = self.trace.moves.partition_point(|x| x.at <= m.at);
+        self.trace.moves.insert(at, m);
+        let excess = self.trace.moves.len().saturating_sub(TIMELINE);
+        self.trace.moves.drain(..excess);
         // Beliefs older than the oldest event kept can no longer mark anything.
-        if let Some(oldest) = self.moves.first().map(|m| m.at) {
-            self.beliefs.retain(|b| b.at >= oldest);
+        if let Some(oldest) = self.trace.moves.first().map(|m| m.at) {
+            self.trace.beliefs.retain(|b| b.at >= oldest);
         }
     }
 
     pub fn belief(&mut self, b: Belief) {
         self.robots.entry(b.robot).or_default().records = b.records.clone();
-        if self.moves.first().is_some_and(|m| b.at >= m.at) {
-            self.beliefs.push(BeliefUpdate::from(b));
+        if self.trace.moves.first().is_some_and(|m| b.at >= m.at) {
+            self.trace.beliefs.push(BeliefUpdate::from(b));
         }
     }
 
     /// The timeline, newest first: each event's marks as the run's report will score them.
-    fn events(&self) -> Vec<EventView> {
-        let last_move = self.moves.last().map_or(SimTime::ZERO, |m| m.at);
+    fn events(&mut self) -> Vec<EventView> {
+        let last_move = self.trace.moves.last().map_or(SimTime::ZERO, |m| m.at);
         let now = self.clock.map_or(last_move, |c| c.now.max(last_move));
-        let trace = Trace {
-            robots: self.swarm_size(),
-            duration: now,
-            moves: self.moves.clone(),
-            beliefs: self.beliefs.clone(),
-        };
+        self.trace.robots = self.swarm_size();
+        self.trace.duration = now;
         // Every event so far counts while the run goes on (the report leaves out its last 180 s).
-        let outcomes = metrics::evaluate(&trace, |l| self.plan.is_room(l), 0);
+        let outcomes = metrics::evaluate(&self.trace, |l| self.plan.is_room(l), 0);
         let n = self.swarm_size() as f64;
-        self.moves
+        self.trace
+            .moves
             .iter()
             .enumerate()
             .rev()
             .map(|(k, m)| {
-                let closed = self.moves[k + 1..].iter().any(|n| n.person == m.person);
+                let closed = self.trace.moves[k + 1..]
+                    .iter()
+                    .any(|n| n.person == m.person);
                 let outcome: Option<&EventOutcome> = outcomes
                     .iter()
                     .find(|o| o.person == m.person && o.t_event == m.at && o.location == m.to);
@@ -213,7 +211,7 @@ impl LiveState {
     }
 
     /// What the page shows, at wall time `wall_now`.
-    pub fn snapshot(&self, wall_now: Instant) -> Snapshot {
+    pub fn snapshot(&mut self, wall_now: Instant) -> Snapshot {
         let now = self.clock.map_or(SimTime::ZERO, |c| c.now);
         let truth_of = |p: &PersonId| {
             self.truth
