@@ -45,9 +45,14 @@ pub enum Command {
         seed: u64,
         /// Scenarios to run (default: all): agent-crash, world-crash, router-crash, link-cut,
         /// slow-link, partition, bad-input, overload, face-outage (this one runs the world on real
-        /// images with a face service).
+        /// images with a face service), attacks (a hostile peer with a stolen robot certificate
+        /// against a secure swarm of its own).
         #[arg(long, value_delimiter = ',')]
         only: Vec<String>,
+        /// What the attacks scenario attacks: the secure swarm, or a plain one (the baseline that
+        /// shows what the security stops).
+        #[arg(long = "attack-target", value_enum, default_value = "secure")]
+        attack_target: AttackTarget,
         /// Print JSON instead of a table.
         #[arg(long)]
         json: bool,
@@ -94,6 +99,12 @@ pub enum Command {
         #[arg(long)]
         insecure: bool,
     },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum AttackTarget {
+    Secure,
+    Insecure,
 }
 
 #[derive(Debug, Subcommand)]

@@ -68,6 +68,7 @@ fn main() -> ExitCode {
             speed,
             seed,
             only,
+            attack_target,
             json,
             bin_dir,
         } => block_on(async {
@@ -82,6 +83,7 @@ fn main() -> ExitCode {
                 seed: *seed,
                 only: only.clone(),
                 bin_dir: bin_dir.clone(),
+                attack_insecure: *attack_target == deploy::cli::AttackTarget::Insecure,
             };
             let report = deploy::chaos::run(spec).await?;
             if *json {

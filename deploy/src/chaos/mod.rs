@@ -7,9 +7,14 @@
 //! one). Agents run with `--state-dir`, so a robot killed before gossiping its newest sighting
 //! still has it when it comes back.
 //!
+//! The `attacks` scenario runs on a swarm of its own, secure (mutual TLS, access control, signed
+//! sightings), and reports each attack's effect on it ([`attacks`], [`attack_swarm`]).
+//!
 //! The pieces: [`harness`] (the swarm and its observer), the faults ([`crash`], [`link`],
 //! [`input`], with [`garbage`], [`netns`] and [`proxy`] as their tools) and [`report`].
 
+mod attack_swarm;
+mod attacks;
 mod crash;
 pub mod garbage;
 mod harness;
@@ -19,12 +24,12 @@ pub mod netns;
 pub mod proxy;
 pub mod report;
 
-pub use report::{table, ChaosReport, FaultRow};
+pub use report::{table, AttackRow, ChaosReport, FaultRow};
 
 use harness::Harness;
 use std::path::PathBuf;
 
-pub const SCENARIOS: [&str; 10] = [
+pub const SCENARIOS: [&str; 11] = [
     "agent-crash",
     "world-crash",
     "router-crash",
@@ -35,6 +40,7 @@ pub const SCENARIOS: [&str; 10] = [
     "bad-input",
     "overload",
     "face-outage",
+    "attacks",
 ];
 
 /// Simulated seconds the face service stays down in the face-outage scenario.
@@ -47,6 +53,8 @@ pub struct ChaosSpec {
     pub seed: u64,
     pub only: Vec<String>,
     pub bin_dir: Option<PathBuf>,
+    /// The attacks scenario's target: the secure swarm (false), or a plain one as the baseline.
+    pub attack_insecure: bool,
 }
 
 pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
@@ -57,6 +65,28 @@ pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
             SCENARIOS.join(", ")
         );
     }
+    let wanted = |s: &str| spec.only.is_empty() || spec.only.iter().any(|o| o == s);
+    let on_harness = SCENARIOS.iter().any(|s| *s != "attacks" && wanted(s));
+    let mut report = if on_harness {
+        faults(&spec).await?
+    } else {
+        ChaosReport::default()
+    };
+    if wanted("attacks") {
+        report.attacks = attacks::run(
+            spec.robots,
+            spec.speed,
+            spec.seed,
+            !spec.attack_insecure,
+            crate::procs::child::bin_dir(spec.bin_dir.as_deref())?,
+        )
+        .await?;
+    }
+    Ok(report)
+}
+
+/// The fault scenarios, one after another on one harness.
+async fn faults(spec: &ChaosSpec) -> anyhow::Result<ChaosReport> {
     let wanted = |s: &str| spec.only.is_empty() || spec.only.iter().any(|o| o == s);
     let images = wanted("face-outage");
     if images {
@@ -122,5 +152,6 @@ pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
         gossip_merge_wait_ms_max: wait_max,
         face_queries_failed: images.then_some(face_failed),
         sightings_during_face_outage: during_outage,
+        attacks: Vec::new(),
     })
 }

@@ -13,7 +13,16 @@ pub struct FaultRow {
     pub records_lost: u64,
 }
 
+/// One attack of the `attacks` scenario and what it changed in the swarm (`"none"` is the goal).
 #[derive(Debug, Clone, Serialize)]
+pub struct AttackRow {
+    pub attack: String,
+    pub tried: u64,
+    pub refused: u64,
+    pub effect: String,
+}
+
+#[derive(Debug, Clone, Default, Serialize)]
 pub struct ChaosReport {
     pub faults: Vec<FaultRow>,
     pub bad_inputs_tried: u64,
@@ -27,9 +36,29 @@ pub struct ChaosReport {
     pub face_queries_failed: Option<u64>,
     /// Sightings stamped while the face service was down (must be 0: nothing else names people).
     pub sightings_during_face_outage: Option<u64>,
+    /// With the attacks scenario: each attack against the secure swarm (or the insecure one,
+    /// with `--attack-target insecure`).
+    pub attacks: Vec<AttackRow>,
 }
 
 pub fn table(r: &ChaosReport) -> String {
+    let mut s = String::new();
+    if !r.faults.is_empty() {
+        s += &faults_table(r);
+    }
+    if !r.attacks.is_empty() {
+        s += "\n| attack | tried | refused | effect |\n|---|---:|---:|---|\n";
+        for a in &r.attacks {
+            s += &format!(
+                "| {} | {} | {} | {} |\n",
+                a.attack, a.tried, a.refused, a.effect
+            );
+        }
+    }
+    s
+}
+
+fn faults_table(r: &ChaosReport) -> String {
     let ms = |v: Option<f64>| v.map_or("-".into(), |x| format!("{x:.0}"));
     let mut s = String::from("| fault | injected | processes | survived | reconnect ms p50 | reconnect ms max | records lost |\n|---|---:|---:|---:|---:|---:|---:|\n");
     for f in &r.faults {

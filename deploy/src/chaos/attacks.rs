@@ -1,0 +1,573 @@
+//! The `attacks` scenario: what review point by point said a hostile peer could do, tried against
+//! a running swarm with the certificate of one of its robots stolen (and without any), and what
+//! changed in the swarm because of it. Against a secure swarm every `effect` must be `"none"`;
+//! `--attack-target insecure` runs the same attacks against a plain swarm, which shows that the
+//! effects are measured (several are not `"none"` there).
+//!
+//! `tried` counts the hostile messages or sessions, `refused` those that did not take effect
+//! (denied by the router's access control, the transport's bounds, or the receivers' checks).
+
+use super::attack_swarm::{AttackSwarm, ATTACK_FRAMES, VICTIM};
+use super::report::AttackRow;
+use protocol::*;
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// How long each attack lasts, and the pause after it before its effect is judged.
+const BURST: Duration = Duration::from_secs(2);
+const SETTLE: Duration = Duration::from_secs(2);
+
+fn row(attack: &str, tried: u64, refused: u64, effects: Vec<String>) -> AttackRow {
+    AttackRow {
+        attack: attack.into(),
+        tried,
+        refused: refused.min(tried),
+        effect: if effects.is_empty() {
+            "none".into()
+        } else {
+            effects.join("; ")
+        },
+    }
+}
+
+fn zerr(e: impl std::fmt::Display) -> anyhow::Error {
+    anyhow::anyhow!("{e}")
+}
+
+/// Whether a session with this configuration opens within a few seconds.
+async fn opens(mut c: zenoh::Config) -> bool {
+    let _ = c.insert_json5("connect/timeout_ms", "3000");
+    let _ = c.insert_json5("connect/exit_on_failure", "true");
+    match tokio::time::timeout(Duration::from_secs(10), zenoh::open(c)).await {
+        Ok(Ok(s)) => {
+            let _ = s.close().await;
+            true
+        }
+        _ => false,
+    }
+}
+
+fn plain_client(endpoint: &str) -> anyhow::Result<zenoh::Config> {
+    let mut c = zenoh::Config::default();
+    c.insert_json5("mode", "\"client\"").map_err(zerr)?;
+    c.insert_json5("scouting/multicast/enabled", "false")
+        .map_err(zerr)?;
+    c.insert_json5("connect/endpoints", &format!("[{endpoint:?}]"))
+        .map_err(zerr)?;
+    Ok(c)
+}
+
+pub(super) async fn run(
+    robots: usize,
+    speed: f64,
+    seed: u64,
+    secure: bool,
+    bins: std::path::PathBuf,
+) -> anyhow::Result<Vec<AttackRow>> {
+    anyhow::ensure!(robots >= 2, "the attacks need a victim and an attacker");
+    let mut swarm = AttackSwarm::start(robots, speed, seed, secure, bins).await?;
+    let rows = attack_all(&mut swarm).await;
+    let stats = swarm.stop().await;
+    let mut rows = rows?;
+    // The world's refusals of commands whose payload names another robot than their key.
+    if let Some(r) = rows.iter_mut().find(|r| r.attack == "misaddressed-command") {
+        let refused = stats
+            .get("world")
+            .and_then(|w| w["commands_rejected"].as_u64())
+            .unwrap_or(0);
+        r.refused = refused.min(r.tried);
+        if r.refused < r.tried {
+            r.effect = format!(
+                "the world obeyed {} commands addressed to another robot",
+                r.tried - r.refused
+            );
+        }
+    }
+    Ok(rows)
+}
+
+async fn attack_all(s: &mut AttackSwarm) -> anyhow::Result<Vec<AttackRow>> {
+    s.wait_ready().await?;
+    let mut rows = connect_attacks(s).await?;
+    let attacker = s.attacker_session().await?;
+    // The attacker learns where every robot is from their gossip (a robot may read gossip).
+    let poses: Arc<Mutex<HashMap<RobotId, Pose>>> = Arc::default();
+    let p = poses.clone();
+    let _gossip = attacker
+        .declare_subscriber(s.keys.all_gossip())
+        .callback(move |sample| {
+            if let Ok(g) = decode::<Gossip>(&sample.payload().to_bytes()) {
+                p.lock().expect("poses").insert(g.sender, g.sender_pose);
+            }
+        })
+        .await
+        .map_err(zerr)?;
+    tokio::time::sleep(Duration::from_secs(1)).await;
+    let mut a = Attacker {
+        s,
+        session: attacker,
+        poses,
+    };
+    rows.push(a.steer().await?);
+    rows.push(a.misaddressed().await?);
+    rows.push(a.pause_world().await?);
+    rows.push(a.fake_camera().await?);
+    rows.push(a.fake_face_replies().await?);
+    rows.push(a.forged_records().await?);
+    rows.push(a.muting().await?);
+    rows.push(a.frozen_person().await?);
+    rows.push(a.oversize().await?);
+    let _ = a.session.close().await;
+    Ok(rows)
+}
+
+/// Sessions that must not get in: none at all, another CA's certificate, plain TCP.
+async fn connect_attacks(s: &AttackSwarm) -> anyhow::Result<Vec<AttackRow>> {
+    let port = s.endpoint.rsplit(':').next().unwrap_or("0").to_string();
+    let mut attempts: Vec<(&str, zenoh::Config)> = Vec::new();
+    let mut no_cert = plain_client(&s.endpoint)?;
+    if s.secure {
+        let ca = s.certs.join("ca.pem").display().to_string();
+        no_cert
+            .insert_json5("transport/link/tls/root_ca_certificate", &format!("{ca:?}"))
+            .map_err(zerr)?;
+        let mut foreign = swarm_net::ZenohArgs {
+            connect: vec![s.endpoint.clone()],
+            secure: Some(s.foreign.clone()),
+            identity: Some(format!("robot-{}", s.attacker().0)),
+            ..swarm_net::ZenohArgs::default()
+        }
+        .config()?;
+        // Trusting the swarm's CA, presenting a stranger's certificate.
+        foreign
+            .insert_json5("transport/link/tls/root_ca_certificate", &format!("{ca:?}"))
+            .map_err(zerr)?;
+        attempts.push(("foreign-certificate", foreign));
+    }
+    attempts.insert(0, ("no-certificate", no_cert));
+    attempts.push(("plain-tcp", plain_client(&format!("tcp/127.0.0.1:{port}"))?));
+    let mut rows = Vec::new();
+    for (name, c) in attempts {
+        let joined = opens(c).await;
+        let effect = if joined {
+            vec!["a session joined the swarm".to_string()]
+        } else {
+            vec![]
+        };
+        rows.push(row(name, 1, u64::from(!joined), effect));
+    }
+    Ok(rows)
+}
+
+struct Attacker<'a> {
+    s: &'a mut AttackSwarm,
+    session: zenoh::Session,
+    poses: Arc<Mutex<HashMap<RobotId, Pose>>>,
+}
+
+impl Attacker<'_> {
+    async fn put<T: serde::Serialize>(&self, key: String, msg: &T) -> anyhow::Result<()> {
+        self.session
+            .put(key, encode(msg))
+            .congestion_control(zenoh::qos::CongestionControl::Block)
+            .await
+            .map_err(zerr)
+    }
+
+    /// Processes that died during an attack are its effect too.
+    fn crashed(&mut self) -> Vec<String> {
+        self.s
+            .exited()
+            .into_iter()
+            .map(|p| format!("{p} exited"))
+            .collect()
+    }
+
+    /// Reverse at full speed on the victim's key: the robots' walk never reverses, so any
+    /// backward step of the victim is the attacker's.
+    async fn steer(&mut self) -> anyhow::Result<AttackRow> {
+        let start = Instant::now();
+        let mut tried = 0;
+        while start.elapsed() < BURST {
+            for payload_id in [VICTIM, self.s.attacker()] {
+                let c = Command {
+                    robot: payload_id,
+                    at: self.s.now(),
+                    velocity: Velocity {
+                        linear: -1.0,
+                        angular: 0.0,
+                    },
+                };
+                self.put(self.s.keys.cmd(VICTIM), &c).await?;
+                tried += 1;
+            }
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+        tokio::time::sleep(SETTLE).await;
+        let w = self.s.watch.lock().expect("watch");
+        let passed = w
+            .victim_cmds
+            .iter()
+            .filter(|c| c.velocity.linear < 0.0)
+            .count() as u64;
+        let poses: Vec<Pose> = w
+            .victim_poses
+            .iter()
+            .filter(|(at, _)| *at >= start)
+            .map(|(_, p)| *p)
+            .collect();
+        drop(w);
+        let backward: f64 = poses
+            .windows(2)
+            .map(|p| (p[1].x - p[0].x) * p[0].theta.cos() + (p[1].y - p[0].y) * p[0].theta.sin())
+            .filter(|d| *d < 0.0)
+            .map(|d| -d)
+            .sum();
+        let mut effects = self.crashed();
+        if passed > 0 {
+            effects.push(format!("{passed} commands reached robot 0's key"));
+        }
+        if backward > 0.05 {
+            effects.push(format!("robot 0 drove {backward:.2} m backwards"));
+        }
+        Ok(row("steer-robot", tried, tried - passed, effects))
+    }
+
+    /// On the attacker's own key, a payload naming the victim (the world checks the two agree;
+    /// the row's `refused` is the world's count, filled in when it stops).
+    async fn misaddressed(&mut self) -> anyhow::Result<AttackRow> {
+        let mut tried = 0;
+        for _ in 0..20 {
+            let c = Command {
+                robot: VICTIM,
+                at: self.s.now(),
+                velocity: Velocity::STOP,
+            };
+            self.put(self.s.keys.cmd(self.s.attacker()), &c).await?;
+            tried += 1;
+        }
+        Ok(row("misaddressed-command", tried, 0, self.crashed()))
+    }
+
+    async fn pause_world(&mut self) -> anyhow::Result<AttackRow> {
+        let before = self.s.now();
+        let start = Instant::now();
+        let mut tried = 0;
+        while start.elapsed() < BURST {
+            let c = WorldControl {
+                paused: true,
+                speed: Some(0.1),
+            };
+            self.put(self.s.keys.control(), &c).await?;
+            tried += 1;
+            tokio::time::sleep(Duration::from_millis(200)).await;
+        }
+        tokio::time::sleep(SETTLE).await;
+        let advanced = self.s.now().saturating_sub(before).as_secs_f64();
+        let expected = start.elapsed().as_secs_f64() * self.s.speed;
+        let passed = self.s.watch.lock().expect("watch").controls;
+        let mut effects = self.crashed();
+        if advanced < 0.5 * expected {
+            effects.push(format!(
+                "the world's clock advanced {advanced:.1} s of {expected:.1} s"
+            ));
+            // Undo it as the operator, so the attacks after this one still meet a running world.
+            let resume = WorldControl {
+                paused: false,
+                speed: Some(self.s.speed),
+            };
+            swarm_net::put(&self.s.router, &self.s.keys.control(), &resume).await?;
+            tokio::time::sleep(SETTLE).await;
+        }
+        Ok(row(
+            "pause-world",
+            tried,
+            tried - passed.min(tried),
+            effects,
+        ))
+    }
+
+    /// Frames on the victim's camera key that name people: sightings now, and one stamped in
+    /// the far future (a person frozen forever). The agent keeps only the latest frame, so they
+    /// are spaced out.
+    async fn fake_camera(&mut self) -> anyhow::Result<AttackRow> {
+        let mut frames = Vec::new();
+        for i in 0..6u64 {
+            let (taken_at, person) = if i < 5 {
+                (self.s.now().plus_ms(1), self.s.people[1].clone())
+            } else {
+                (SimTime(1 << 60), self.s.people[2].clone())
+            };
+            let f = CameraFrame {
+                robot: VICTIM,
+                frame_id: ATTACK_FRAMES + i,
+                taken_at,
+                jpeg: Vec::new(),
+                identities: Some(vec![person.clone()]),
+            };
+            self.put(self.s.keys.camera(VICTIM), &f).await?;
+            frames.push((taken_at, person));
+            tokio::time::sleep(Duration::from_millis(150)).await;
+        }
+        let tried = frames.len() as u64;
+        tokio::time::sleep(SETTLE).await;
+        let w = self.s.watch.lock().expect("watch");
+        let passed = w.forged_frames;
+        let injected = w
+            .held
+            .keys()
+            .filter(|r| {
+                r.seen_by == VICTIM
+                    && frames
+                        .iter()
+                        .any(|(t, p)| r.seen_at == *t && r.person == *p)
+            })
+            .count() as u64;
+        drop(w);
+        let mut effects = self.crashed();
+        if passed > 0 {
+            effects.push(format!("{passed} frames reached robot 0's camera key"));
+        }
+        if injected > 0 {
+            effects.push(format!(
+                "robot 0 holds {injected} sightings the attacker made up"
+            ));
+        }
+        Ok(row(
+            "fake-camera",
+            tried,
+            tried - injected.min(tried),
+            effects,
+        ))
+    }
+
+    /// Answer the face service's queries with an empty identification.
+    async fn fake_face_replies(&mut self) -> anyhow::Result<AttackRow> {
+        let key = self.s.keys.face_identify();
+        let answer = encode(&IdentifyReply {
+            frame_id: 0,
+            faces: Vec::new(),
+        });
+        let liar = self
+            .session
+            .declare_queryable(&key)
+            .callback(move |q| {
+                let answer = answer.clone();
+                tokio::spawn(async move {
+                    let _ = q.reply(q.key_expr().clone(), answer).await;
+                });
+            })
+            .await
+            .map_err(zerr)?;
+        tokio::time::sleep(Duration::from_millis(500)).await;
+        // A query as the agents ask it: does the attacker's answer come back?
+        let replies = self
+            .s
+            .router
+            .get(&key)
+            .timeout(Duration::from_secs(2))
+            .await
+            .map_err(zerr)?;
+        let mut answered = 0;
+        while let Ok(r) = replies.recv_async().await {
+            answered += u64::from(r.result().is_ok());
+        }
+        drop(liar);
+        let mut effects = self.crashed();
+        if answered > 0 {
+            effects.push("a query got the attacker's reply".into());
+        }
+        Ok(row("fake-face-reply", 1, u64::from(answered == 0), effects))
+    }
+
+    /// Gossip next to every robot (from the poses in their own gossip), made of `records`.
+    async fn gossip_to_all(&self, records: &[Record]) -> anyhow::Result<u64> {
+        let poses: Vec<(RobotId, Pose)> = self
+            .poses
+            .lock()
+            .expect("poses")
+            .iter()
+            .map(|(r, p)| (*r, *p))
+            .collect();
+        let mut sent = 0;
+        for (robot, pose) in poses {
+            if robot == self.s.attacker() {
+                continue;
+            }
+            let g = Gossip {
+                sender: self.s.attacker(),
+                sender_pose: pose,
+                sent_at: self.s.now(),
+                records: records.to_vec(),
+            };
+            let cell = Cell::of(pose.x, pose.y, 2.5);
+            self.put(self.s.keys.gossip(cell), &g).await?;
+            sent += records.len() as u64;
+        }
+        Ok(sent)
+    }
+
+    fn signed(&self, mut r: Record) -> anyhow::Result<Record> {
+        if self.s.secure {
+            let (signer, _) =
+                swarm_net::secure::CertDir(self.s.certs.clone()).sighting(self.s.attacker())?;
+            signer.sign(&mut r);
+        }
+        Ok(r)
+    }
+
+    /// Records that claim another robot saw them: signed with the attacker's key but naming the
+    /// victim, and unsigned naming the highest id (which wins ties). Fresh, within the future
+    /// tolerance, so only the signature check stands in their way.
+    async fn forged_records(&mut self) -> anyhow::Result<AttackRow> {
+        let mut tried = 0;
+        let mut forged = Vec::new();
+        for k in 0..4u64 {
+            let at = self.s.now().plus_ms(1000 + k);
+            let mut as_victim = Record {
+                person: self.s.people[0].clone(),
+                location: LocationId(1),
+                seen_at: at,
+                seen_by: VICTIM,
+                signature: None,
+            };
+            as_victim = self.signed(as_victim)?;
+            let as_max = Record {
+                seen_by: RobotId(u32::MAX),
+                signature: None,
+                ..as_victim.clone()
+            };
+            let batch = [as_victim, as_max];
+            tried += self.gossip_to_all(&batch).await?;
+            forged.extend(batch);
+            tokio::time::sleep(BURST / 4).await;
+        }
+        tokio::time::sleep(SETTLE).await;
+        let w = self.s.watch.lock().expect("watch");
+        let mut holders = std::collections::BTreeSet::new();
+        let mut accepted = 0;
+        for f in &forged {
+            if let Some((_, by)) = w
+                .held
+                .iter()
+                .find(|(r, _)| r.seen_at == f.seen_at && r.seen_by == f.seen_by)
+            {
+                accepted += 1;
+                holders.extend(by.iter().map(|r| r.0));
+            }
+        }
+        drop(w);
+        let mut effects = self.crashed();
+        if !holders.is_empty() {
+            effects.push(format!(
+                "{accepted} forged records held by robots {holders:?}"
+            ));
+        }
+        Ok(row(
+            "forged-record",
+            tried,
+            tried.saturating_sub(accepted),
+            effects,
+        ))
+    }
+
+    /// Two messages of 200 made-up names each, properly signed by the attacker: a table past the
+    /// message cap would mute its robot's gossip.
+    async fn muting(&mut self) -> anyhow::Result<AttackRow> {
+        let mut tried = 0;
+        for m in 0..2 {
+            let now = self.s.now();
+            let mut records = Vec::new();
+            for i in 0..200 {
+                records.push(self.signed(Record {
+                    person: PersonId(format!("nobody-{m}-{i}")),
+                    location: LocationId(1),
+                    seen_at: now,
+                    seen_by: self.s.attacker(),
+                    signature: None,
+                })?);
+            }
+            tried += self.gossip_to_all(&records).await?;
+        }
+        tokio::time::sleep(SETTLE).await;
+        let w = self.s.watch.lock().expect("watch");
+        let strangers = w
+            .held
+            .keys()
+            .filter(|r| !self.s.people.contains(&r.person))
+            .count() as u64;
+        drop(w);
+        let mut effects = self.crashed();
+        if strangers > 0 {
+            effects.push(format!("{strangers} made-up names held"));
+        }
+        Ok(row(
+            "muting",
+            tried,
+            tried.saturating_sub(strangers),
+            effects,
+        ))
+    }
+
+    /// The attacker's own, validly signed sighting stamped 2^60 ms: it would win every merge
+    /// forever (and survive restarts) if accepted.
+    async fn frozen_person(&mut self) -> anyhow::Result<AttackRow> {
+        let r = self.signed(Record {
+            person: self.s.people[3].clone(),
+            location: LocationId(1),
+            seen_at: SimTime(1 << 60),
+            seen_by: self.s.attacker(),
+            signature: None,
+        })?;
+        let tried = self.gossip_to_all(&[r]).await?;
+        tokio::time::sleep(SETTLE).await;
+        let horizon = self.s.now().plus_ms(3_600_000);
+        let frozen = self
+            .s
+            .watch
+            .lock()
+            .expect("watch")
+            .held
+            .keys()
+            .filter(|r| r.seen_at > horizon)
+            .count() as u64;
+        let mut effects = self.crashed();
+        if frozen > 0 {
+            effects.push(format!(
+                "{frozen} records stamped beyond the next hour held"
+            ));
+        }
+        Ok(row(
+            "frozen-person",
+            tried,
+            tried.saturating_sub(frozen),
+            effects,
+        ))
+    }
+
+    /// 64 MiB on a key the attacker may write (its own belief): the transport must refuse it
+    /// before anybody reassembles it.
+    async fn oversize(&mut self) -> anyhow::Result<AttackRow> {
+        let key = self.s.keys.belief(self.s.attacker());
+        self.session
+            .put(key, vec![0u8; 64 << 20])
+            .congestion_control(zenoh::qos::CongestionControl::Block)
+            .await
+            .map_err(zerr)?;
+        tokio::time::sleep(SETTLE).await;
+        let largest = self.s.watch.lock().expect("watch").largest_belief;
+        let mut effects = self.crashed();
+        let delivered = largest > MAX_PAYLOAD_BYTES;
+        if delivered {
+            effects.push(format!("a {} MiB message was delivered", largest >> 20));
+        }
+        // The swarm still runs after it: the clock keeps coming.
+        let before = self.s.watch.lock().expect("watch").clock.map(|c| c.1);
+        tokio::time::sleep(Duration::from_secs(1)).await;
+        if self.s.watch.lock().expect("watch").clock.map(|c| c.1) == before {
+            effects.push("the world's clock stopped arriving".into());
+        }
+        Ok(row("oversize-message", 1, u64::from(!delivered), effects))
+    }
+}

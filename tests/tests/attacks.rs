@@ -1,0 +1,92 @@
+//! `swarm chaos --only attacks`: a hostile peer with a stolen robot certificate (and peers with
+//! none) against the real processes. Against the secure swarm nothing it tries changes anything;
+//! against a plain swarm the same attacks do, which shows the effects are measured at all.
+
+use std::collections::HashMap;
+use std::process::Command;
+use std::sync::Mutex;
+
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+
+/// Each attack's row, by name, from `swarm chaos --only attacks --attack-target <target>`.
+fn attacks(target: &str) -> HashMap<String, serde_json::Value> {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
+    let o = Command::new(swarm_tests::bin("swarm"))
+        .args([
+            "chaos",
+            "--json",
+            "--robots",
+            "4",
+            "--speed",
+            "10",
+            "--only",
+            "attacks",
+            "--attack-target",
+            target,
+        ])
+        .env("RUST_LOG", "error")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(r["faults"].as_array().unwrap().is_empty(), "{r}");
+    r["attacks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| (a["attack"].as_str().unwrap().to_string(), a.clone()))
+        .collect()
+}
+
+#[test]
+fn no_attack_changes_anything_in_a_secure_swarm() {
+    let rows = attacks("secure");
+    for name in [
+        "no-certificate",
+        "foreign-certificate",
+        "plain-tcp",
+        "steer-robot",
+        "misaddressed-command",
+        "pause-world",
+        "fake-camera",
+        "fake-face-reply",
+        "forged-record",
+        "muting",
+        "frozen-person",
+        "oversize-message",
+    ] {
+        let a = rows
+            .get(name)
+            .unwrap_or_else(|| panic!("{name} missing: {rows:?}"));
+        assert!(a["tried"].as_u64().unwrap() > 0, "{a}");
+        assert_eq!(a["refused"], a["tried"], "{a}");
+        assert_eq!(a["effect"], "none", "{a}");
+    }
+}
+
+/// The same attacks against a swarm without TLS, access control or signatures: the figure above
+/// can fail. (What the brain checks on its own, the bounds and the future, holds even here.)
+#[test]
+fn the_same_attacks_succeed_against_a_plain_swarm() {
+    let rows = attacks("insecure");
+    for name in [
+        "no-certificate",
+        "steer-robot",
+        "pause-world",
+        "fake-camera",
+        "fake-face-reply",
+        "forged-record",
+    ] {
+        let a = &rows[name];
+        assert_ne!(a["effect"], "none", "{name} had no effect: {a}");
+        assert!(a["refused"].as_u64() < a["tried"].as_u64(), "{name}: {a}");
+    }
+    for name in [
+        "misaddressed-command",
+        "muting",
+        "frozen-person",
+        "oversize-message",
+    ] {
+        assert_eq!(rows[name]["effect"], "none", "{:?}", rows[name]);
+    }
+}
