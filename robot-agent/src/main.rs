@@ -50,6 +50,12 @@ pub struct Args {
     /// session as everything else).
     #[arg(long = "radio-connect", value_delimiter = ',')]
     pub radio_connect: Vec<String>,
+    /// What the agent drives: the swarm's own keys (the world-service), or a ROS 2 robot over
+    /// Zenoh (rmw_zenoh or zenoh-bridge-ros2dds; see the --ros-* flags).
+    #[arg(long, value_enum, default_value = "native")]
+    pub body: shell::ros2::BodyKind,
+    #[command(flatten)]
+    pub ros2: shell::ros2::Ros2Args,
     #[command(flatten)]
     pub zenoh: ZenohArgs,
 }
@@ -166,6 +172,10 @@ async fn run(args: Args) -> anyhow::Result<()> {
         brain.range
     );
     let keys = args.swarm.keys()?;
+    if args.body == shell::ros2::BodyKind::Ros2 {
+        // Bad flags fail before waiting for a router.
+        args.ros2.start_pose()?;
+    }
     let zenoh = args.zenoh.identified_as(&format!("robot-{}", id.0));
     let session = zenoh.open().await?;
     let radio = if args.radio_connect.is_empty() {
@@ -194,6 +204,10 @@ async fn run(args: Args) -> anyhow::Result<()> {
             // Each robot's random turns differ; a restarted robot picks a new stream.
             seed: u64::from(id.0) ^ std::process::id() as u64,
             state_dir: args.state_dir.clone(),
+            body: match args.body {
+                shell::ros2::BodyKind::Native => shell::BodyLink::Native,
+                shell::ros2::BodyKind::Ros2 => shell::BodyLink::Ros2(Box::new(args.ros2.clone())),
+            },
         },
     )
     .await?;

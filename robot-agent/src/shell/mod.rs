@@ -12,6 +12,7 @@
 
 mod face_client;
 mod records_file;
+pub mod ros2;
 
 use protocol::{
     Belief, CameraFrame, Cell, Command, FloorPlan, Gossip, KeySpace, PersonId, PoseReport, RobotId,
@@ -50,6 +51,15 @@ pub struct AgentSetup {
     pub seed: u64,
     /// Where to remember records across restarts (None: memory only).
     pub state_dir: Option<std::path::PathBuf>,
+    /// The body the brain drives: the swarm's own keys, or a ROS 2 robot.
+    pub body: BodyLink,
+}
+
+/// How sensors come in and commands go out.
+#[derive(Debug, Clone)]
+pub enum BodyLink {
+    Native,
+    Ros2(Box<ros2::Ros2Args>),
 }
 
 /// Counters reported when the agent stops.
@@ -76,6 +86,9 @@ pub struct AgentStats {
     /// How long gossip waited in the inbox before the brain merged it (microseconds).
     pub gossip_wait_us_p99: u64,
     pub gossip_wait_us_max: u64,
+    /// With `--body ros2`: what the ROS 2 body received, refused and sent.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ros2: Option<ros2::Ros2Stats>,
 }
 
 /// The last few thousand inbox waits, for a percentile at the end.
@@ -157,32 +170,49 @@ pub async fn run(
 
     // A reading or frame for another robot, even on our key, is not ours to act on.
     let misaddressed = Arc::new(AtomicU64::new(0));
-    let m = misaddressed.clone();
-    let _sensors = subscribe(
-        session,
-        keys.sensors(id),
-        &input,
-        move |r: SensorReading| {
-            if r.robot == id {
-                sensors_tx.send_replace(Some(r));
-            } else {
-                m.fetch_add(1, Ordering::Relaxed);
-            }
-        },
-    )
-    .await?;
-    let m = misaddressed.clone();
-    let _camera = subscribe(session, keys.camera(id), &input, move |f: CameraFrame| {
-        if f.robot == id {
-            camera_tx.send_replace(Some(f));
-        } else {
-            m.fetch_add(1, Ordering::Relaxed);
+    let mut native_subs = Vec::new();
+    let mut ros2_body = None;
+    let cmd_out = match &setup.body {
+        BodyLink::Native => {
+            let m = misaddressed.clone();
+            native_subs.push(
+                subscribe(
+                    session,
+                    keys.sensors(id),
+                    &input,
+                    move |r: SensorReading| {
+                        if r.robot == id {
+                            sensors_tx.send_replace(Some(r));
+                        } else {
+                            m.fetch_add(1, Ordering::Relaxed);
+                        }
+                    },
+                )
+                .await?,
+            );
+            let m = misaddressed.clone();
+            native_subs.push(
+                subscribe(session, keys.camera(id), &input, move |f: CameraFrame| {
+                    if f.robot == id {
+                        camera_tx.send_replace(Some(f));
+                    } else {
+                        m.fetch_add(1, Ordering::Relaxed);
+                    }
+                })
+                .await?,
+            );
+            CmdOut::Native
         }
-    })
-    .await?;
+        BodyLink::Ros2(args) => {
+            let b = ros2::Ros2Body::attach(session, id, args, sensors_tx, camera_tx).await?;
+            let p = b.cmd_publisher();
+            ros2_body = Some(b);
+            CmdOut::Ros2(p)
+        }
+    };
 
     let (radio_tx, radio_rx) = mpsc::channel::<(Cell, Gossip)>(RADIO_QUEUE);
-    let outbox = tokio::spawn(outbox(session.clone(), keys.clone(), out_rx));
+    let outbox = tokio::spawn(outbox(session.clone(), keys.clone(), out_rx, cmd_out));
     let radio_out = tokio::spawn(radio_outbox(radio.clone(), keys.clone(), radio_rx));
     let state = match &setup.state_dir {
         Some(dir) => Some(records_file::StateFile::new(dir, id.0)?),
@@ -322,6 +352,8 @@ pub async fn run(
     stats.gossip_shed = counts.gossip_shed;
     stats.beliefs_shed = counts.beliefs_shed;
     stats.identify_requests = counts.identify_requests;
+    stats.ros2 = ros2_body.as_ref().map(ros2::Ros2Body::stats);
+    drop(native_subs);
     tracing::info!(?stats, "agent stopped");
     Ok(stats)
 }
@@ -489,11 +521,23 @@ async fn radio_outbox(radio: Session, keys: KeySpace, mut rx: mpsc::Receiver<(Ce
     }
 }
 
-async fn outbox(session: Session, keys: KeySpace, mut rx: mpsc::Receiver<Outbound>) {
+/// Where commands go: the swarm's `cmd` key, or the ROS 2 robot's `cmd_vel`.
+enum CmdOut {
+    Native,
+    Ros2(ros2::CmdPublisher),
+}
+
+async fn outbox(
+    session: Session,
+    keys: KeySpace,
+    mut rx: mpsc::Receiver<Outbound>,
+    mut cmd_out: CmdOut,
+) {
     while let Some(msg) = rx.recv().await {
-        let result = match &msg {
-            Outbound::Cmd(c) => put(&session, &keys.cmd(c.robot), c).await,
-            Outbound::Pose(p) => put(&session, &keys.pose(p.robot), p).await,
+        let result = match (&msg, &mut cmd_out) {
+            (Outbound::Cmd(c), CmdOut::Native) => put(&session, &keys.cmd(c.robot), c).await,
+            (Outbound::Cmd(c), CmdOut::Ros2(p)) => p.publish(&session, c).await,
+            (Outbound::Pose(p), _) => put(&session, &keys.pose(p.robot), p).await,
         };
         if let Err(e) = result {
             tracing::debug!(error = %e, "publish failed");

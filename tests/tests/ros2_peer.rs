@@ -1,0 +1,240 @@
+//! `robot-agent --body ros2` against an independent implementation of the ROS 2 wire: a Python
+//! TurtleBot (`tests/ros2_peer/turtlebot.py`) built from the PyPI packages eclipse-zenoh (the
+//! Zenoh protocol) and rosbags (ROS 2 CDR and REP-2016 type hashes), installed by this test into
+//! its own virtual environment under the target directory.
+//!
+//! For rmw_zenoh's keys and zenoh-bridge-ros2dds' keys, on Jazzy (TwistStamped, RIHS01 hashes) and
+//! Humble (Twist, no hashes): the agent drives the robot away from the wall its scan shows, its
+//! cmd_vel arrives on the exact key with rmw_zenoh's attachment, its liveliness tokens name its
+//! node and its topics with the types and hashes rosbags computes, and bad input on every key is
+//! counted and refused without a crash.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::{Mutex, OnceLock};
+use swarm_tests::{bin, free_port, Reaper};
+
+/// The venv's python, made once per target directory; None if this machine has no python3 with
+/// venv (CI installs python3-venv, so there the test always runs).
+fn python() -> Option<PathBuf> {
+    static VENV: OnceLock<Option<PathBuf>> = OnceLock::new();
+    static MAKING: Mutex<()> = Mutex::new(());
+    let _one = MAKING.lock().unwrap_or_else(|p| p.into_inner());
+    VENV.get_or_init(|| {
+        let target = bin("swarm")
+            .parent()
+            .and_then(Path::parent)
+            .expect("target dir")
+            .to_path_buf();
+        let venv = target.join("ros2-peer-venv");
+        let py = venv.join("bin/python");
+        let ready = venv.join(".installed");
+        if ready.is_file() {
+            return Some(py);
+        }
+        let made = Command::new("python3")
+            .args(["-m", "venv"])
+            .arg(&venv)
+            .status();
+        if !matches!(made, Ok(s) if s.success()) {
+            eprintln!("SKIPPED: no python3 with venv here (install python3-venv)");
+            return None;
+        }
+        let o = Command::new(&py)
+            .args([
+                "-m",
+                "pip",
+                "install",
+                "--quiet",
+                "eclipse-zenoh==1.10.2",
+                "rosbags==0.11.9",
+            ])
+            .output()
+            .expect("running pip");
+        assert!(
+            o.status.success(),
+            "pip could not install the peer's packages: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        std::fs::write(&ready, "eclipse-zenoh==1.10.2 rosbags==0.11.9\n").unwrap();
+        Some(py)
+    })
+    .clone()
+}
+
+struct Outcome {
+    peer: serde_json::Value,
+    agent: serde_json::Value,
+}
+
+fn drive(distro: &str, keys: &str) -> Option<Outcome> {
+    let py = python()?;
+    let port = free_port();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let _router = Reaper(
+        Command::new(bin("swarm"))
+            .args(["router", "--listen", &endpoint])
+            .stdout(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    let mut agent = Reaper(
+        Command::new(bin("robot-agent"))
+            .args([
+                "--connect",
+                &endpoint,
+                "--run",
+                "ros2peer",
+                "--id",
+                "0",
+                "--body",
+                "ros2",
+                "--ros-distro",
+                distro,
+                "--ros-keys",
+                keys,
+                "--ros-start-pose",
+                "7,4.5,0",
+                "--stats-json",
+            ])
+            .env("RUST_LOG", "warn")
+            .stdout(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("ros2_peer/turtlebot.py");
+    let o = Command::new(py)
+        .arg(script)
+        .args([
+            "--connect",
+            &endpoint,
+            "--distro",
+            distro,
+            "--keys",
+            keys,
+            "--seconds",
+            "12",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "the peer failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let peer: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    // SAFETY: signalling our own child.
+    unsafe {
+        libc::kill(agent.0.id() as i32, libc::SIGTERM);
+    }
+    let stdout = agent.0.stdout.take().unwrap();
+    let status = agent.0.wait().unwrap();
+    assert!(status.success(), "the agent failed ({status})");
+    let lines = std::io::read_to_string(stdout).unwrap();
+    let agent: serde_json::Value = lines
+        .lines()
+        .rev()
+        .find_map(|l| serde_json::from_str(l).ok())
+        .expect("the agent's statistics");
+    Some(Outcome { peer, agent })
+}
+
+fn check(distro: &str, keys: &str) {
+    let Some(Outcome { peer, agent }) = drive(distro, keys) else {
+        return;
+    };
+    let ros = &agent["ros2"];
+    let all = format!("peer: {peer}\nagent: {agent}");
+    // It drove, on the exact key, decodable by rosbags.
+    assert!(peer["commands"].as_u64().unwrap() > 20, "{all}");
+    assert_eq!(peer["wrong_keys"], 0, "{all}");
+    assert_eq!(peer["undecodable"], 0, "{all}");
+    // Away from the wall it started 0.6 m from, facing it.
+    assert!(
+        peer["max_heading_change"].as_f64().unwrap() > 1.0,
+        "never turned: {all}"
+    );
+    assert!(
+        peer["min_distance_to_wall"].as_f64().unwrap() > 0.1,
+        "hit the wall: {all}"
+    );
+    // Bad input on every key: refused, counted, and the agent kept driving.
+    assert!(peer["bad_inputs_sent"].as_u64().unwrap() >= 25, "{all}");
+    assert!(ros["rejected_cdr"].as_u64().unwrap() >= 21, "{all}");
+    assert!(ros["rejected_values"].as_u64().unwrap() >= 3, "{all}");
+    assert!(ros["nan_beams"].as_u64().unwrap() >= 1, "{all}");
+    assert!(
+        peer["commands_after_bad_input"].as_u64().unwrap() > 5,
+        "{all}"
+    );
+    let hashes = &peer["hashes"];
+    let tokens: Vec<&str> = peer["tokens"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| t.as_str().unwrap())
+        .collect();
+    if keys == "bridge" {
+        assert!(tokens.is_empty(), "the bridge keeps the graph: {all}");
+        return;
+    }
+    assert_eq!(peer["bad_attachments"], 0, "{all}");
+    assert_eq!(peer["sequence_gaps"], 0, "{all}");
+    assert!(
+        peer["last_sequence"].as_u64().unwrap() >= peer["commands"].as_u64().unwrap(),
+        "{all}"
+    );
+    assert_eq!(ros["without_attachment"], 0, "{all}");
+    assert!(
+        tokens
+            .iter()
+            .any(|t| t.ends_with("/0/0/NN/%/%robot0/swarm_agent")),
+        "no node token: {tokens:?}"
+    );
+    let cmd_type = if distro == "humble" {
+        "geometry_msgs/msg/Twist"
+    } else {
+        "geometry_msgs/msg/TwistStamped"
+    };
+    let entity = |kind: &str, topic: &str, typ: &str| {
+        let (pkg, name) = typ.split_once("/msg/").unwrap();
+        let tail = format!(
+            "/{kind}/%/%robot0/swarm_agent/{topic}/{pkg}::msg::dds_::{name}_/{}/",
+            hashes[typ].as_str().unwrap()
+        );
+        assert!(
+            tokens.iter().any(|t| t.contains(&tail)),
+            "no token ending in {tail}: {tokens:?}"
+        );
+    };
+    entity("MP", "%robot0%cmd_vel", cmd_type);
+    entity("MS", "%robot0%scan", "sensor_msgs/msg/LaserScan");
+    entity("MS", "%robot0%odom", "nav_msgs/msg/Odometry");
+    entity("MS", "%robot0%imu", "sensor_msgs/msg/Imu");
+    entity(
+        "MS",
+        "%robot0%camera%image_raw%compressed",
+        "sensor_msgs/msg/CompressedImage",
+    );
+    entity("MS", "%clock", "rosgraph_msgs/msg/Clock");
+}
+
+#[test]
+fn rmw_zenoh_jazzy() {
+    check("jazzy", "rmw");
+}
+
+#[test]
+fn rmw_zenoh_humble() {
+    check("humble", "rmw");
+}
+
+#[test]
+fn bridge_jazzy() {
+    check("jazzy", "bridge");
+}
+
+#[test]
+fn bridge_humble() {
+    check("humble", "bridge");
+}
