@@ -154,6 +154,65 @@ pub struct RunCommandArgs {
     pub viewer: ViewerArgs,
     #[command(flatten)]
     pub model: ModelArgs,
+    #[command(flatten)]
+    pub body: BodyArgs,
+}
+
+/// Which body the agents drive: the world's own keys, or the world posing as ROS 2 robots.
+#[derive(Debug, Args, Clone, Default)]
+pub struct BodyArgs {
+    /// `ros2`: the world poses as a fleet of ROS 2 TurtleBots (`world-service --ros2`) and every
+    /// agent speaks only ROS 2 to it (`robot-agent --body ros2`); needs `--perception images`.
+    #[arg(long = "body", value_enum, default_value = "native")]
+    pub kind: BodyKindArg,
+    #[command(flatten)]
+    pub graph: swarm_ros2::cli::GraphArgs,
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum BodyKindArg {
+    #[default]
+    Native,
+    Ros2,
+}
+
+impl BodyArgs {
+    pub fn ros2(&self) -> bool {
+        self.kind == BodyKindArg::Ros2
+    }
+
+    /// Refuse what a ROS 2 run cannot do, before anything starts.
+    pub fn validate(&self, model: &ModelArgs, secure: bool) -> anyhow::Result<()> {
+        if self.ros2() {
+            anyhow::ensure!(
+                model.face_services() > 0,
+                "--body ros2 needs --perception images: a ROS 2 CompressedImage carries a JPEG, not identities"
+            );
+            anyhow::ensure!(
+                !secure,
+                "--body ros2 with --secure is not supported yet: the router's access control covers the swarm's keys, not ROS 2's"
+            );
+        }
+        Ok(())
+    }
+
+    /// Flags for the world and for every agent.
+    pub fn world_flags(&self) -> Vec<String> {
+        let mut v = Vec::new();
+        if self.ros2() {
+            v.push("--ros2".to_string());
+            v.extend(self.graph.flags());
+        }
+        v
+    }
+    pub fn agent_flags(&self) -> Vec<String> {
+        let mut v = Vec::new();
+        if self.ros2() {
+            v.extend(["--body".to_string(), "ros2".into()]);
+            v.extend(self.graph.flags());
+        }
+        v
+    }
 }
 
 #[derive(Debug, Subcommand)]
@@ -237,6 +296,9 @@ pub struct ExperimentArgs {
     /// With --distributed: directory holding world-service and robot-agent.
     #[arg(long = "bin-dir")]
     pub bin_dir: Option<PathBuf>,
+    /// With --distributed: the agents' body.
+    #[command(flatten)]
+    pub body: BodyArgs,
 }
 
 /// Model parameters shared by every command that simulates: the brain's and the world's, as

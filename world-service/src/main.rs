@@ -1,6 +1,7 @@
 //! `world-service`: the simulated office as a process. Runs the world model on simulated time at
 //! `--speed` x real time and talks to the agents over Zenoh (see DESIGN.md's key space).
 
+mod ros2_fleet;
 mod runtime;
 
 use clap::Parser;
@@ -44,6 +45,13 @@ pub struct Args {
     /// recorded or parametric perception.
     #[command(flatten)]
     pub sim: SimArgs,
+    /// Pose as a fleet of ROS 2 TurtleBots: robot N's scan, odom, imu and camera on `/robotN/...`
+    /// and its `/robotN/cmd_vel`, plus `/clock` (the agents then run with `--body ros2`). Camera
+    /// frames are real JPEGs (a CompressedImage carries no identities): needs `--perception images`.
+    #[arg(long)]
+    pub ros2: bool,
+    #[command(flatten)]
+    pub ros_graph: swarm_ros2::cli::GraphArgs,
     /// Print run statistics as one JSON line on stdout when stopping.
     #[arg(long = "stats-json")]
     pub stats_json: bool,
@@ -68,6 +76,10 @@ impl Args {
         let mut world = self.sim.world();
         world.robot.command_timeout_ms = self.command_timeout_ms;
         let perception = self.sim.perception(&world)?;
+        anyhow::ensure!(
+            !self.ros2 || matches!(perception, PerceptionModel::Images(_)),
+            "--ros2 needs --perception images: a ROS 2 CompressedImage carries a JPEG, not the identities a simulated perception would attach"
+        );
         Ok((plan, world, perception, keys))
     }
 }
@@ -98,6 +110,7 @@ async fn run(args: Args) -> anyhow::Result<()> {
             camera_period_ms: args.sim.camera_period_ms(),
             seed: args.seed,
         },
+        args.ros2.then(|| args.ros_graph.clone()),
     )
     .await?;
     if args.stats_json {

@@ -1,6 +1,7 @@
 //! The world's Zenoh loop: step the model on simulated time at `speed` x real time, publish what
 //! the robots sense and the ground truth, apply the robots' latest commands.
 
+use crate::ros2_fleet::Fleet;
 use protocol::{Clock, Command, KeySpace, SimTime, TruthPeople};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -35,6 +36,9 @@ pub struct WorldStats {
     pub commands_rejected: u64,
     pub frames: u64,
     pub moves: u64,
+    /// With --ros2: bytes of CDR published to the fleet's topics.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ros2_bytes_sent: Option<u64>,
 }
 
 /// Ground truth of who is where, published this often (simulated ms).
@@ -48,6 +52,7 @@ pub async fn run(
     mut perception: PerceptionModel,
     keys: KeySpace,
     pace: Pace,
+    ros2: Option<swarm_ros2::cli::GraphArgs>,
 ) -> anyhow::Result<WorldStats> {
     let input = Arc::new(InputStats::default());
     // Commands arrive on Zenoh's threads; the loop drains them at each tick. Bounded: a flood
@@ -57,6 +62,12 @@ pub async fn run(
     // naming it in the payload (access control then decides who may use which key).
     let misaddressed = Arc::new(AtomicU64::new(0));
     let (m, k) = (misaddressed.clone(), keys.clone());
+    let mut fleet = match &ros2 {
+        Some(graph) => {
+            Some(Fleet::start(session, world.robot_count(), graph, cmd_tx.clone()).await?)
+        }
+        None => None,
+    };
     let _commands = subscribe_keyed(session, keys.all_cmds(), &input, move |key, c: Command| {
         if k.robot_of(key) == Some(c.robot) {
             let _ = cmd_tx.try_send(c);
@@ -136,8 +147,16 @@ pub async fn run(
             }
         }
         let now = world.now();
+        if let Some(f) = fleet.as_mut() {
+            // Before the sensors: an agent reads unstamped messages against the latest clock.
+            f.clock(session, now).await?;
+        }
         for id in world.robot_ids() {
-            put(session, &keys.sensors(id), &world.sensors(id)?).await?;
+            let reading = world.sensors(id)?;
+            match fleet.as_mut() {
+                Some(f) => f.sensors(session, &reading).await?,
+                None => put(session, &keys.sensors(id), &reading).await?,
+            }
             if camera.due(id.0 as usize, now) {
                 let truth = world.camera(id)?;
                 let (jpeg, identities) = match perception.frame(&truth, &mut rng) {
@@ -157,7 +176,10 @@ pub async fn run(
                     jpeg,
                     identities,
                 };
-                put(session, &keys.camera(id), &frame).await?;
+                match fleet.as_mut() {
+                    Some(f) => f.camera(session, &frame).await?,
+                    None => put(session, &keys.camera(id), &frame).await?,
+                }
                 stats.frames += 1;
             }
         }
@@ -208,6 +230,10 @@ pub async fn run(
     stats.sim_seconds = world.now().as_secs_f64();
     stats.wall_seconds = started.elapsed().as_secs_f64();
     stats.commands_rejected += input.rejected() + misaddressed.load(Ordering::Relaxed);
+    if let Some(f) = &fleet {
+        stats.commands_rejected += f.rejected.load(Ordering::Relaxed);
+        stats.ros2_bytes_sent = Some(f.bytes_sent);
+    }
     tracing::info!(?stats, "world stopped");
     Ok(stats)
 }

@@ -14,6 +14,10 @@ use world_service::Perception;
 
 /// The in-process experiment.
 pub fn in_process(args: &ExperimentArgs) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        !args.body.ros2(),
+        "--body ros2 runs real processes: add --distributed"
+    );
     let spec = args.spec()?;
     if let Some(jobs) = args.jobs {
         anyhow::ensure!(jobs > 0, "--jobs must be at least 1");
@@ -76,6 +80,7 @@ pub fn in_process(args: &ExperimentArgs) -> anyhow::Result<()> {
 /// `swarm experiment --distributed`: every configuration of the preset as a distributed run.
 pub fn distributed(args: &ExperimentArgs) -> anyhow::Result<()> {
     let spec = args.spec()?;
+    args.body.validate(&args.model, false)?;
     anyhow::ensure!(
         args.speed.is_finite() && args.speed > 0.0,
         "--speed must be positive"
@@ -101,8 +106,8 @@ pub fn distributed(args: &ExperimentArgs) -> anyhow::Result<()> {
             run_name: format!("{}-{}-{robots}-{run}", unique_run_name(), plan.name),
             router_port: 0,
             bin_dir: args.bin_dir.clone(),
-            world_flags: args.model.sim.flags(),
-            agent_flags: agent_flags(&args.model, None),
+            world_flags: [args.model.sim.flags(), args.body.world_flags()].concat(),
+            agent_flags: [agent_flags(&args.model, None), args.body.agent_flags()].concat(),
             face_services: args.model.face_services(),
             // A batch of runs: watch one with `swarm run`.
             viewer: None,

@@ -29,6 +29,7 @@ pub(super) fn unique_run_name() -> String {
 
 pub fn run(args: &RunCommandArgs) -> anyhow::Result<()> {
     args.model.validate()?;
+    args.body.validate(&args.model, args.secure.is_some())?;
     args.model.ensure_provisioned()?;
     anyhow::ensure!(args.robots > 0, "--robots must be at least 1");
     anyhow::ensure!(
@@ -51,8 +52,12 @@ pub fn run(args: &RunCommandArgs) -> anyhow::Result<()> {
         run_name: args.run_name.clone().unwrap_or_else(unique_run_name),
         router_port: args.router_port,
         bin_dir: args.bin_dir.clone(),
-        world_flags: args.model.sim.flags(),
-        agent_flags: agent_flags(&args.model, args.cell_size),
+        world_flags: [args.model.sim.flags(), args.body.world_flags()].concat(),
+        agent_flags: [
+            agent_flags(&args.model, args.cell_size),
+            args.body.agent_flags(),
+        ]
+        .concat(),
         face_services: args.model.face_services(),
         viewer: args.viewer.addr(),
         range: args.model.brain.range,
@@ -89,6 +94,18 @@ pub fn run(args: &RunCommandArgs) -> anyhow::Result<()> {
                 "".into(),
             ),
             ("seed".into(), args.seed.to_string(), "world seed".into()),
+            (
+                "body".into(),
+                if args.body.ros2() {
+                    format!(
+                        "ROS 2 ({:?}, {:?} keys)",
+                        args.body.graph.distro, args.body.graph.keys
+                    )
+                } else {
+                    "native".into()
+                },
+                "robot-agent --body".into(),
+            ),
         ],
         wall_seconds: out.wall_seconds,
         sim_seconds: args.duration,

@@ -4,6 +4,8 @@
 
 pub mod attachment;
 pub mod cdr;
+#[cfg(feature = "cli")]
+pub mod cli;
 pub mod graph;
 pub mod msgs;
 pub mod names;

@@ -1,45 +1,15 @@
 //! `robot-agent --body ros2` flags: which ROS 2 graph, and which topics the robot speaks on.
 
-use clap::{Args, ValueEnum};
-use swarm_ros2::{Distro, KeyStyle};
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum BodyKind {
-    /// The swarm's own keys (`swarm/<run>/robot/<id>/{sensors,camera,cmd}`): the world-service.
-    Native,
-    /// A ROS 2 robot over Zenoh (rmw_zenoh or zenoh-bridge-ros2dds).
-    Ros2,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum DistroArg {
-    Humble,
-    Jazzy,
-    Kilted,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum KeysArg {
-    /// rmw_zenoh's keys, attachments and liveliness tokens (`RMW_IMPLEMENTATION=rmw_zenoh_cpp`).
-    Rmw,
-    /// zenoh-bridge-ros2dds's plain keys (`[namespace/]topic`, no attachment).
-    Bridge,
-}
+use clap::Args;
+use swarm_ros2::cli::GraphArgs;
 
 #[derive(Debug, Clone, Args)]
 pub struct Ros2Args {
-    /// With --body ros2: the ROS_DOMAIN_ID of the robot's graph.
-    #[arg(long = "ros-domain", default_value_t = 0)]
-    pub domain: u32,
+    #[command(flatten)]
+    pub graph: GraphArgs,
     /// The robot's namespace (default: robot<id>); relative topic names live under it.
     #[arg(long = "ros-namespace")]
     pub namespace: Option<String>,
-    /// The robot's ROS 2 distribution: type hashes, and Twist (humble) or TwistStamped cmd_vel.
-    #[arg(long = "ros-distro", value_enum, default_value = "jazzy")]
-    pub distro: DistroArg,
-    /// How ROS 2 meets Zenoh on the robot.
-    #[arg(long = "ros-keys", value_enum, default_value = "rmw")]
-    pub keys: KeysArg,
     /// The agent's node name.
     #[arg(long = "ros-node", default_value = "swarm_agent")]
     pub node: String,
@@ -74,19 +44,6 @@ pub struct Ros2Args {
 }
 
 impl Ros2Args {
-    pub fn distro(&self) -> Distro {
-        match self.distro {
-            DistroArg::Humble => Distro::Humble,
-            DistroArg::Jazzy => Distro::Jazzy,
-            DistroArg::Kilted => Distro::Kilted,
-        }
-    }
-    pub fn key_style(&self) -> KeyStyle {
-        match self.keys {
-            KeysArg::Rmw => KeyStyle::Rmw,
-            KeysArg::Bridge => KeyStyle::Bridge,
-        }
-    }
     pub fn namespace(&self, id: protocol::RobotId) -> String {
         let ns = self
             .namespace

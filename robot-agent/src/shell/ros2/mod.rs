@@ -17,7 +17,8 @@ use swarm_ros2::{data_key, qualify, Attachment, Distro, KeyStyle};
 use tokio::sync::watch;
 use zenoh::Session;
 
-pub use args::{BodyKind, Ros2Args};
+pub use args::Ros2Args;
+pub use swarm_ros2::cli::BodyKind;
 
 /// What the ROS 2 body counts (in the agent's statistics as `ros2`).
 #[derive(Debug, Default, Serialize)]
@@ -97,9 +98,9 @@ impl Ros2Body {
     ) -> anyhow::Result<Ros2Body> {
         let start = args.start_pose()?;
         let mut body = Ros2Body {
-            style: args.key_style(),
-            domain: args.domain,
-            distro: args.distro(),
+            style: args.graph.key_style(),
+            domain: args.graph.domain,
+            distro: args.graph.distro(),
             namespace: args.namespace(id),
             args: args.clone(),
             counters: Arc::default(),

@@ -1,0 +1,82 @@
+//! The ROS 2 flags the agent and the world share: which graph, which distribution, which layout.
+
+use crate::names::{Distro, KeyStyle};
+use clap::{Args, ValueEnum};
+
+/// What an agent drives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum BodyKind {
+    /// The swarm's own keys (`swarm/<run>/robot/<id>/{sensors,camera,cmd}`): the world-service.
+    Native,
+    /// A ROS 2 robot over Zenoh (rmw_zenoh or zenoh-bridge-ros2dds).
+    Ros2,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum DistroArg {
+    Humble,
+    Jazzy,
+    Kilted,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum KeysArg {
+    /// rmw_zenoh's keys, attachments and liveliness tokens (`RMW_IMPLEMENTATION=rmw_zenoh_cpp`).
+    Rmw,
+    /// zenoh-bridge-ros2dds's plain keys (`[namespace/]topic`, no attachment).
+    Bridge,
+}
+
+#[derive(Debug, Clone, Args)]
+pub struct GraphArgs {
+    /// The ROS_DOMAIN_ID of the robots' graph.
+    #[arg(long = "ros-domain", default_value_t = 0)]
+    pub domain: u32,
+    /// The robots' ROS 2 distribution: type hashes, and Twist (humble) or TwistStamped cmd_vel.
+    #[arg(long = "ros-distro", value_enum, default_value = "jazzy")]
+    pub distro: DistroArg,
+    /// How ROS 2 meets Zenoh on the robots.
+    #[arg(long = "ros-keys", value_enum, default_value = "rmw")]
+    pub keys: KeysArg,
+}
+
+impl GraphArgs {
+    pub fn distro(&self) -> Distro {
+        match self.distro {
+            DistroArg::Humble => Distro::Humble,
+            DistroArg::Jazzy => Distro::Jazzy,
+            DistroArg::Kilted => Distro::Kilted,
+        }
+    }
+    pub fn key_style(&self) -> KeyStyle {
+        match self.keys {
+            KeysArg::Rmw => KeyStyle::Rmw,
+            KeysArg::Bridge => KeyStyle::Bridge,
+        }
+    }
+    /// The same flags, to pass on to another process.
+    pub fn flags(&self) -> Vec<String> {
+        vec![
+            "--ros-domain".into(),
+            self.domain.to_string(),
+            "--ros-distro".into(),
+            self.distro().as_str().into(),
+            "--ros-keys".into(),
+            match self.keys {
+                KeysArg::Rmw => "rmw",
+                KeysArg::Bridge => "bridge",
+            }
+            .into(),
+        ]
+    }
+}
+
+impl Default for GraphArgs {
+    fn default() -> Self {
+        GraphArgs {
+            domain: 0,
+            distro: DistroArg::Jazzy,
+            keys: KeysArg::Rmw,
+        }
+    }
+}
