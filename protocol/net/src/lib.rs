@@ -209,6 +209,8 @@ pub async fn put<T: Serialize>(session: &Session, key: &str, msg: &T) -> anyhow:
 pub struct InputStats {
     pub received: AtomicU64,
     pub rejected: AtomicU64,
+    /// Payload bytes of everything received.
+    pub bytes: AtomicU64,
 }
 
 impl InputStats {
@@ -217,6 +219,9 @@ impl InputStats {
     }
     pub fn rejected(&self) -> u64 {
         self.rejected.load(Ordering::Relaxed)
+    }
+    pub fn bytes(&self) -> u64 {
+        self.bytes.load(Ordering::Relaxed)
     }
 }
 
@@ -265,6 +270,7 @@ where
 pub fn decode_sample<T: DeserializeOwned>(sample: &Sample, stats: &InputStats) -> Option<T> {
     stats.received.fetch_add(1, Ordering::Relaxed);
     let bytes = sample.payload().to_bytes();
+    stats.bytes.fetch_add(bytes.len() as u64, Ordering::Relaxed);
     match protocol::decode::<T>(&bytes) {
         Ok(v) => Some(v),
         Err(e) => {

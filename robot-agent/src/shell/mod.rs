@@ -86,6 +86,10 @@ pub struct AgentStats {
     /// How long gossip waited in the inbox before the brain merged it (microseconds).
     pub gossip_wait_us_p99: u64,
     pub gossip_wait_us_max: u64,
+    /// Payload bytes of the body link: sensor readings and camera frames in, commands out (the
+    /// swarm's own messages, or ROS 2's CDR with `--body ros2`).
+    pub body_bytes_received: u64,
+    pub body_bytes_sent: u64,
     /// With `--body ros2`: what the ROS 2 body received, refused and sent.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ros2: Option<ros2::Ros2Stats>,
@@ -171,6 +175,8 @@ pub async fn run(
     // A reading or frame for another robot, even on our key, is not ours to act on.
     let misaddressed = Arc::new(AtomicU64::new(0));
     let mut native_subs = Vec::new();
+    let body_input = Arc::new(InputStats::default());
+    let body_sent = Arc::new(AtomicU64::new(0));
     let mut ros2_body = None;
     let cmd_out = match &setup.body {
         BodyLink::Native => {
@@ -179,7 +185,7 @@ pub async fn run(
                 subscribe(
                     session,
                     keys.sensors(id),
-                    &input,
+                    &body_input,
                     move |r: SensorReading| {
                         if r.robot == id {
                             sensors_tx.send_replace(Some(r));
@@ -192,13 +198,18 @@ pub async fn run(
             );
             let m = misaddressed.clone();
             native_subs.push(
-                subscribe(session, keys.camera(id), &input, move |f: CameraFrame| {
-                    if f.robot == id {
-                        camera_tx.send_replace(Some(f));
-                    } else {
-                        m.fetch_add(1, Ordering::Relaxed);
-                    }
-                })
+                subscribe(
+                    session,
+                    keys.camera(id),
+                    &body_input,
+                    move |f: CameraFrame| {
+                        if f.robot == id {
+                            camera_tx.send_replace(Some(f));
+                        } else {
+                            m.fetch_add(1, Ordering::Relaxed);
+                        }
+                    },
+                )
                 .await?,
             );
             CmdOut::Native
@@ -212,7 +223,13 @@ pub async fn run(
     };
 
     let (radio_tx, radio_rx) = mpsc::channel::<(Cell, Gossip)>(RADIO_QUEUE);
-    let outbox = tokio::spawn(outbox(session.clone(), keys.clone(), out_rx, cmd_out));
+    let outbox = tokio::spawn(outbox(
+        session.clone(),
+        keys.clone(),
+        out_rx,
+        cmd_out,
+        body_sent.clone(),
+    ));
     let radio_out = tokio::spawn(radio_outbox(radio.clone(), keys.clone(), radio_rx));
     let state = match &setup.state_dir {
         Some(dir) => Some(records_file::StateFile::new(dir, id.0)?),
@@ -353,6 +370,18 @@ pub async fn run(
     stats.beliefs_shed = counts.beliefs_shed;
     stats.identify_requests = counts.identify_requests;
     stats.ros2 = ros2_body.as_ref().map(ros2::Ros2Body::stats);
+    match &stats.ros2 {
+        Some(r) => {
+            stats.body_bytes_received = r.bytes_received;
+            stats.body_bytes_sent = r.bytes_sent;
+        }
+        None => {
+            stats.body_bytes_received = body_input.bytes();
+            stats.body_bytes_sent = body_sent.load(Ordering::Relaxed);
+        }
+    }
+    stats.messages_received += body_input.received();
+    stats.messages_rejected += body_input.rejected();
     drop(native_subs);
     tracing::info!(?stats, "agent stopped");
     Ok(stats)
@@ -532,10 +561,14 @@ async fn outbox(
     keys: KeySpace,
     mut rx: mpsc::Receiver<Outbound>,
     mut cmd_out: CmdOut,
+    body_sent: Arc<AtomicU64>,
 ) {
     while let Some(msg) = rx.recv().await {
         let result = match (&msg, &mut cmd_out) {
-            (Outbound::Cmd(c), CmdOut::Native) => put(&session, &keys.cmd(c.robot), c).await,
+            (Outbound::Cmd(c), CmdOut::Native) => {
+                body_sent.fetch_add(protocol::encode(c).len() as u64, Ordering::Relaxed);
+                put(&session, &keys.cmd(c.robot), c).await
+            }
             (Outbound::Cmd(c), CmdOut::Ros2(p)) => p.publish(&session, c).await,
             (Outbound::Pose(p), _) => put(&session, &keys.pose(p.robot), p).await,
         };
