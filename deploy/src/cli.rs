@@ -98,6 +98,10 @@ pub enum Command {
         /// Plain TCP on the compose network instead of mutual TLS with a certificate volume.
         #[arg(long)]
         insecure: bool,
+        /// `ros2`: the world poses as ROS 2 TurtleBots and the robots speak only ROS 2 to it
+        /// (needs --insecure: the access control covers the swarm's keys, not ROS 2's).
+        #[arg(long = "body", value_enum, default_value = "native")]
+        body: BodyKindArg,
     },
 }
 
@@ -299,6 +303,16 @@ pub struct ExperimentArgs {
     /// With --distributed: the agents' body.
     #[command(flatten)]
     pub body: BodyArgs,
+    /// Scale every floor plan about its origin (rooms, doors and walls; the paper gives no sizes).
+    #[arg(long = "floor-scale", default_value_t = 1.0)]
+    pub floor_scale: f64,
+    /// Make every door this wide, m, about its centre (after scaling; default: as drawn).
+    #[arg(long = "door-width")]
+    pub door_width: Option<f64>,
+    /// Let an event count past the person's next move (the paper does not say when an event
+    /// ends; by default it ends when the person moves on).
+    #[arg(long = "no-cutoff")]
+    pub no_cutoff: bool,
 }
 
 /// Model parameters shared by every command that simulates: the brain's and the world's, as
@@ -427,9 +441,21 @@ impl ExperimentArgs {
                 .unwrap_or_else(|| envs.iter().map(|s| s.to_string()).collect());
             names.into_iter().map(PlanSource::Builtin).collect()
         };
+        let geometry = protocol::PlanGeometry {
+            scale: self.floor_scale,
+            door_width: self.door_width,
+        };
+        geometry.validate().map_err(anyhow::Error::msg)?;
         let environments = sources
             .iter()
-            .map(PlanSource::load)
+            .map(|s| {
+                let file = geometry.apply(s.read()?).map_err(anyhow::Error::msg)?;
+                protocol::FloorPlan::from_file(file)
+                    .map(std::sync::Arc::new)
+                    .map_err(|e| {
+                        anyhow::anyhow!("{} with {}: {e}", s.describe(), geometry.describe())
+                    })
+            })
             .collect::<anyhow::Result<Vec<_>>>()?;
         let sizes = self.robots.clone().unwrap_or(sizes);
         anyhow::ensure!(
@@ -452,6 +478,12 @@ impl ExperimentArgs {
             camera_period_ms: self.model.camera_period_ms(),
             world,
             excluded_tail_ms: DEFAULT_EXCLUDED_TAIL_MS,
+            geometry,
+            cutoff: if self.no_cutoff {
+                swarm_sim::metrics::Cutoff::None
+            } else {
+                swarm_sim::metrics::Cutoff::NextMove
+            },
         })
     }
 }
@@ -470,6 +502,24 @@ pub fn parameter_table(spec: &ExperimentSpec) -> Vec<(String, String, String)> {
                 .collect::<Vec<_>>()
                 .join(", "),
             "paper: corridor + four of five rooms each",
+        ),
+        row(
+            "floor geometry",
+            spec.geometry.describe(),
+            if spec.geometry.is_identity() {
+                "not in the paper: the built-in plans as drawn (protocol/plans/)"
+            } else {
+                "not in the paper: --floor-scale / --door-width"
+            },
+        ),
+        row(
+            "event ends",
+            match spec.cutoff {
+                swarm_sim::metrics::Cutoff::NextMove => "at the person's next move",
+                swarm_sim::metrics::Cutoff::None => "never (--no-cutoff)",
+            }
+            .into(),
+            "not in the paper: an aware robot holds a record of the new room stamped after the move",
         ),
         row("swarm sizes", format!("{:?}", spec.sizes), "paper"),
         row("runs per configuration", spec.runs.to_string(), "paper: 5"),

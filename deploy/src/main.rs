@@ -100,8 +100,14 @@ fn main() -> ExitCode {
             speed,
             env,
             insecure,
+            body,
         } => (|| {
             anyhow::ensure!(*robots > 0, "--robots must be at least 1");
+            let ros2 = *body == deploy::cli::BodyKindArg::Ros2;
+            anyhow::ensure!(
+                !ros2 || *insecure,
+                "--body ros2 needs --insecure: the router's access control covers the swarm's keys, not ROS 2's"
+            );
             anyhow::ensure!(
                 speed.is_finite() && *speed > 0.0,
                 "--speed must be positive"
@@ -109,7 +115,7 @@ fn main() -> ExitCode {
             swarm_files::PlanSource::Builtin(env.clone()).load()?;
             print!(
                 "{}",
-                deploy::procs::compose::docker_compose(*robots, *speed, env, *insecure)
+                deploy::procs::compose::docker_compose(*robots, *speed, env, *insecure, ros2)
             );
             Ok(())
         })(),

@@ -10,6 +10,7 @@ pub mod geometry;
 pub mod ids;
 pub mod keys;
 pub mod messages;
+pub mod plan_geometry;
 pub mod plans;
 pub mod pool;
 pub mod records;
@@ -22,6 +23,7 @@ pub use geometry::{Segment, P2};
 pub use ids::{LocationId, PersonId, RobotId, SimTime};
 pub use keys::{Cell, KeySpace};
 pub use messages::*;
+pub use plan_geometry::PlanGeometry;
 pub use plans::{
     builtin_environment, builtin_source, parse_plan, parse_plan_file, tiled, BUILTIN_ENVIRONMENTS,
 };

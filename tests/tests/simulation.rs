@@ -99,6 +99,8 @@ fn small_experiment(seed: u64) -> ExperimentSpec {
         camera_period_ms: 1000,
         world,
         excluded_tail_ms: DEFAULT_EXCLUDED_TAIL_MS,
+        geometry: Default::default(),
+        cutoff: Default::default(),
     }
 }
 

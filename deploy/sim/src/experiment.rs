@@ -22,6 +22,10 @@ pub struct ExperimentSpec {
     pub camera_period_ms: u64,
     pub perception: PerceptionModel,
     pub excluded_tail_ms: u64,
+    /// What the environments' geometry was changed by (already applied to `environments`).
+    pub geometry: protocol::PlanGeometry,
+    /// When an event stops counting.
+    pub cutoff: metrics::Cutoff,
 }
 
 /// One (environment, size, run) cell of the experiment.
@@ -81,7 +85,12 @@ pub fn run(spec: &ExperimentSpec, on_done: impl Fn() + Sync) -> anyhow::Result<V
             let (trace, stats) = driver::run(&cfg, &mut perception).map_err(|err| {
                 anyhow::anyhow!("environment {}, {robots} robots: {err}", plan.name)
             })?;
-            let outcomes = metrics::evaluate(&trace, |l| plan.is_room(l), spec.excluded_tail_ms);
+            let outcomes = metrics::evaluate_with(
+                &trace,
+                |l| plan.is_room(l),
+                spec.excluded_tail_ms,
+                spec.cutoff,
+            );
             on_done();
             Ok(RunResult {
                 environment: plan.name.clone(),

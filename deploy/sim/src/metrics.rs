@@ -41,11 +41,32 @@ pub fn holds(record: &Record, m: &MoveEvent) -> bool {
     record.person == m.person && record.location == m.to && record.seen_at >= m.at
 }
 
-/// Evaluate every event of a run.
+/// When an event stops counting: the paper does not say.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Cutoff {
+    /// At the person's next move (a delay longer than the stay is impossible): the default.
+    #[default]
+    NextMove,
+    /// Never: awareness of the old room may still spread after the person left it (the paper's
+    /// "typically 250 s", longer than the 200 s a person stays, suggests this reading).
+    None,
+}
+
+/// Evaluate every event of a run, each ending at the person's next move.
 pub fn evaluate(
     trace: &Trace,
     is_room: impl Fn(LocationId) -> bool,
     excluded_tail_ms: u64,
+) -> Vec<EventOutcome> {
+    evaluate_with(trace, is_room, excluded_tail_ms, Cutoff::NextMove)
+}
+
+/// Evaluate every event of a run under either reading of when an event ends.
+pub fn evaluate_with(
+    trace: &Trace,
+    is_room: impl Fn(LocationId) -> bool,
+    excluded_tail_ms: u64,
+    cutoff: Cutoff,
 ) -> Vec<EventOutcome> {
     let mut beliefs: Vec<&crate::trace::BeliefUpdate> = trace.beliefs.iter().collect();
     beliefs.sort_by_key(|b| b.at); // stable: ties keep their recorded order
@@ -59,10 +80,13 @@ pub fn evaluate(
         if !is_room(m.to) || m.at > last_event {
             continue;
         }
-        let superseded = trace.moves[k + 1..]
-            .iter()
-            .find(|n| n.person == m.person)
-            .map_or(SimTime(u64::MAX), |n| n.at);
+        let superseded = match cutoff {
+            Cutoff::None => SimTime(u64::MAX),
+            Cutoff::NextMove => trace.moves[k + 1..]
+                .iter()
+                .find(|n| n.person == m.person)
+                .map_or(SimTime(u64::MAX), |n| n.at),
+        };
         let start = beliefs.partition_point(|b| b.at < m.at);
         let mut holders: HashSet<RobotId> = HashSet::new();
         let mut detect = None;
@@ -136,6 +160,33 @@ mod tests {
 
     fn eval(t: &Trace) -> Vec<EventOutcome> {
         evaluate(t, |l| l != CORRIDOR, DEFAULT_EXCLUDED_TAIL_MS)
+    }
+
+    #[test]
+    fn without_the_cutoff_an_event_outlives_the_stay() {
+        // Ann stays 50 s in room 1; the news reaches the second robot 20 s after she left.
+        let trace = Trace {
+            robots: 4,
+            duration: SimTime(600_000),
+            moves: vec![
+                mv(100, "ann", CORRIDOR, ROOM1),
+                mv(150, "ann", ROOM1, CORRIDOR),
+            ],
+            beliefs: vec![
+                bel(110, 1, &[("ann", ROOM1, 110, 1)]),
+                bel(170, 2, &[("ann", ROOM1, 110, 1)]),
+            ],
+        };
+        let cut = eval(&trace);
+        assert_eq!(cut[0].reach, [Some(10.0), None, None]);
+        let uncut = evaluate_with(
+            &trace,
+            |l| l != CORRIDOR,
+            DEFAULT_EXCLUDED_TAIL_MS,
+            Cutoff::None,
+        );
+        assert_eq!(uncut[0].detect, Some(10.0));
+        assert_eq!(uncut[0].reach, [Some(10.0), Some(70.0), None]);
     }
 
     #[test]

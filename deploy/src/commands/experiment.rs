@@ -82,6 +82,14 @@ pub fn distributed(args: &ExperimentArgs) -> anyhow::Result<()> {
     let spec = args.spec()?;
     args.body.validate(&args.model, false)?;
     anyhow::ensure!(
+        spec.geometry.is_identity(),
+        "--floor-scale and --door-width are for the in-process experiment (the processes load the built-in plans)"
+    );
+    anyhow::ensure!(
+        spec.cutoff == swarm_sim::metrics::Cutoff::NextMove,
+        "--no-cutoff is for the in-process experiment for now"
+    );
+    anyhow::ensure!(
         args.speed.is_finite() && args.speed > 0.0,
         "--speed must be positive"
     );

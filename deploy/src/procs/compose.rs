@@ -12,8 +12,9 @@ use swarm_files::PlanSource;
 /// Where the certificate volume is mounted in every container.
 const CERTS: &str = "/certs";
 
-/// The compose file for `robots` robots at `speed` x real time on environment `env`.
-pub fn docker_compose(robots: usize, speed: f64, env: &str, insecure: bool) -> String {
+/// The compose file for `robots` robots at `speed` x real time on environment `env`; with
+/// `ros2`, the world poses as ROS 2 TurtleBots and the robots speak only ROS 2 to it.
+pub fn docker_compose(robots: usize, speed: f64, env: &str, insecure: bool, ros2: bool) -> String {
     let proto = if insecure {
         "tcp"
     } else {
@@ -21,7 +22,20 @@ pub fn docker_compose(robots: usize, speed: f64, env: &str, insecure: bool) -> S
     };
     let recipe = Recipe {
         // Images to the face service: the whole system, as deployed.
-        world_flags: vec!["--perception".into(), "images".into()],
+        world_flags: [
+            vec!["--perception".to_string(), "images".into()],
+            if ros2 {
+                vec!["--ros2".to_string()]
+            } else {
+                vec![]
+            },
+        ]
+        .concat(),
+        agent_flags: if ros2 {
+            vec!["--body".into(), "ros2".into()]
+        } else {
+            vec![]
+        },
         secure: (!insecure).then(|| PathBuf::from(CERTS)),
         ..Recipe::new(
             "default",
@@ -57,7 +71,11 @@ pub fn docker_compose(robots: usize, speed: f64, env: &str, insecure: bool) -> S
     if let Some(i) = robot.args.iter().position(|a| a == "--id") {
         robot.args.drain(i..i + 2);
     }
-    let flags = if insecure { " --insecure" } else { "" };
+    let flags = format!(
+        "{}{}",
+        if insecure { " --insecure" } else { "" },
+        if ros2 { " --body ros2" } else { "" }
+    );
     let certs_note = if insecure {
         "# Plain TCP on the compose network (--insecure): anyone on it can drive the robots.\n"
             .to_string()
@@ -121,7 +139,7 @@ mod tests {
     #[test]
     fn the_checked_in_compose_file_is_the_recipes() {
         let file = include_str!("../../docker-compose.yml");
-        let generated = docker_compose(12, 5.0, "A", false);
+        let generated = docker_compose(12, 5.0, "A", false, false);
         assert_eq!(
             file, generated,
             "deploy/docker-compose.yml is stale: run `swarm compose --robots 12 --speed 5 --env A > deploy/docker-compose.yml`"
@@ -130,7 +148,9 @@ mod tests {
         assert!(!generated.contains("--id"));
         assert!(generated.contains("\"--secure\", \"/certs\""));
         assert!(!generated.contains("--insecure") && !generated.contains("tcp/"));
-        let plain = docker_compose(12, 5.0, "A", true);
+        let plain = docker_compose(12, 5.0, "A", true, false);
         assert!(plain.contains("--insecure") && !plain.contains("/certs"));
+        let ros2 = docker_compose(12, 5.0, "A", true, true);
+        assert!(ros2.contains("\"--ros2\"") && ros2.contains("\"--body\", \"ros2\""));
     }
 }
