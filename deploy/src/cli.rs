@@ -575,6 +575,19 @@ pub fn parameter_table(spec: &ExperimentSpec) -> Vec<(String, String, String)> {
             "not in the paper: radius + braking room",
         ),
         row(
+            "avoidance turn",
+            match b.walk.turn {
+                robot_agent::walk::TurnModel::Away => {
+                    "turn to the obstacle's opposite +- 90 deg".to_string()
+                }
+                robot_agent::walk::TurnModel::AutoMoDe { rwm } => format!(
+                    "spin away for U[0, {rwm}] steps ({:.1} s at most)",
+                    rwm as f64 * w.dt_ms as f64 / 1000.0
+                ),
+            },
+            "not in the paper (--turn): its \"variant of ballistic motion\"",
+        ),
+        row(
             "lidar",
             format!("{} beams, {} m", w.robot.lidar_beams, w.robot.lidar_range),
             "not in the paper: LDS-01 range",

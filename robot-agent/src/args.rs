@@ -2,7 +2,14 @@
 //! command that simulates, so each flag is defined, checked and passed on in one place.
 
 use crate::brain::BrainConfig;
-use clap::Args;
+use crate::walk::TurnModel;
+use clap::{Args, ValueEnum};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum TurnArg {
+    Away,
+    Automode,
+}
 
 #[derive(Debug, Clone, Args)]
 pub struct BrainArgs {
@@ -18,6 +25,13 @@ pub struct BrainArgs {
     /// Ballistic motion: half-width of the watched front arc, degrees (at most 90).
     #[arg(long = "front-angle", default_value_t = 45.0)]
     pub front_angle: f64,
+    /// Ballistic motion's turn: `away` (turn to the obstacle's opposite, +-90 deg) or `automode`
+    /// (AutoMoDe's exploration: spin away from it for U[0, rwm] control steps).
+    #[arg(long, value_enum, default_value = "away")]
+    pub turn: TurnArg,
+    /// With --turn automode: the longest spin, control steps (AutoMoDe's rwm, 0-100).
+    #[arg(long, default_value_t = 50)]
+    pub rwm: u32,
     /// Gossip period, simulated s.
     #[arg(long = "gossip-period", default_value_t = 1.0)]
     pub gossip_period: f64,
@@ -67,6 +81,15 @@ impl BrainArgs {
         b.walk.cruise_speed = self.speed_cruise;
         b.walk.avoid_distance = self.avoid_distance;
         b.walk.front_half_angle = self.front_angle.to_radians();
+        anyhow::ensure!(
+            self.rwm <= 1000,
+            "--rwm must be at most 1000 steps, got {}",
+            self.rwm
+        );
+        b.walk.turn = match self.turn {
+            TurnArg::Away => TurnModel::Away,
+            TurnArg::Automode => TurnModel::AutoMoDe { rwm: self.rwm },
+        };
         Ok(b)
     }
 
@@ -81,6 +104,16 @@ impl BrainArgs {
         ]
         .iter()
         .flat_map(|(k, v)| [k.to_string(), v.to_string()])
+        .chain([
+            "--turn".to_string(),
+            match self.turn {
+                TurnArg::Away => "away",
+                TurnArg::Automode => "automode",
+            }
+            .to_string(),
+            "--rwm".to_string(),
+            self.rwm.to_string(),
+        ])
         .chain(
             (!self.people.is_empty())
                 .then(|| ["--people".to_string(), self.people.join(",")])

@@ -19,6 +19,18 @@ pub struct WalkConfig {
     pub avoid_distance: f64,
     /// Half-width of the front arc, rad (*: 45 degrees each side).
     pub front_half_angle: f64,
+    /// How the robot turns away from an obstacle.
+    pub turn: TurnModel,
+}
+
+/// The turn of the ballistic motion.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TurnModel {
+    /// Turn in place to the direction opposite the obstacle, give or take a quarter turn (*).
+    Away,
+    /// AutoMoDe's exploration module (Francesca et al.): spin in place away from the obstacle
+    /// for N control steps, N uniform in [0, rwm], then go straight again.
+    AutoMoDe { rwm: u32 },
 }
 
 impl Default for WalkConfig {
@@ -28,6 +40,7 @@ impl Default for WalkConfig {
             turn_speed: 1.5,
             avoid_distance: 0.35,
             front_half_angle: PI / 4.0,
+            turn: TurnModel::Away,
         }
     }
 }
@@ -35,7 +48,14 @@ impl Default for WalkConfig {
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Mode {
     Cruise,
-    Turn { target: f64 },
+    Turn {
+        target: f64,
+    },
+    /// Spin at the turn rate in `direction` (+1 left, -1 right) for `steps` more control steps.
+    Spin {
+        steps: u32,
+        direction: f64,
+    },
 }
 
 /// Steps without progress while cruising before the robot counts as stuck.
@@ -87,7 +107,7 @@ impl BallisticWalk {
     }
 
     pub fn is_turning(&self) -> bool {
-        matches!(self.mode, Mode::Turn { .. })
+        matches!(self.mode, Mode::Turn { .. } | Mode::Spin { .. })
     }
 
     /// The nearest return within `half_angle` of straight ahead: (range, relative bearing).
@@ -102,10 +122,19 @@ impl BallisticWalk {
     }
 
     fn start_turn(&mut self, pose: &Pose, obstacle_bearing: f64, rng: &mut impl Rng) {
-        // Away from the obstacle: its opposite direction, give or take a quarter turn.
-        let away = obstacle_bearing + PI + rng.gen_range(-FRAC_PI_2..FRAC_PI_2);
-        self.mode = Mode::Turn {
-            target: wrap(pose.theta + away),
+        self.mode = match self.cfg.turn {
+            TurnModel::Away => {
+                // Away from the obstacle: its opposite direction, give or take a quarter turn.
+                let away = obstacle_bearing + PI + rng.gen_range(-FRAC_PI_2..FRAC_PI_2);
+                Mode::Turn {
+                    target: wrap(pose.theta + away),
+                }
+            }
+            TurnModel::AutoMoDe { rwm } => Mode::Spin {
+                steps: rng.gen_range(0..=rwm),
+                // An obstacle on the left (positive bearing) sends the robot spinning right.
+                direction: if obstacle_bearing > 0.0 { -1.0 } else { 1.0 },
+            },
         };
         self.turns += 1;
         self.last_cruise = None;
@@ -114,6 +143,26 @@ impl BallisticWalk {
 
     /// One control step from the latest pose and scan.
     pub fn control(&mut self, pose: &Pose, scan: &LidarScan, rng: &mut impl Rng) -> Velocity {
+        if let Mode::Spin { steps, direction } = self.mode {
+            if steps > 0 {
+                self.mode = Mode::Spin {
+                    steps: steps - 1,
+                    direction,
+                };
+                return Velocity {
+                    linear: 0.0,
+                    angular: direction * self.cfg.turn_speed,
+                };
+            }
+            // A spin of 0 steps goes straight on: if the obstacle is still ahead, the next
+            // step draws again (but not in this one, so the walk cannot loop on itself).
+            self.mode = Mode::Cruise;
+            self.last_cruise = Some((pose.x, pose.y));
+            return Velocity {
+                linear: self.cfg.cruise_speed,
+                angular: 0.0,
+            };
+        }
         if let Mode::Turn { target } = self.mode {
             let err = wrap(target - pose.theta);
             if err.abs() > 0.05 {
@@ -214,5 +263,41 @@ mod tests {
         };
         // Away from +80 deg: somewhere in [-190, -10] deg, i.e. pointing rightwards.
         assert!(wrap(target - (80f64.to_radians() + PI)).abs() <= FRAC_PI_2 + 1e-9);
+    }
+
+    #[test]
+    fn automode_spins_away_for_at_most_rwm_steps_then_goes_straight() {
+        let cfg = WalkConfig {
+            turn: TurnModel::AutoMoDe { rwm: 20 },
+            ..WalkConfig::default()
+        };
+        let pose = Pose::new(0.0, 0.0, 0.0);
+        // The obstacle a little to the left of straight ahead (+10 deg): spin right.
+        let mut scan = scan_with(3.5);
+        scan.ranges[19] = 0.2;
+        let mut spins = Vec::new();
+        for seed in 0..30 {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let mut w = BallisticWalk::new(cfg.clone());
+            let mut n = 0;
+            loop {
+                let v = w.control(&pose, &scan, &mut rng);
+                if v.linear > 0.0 {
+                    break;
+                }
+                assert!(v.angular < 0.0, "spins right, away from the left: {v:?}");
+                n += 1;
+                // Once the spin has started, the scan no longer matters until it ends.
+                scan.ranges[19] = 3.5;
+            }
+            assert!(n <= 20, "{n} steps");
+            spins.push(n);
+            scan.ranges[19] = 0.2;
+        }
+        // U[0, 20]: both short and long spins occur.
+        assert!(
+            spins.iter().any(|n| *n <= 5) && spins.iter().any(|n| *n >= 15),
+            "{spins:?}"
+        );
     }
 }
