@@ -8,34 +8,26 @@
 use protocol::{CameraFrame, Command, RobotId, SensorReading, SimTime, Velocity};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
+use swarm_net::ros2::RosPublisher;
 use swarm_ros2::cli::GraphArgs;
 use swarm_ros2::graph::{gid, EntityKind, Node, Qos};
 use swarm_ros2::msgs::{self, Message};
-use swarm_ros2::{data_key, Attachment, Distro, KeyStyle};
+use swarm_ros2::{data_key, Distro, KeyStyle};
 use tokio::sync::mpsc;
 use zenoh::Session;
 
-/// One published topic: its key and its attachment's state.
-struct Topic {
-    key: String,
-    sequence: i64,
-    gid: [u8; 16],
-}
-
 struct Robot {
-    scan: Topic,
-    odom: Topic,
-    imu: Topic,
-    camera: Topic,
+    scan: RosPublisher,
+    odom: RosPublisher,
+    imu: RosPublisher,
+    camera: RosPublisher,
 }
 
 pub struct Fleet {
-    style: KeyStyle,
     robots: Vec<Robot>,
-    clock: Topic,
-    /// Undecodable or non-finite cmd_vel samples.
+    clock: RosPublisher,
+    /// Undecodable cmd_vel samples.
     pub rejected: Arc<AtomicU64>,
-    pub bytes_sent: u64,
     _subscribers: Vec<zenoh::pubsub::Subscriber<()>>,
     _tokens: Vec<zenoh::liveliness::LivelinessToken>,
 }
@@ -72,17 +64,17 @@ impl Graph {
         name: &str,
         ros_type: &str,
         qos: Qos,
-    ) -> Topic {
+    ) -> RosPublisher {
         let fq = swarm_ros2::qualify(&node.namespace, name);
         let token = node.entity_token(self.next, kind, &fq, ros_type, self.distro, qos);
         self.next += 1;
-        let t = Topic {
-            key: data_key(self.style, self.domain, &fq, ros_type, self.distro),
-            sequence: 0,
-            gid: gid(&token),
-        };
+        let p = RosPublisher::new(
+            data_key(self.style, self.domain, &fq, ros_type, self.distro),
+            gid(&token),
+            self.style == KeyStyle::Rmw,
+        );
         self.tokens.push(token);
-        t
+        p
     }
 }
 
@@ -182,63 +174,36 @@ impl Fleet {
             msgs::Clock::TYPE,
             Qos::DEFAULT,
         );
-        let mut held = Vec::new();
-        if style == KeyStyle::Rmw {
-            for t in &g.tokens {
-                held.push(
-                    session
-                        .liveliness()
-                        .declare_token(t)
-                        .await
-                        .map_err(|e| anyhow::anyhow!("declaring {t}: {e}"))?,
-                );
-            }
-        }
+        let held = if style == KeyStyle::Rmw {
+            swarm_net::ros2::declare_tokens(session, &g.tokens).await?
+        } else {
+            Vec::new()
+        };
         tracing::info!(robots, distro = distro.as_str(), keys = ?style, "posing as a fleet of ROS 2 TurtleBots");
         Ok(Fleet {
-            style,
             robots: fleet_robots,
             clock,
             rejected,
-            bytes_sent: 0,
             _subscribers: subscribers,
             _tokens: held,
         })
     }
 
-    async fn put(
-        session: &Session,
-        style: KeyStyle,
-        t: &mut Topic,
-        payload: Vec<u8>,
-        bytes_sent: &mut u64,
-    ) -> anyhow::Result<()> {
-        t.sequence += 1;
-        *bytes_sent += payload.len() as u64;
-        let put = session.put(&t.key, payload);
-        let put = if style == KeyStyle::Rmw {
-            let now = std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map_or(0, |d| d.as_nanos() as i64);
-            put.attachment(
-                Attachment {
-                    sequence: t.sequence,
-                    timestamp_ns: now,
-                    gid: t.gid,
-                }
-                .to_bytes()
-                .to_vec(),
-            )
-        } else {
-            put
-        };
-        put.await.map_err(|e| anyhow::anyhow!("{e}"))
+    /// CDR bytes published so far.
+    pub fn bytes_sent(&self) -> u64 {
+        self.clock.bytes_sent
+            + self
+                .robots
+                .iter()
+                .map(|r| {
+                    r.scan.bytes_sent + r.odom.bytes_sent + r.imu.bytes_sent + r.camera.bytes_sent
+                })
+                .sum::<u64>()
     }
 
     /// One robot's odometry, IMU and scan, in that order (an agent pairs each scan with the
     /// odometry before it).
     pub async fn sensors(&mut self, session: &Session, r: &SensorReading) -> anyhow::Result<()> {
-        let style = self.style;
         let Some(robot) = self.robots.get_mut(r.robot.0 as usize) else {
             anyhow::bail!("no robot {}", r.robot);
         };
@@ -274,14 +239,12 @@ impl Fleet {
             ranges: r.lidar.ranges.clone(),
             ..Default::default()
         };
-        let sent = &mut self.bytes_sent;
-        Self::put(session, style, &mut robot.odom, odom.to_cdr(), sent).await?;
-        Self::put(session, style, &mut robot.imu, imu.to_cdr(), sent).await?;
-        Self::put(session, style, &mut robot.scan, scan.to_cdr(), sent).await
+        robot.odom.put(session, odom.to_cdr()).await?;
+        robot.imu.put(session, imu.to_cdr()).await?;
+        robot.scan.put(session, scan.to_cdr()).await
     }
 
     pub async fn camera(&mut self, session: &Session, f: &CameraFrame) -> anyhow::Result<()> {
-        let style = self.style;
         let Some(robot) = self.robots.get_mut(f.robot.0 as usize) else {
             anyhow::bail!("no robot {}", f.robot);
         };
@@ -290,25 +253,11 @@ impl Fleet {
             format: "jpeg".into(),
             data: f.jpeg.clone(),
         };
-        Self::put(
-            session,
-            style,
-            &mut robot.camera,
-            img.to_cdr(),
-            &mut self.bytes_sent,
-        )
-        .await
+        robot.camera.put(session, img.to_cdr()).await
     }
 
     pub async fn clock(&mut self, session: &Session, now: SimTime) -> anyhow::Result<()> {
         let c = msgs::Clock { clock: stamp(now) };
-        Self::put(
-            session,
-            self.style,
-            &mut self.clock,
-            c.to_cdr(),
-            &mut self.bytes_sent,
-        )
-        .await
+        self.clock.put(session, c.to_cdr()).await
     }
 }

@@ -232,7 +232,7 @@ pub async fn run(
     stats.commands_rejected += input.rejected() + misaddressed.load(Ordering::Relaxed);
     if let Some(f) = &fleet {
         stats.commands_rejected += f.rejected.load(Ordering::Relaxed);
-        stats.ros2_bytes_sent = Some(f.bytes_sent);
+        stats.ros2_bytes_sent = Some(f.bytes_sent());
     }
     tracing::info!(?stats, "world stopped");
     Ok(stats)

@@ -5,6 +5,7 @@
 //! publishing through the versioned envelope, and decoding that counts and logs bad input instead
 //! of panicking.
 
+pub mod ros2;
 pub mod secure;
 
 use anyhow::Context;

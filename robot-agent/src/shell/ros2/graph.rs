@@ -1,5 +1,6 @@
 //! The agent in the ROS graph: a node token and one token per publisher and subscription, as
-//! rmw_zenoh declares them (`swarm_ros2::graph`), held for as long as the body lives.
+//! rmw_zenoh declares them (`swarm_ros2::graph`; declared with `swarm_net::ros2`), held for as
+//! long as the body lives.
 
 use super::Ros2Body;
 use swarm_ros2::graph::{gid, EntityKind, Node, Qos};
@@ -48,21 +49,4 @@ pub fn tokens(body: &Ros2Body, zid: &str) -> (Vec<String>, [u8; 16]) {
         next += 1;
     }
     (v, cmd_gid)
-}
-
-pub async fn declare(
-    session: &zenoh::Session,
-    tokens: &[String],
-) -> anyhow::Result<Vec<zenoh::liveliness::LivelinessToken>> {
-    let mut held = Vec::new();
-    for t in tokens {
-        held.push(
-            session
-                .liveliness()
-                .declare_token(t)
-                .await
-                .map_err(|e| anyhow::anyhow!("declaring the ROS graph token {t}: {e}"))?,
-        );
-    }
-    Ok(held)
 }

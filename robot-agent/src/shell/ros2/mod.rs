@@ -12,6 +12,7 @@ use protocol::{CameraFrame, Command, Imu, Pose, RobotId, SensorReading, SimTime}
 use serde::Serialize;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
+use swarm_net::ros2::{system_time_ns, RosPublisher};
 use swarm_ros2::msgs::{self, Message};
 use swarm_ros2::{data_key, qualify, Attachment, Distro, KeyStyle};
 use tokio::sync::watch;
@@ -185,7 +186,7 @@ impl Ros2Body {
         .await?;
         if body.style == KeyStyle::Rmw {
             let (tokens, cmd_gid) = graph::tokens(&body, &session.zid().to_string());
-            body._tokens = graph::declare(session, &tokens).await?;
+            body._tokens = swarm_net::ros2::declare_tokens(session, &tokens).await?;
             body.cmd_gid = cmd_gid;
         }
         tracing::info!(
@@ -250,11 +251,12 @@ impl Ros2Body {
             msgs::Twist::TYPE
         };
         CmdPublisher {
-            key: self.key(&self.args.cmd_vel, ros_type),
+            publisher: RosPublisher::new(
+                self.key(&self.args.cmd_vel, ros_type),
+                self.cmd_gid,
+                self.style == KeyStyle::Rmw,
+            ),
             stamped,
-            attach: self.style == KeyStyle::Rmw,
-            sequence: 0,
-            gid: self.cmd_gid,
             counters: self.counters.clone(),
         }
     }
@@ -318,13 +320,7 @@ fn time_of(t: msgs::Time, clock: Option<SimTime>) -> Result<SimTime, Refused> {
     if t.as_nanos() != 0 {
         return convert::stamp(t);
     }
-    Ok(clock.unwrap_or_else(|| SimTime(system_ns() as u64 / 1_000_000)))
-}
-
-fn system_ns() -> i64 {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_nanos() as i64)
+    Ok(clock.unwrap_or_else(|| SimTime(system_time_ns() as u64 / 1_000_000)))
 }
 
 /// A publisher GID unique to this robot and process (bridge mode has no graph to derive it from).
@@ -332,17 +328,14 @@ fn gid(id: RobotId) -> [u8; 16] {
     let mut g = [0u8; 16];
     g[..4].copy_from_slice(&id.0.to_le_bytes());
     g[4..8].copy_from_slice(&std::process::id().to_le_bytes());
-    g[8..].copy_from_slice(&(system_ns() as u64).to_le_bytes());
+    g[8..].copy_from_slice(&(system_time_ns() as u64).to_le_bytes());
     g
 }
 
 /// Turns the brain's commands into `cmd_vel` samples.
 pub struct CmdPublisher {
-    key: String,
+    publisher: RosPublisher,
     stamped: bool,
-    attach: bool,
-    sequence: i64,
-    gid: [u8; 16],
     counters: Arc<Counters>,
 }
 
@@ -358,7 +351,6 @@ impl CmdPublisher {
                 ..Default::default()
             },
         };
-        let now = system_ns();
         let payload = if self.stamped {
             msgs::TwistStamped {
                 header: msgs::Header {
@@ -371,25 +363,10 @@ impl CmdPublisher {
         } else {
             twist.to_cdr()
         };
-        self.sequence += 1;
         self.counters.commands.fetch_add(1, Ordering::Relaxed);
         self.counters
             .bytes_out
             .fetch_add(payload.len() as u64, Ordering::Relaxed);
-        let put = session.put(&self.key, payload);
-        let put = if self.attach {
-            put.attachment(
-                Attachment {
-                    sequence: self.sequence,
-                    timestamp_ns: now,
-                    gid: self.gid,
-                }
-                .to_bytes()
-                .to_vec(),
-            )
-        } else {
-            put
-        };
-        put.await.map_err(|e| anyhow::anyhow!("{e}"))
+        self.publisher.put(session, payload).await
     }
 }
