@@ -37,8 +37,10 @@ fn four_agents_gossip_across_processes_and_nothing_is_left_behind() {
             "A",
             "--robots",
             "4",
+            // Robots start in different rooms: the first record crosses after 4-20 s of
+            // simulated time in most runs, but once not within 60 s.
             "--duration",
-            "60",
+            "180",
             "--speed",
             "20",
         ])
