@@ -75,7 +75,7 @@ pub struct BallisticWalk {
 }
 
 /// Angle in (-pi, pi].
-fn wrap(a: f64) -> f64 {
+pub fn wrap(a: f64) -> f64 {
     let a = (a + PI).rem_euclid(2.0 * PI) - PI;
     if a == -PI {
         PI

@@ -104,10 +104,21 @@ async fn attack_all(s: &mut AttackSwarm) -> anyhow::Result<Vec<AttackRow>> {
         .await
         .map_err(zerr)?;
     tokio::time::sleep(Duration::from_secs(1)).await;
+    // The stolen sighting key, read once.
+    let signer = if s.secure {
+        Some(
+            swarm_net::secure::CertDir(s.certs.clone())
+                .sighting(s.attacker())?
+                .0,
+        )
+    } else {
+        None
+    };
     let mut a = Attacker {
         s,
         session: attacker,
         poses,
+        signer,
     };
     rows.push(a.steer().await?);
     rows.push(a.misaddressed().await?);
@@ -164,6 +175,7 @@ struct Attacker<'a> {
     s: &'a mut AttackSwarm,
     session: zenoh::Session,
     poses: Arc<Mutex<HashMap<RobotId, Pose>>>,
+    signer: Option<SightingSigner>,
 }
 
 impl Attacker<'_> {
@@ -409,9 +421,7 @@ impl Attacker<'_> {
     }
 
     fn signed(&self, mut r: Record) -> anyhow::Result<Record> {
-        if self.s.secure {
-            let (signer, _) =
-                swarm_net::secure::CertDir(self.s.certs.clone()).sighting(self.s.attacker())?;
+        if let Some(signer) = &self.signer {
             signer.sign(&mut r);
         }
         Ok(r)

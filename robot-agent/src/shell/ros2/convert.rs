@@ -3,6 +3,7 @@
 //! what cannot be trusted is refused with a reason the shell counts.
 
 use protocol::{LidarScan, Pose, SimTime};
+use robot_agent::walk::wrap;
 use swarm_ros2::msgs::{self, Time};
 
 /// A scan longer than this is not a robot's lidar.
@@ -38,15 +39,6 @@ pub fn pose_of(p: &msgs::Pose) -> Result<Pose, Refused> {
         return Err(Refused::NotFinite);
     }
     Ok(pose)
-}
-
-fn wrap(a: f64) -> f64 {
-    let t = a.rem_euclid(std::f64::consts::TAU);
-    if t > std::f64::consts::PI {
-        t - std::f64::consts::TAU
-    } else {
-        t
-    }
 }
 
 /// Odometry's pose in the floor plan's frame, odometry starting at `start`.
