@@ -28,6 +28,13 @@ pub enum Command {
     /// Run the paper's experiment in one process and write events.csv, summary.json, report.md
     /// and ecdf.svg/.png.
     Experiment(ExperimentArgs),
+    /// A grid over `swarm experiment`'s flags (`--grid floor-scale=1,2 --grid turn=away,automode`),
+    /// every point the whole in-process experiment on the same seeds: sweep.csv, sweep.md,
+    /// sweep.json, sweep.svg/png and (two axes or more) heatmap.svg/png.
+    Sweep(SweepArgs),
+    /// `swarm sweep --against paper` over what the paper leaves out (floor scale, door width,
+    /// speed, turn model; 100 points unless --grid says), into out/calibrate.
+    Calibrate(SweepArgs),
     /// One distributed run: a Zenoh router, the world-service and one robot-agent process per
     /// robot; writes the same report files as `experiment`, plus beliefs.csv and processes.json.
     Run(RunCommandArgs),
@@ -250,6 +257,28 @@ pub enum BenchCommand {
         #[arg(long = "bin-dir")]
         bin_dir: Option<PathBuf>,
     },
+}
+
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// An axis: FLAG=V1,V2,... over any flag of `swarm experiment` (without the dashes; a switch
+    /// takes true,false). Repeatable: the grid is the product, first axis slowest.
+    #[arg(long = "grid")]
+    pub grid: Vec<String>,
+    /// Score every point against the stated results of a reference (the paper's claims, each
+    /// met or not, and their distance).
+    #[arg(long, value_enum)]
+    pub against: Option<Against>,
+    /// The experiment every point starts from (its flags; --out is the sweep's folder,
+    /// default out/sweep or out/calibrate).
+    #[command(flatten)]
+    pub experiment: ExperimentArgs,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Against {
+    /// Kegeleirs et al.'s stated results (deploy/src/report/claims.rs).
+    Paper,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]

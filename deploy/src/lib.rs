@@ -11,4 +11,5 @@ pub mod procs;
 pub mod provisioning;
 pub mod report;
 pub mod secure;
+pub mod sweep;
 pub mod viewer;

@@ -1,14 +1,20 @@
 //! `swarm`: the command-line entry point.
 
-use clap::Parser;
+use clap::{CommandFactory, FromArgMatches};
 use deploy::bench;
 use deploy::cli::{BenchCommand, Cli, Command};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
     swarm_net::init_logging();
-    let cli = Cli::parse();
+    let matches = Cli::command().get_matches();
+    let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
+    let sub = |name: &str| matches.subcommand_matches(name).expect("parsed subcommand");
     let result = match &cli.command {
+        Command::Sweep(args) => deploy::sweep::run(args, sub("sweep"), deploy::sweep::Mode::Sweep),
+        Command::Calibrate(args) => {
+            deploy::sweep::run(args, sub("calibrate"), deploy::sweep::Mode::Calibrate)
+        }
         Command::Experiment(args) if args.distributed => {
             deploy::commands::experiment::distributed(args)
         }

@@ -36,6 +36,21 @@ pub struct SimStats {
     pub stalls: u64,
     /// Times a robot's location (room or corridor) changed: how well the swarm mixes.
     pub location_changes: u64,
+    /// Per location (by id): simulated seconds in which at least one robot was in it (sampled
+    /// once a second from the robots' last camera frame).
+    pub occupied_s: Vec<u64>,
+    /// Seconds sampled for `occupied_s`.
+    pub sampled_s: u64,
+}
+
+impl SimStats {
+    /// Fraction of the run each location held at least one robot, by location id.
+    pub fn occupancy(&self) -> Vec<f64> {
+        self.occupied_s
+            .iter()
+            .map(|&o| o as f64 / self.sampled_s.max(1) as f64)
+            .collect()
+    }
 }
 
 /// Run one simulation to the end; returns what the metrics need.
@@ -70,7 +85,11 @@ pub fn run_observed(
     let mut camera = CameraSchedule::new(brains.len(), cfg.camera_period_ms);
     let mut driver = Driver::new();
     let mut outbox: Vec<Gossip> = Vec::new();
-    let mut stats = SimStats::default();
+    let mut stats = SimStats {
+        occupied_s: vec![0; cfg.plan.locations.len()],
+        ..SimStats::default()
+    };
+    let mut occupied = vec![false; cfg.plan.locations.len()];
     let mut last_location: Vec<_> = brains.iter().map(|_| None).collect();
     let mut hearers = Vec::new();
 
@@ -144,6 +163,9 @@ pub fn run_observed(
                 }
             }
         }
+        if now.0 % 1000 == 0 {
+            sample_occupancy(&last_location, &mut occupied, &mut stats);
+        }
         if now.0 >= cfg.duration_ms {
             break;
         }
@@ -160,6 +182,24 @@ pub fn run_observed(
         stats.bumps += world.bumps(RobotId(i as u32));
     }
     Ok((trace, stats))
+}
+
+/// One second's sample of which locations hold a robot.
+fn sample_occupancy(
+    last_location: &[Option<protocol::LocationId>],
+    occupied: &mut [bool],
+    stats: &mut SimStats,
+) {
+    occupied.fill(false);
+    for l in last_location.iter().flatten() {
+        if let Some(o) = occupied.get_mut(l.0 as usize) {
+            *o = true;
+        }
+    }
+    for (total, o) in stats.occupied_s.iter_mut().zip(occupied.iter()) {
+        *total += u64::from(*o);
+    }
+    stats.sampled_s += 1;
 }
 
 /// A simulated robot's body: motors into the world model, broadcasts into the in-memory radio,

@@ -36,7 +36,10 @@ pub struct RunResult {
     pub run: usize,
     pub seed: u64,
     pub location_names: Vec<String>,
+    /// Events under the spec's reading of when an event ends.
     pub outcomes: Vec<EventOutcome>,
+    /// The same events under the other reading (reported beside it).
+    pub other_reading: Vec<EventOutcome>,
     pub stats: SimStats,
 }
 
@@ -85,12 +88,11 @@ pub fn run(spec: &ExperimentSpec, on_done: impl Fn() + Sync) -> anyhow::Result<V
             let (trace, stats) = driver::run(&cfg, &mut perception).map_err(|err| {
                 anyhow::anyhow!("environment {}, {robots} robots: {err}", plan.name)
             })?;
-            let outcomes = metrics::evaluate_with(
-                &trace,
-                |l| plan.is_room(l),
-                spec.excluded_tail_ms,
-                spec.cutoff,
-            );
+            let evaluate = |cutoff| {
+                metrics::evaluate_with(&trace, |l| plan.is_room(l), spec.excluded_tail_ms, cutoff)
+            };
+            let outcomes = evaluate(spec.cutoff);
+            let other_reading = evaluate(spec.cutoff.other());
             on_done();
             Ok(RunResult {
                 environment: plan.name.clone(),
@@ -99,6 +101,7 @@ pub fn run(spec: &ExperimentSpec, on_done: impl Fn() + Sync) -> anyhow::Result<V
                 seed,
                 location_names: plan.locations.iter().map(|l| l.name.clone()).collect(),
                 outcomes,
+                other_reading,
                 stats,
             })
         })

@@ -52,6 +52,24 @@ pub enum Cutoff {
     None,
 }
 
+impl Cutoff {
+    /// The other reading.
+    pub fn other(self) -> Cutoff {
+        match self {
+            Cutoff::NextMove => Cutoff::None,
+            Cutoff::None => Cutoff::NextMove,
+        }
+    }
+
+    /// How the report names it.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Cutoff::NextMove => "an event ends at the person's next move",
+            Cutoff::None => "an event never ends (--no-cutoff)",
+        }
+    }
+}
+
 /// Evaluate every event of a run, each ending at the person's next move.
 pub fn evaluate(
     trace: &Trace,

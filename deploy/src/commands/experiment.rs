@@ -48,8 +48,10 @@ pub fn in_process(args: &ExperimentArgs) -> anyhow::Result<()> {
         parameters: parameter_table(&spec),
         wall_seconds: wall,
         sim_seconds: spec.sim_seconds(),
+        cutoff: spec.cutoff,
     };
     let summaries = report::write_all(&args.out, &results, &ctx)?;
+    write_environments(&spec, &args.out)?;
     println!(
         "{jobs} runs, {:.0} simulated s in {wall:.1} s wall",
         spec.sim_seconds()
@@ -71,7 +73,7 @@ pub fn in_process(args: &ExperimentArgs) -> anyhow::Result<()> {
         bumps as f64 / robot_hours
     );
     println!(
-        "wrote {}/{{events.csv,summary.json,report.md,ecdf.svg,ecdf.png}}",
+        "wrote {}/{{events.csv,summary.json,report.md,ecdf.svg,ecdf.png,environments.svg,environments.png}}",
         args.out.display()
     );
     Ok(())
@@ -81,14 +83,6 @@ pub fn in_process(args: &ExperimentArgs) -> anyhow::Result<()> {
 pub fn distributed(args: &ExperimentArgs) -> anyhow::Result<()> {
     let spec = args.spec()?;
     args.body.validate(&args.model, false)?;
-    anyhow::ensure!(
-        spec.geometry.is_identity(),
-        "--floor-scale and --door-width are for the in-process experiment (the processes load the built-in plans)"
-    );
-    anyhow::ensure!(
-        spec.cutoff == swarm_sim::metrics::Cutoff::NextMove,
-        "--no-cutoff is for the in-process experiment for now"
-    );
     anyhow::ensure!(
         args.speed.is_finite() && args.speed > 0.0,
         "--speed must be positive"
@@ -114,8 +108,18 @@ pub fn distributed(args: &ExperimentArgs) -> anyhow::Result<()> {
             run_name: format!("{}-{}-{robots}-{run}", unique_run_name(), plan.name),
             router_port: 0,
             bin_dir: args.bin_dir.clone(),
-            world_flags: [args.model.sim.flags(), args.body.world_flags()].concat(),
-            agent_flags: [agent_flags(&args.model, None), args.body.agent_flags()].concat(),
+            world_flags: [
+                args.model.sim.flags(),
+                args.body.world_flags(),
+                spec.geometry.flags(),
+            ]
+            .concat(),
+            agent_flags: [
+                agent_flags(&args.model, None),
+                args.body.agent_flags(),
+                spec.geometry.flags(),
+            ]
+            .concat(),
             face_services: args.model.face_services(),
             // A batch of runs: watch one with `swarm run`.
             viewer: None,
@@ -124,6 +128,10 @@ pub fn distributed(args: &ExperimentArgs) -> anyhow::Result<()> {
         };
         let mut out = rt.block_on(distributed::run(&run_spec))?;
         out.result.run = run;
+        if spec.cutoff != swarm_sim::metrics::Cutoff::NextMove {
+            let r = &mut out.result;
+            std::mem::swap(&mut r.outcomes, &mut r.other_reading);
+        }
         results.push(out.result);
         bar.inc(1);
     }
@@ -134,8 +142,24 @@ pub fn distributed(args: &ExperimentArgs) -> anyhow::Result<()> {
         parameters: parameter_table(&spec),
         wall_seconds: started.elapsed().as_secs_f64(),
         sim_seconds: spec.sim_seconds(),
+        cutoff: spec.cutoff,
     };
     let summaries = report::write_all(&args.out, &results, &ctx)?;
+    write_environments(&spec, &args.out)?;
     print_summary(&summaries);
     Ok(())
+}
+
+/// The paper's Figure 1 for this experiment: `environments.svg/png`.
+fn write_environments(
+    spec: &swarm_sim::ExperimentSpec,
+    dir: &std::path::Path,
+) -> anyhow::Result<()> {
+    let scenes = report::floor_plot::experiment_scenes(spec).map_err(anyhow::Error::msg)?;
+    report::floor_plot::write(
+        &scenes,
+        &dir.join("environments.svg"),
+        &dir.join("environments.png"),
+    )
+    .map_err(anyhow::Error::msg)
 }

@@ -109,6 +109,7 @@ pub fn run(args: &RunCommandArgs) -> anyhow::Result<()> {
         ],
         wall_seconds: out.wall_seconds,
         sim_seconds: args.duration,
+        cutoff: swarm_sim::metrics::Cutoff::NextMove,
     };
     let summaries = report::write_all(&args.out, std::slice::from_ref(&out.result), &ctx)?;
     print_summary(&summaries);

@@ -193,11 +193,16 @@ pub async fn run(spec: &RunSpec) -> anyhow::Result<RunOutput> {
         beliefs,
     };
     let plan = &spec.plan;
-    let outcomes = metrics::evaluate(
-        &trace,
-        |l| plan.is_room(l),
-        metrics::DEFAULT_EXCLUDED_TAIL_MS,
-    );
+    let evaluate = |cutoff| {
+        metrics::evaluate_with(
+            &trace,
+            |l| plan.is_room(l),
+            metrics::DEFAULT_EXCLUDED_TAIL_MS,
+            cutoff,
+        )
+    };
+    let outcomes = evaluate(metrics::Cutoff::NextMove);
+    let other_reading = evaluate(metrics::Cutoff::None);
     tracing::info!(
         events = outcomes.len(),
         beliefs = trace.beliefs.len(),
@@ -212,6 +217,7 @@ pub async fn run(spec: &RunSpec) -> anyhow::Result<RunOutput> {
             seed: spec.seed,
             location_names: plan.locations.iter().map(|l| l.name.clone()).collect(),
             outcomes,
+            other_reading,
             stats: Default::default(),
         },
         trace,

@@ -5,6 +5,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::collections::BTreeMap;
 use swarm_sim::experiment::RunResult;
+use swarm_sim::metrics::EventOutcome;
 use swarm_sim::seeds;
 
 /// Resamples for the bootstrap.
@@ -24,15 +25,17 @@ pub struct SizeSummary {
     /// Median delay over the events that got there (None if none did).
     pub median_detect_s: Option<f64>,
     pub median_reach_s: [Option<f64>; 3],
+    /// Of the detected events, the fraction detected within 50 s (the paper: "most").
+    pub detected_within_50s: f64,
 }
 
 /// Per-run counts: events, detected, reached at each level.
 #[derive(Clone, Copy, Default)]
 struct Counts([usize; 5]);
 
-fn counts(r: &RunResult) -> Counts {
+fn counts(outcomes: &[EventOutcome]) -> Counts {
     let mut c = Counts::default();
-    for o in &r.outcomes {
+    for o in outcomes {
         c.0[0] += 1;
         c.0[1] += usize::from(o.detect.is_some());
         for (i, v) in o.reach.iter().enumerate() {
@@ -84,8 +87,21 @@ fn bootstrap(runs: &[Counts], column: usize, rng: &mut ChaCha8Rng) -> (f64, f64)
     (at(0.025), at(0.975))
 }
 
-/// Summaries by swarm size, ascending.
+/// Summaries by swarm size, ascending, under the runs' reading of when an event ends.
 pub fn summarize(results: &[RunResult]) -> Vec<SizeSummary> {
+    summarize_by(results, |r| &r.outcomes)
+}
+
+/// Summaries by swarm size under the other reading (`RunResult::other_reading`).
+pub fn summarize_other_reading(results: &[RunResult]) -> Vec<SizeSummary> {
+    summarize_by(results, |r| &r.other_reading)
+}
+
+/// Summaries by swarm size of the outcomes `select` picks from each run.
+pub fn summarize_by(
+    results: &[RunResult],
+    select: impl Fn(&RunResult) -> &[EventOutcome],
+) -> Vec<SizeSummary> {
     let mut by_size: BTreeMap<usize, Vec<&RunResult>> = BTreeMap::new();
     for r in results {
         by_size.entry(r.robots).or_default().push(r);
@@ -93,7 +109,7 @@ pub fn summarize(results: &[RunResult]) -> Vec<SizeSummary> {
     by_size
         .into_iter()
         .map(|(robots, runs)| {
-            let per_run: Vec<Counts> = runs.iter().map(|r| counts(r)).collect();
+            let per_run: Vec<Counts> = runs.iter().map(|r| counts(select(r))).collect();
             let mut total = Counts::default();
             for c in &per_run {
                 for i in 0..5 {
@@ -102,7 +118,7 @@ pub fn summarize(results: &[RunResult]) -> Vec<SizeSummary> {
             }
             // A fixed seed per size: the intervals are reproducible too.
             let mut rng = ChaCha8Rng::seed_from_u64(seeds::derive(0xB007, &[robots as u64]));
-            let outcomes = || runs.iter().flat_map(|r| r.outcomes.iter());
+            let outcomes = || runs.iter().flat_map(|r| select(r).iter());
             let events = total.0[0];
             SizeSummary {
                 robots,
@@ -115,6 +131,12 @@ pub fn summarize(results: &[RunResult]) -> Vec<SizeSummary> {
                 median_detect_s: median(outcomes().filter_map(|o| o.detect).collect()),
                 median_reach_s: [0, 1, 2]
                     .map(|i| median(outcomes().filter_map(|o| o.reach[i]).collect())),
+                detected_within_50s: fraction(
+                    outcomes()
+                        .filter(|o| o.detect.is_some_and(|d| d <= 50.0))
+                        .count(),
+                    total.0[1],
+                ),
             }
         })
         .collect()
@@ -124,7 +146,6 @@ pub fn summarize(results: &[RunResult]) -> Vec<SizeSummary> {
 mod tests {
     use super::*;
     use protocol::{LocationId, SimTime};
-    use swarm_sim::metrics::EventOutcome;
     use swarm_sim::SimStats;
 
     fn run_with(robots: usize, detected: &[Option<f64>]) -> RunResult {
@@ -144,6 +165,7 @@ mod tests {
                     reach: [*d, None, None],
                 })
                 .collect(),
+            other_reading: vec![],
             stats: SimStats::default(),
         }
     }

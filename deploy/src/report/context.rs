@@ -9,4 +9,6 @@ pub struct ReportContext {
     pub parameters: Vec<(String, String, String)>,
     pub wall_seconds: f64,
     pub sim_seconds: f64,
+    /// The reading of when an event ends that the main tables use (the other is shown beside).
+    pub cutoff: swarm_sim::metrics::Cutoff,
 }

@@ -68,7 +68,7 @@ pub fn step_points(c: &Curve, x_max: f64) -> Vec<(f64, f64)> {
     pts
 }
 
-fn register_font() {
+pub(crate) fn register_font() {
     static FONT: Once = Once::new();
     FONT.call_once(|| {
         // The bitmap backend rasterises text itself; give it a font compiled into the binary so
@@ -81,7 +81,7 @@ fn register_font() {
     });
 }
 
-fn colour(i: usize) -> RGBColor {
+pub(crate) fn colour(i: usize) -> RGBColor {
     const C: [RGBColor; 6] = [
         RGBColor(31, 119, 180),
         RGBColor(255, 127, 14),

@@ -1,13 +1,14 @@
 //! Writing the output files of an experiment or a run.
 
-use super::aggregate::{summarize, SizeSummary};
+use super::aggregate::{summarize, summarize_other_reading, SizeSummary};
 use super::context::ReportContext;
-use super::{ecdf_plot, markdown};
+use super::{claims, ecdf_plot, markdown, mixing};
 use anyhow::Context;
 use serde_json::{json, Value};
 use std::fmt::Write as _;
 use std::path::Path;
 use swarm_sim::experiment::RunResult;
+use swarm_sim::metrics::Cutoff;
 
 /// A CSV field, quoted when it needs to be (names come from user floor plans and galleries).
 fn field(s: &str) -> String {
@@ -68,6 +69,7 @@ fn size_json(s: &SizeSummary) -> Value {
         "median_reach25_s": s.median_reach_s[0],
         "median_reach50_s": s.median_reach_s[1],
         "median_reach75_s": s.median_reach_s[2],
+        "detected_within_50s": s.detected_within_50s,
         "detected_ci95": ci(s.detected_ci),
         "reach25_ci95": ci(s.reach_ci[0]),
         "reach50_ci95": ci(s.reach_ci[1]),
@@ -75,17 +77,47 @@ fn size_json(s: &SizeSummary) -> Value {
     })
 }
 
-pub fn summary_json(summaries: &[SizeSummary], ctx: &ReportContext) -> Value {
-    let by_size: serde_json::Map<String, Value> = summaries
+fn by_size(summaries: &[SizeSummary]) -> serde_json::Map<String, Value> {
+    summaries
         .iter()
         .map(|s| (s.robots.to_string(), size_json(s)))
-        .collect();
+        .collect()
+}
+
+pub fn summary_json(
+    results: &[RunResult],
+    summaries: &[SizeSummary],
+    ctx: &ReportContext,
+) -> Value {
+    let checked = claims::check(results, summaries);
     json!({
         "wall_seconds": ctx.wall_seconds,
         "sim_seconds": ctx.sim_seconds,
         "perception": ctx.perception,
-        "by_size": by_size,
+        "cutoff": cutoff_name(ctx.cutoff),
+        "by_size": by_size(summaries),
+        "other_reading": {
+            "cutoff": cutoff_name(ctx.cutoff.other()),
+            "by_size": by_size(&summarize_other_reading(results)),
+        },
+        "paper_claims": {
+            "met": claims::met(&checked),
+            "total": checked.len(),
+            "score": claims::score(&checked),
+            "claims": checked.iter().map(|c| json!({
+                "claim": c.claim, "measured": c.measured, "met": c.met, "distance": c.distance,
+            })).collect::<Vec<_>>(),
+        },
+        "mixing": mixing::to_json(&mixing::mixing(results)),
     })
+}
+
+/// The JSON name of a reading of when an event ends.
+pub fn cutoff_name(c: Cutoff) -> &'static str {
+    match c {
+        Cutoff::NextMove => "next-move",
+        Cutoff::None => "none",
+    }
 }
 
 /// Write `events.csv`, `summary.json`, `report.md`, `ecdf.svg` and `ecdf.png` into `dir`.
@@ -103,9 +135,9 @@ pub fn write_all(
     write("events.csv", events_csv(results))?;
     write(
         "summary.json",
-        serde_json::to_string_pretty(&summary_json(&summaries, ctx))? + "\n",
+        serde_json::to_string_pretty(&summary_json(results, &summaries, ctx))? + "\n",
     )?;
-    write("report.md", markdown::render(&summaries, ctx))?;
+    write("report.md", markdown::render(results, &summaries, ctx))?;
     ecdf_plot::write(results, &dir.join("ecdf.svg"), &dir.join("ecdf.png"))
         .map_err(anyhow::Error::msg)?;
     Ok(summaries)

@@ -1,8 +1,10 @@
 //! `report.md`: our numbers beside the paper's headline results.
 
-use super::aggregate::SizeSummary;
+use super::aggregate::{summarize_other_reading, SizeSummary};
 use super::context::ReportContext;
+use super::{claims, mixing};
 use std::fmt::Write as _;
+use swarm_sim::experiment::RunResult;
 
 /// The paper's headline figures (read off its text; it gives no confidence intervals).
 fn paper(robots: usize, column: usize) -> &'static str {
@@ -28,7 +30,7 @@ fn secs(v: Option<f64>) -> String {
     v.map(|s| format!("{s:.0} s")).unwrap_or_else(|| "-".into())
 }
 
-pub fn render(summaries: &[SizeSummary], ctx: &ReportContext) -> String {
+pub fn render(results: &[RunResult], summaries: &[SizeSummary], ctx: &ReportContext) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# {}\n", ctx.title);
     let _ = writeln!(
@@ -77,6 +79,16 @@ pub fn render(summaries: &[SizeSummary], ctx: &ReportContext) -> String {
             secs(m.median_reach_s[2]),
         );
     }
+    let _ = writeln!(
+        s,
+        "\nReading of the metric: {}; a robot is aware of an event when it holds a record of the \
+         person in the new room stamped at or after the move; the fraction's denominator is the \
+         whole swarm, the detector included.\n",
+        ctx.cutoff.describe()
+    );
+    other_reading(&mut s, results, ctx);
+    paper_claims(&mut s, results, summaries);
+    mixing_table(&mut s, results);
     let _ = writeln!(s, "\n![ECDF](ecdf.png)\n");
     let _ = writeln!(s, "## How these numbers were produced\n");
     let _ = writeln!(s, "- Perception: {}", ctx.perception);
@@ -87,4 +99,96 @@ pub fn render(summaries: &[SizeSummary], ctx: &ReportContext) -> String {
         let _ = writeln!(s, "| {name} | {value} | {why} |");
     }
     s
+}
+
+/// The same events under the other reading of when an event ends.
+fn other_reading(s: &mut String, results: &[RunResult], ctx: &ReportContext) {
+    if results.iter().all(|r| r.other_reading.is_empty()) {
+        return;
+    }
+    let other = summarize_other_reading(results);
+    let _ = writeln!(
+        s,
+        "The other reading ({}), same runs:\n",
+        ctx.cutoff.other().describe()
+    );
+    let _ = writeln!(
+        s,
+        "| robots | events | detected | reached 25 % | reached 50 % | reached 75 % | median to 50 % | median to 75 % |"
+    );
+    let _ = writeln!(s, "|---:|---:|---|---|---|---|---:|---:|");
+    for m in &other {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
+            m.robots,
+            m.events,
+            with_ci(m.detected, m.detected_ci),
+            with_ci(m.reach[0], m.reach_ci[0]),
+            with_ci(m.reach[1], m.reach_ci[1]),
+            with_ci(m.reach[2], m.reach_ci[2]),
+            secs(m.median_reach_s[1]),
+            secs(m.median_reach_s[2]),
+        );
+    }
+    let _ = writeln!(s);
+}
+
+/// Each of the paper's stated results, met or not (tolerances in `claims.rs`).
+fn paper_claims(s: &mut String, results: &[RunResult], summaries: &[SizeSummary]) {
+    let checked = claims::check(results, summaries);
+    if checked.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "The paper's claims ({} of {} met; score {:.2}, the root mean square of each claim's \
+         distance, 1 = at its tolerance):\n",
+        claims::met(&checked),
+        checked.len(),
+        claims::score(&checked)
+    );
+    let _ = writeln!(s, "| claim | measured | met |");
+    let _ = writeln!(s, "|---|---:|---|");
+    for c in &checked {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} |",
+            c.claim,
+            c.measured,
+            if c.met { "yes" } else { "no" }
+        );
+    }
+    let _ = writeln!(s);
+}
+
+/// Location changes per robot-hour and the fraction of the run each location held a robot.
+fn mixing_table(s: &mut String, results: &[RunResult]) {
+    let rows = mixing::mixing(results);
+    if rows.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "Mixing: location changes per robot-hour, and the fraction of the run each location held \
+         at least one robot:\n"
+    );
+    let _ = writeln!(
+        s,
+        "| environment | robots | changes / robot-h | occupancy |"
+    );
+    let _ = writeln!(s, "|---|---:|---:|---|");
+    for m in &rows {
+        let occupancy = m
+            .occupancy
+            .iter()
+            .map(|(n, f)| format!("{n} {}", pct(*f)))
+            .collect::<Vec<_>>()
+            .join(", ");
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.1} | {} |",
+            m.environment, m.robots, m.location_changes_per_robot_hour, occupancy
+        );
+    }
 }

@@ -2,11 +2,14 @@
 //! and `report.html` (`swarm report DIR`).
 
 pub mod aggregate;
+pub mod claims;
 pub mod context;
 pub mod ecdf_plot;
 pub mod files;
+pub mod floor_plot;
 pub mod html;
 pub mod markdown;
+pub mod mixing;
 
 pub use aggregate::{summarize, SizeSummary};
 pub use context::ReportContext;

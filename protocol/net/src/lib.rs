@@ -183,6 +183,12 @@ pub struct SwarmArgs {
     /// A floor plan file instead of a built-in environment.
     #[arg(long = "floor-plan")]
     pub floor_plan: Option<PathBuf>,
+    /// Scale the floor plan about its origin (every process of a swarm must agree).
+    #[arg(long = "floor-scale", default_value_t = 1.0)]
+    pub floor_scale: f64,
+    /// Make every door this wide, m, about its centre (after scaling).
+    #[arg(long = "door-width")]
+    pub door_width: Option<f64>,
 }
 
 impl SwarmArgs {
@@ -190,9 +196,25 @@ impl SwarmArgs {
         Ok(protocol::KeySpace::new(&self.run)?)
     }
 
-    /// The floor plan: the file if given, else the built-in environment.
+    /// The floor plan: the file if given, else the built-in environment, with the geometry
+    /// flags applied.
     pub fn plan(&self) -> anyhow::Result<std::sync::Arc<protocol::FloorPlan>> {
-        swarm_files::PlanSource::from_flags(&self.env, self.floor_plan.as_deref()).load()
+        let source = swarm_files::PlanSource::from_flags(&self.env, self.floor_plan.as_deref());
+        let geometry = self.geometry();
+        if geometry.is_identity() {
+            return source.load();
+        }
+        let file = geometry.apply(source.read()?).map_err(anyhow::Error::msg)?;
+        protocol::FloorPlan::from_file(file)
+            .map(std::sync::Arc::new)
+            .map_err(|e| anyhow::anyhow!("{} with {}: {e}", source.describe(), geometry.describe()))
+    }
+
+    pub fn geometry(&self) -> protocol::PlanGeometry {
+        protocol::PlanGeometry {
+            scale: self.floor_scale,
+            door_width: self.door_width,
+        }
     }
 }
 

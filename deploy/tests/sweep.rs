@@ -1,0 +1,193 @@
+//! `swarm sweep` and `swarm calibrate` as users run them: deterministic files, mixing and the
+//! calibration columns, both readings of the metric, and clear errors.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn swarm(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_swarm"))
+        .args(args)
+        .env("RUST_LOG", "warn")
+        .output()
+        .expect("swarm binary runs")
+}
+
+struct TempDir(PathBuf);
+impl TempDir {
+    fn new(tag: &str) -> TempDir {
+        let p = std::env::temp_dir().join(format!("swarm-sweep-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&p);
+        TempDir(p)
+    }
+    fn path(&self) -> &str {
+        self.0.to_str().unwrap()
+    }
+}
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn sweep(out: &str) -> Output {
+    swarm(&[
+        "sweep",
+        "--preset",
+        "quick",
+        "--runs",
+        "1",
+        "--duration",
+        "300",
+        "--grid",
+        "floor-scale=1,2",
+        "--grid",
+        "turn=away,automode",
+        "--against",
+        "paper",
+        "--out",
+        out,
+    ])
+}
+
+fn column(csv: &str, name: &str) -> Vec<String> {
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let i = head
+        .iter()
+        .position(|h| *h == name)
+        .unwrap_or_else(|| panic!("no column {name} in {head:?}"));
+    lines
+        .map(|l| l.split(',').nth(i).unwrap().to_string())
+        .collect()
+}
+
+#[test]
+fn a_sweep_is_deterministic_and_reports_mixing_and_the_paper_score() {
+    let (a, b) = (TempDir::new("a"), TempDir::new("b"));
+    for d in [&a, &b] {
+        let o = sweep(d.path());
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    for f in [
+        "sweep.csv",
+        "sweep.md",
+        "sweep.svg",
+        "sweep.png",
+        "heatmap.svg",
+        "heatmap.png",
+    ] {
+        let x = std::fs::read(a.0.join(f)).unwrap();
+        assert!(!x.is_empty(), "{f} is empty");
+        assert!(
+            x == std::fs::read(b.0.join(f)).unwrap(),
+            "{f} differs between two sweeps with the same seed"
+        );
+    }
+    let csv = std::fs::read_to_string(a.0.join("sweep.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 5, "a header and one row per point");
+    assert_eq!(column(&csv, "floor-scale"), ["1", "1", "2", "2"]);
+    assert_eq!(
+        column(&csv, "turn"),
+        ["away", "automode", "away", "automode"]
+    );
+    for m in column(&csv, "location_changes_per_robot_hour") {
+        assert!(m.parse::<f64>().unwrap() > 0.0, "robots change rooms: {m}");
+    }
+    for m in column(&csv, "least_occupied") {
+        let f: f64 = m.parse().unwrap();
+        assert!((0.0..=1.0).contains(&f), "{f}");
+    }
+    for s in column(&csv, "score") {
+        assert!(s.parse::<f64>().unwrap() >= 0.0);
+    }
+    // The points differ: the grid really changed the experiment.
+    let delays = column(&csv, "median_reach50_s_12");
+    assert_ne!(delays[0], delays[2], "floor scale 1 vs 2: {delays:?}");
+    let md = std::fs::read_to_string(a.0.join("sweep.md")).unwrap();
+    assert!(md.contains("## Closest to the paper"), "{md}");
+    assert!(md.contains("under the other reading"), "{md}");
+}
+
+#[test]
+fn the_experiment_reports_both_readings_mixing_and_figure_1() {
+    let d = TempDir::new("exp");
+    let o = swarm(&[
+        "experiment",
+        "--preset",
+        "quick",
+        "--duration",
+        "300",
+        "--out",
+        d.path(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.0.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["cutoff"], "next-move");
+    assert_eq!(summary["other_reading"]["cutoff"], "none");
+    for size in ["4", "12"] {
+        let main = summary["by_size"][size]["reach75"].as_f64().unwrap();
+        let other = summary["other_reading"]["by_size"][size]["reach75"]
+            .as_f64()
+            .unwrap();
+        assert!(other >= main, "without the cut-off no event reaches less");
+    }
+    let mixing = summary["mixing"].as_array().unwrap();
+    assert_eq!(mixing.len(), 2, "environment A x 2 sizes: {mixing:?}");
+    for m in mixing {
+        assert!(m["location_changes_per_robot_hour"].as_f64().unwrap() > 0.0);
+        let occ = m["occupancy"].as_object().unwrap();
+        assert_eq!(occ.len(), 5, "corridor and four rooms");
+        assert!(occ
+            .values()
+            .all(|v| (0.0..=1.0).contains(&v.as_f64().unwrap())));
+    }
+    assert!(summary["paper_claims"]["total"].as_u64().unwrap() > 0);
+    let report = std::fs::read_to_string(d.0.join("report.md")).unwrap();
+    for needle in ["The other reading", "The paper's claims", "Mixing"] {
+        assert!(report.contains(needle), "{needle} in {report}");
+    }
+    let png = std::fs::read(d.0.join("environments.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+}
+
+#[test]
+fn bad_grids_are_clear_errors() {
+    let cases: &[(&[&str], &str)] = &[
+        (&["sweep"], "needs at least one --grid"),
+        (
+            &["sweep", "--grid", "warp=1,2"],
+            "not a flag of `swarm experiment`",
+        ),
+        (&["sweep", "--grid", "floor-scale"], "expected FLAG=V1,V2"),
+        (&["sweep", "--grid", "out=a,b"], "cannot vary"),
+        (
+            &["sweep", "--grid", "floor-scale=1,huge"],
+            "grid point floor-scale=huge",
+        ),
+        (
+            &[
+                "sweep",
+                "--grid",
+                "floor-scale=1",
+                "--grid",
+                "floor-scale=2",
+            ],
+            "given twice",
+        ),
+        (
+            &["sweep", "--grid", "floor-scale=50"],
+            "--floor-scale must be within",
+        ),
+    ];
+    for (args, expected) in cases {
+        let o = swarm(args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert!(
+            err.contains(expected),
+            "{args:?}: expected {expected:?} in {err}"
+        );
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+}
