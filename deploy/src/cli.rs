@@ -167,6 +167,8 @@ pub struct RunCommandArgs {
     pub model: ModelArgs,
     #[command(flatten)]
     pub body: BodyArgs,
+    #[command(flatten)]
+    pub geometry: GeometryArgs,
 }
 
 /// Which body the agents drive: the world's own keys, or the world posing as ROS 2 robots.
@@ -287,6 +289,58 @@ pub enum Preset {
     Paper,
     /// Environment A, 4 and 12 robots, 2 runs x 600 s: a smoke test in a second or two.
     Quick,
+    /// The paper's grid with what it leaves out set to the closest point of `swarm calibrate`
+    /// to its stated results (none meets them all; see the README).
+    Calibrated,
+}
+
+/// `--preset calibrated`: the closest point to the paper's claims of the two calibration sweeps
+/// in the README (196 points), read under the no-cut-off reading (the only one under which the
+/// claims are compatible).
+pub const CALIBRATED_FLAGS: [&str; 5] = [
+    "--floor-scale=1.5",
+    "--door-width=2",
+    "--speed-cruise=0.12",
+    "--turn=automode",
+    "--no-cutoff",
+];
+
+impl Preset {
+    /// Flags the preset sets, before the user's own (which win).
+    pub fn flags(self) -> &'static [&'static str] {
+        match self {
+            Preset::Paper | Preset::Quick => &[],
+            Preset::Calibrated => &CALIBRATED_FLAGS,
+        }
+    }
+
+    /// For the report's parameter table.
+    pub fn describe(self) -> String {
+        match self {
+            Preset::Paper => "paper: the paper's grid, the plans as drawn".into(),
+            Preset::Quick => "quick".into(),
+            Preset::Calibrated => format!(
+                "calibrated: {} (the closest of 196 points of `swarm calibrate` to the paper's \
+                 claims; none meets them all)",
+                CALIBRATED_FLAGS.join(" ")
+            ),
+        }
+    }
+}
+
+/// The experiment's arguments with its preset's flags under the user's: parsed again by the same
+/// definition, so a preset is nothing but flags.
+pub fn with_preset(
+    args: &ExperimentArgs,
+    matches: &clap::ArgMatches,
+) -> anyhow::Result<ExperimentArgs> {
+    let preset = args.preset.flags();
+    if preset.is_empty() {
+        return crate::sweep::grid::point_args(&crate::sweep::grid::tokens(matches, &[]), &[]);
+    }
+    let mut tokens: Vec<String> = preset.iter().map(|s| s.to_string()).collect();
+    tokens.extend(crate::sweep::grid::tokens(matches, &[]));
+    crate::sweep::grid::point_args(&tokens, &[])
 }
 
 #[derive(Debug, Args)]
@@ -332,16 +386,35 @@ pub struct ExperimentArgs {
     /// With --distributed: the agents' body.
     #[command(flatten)]
     pub body: BodyArgs,
-    /// Scale every floor plan about its origin (rooms, doors and walls; the paper gives no sizes).
-    #[arg(long = "floor-scale", default_value_t = 1.0)]
-    pub floor_scale: f64,
-    /// Make every door this wide, m, about its centre (after scaling; default: as drawn).
-    #[arg(long = "door-width")]
-    pub door_width: Option<f64>,
+    #[command(flatten)]
+    pub geometry: GeometryArgs,
     /// Let an event count past the person's next move (the paper does not say when an event
     /// ends; by default it ends when the person moves on).
     #[arg(long = "no-cutoff")]
     pub no_cutoff: bool,
+}
+
+/// What the paper leaves out of its floor plans: their scale and door width.
+#[derive(Debug, Args, Clone)]
+pub struct GeometryArgs {
+    /// Scale every floor plan about its origin (rooms, doors and walls; the paper gives no sizes).
+    #[arg(long = "floor-scale")]
+    pub floor_scale: Option<f64>,
+    /// Make every door this wide, m, about its centre (after scaling; default: as drawn).
+    #[arg(long = "door-width")]
+    pub door_width: Option<f64>,
+}
+
+impl GeometryArgs {
+    /// The geometry, over a preset's.
+    pub fn over(&self, preset: protocol::PlanGeometry) -> anyhow::Result<protocol::PlanGeometry> {
+        let g = protocol::PlanGeometry {
+            scale: self.floor_scale.unwrap_or(preset.scale),
+            door_width: self.door_width.or(preset.door_width),
+        };
+        g.validate().map_err(anyhow::Error::msg)?;
+        Ok(g)
+    }
 }
 
 /// Model parameters shared by every command that simulates: the brain's and the world's, as
@@ -455,7 +528,9 @@ impl ExperimentArgs {
     pub fn spec(&self) -> anyhow::Result<ExperimentSpec> {
         self.model.validate()?;
         let (envs, sizes, runs, duration) = match self.preset {
-            Preset::Paper => (vec!["A", "B", "C", "D"], vec![4, 8, 12], 5, 600.0),
+            Preset::Paper | Preset::Calibrated => {
+                (vec!["A", "B", "C", "D"], vec![4, 8, 12], 5, 600.0)
+            }
             Preset::Quick => (vec!["A"], vec![4, 12], 2, 600.0),
         };
         let sources: Vec<PlanSource> = if !self.floor_plans.is_empty() {
@@ -470,11 +545,7 @@ impl ExperimentArgs {
                 .unwrap_or_else(|| envs.iter().map(|s| s.to_string()).collect());
             names.into_iter().map(PlanSource::Builtin).collect()
         };
-        let geometry = protocol::PlanGeometry {
-            scale: self.floor_scale,
-            door_width: self.door_width,
-        };
-        geometry.validate().map_err(anyhow::Error::msg)?;
+        let geometry = self.geometry.over(protocol::PlanGeometry::default())?;
         let environments = sources
             .iter()
             .map(|s| {
@@ -518,11 +589,16 @@ impl ExperimentArgs {
 }
 
 /// Every parameter with its value and the reason for it, for the report.
-pub fn parameter_table(spec: &ExperimentSpec) -> Vec<(String, String, String)> {
+pub fn parameter_table(spec: &ExperimentSpec, preset: Preset) -> Vec<(String, String, String)> {
     let w = &spec.world;
     let b = &spec.brain;
     let row = |n: &str, v: String, why: &str| (n.to_string(), v, why.to_string());
     vec![
+        row(
+            "preset",
+            preset.describe(),
+            "--preset (a preset is flags under the user's own)",
+        ),
         row(
             "environments",
             spec.environments
@@ -548,7 +624,15 @@ pub fn parameter_table(spec: &ExperimentSpec) -> Vec<(String, String, String)> {
                 swarm_sim::metrics::Cutoff::None => "never (--no-cutoff)",
             }
             .into(),
-            "not in the paper: an aware robot holds a record of the new room stamped after the move",
+            match spec.cutoff {
+                swarm_sim::metrics::Cutoff::NextMove => {
+                    "not in the paper: an aware robot holds a record of the new room stamped after the move"
+                }
+                swarm_sim::metrics::Cutoff::None => {
+                    "not in the paper: the only reading under which its claims (12 robots reach 50 % \
+                     65 % of the time; typically 250 s) are compatible, see the README"
+                }
+            },
         ),
         row("swarm sizes", format!("{:?}", spec.sizes), "paper"),
         row("runs per configuration", spec.runs.to_string(), "paper: 5"),

@@ -15,10 +15,15 @@ fn main() -> ExitCode {
         Command::Calibrate(args) => {
             deploy::sweep::run(args, sub("calibrate"), deploy::sweep::Mode::Calibrate)
         }
-        Command::Experiment(args) if args.distributed => {
-            deploy::commands::experiment::distributed(args)
+        Command::Experiment(args) => {
+            deploy::cli::with_preset(args, sub("experiment")).and_then(|args| {
+                if args.distributed {
+                    deploy::commands::experiment::distributed(&args)
+                } else {
+                    deploy::commands::experiment::in_process(&args)
+                }
+            })
         }
-        Command::Experiment(args) => deploy::commands::experiment::in_process(args),
         Command::Run(args) => deploy::commands::run::run(args),
         Command::Bench(BenchCommand::Net {
             round_trips,

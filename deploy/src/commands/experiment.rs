@@ -45,7 +45,7 @@ pub fn in_process(args: &ExperimentArgs) -> anyhow::Result<()> {
     let ctx = report::ReportContext {
         title: "Collective perception for tracking people: in-process reproduction".into(),
         perception: spec.perception.describe(),
-        parameters: parameter_table(&spec),
+        parameters: parameter_table(&spec, args.preset),
         wall_seconds: wall,
         sim_seconds: spec.sim_seconds(),
         cutoff: spec.cutoff,
@@ -139,7 +139,7 @@ pub fn distributed(args: &ExperimentArgs) -> anyhow::Result<()> {
     let ctx = report::ReportContext {
         title: "Collective perception for tracking people: distributed reproduction".into(),
         perception: spec.perception.describe(),
-        parameters: parameter_table(&spec),
+        parameters: parameter_table(&spec, args.preset),
         wall_seconds: started.elapsed().as_secs_f64(),
         sim_seconds: spec.sim_seconds(),
         cutoff: spec.cutoff,

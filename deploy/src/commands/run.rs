@@ -41,7 +41,14 @@ pub fn run(args: &RunCommandArgs) -> anyhow::Result<()> {
         "--speed must be positive"
     );
     let plan_arg = PlanSource::from_name_or_path(&args.env)?;
-    let plan = plan_arg.load()?;
+    let geometry = args.geometry.over(protocol::PlanGeometry::default())?;
+    let plan = protocol::FloorPlan::from_file(
+        geometry
+            .apply(plan_arg.read()?)
+            .map_err(anyhow::Error::msg)?,
+    )
+    .map(std::sync::Arc::new)
+    .map_err(|e| anyhow::anyhow!("{} with {}: {e}", plan_arg.describe(), geometry.describe()))?;
     let spec = RunSpec {
         plan: plan.clone(),
         plan_arg,
@@ -52,10 +59,16 @@ pub fn run(args: &RunCommandArgs) -> anyhow::Result<()> {
         run_name: args.run_name.clone().unwrap_or_else(unique_run_name),
         router_port: args.router_port,
         bin_dir: args.bin_dir.clone(),
-        world_flags: [args.model.sim.flags(), args.body.world_flags()].concat(),
+        world_flags: [
+            args.model.sim.flags(),
+            args.body.world_flags(),
+            geometry.flags(),
+        ]
+        .concat(),
         agent_flags: [
             agent_flags(&args.model, args.cell_size),
             args.body.agent_flags(),
+            geometry.flags(),
         ]
         .concat(),
         face_services: args.model.face_services(),
@@ -94,6 +107,11 @@ pub fn run(args: &RunCommandArgs) -> anyhow::Result<()> {
                 "".into(),
             ),
             ("seed".into(), args.seed.to_string(), "world seed".into()),
+            (
+                "floor geometry".into(),
+                geometry.describe(),
+                "--floor-scale / --door-width, given to the world and every agent".into(),
+            ),
             (
                 "body".into(),
                 if args.body.ros2() {

@@ -4,7 +4,7 @@
 
 use crate::cli::ExperimentArgs;
 use clap::parser::ValueSource;
-use clap::{ArgMatches, Args, Command, FromArgMatches};
+use clap::{ArgAction, ArgMatches, Args, Command, FromArgMatches};
 
 /// Flags that are the sweep's to decide, not a grid point's.
 const NOT_AXES: [&str; 7] = [
@@ -85,29 +85,39 @@ pub fn points(axes: &[Axis]) -> Vec<Vec<(String, String)>> {
     out
 }
 
-/// The experiment flags given on the command line, as tokens (`--flag=value`, `--switch`).
+/// The experiment flags given on the command line, as tokens, but the sweep's own (its folder
+/// and threads are not the points' flags).
 pub fn base_tokens(matches: &ArgMatches) -> Vec<String> {
+    tokens(matches, &["out", "jobs"])
+}
+
+/// The experiment flags given on the command line as tokens (`--flag=value`, `--switch`), but
+/// those in `except`.
+pub fn tokens(matches: &ArgMatches, except: &[&str]) -> Vec<String> {
     let mut tokens = Vec::new();
     for arg in experiment_command().get_arguments() {
         let (Some(long), id) = (arg.get_long(), arg.get_id().as_str()) else {
             continue;
         };
-        // The sweep's own folder and threads are not the points' flags.
-        if matches.value_source(id) != Some(ValueSource::CommandLine)
-            || ["out", "jobs"].contains(&long)
-        {
+        if matches.value_source(id) != Some(ValueSource::CommandLine) || except.contains(&long) {
             continue;
         }
-        if arg.get_action().takes_values() {
-            let values: Vec<String> = matches
+        let values = || {
+            matches
                 .get_raw(id)
                 .into_iter()
                 .flatten()
                 .map(|v| v.to_string_lossy().into_owned())
-                .collect();
-            tokens.push(format!("--{long}={}", values.join(",")));
-        } else if matches.get_flag(id) {
-            tokens.push(format!("--{long}"));
+        };
+        match arg.get_action() {
+            // Repeated flags (`--floor-plan a --floor-plan b`) stay one token per value.
+            ArgAction::Append => tokens.extend(values().map(|v| format!("--{long}={v}"))),
+            a if a.takes_values() => tokens.push(format!(
+                "--{long}={}",
+                values().collect::<Vec<_>>().join(",")
+            )),
+            _ if matches.get_flag(id) => tokens.push(format!("--{long}")),
+            _ => {}
         }
     }
     tokens
@@ -166,7 +176,11 @@ mod tests {
         assert_eq!(describe(&pts[1]), "floor-scale=1 turn=away no-cutoff=true");
         let base = vec!["--floor-scale=3".to_string(), "--runs=2".to_string()];
         let args = point_args(&base, &pts[7]).unwrap();
-        assert_eq!(args.floor_scale, 2.0, "the point's value wins");
+        assert_eq!(
+            args.geometry.floor_scale,
+            Some(2.0),
+            "the point's value wins"
+        );
         assert_eq!(args.runs, Some(2), "the base's value stays");
         assert!(args.no_cutoff);
         let off = point_args(&["--no-cutoff".to_string()], &pts[0]).unwrap();

@@ -75,7 +75,14 @@ pub fn run(args: &SweepArgs, matches: &ArgMatches, mode: Mode) -> anyhow::Result
             .build_global()
             .map_err(|e| anyhow::anyhow!("thread pool: {e}"))?;
     }
-    let base = grid::base_tokens(matches);
+    // The preset's flags first: the user's own and then the point's win over them.
+    let mut base: Vec<String> = experiment
+        .preset
+        .flags()
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    base.extend(grid::base_tokens(matches));
     let points = grid::points(&axes);
     // Every point's spec first: a bad value fails before hours of work.
     let specs = points
@@ -102,7 +109,15 @@ pub fn run(args: &SweepArgs, matches: &ArgMatches, mode: Mode) -> anyhow::Result
         bar.set_message(format!("{}/{}: {}", i + 1, points.len(), grid::describe(p)));
         let runs = swarm_sim::experiment::run(spec, || bar.inc(1))
             .with_context(|| format!("grid point {}", grid::describe(p)))?;
-        results.push(PointResult::new(p.clone(), &runs));
+        let r = PointResult::new(p.clone(), &runs);
+        tracing::info!(
+            point = i + 1,
+            of = points.len(),
+            values = %grid::describe(p),
+            score = r.score(),
+            "grid point done"
+        );
+        results.push(r);
     }
     bar.finish_and_clear();
     let wall = started.elapsed().as_secs_f64();

@@ -14,10 +14,13 @@ const SIZE: (u32, u32) = (1400, 1000);
 /// Lines with a legend entry; more than this get lines only.
 const MAX_LEGEND: usize = 12;
 
+/// What a panel plots of a point.
+type Value = Box<dyn Fn(&PointResult) -> Option<f64>>;
+
 struct Panel {
     title: String,
     y_max: f64,
-    value: Box<dyn Fn(&PointResult) -> Option<f64>>,
+    value: Value,
 }
 
 fn panels(points: &[PointResult], against_paper: bool) -> Vec<Panel> {

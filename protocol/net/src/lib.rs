@@ -393,4 +393,27 @@ mod tests {
             .to_string()
             .contains("zenoh config"));
     }
+
+    #[test]
+    fn every_process_applies_the_same_floor_geometry() {
+        let args = |scale: f64, door: Option<f64>| SwarmArgs {
+            run: "t".into(),
+            env: "A".into(),
+            floor_plan: None,
+            floor_scale: scale,
+            door_width: door,
+        };
+        let plain = args(1.0, None).plan().unwrap();
+        let scaled = args(2.0, Some(1.5)).plan().unwrap();
+        let (lo, hi) = plain.bounds();
+        let (lo2, hi2) = scaled.bounds();
+        assert_eq!((lo2.x, hi2.x), (2.0 * lo.x, 2.0 * hi.x));
+        assert_eq!((lo2.y, hi2.y), (2.0 * lo.y, 2.0 * hi.y));
+        assert_eq!(plain.adjacency, scaled.adjacency);
+        for d in &scaled.doors {
+            assert!((d.segment.length() - 1.5).abs() < 1e-9);
+        }
+        let err = args(50.0, None).plan().unwrap_err().to_string();
+        assert!(err.contains("--floor-scale"), "{err}");
+    }
 }
