@@ -1,33 +1,9 @@
 //! The `swarm` binary as users run it.
 
-use std::path::PathBuf;
 use std::process::{Command, Output};
 
-fn swarm(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_swarm"))
-        .args(args)
-        .env("RUST_LOG", "warn")
-        .output()
-        .expect("swarm binary runs")
-}
-
-/// A fresh directory under the system temp dir, removed on drop.
-struct TempDir(PathBuf);
-impl TempDir {
-    fn new(tag: &str) -> TempDir {
-        let p = std::env::temp_dir().join(format!("swarm-cli-{tag}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&p);
-        TempDir(p)
-    }
-    fn path(&self) -> &str {
-        self.0.to_str().unwrap()
-    }
-}
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
+mod common;
+use common::{swarm, TempDir};
 
 fn quick(out: &str, seed: &str) -> Output {
     swarm(&[

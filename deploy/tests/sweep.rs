@@ -1,33 +1,10 @@
 //! `swarm sweep` and `swarm calibrate` as users run them: deterministic files, mixing and the
 //! calibration columns, both readings of the metric, and clear errors.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn swarm(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_swarm"))
-        .args(args)
-        .env("RUST_LOG", "warn")
-        .output()
-        .expect("swarm binary runs")
-}
-
-struct TempDir(PathBuf);
-impl TempDir {
-    fn new(tag: &str) -> TempDir {
-        let p = std::env::temp_dir().join(format!("swarm-sweep-{tag}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&p);
-        TempDir(p)
-    }
-    fn path(&self) -> &str {
-        self.0.to_str().unwrap()
-    }
-}
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
+mod common;
+use common::{swarm, TempDir};
 
 fn sweep(out: &str) -> Output {
     swarm(&[
@@ -63,7 +40,7 @@ fn column(csv: &str, name: &str) -> Vec<String> {
 
 #[test]
 fn a_sweep_is_deterministic_and_reports_mixing_and_the_paper_score() {
-    let (a, b) = (TempDir::new("a"), TempDir::new("b"));
+    let (a, b) = (TempDir::new("sweep-a"), TempDir::new("sweep-b"));
     for d in [&a, &b] {
         let o = sweep(d.path());
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -110,7 +87,7 @@ fn a_sweep_is_deterministic_and_reports_mixing_and_the_paper_score() {
 
 #[test]
 fn the_experiment_reports_both_readings_mixing_and_figure_1() {
-    let d = TempDir::new("exp");
+    let d = TempDir::new("sweep-exp");
     let o = swarm(&[
         "experiment",
         "--preset",

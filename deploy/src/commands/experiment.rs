@@ -19,13 +19,7 @@ pub fn in_process(args: &ExperimentArgs) -> anyhow::Result<()> {
         "--body ros2 runs real processes: add --distributed"
     );
     let spec = args.spec()?;
-    if let Some(jobs) = args.jobs {
-        anyhow::ensure!(jobs > 0, "--jobs must be at least 1");
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(jobs)
-            .build_global()
-            .map_err(|e| anyhow::anyhow!("thread pool: {e}"))?;
-    }
+    super::set_threads(args.jobs)?;
     let jobs = spec.jobs().len();
     tracing::info!(
         runs = jobs,

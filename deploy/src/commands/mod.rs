@@ -6,6 +6,18 @@ pub mod run;
 
 use crate::report;
 
+/// `--jobs N`: the experiment's worker threads (default: all cores).
+pub fn set_threads(jobs: Option<usize>) -> anyhow::Result<()> {
+    if let Some(jobs) = jobs {
+        anyhow::ensure!(jobs > 0, "--jobs must be at least 1");
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(jobs)
+            .build_global()
+            .map_err(|e| anyhow::anyhow!("thread pool: {e}"))?;
+    }
+    Ok(())
+}
+
 pub fn print_summary(summaries: &[report::SizeSummary]) {
     println!("robots  events  detected  reach25  reach50  reach75  median_detect");
     for s in summaries {

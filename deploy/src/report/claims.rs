@@ -171,6 +171,16 @@ pub fn score(claims: &[Claim]) -> f64 {
     (claims.iter().map(|c| c.distance * c.distance).sum::<f64>() / claims.len() as f64).sqrt()
 }
 
+/// The claims as a markdown table: claim, measured, met.
+pub fn markdown_table(claims: &[Claim]) -> String {
+    let mut s = String::from("| claim | measured | met |\n|---|---:|---|\n");
+    for c in claims {
+        let met = if c.met { "yes" } else { "no" };
+        s += &format!("| {} | {} | {met} |\n", c.claim, c.measured);
+    }
+    s
+}
+
 pub fn met(claims: &[Claim]) -> usize {
     claims.iter().filter(|c| c.met).count()
 }

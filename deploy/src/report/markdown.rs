@@ -148,17 +148,7 @@ fn paper_claims(s: &mut String, results: &[RunResult], summaries: &[SizeSummary]
         checked.len(),
         claims::score(&checked)
     );
-    let _ = writeln!(s, "| claim | measured | met |");
-    let _ = writeln!(s, "|---|---:|---|");
-    for c in &checked {
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} |",
-            c.claim,
-            c.measured,
-            if c.met { "yes" } else { "no" }
-        );
-    }
+    s.push_str(&claims::markdown_table(&checked));
     let _ = writeln!(s);
 }
 

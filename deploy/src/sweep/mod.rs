@@ -68,13 +68,7 @@ pub fn run(args: &SweepArgs, matches: &ArgMatches, mode: Mode) -> anyhow::Result
             Mode::Calibrate => "out/calibrate".into(),
         }
     };
-    if let Some(jobs) = experiment.jobs {
-        anyhow::ensure!(jobs > 0, "--jobs must be at least 1");
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(jobs)
-            .build_global()
-            .map_err(|e| anyhow::anyhow!("thread pool: {e}"))?;
-    }
+    crate::commands::set_threads(experiment.jobs)?;
     // The preset's flags first: the user's own and then the point's win over them.
     let mut base: Vec<String> = experiment
         .preset

@@ -109,17 +109,7 @@ fn secs(v: Option<f64>) -> String {
 }
 
 fn claims_table(s: &mut String, claims: &[Claim]) {
-    let _ = writeln!(s, "| claim | measured | met |");
-    let _ = writeln!(s, "|---|---:|---|");
-    for c in claims {
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} |",
-            c.claim,
-            c.measured,
-            if c.met { "yes" } else { "no" }
-        );
-    }
+    s.push_str(&claims::markdown_table(claims));
 }
 
 /// `sweep.md`: every point's headline numbers, and the point closest to the paper.
