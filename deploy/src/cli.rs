@@ -65,6 +65,10 @@ pub enum Command {
         json: bool,
         #[arg(long = "bin-dir")]
         bin_dir: Option<PathBuf>,
+        /// Break the swarm on purpose, to show the history checker catches it: `no-merge` makes
+        /// robot 1 ignore all gossip (its violations must then be reported).
+        #[arg(long, value_enum)]
+        sabotage: Option<Sabotage>,
     },
     /// A Zenoh router only (one per host in a multi-host swarm; the compose file's `router`).
     Router(crate::procs::router::RouterArgs),
@@ -110,6 +114,12 @@ pub enum Command {
         #[arg(long = "body", value_enum, default_value = "native")]
         body: BodyKindArg,
     },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Sabotage {
+    /// Robot 1's agent ignores all gossip.
+    NoMerge,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]

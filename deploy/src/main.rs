@@ -82,6 +82,7 @@ fn main() -> ExitCode {
             attack_target,
             json,
             bin_dir,
+            sabotage,
         } => block_on(async {
             anyhow::ensure!(*robots >= 2, "--robots must be at least 2");
             anyhow::ensure!(
@@ -95,6 +96,7 @@ fn main() -> ExitCode {
                 only: only.clone(),
                 bin_dir: bin_dir.clone(),
                 attack_insecure: *attack_target == deploy::cli::AttackTarget::Insecure,
+                sabotage_no_merge: *sabotage == Some(deploy::cli::Sabotage::NoMerge),
             };
             let report = deploy::chaos::run(spec).await?;
             if *json {

@@ -37,6 +37,10 @@ impl KeySpace {
     pub fn prefix(&self) -> &str {
         &self.prefix
     }
+    /// The run's name (`swarm/<run>`).
+    pub fn run(&self) -> &str {
+        self.prefix.trim_start_matches("swarm/")
+    }
     pub fn clock(&self) -> String {
         format!("{}/clock", self.prefix)
     }

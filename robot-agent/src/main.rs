@@ -43,6 +43,13 @@ pub struct Args {
     /// Remember records across restarts in this directory (one small file per robot).
     #[arg(long = "state-dir", env = "SWARM_STATE_DIR")]
     pub state_dir: Option<PathBuf>,
+    /// Append every change of the records table to DIR/robot-<id>.history.jsonl (what `swarm
+    /// chaos` audits).
+    #[arg(long = "history-dir")]
+    pub history_dir: Option<PathBuf>,
+    /// Sabotage, for the chaos checker's own failure test: ignore all incoming gossip.
+    #[arg(long = "chaos-drop-gossip", hide = true)]
+    pub chaos_drop_gossip: bool,
     /// Print the agent's counters as one JSON line on stdout when stopping.
     #[arg(long = "stats-json")]
     pub stats_json: bool,
@@ -204,6 +211,8 @@ async fn run(args: Args) -> anyhow::Result<()> {
             // Each robot's random turns differ; a restarted robot picks a new stream.
             seed: u64::from(id.0) ^ std::process::id() as u64,
             state_dir: args.state_dir.clone(),
+            history_dir: args.history_dir.clone(),
+            drop_gossip: args.chaos_drop_gossip,
             body: match args.body {
                 shell::ros2::BodyKind::Native => shell::BodyLink::Native,
                 shell::ros2::BodyKind::Ros2 => shell::BodyLink::Ros2(Box::new(args.ros2.clone())),

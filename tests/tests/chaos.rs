@@ -11,13 +11,14 @@ use std::sync::Mutex;
 
 static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
-/// Run one scenario; the JSON report, after the checks every scenario must pass.
-fn scenario(name: &str) -> serde_json::Value {
+/// Run one scenario (with extra flags); its JSON report.
+fn chaos(name: &str, extra: &[&str]) -> serde_json::Value {
     let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
     let o = Command::new(swarm_tests::bin("swarm"))
         .args([
             "chaos", "--json", "--robots", "4", "--speed", "10", "--only", name,
         ])
+        .args(extra)
         .env("RUST_LOG", "error")
         .output()
         .unwrap();
@@ -26,7 +27,12 @@ fn scenario(name: &str) -> serde_json::Value {
         "{name}: {}",
         String::from_utf8_lossy(&o.stderr)
     );
-    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+/// Run one scenario; the JSON report, after the checks every scenario must pass.
+fn scenario(name: &str) -> serde_json::Value {
+    let r = chaos(name, &[]);
     let faults = r["faults"].as_array().unwrap();
     assert_eq!(faults.len(), 1, "{r}");
     let f = &faults[0];
@@ -37,6 +43,23 @@ fn scenario(name: &str) -> serde_json::Value {
         "{name}: not every process is up: {f}"
     );
     assert_eq!(f["records_lost"].as_u64(), Some(0), "{name}: {f}");
+    assert_eq!(
+        f["violations"].as_array().map(Vec::len),
+        Some(0),
+        "{name}: the history checker found violations: {f}"
+    );
+    assert!(
+        f["converged_ms"].as_f64().is_some(),
+        "{name}: the live agents never held every sighting: {f}"
+    );
+    let procs = r["processes"].as_array().unwrap();
+    assert!(
+        procs.len() >= 8,
+        "every process's peak RSS is reported: {procs:?}"
+    );
+    assert!(procs
+        .iter()
+        .all(|p| p["peak_rss_mb"].as_f64().unwrap() > 1.0));
     if name != "bad-input" && name != "overload" {
         assert!(
             f["reconnect_ms_max"].as_f64().is_some(),
@@ -49,6 +72,24 @@ fn scenario(name: &str) -> serde_json::Value {
 #[test]
 fn agent_crash() {
     scenario("agent-crash");
+}
+
+/// The checker's own failure test: robot 1 ignoring all gossip must show as lost sightings
+/// naming robot 1, and nothing may converge.
+#[test]
+fn the_history_checker_catches_an_agent_that_does_not_merge() {
+    let r = chaos("agent-crash", &["--sabotage", "no-merge"]);
+    let f = &r["faults"][0];
+    let violations = f["violations"].as_array().unwrap();
+    assert!(!violations.is_empty(), "sabotage not caught: {f}");
+    assert!(
+        violations
+            .iter()
+            .all(|v| v["kind"] == "lost" && v["robots"] == serde_json::json!([1])),
+        "{f}"
+    );
+    assert!(f["records_lost"].as_u64().unwrap() > 0, "{f}");
+    assert!(f["converged_ms"].is_null(), "{f}");
 }
 
 #[test]

@@ -15,6 +15,12 @@ use swarm_net::{subscribe, InputStats, ZenohArgs};
 
 pub(super) const SETTLE: Duration = Duration::from_secs(3);
 pub(super) const RECONNECT_LIMIT: Duration = Duration::from_secs(30);
+/// How long after a fault has healed every live agent has to hold every earlier sighting.
+pub(super) const CONVERGE_LIMIT: Duration = Duration::from_secs(20);
+/// The chaos swarm's radio range, m: every robot in range of every other, so what the checker
+/// measures is the network's doing, not the floor's (robots in far rooms would otherwise meet
+/// only by chance).
+const CHAOS_RANGE_M: &str = "100";
 
 /// What the observer session has seen.
 #[derive(Default)]
@@ -83,6 +89,8 @@ pub(super) struct Launcher {
     pub(super) radio: Vec<String>,
     pub(super) state_dir: PathBuf,
     world: WorldRun,
+    /// Robot whose agent ignores all gossip (the checker's own failure test).
+    sabotaged: Option<usize>,
 }
 
 impl Launcher {
@@ -91,8 +99,16 @@ impl Launcher {
     }
 
     fn agent_spec(&self, id: usize, body: &str, radio: &str) -> ProcSpec {
-        self.recipe
-            .agent_via(id, body, &["--radio-connect".into(), radio.to_string()])
+        let mut extra = vec!["--radio-connect".to_string(), radio.to_string()];
+        if self.sabotaged == Some(id) {
+            extra.push("--chaos-drop-gossip".into());
+        }
+        self.recipe.agent_via(id, body, &extra)
+    }
+
+    /// Where the agents append their histories.
+    pub(super) fn history_dir(&self) -> PathBuf {
+        self.state_dir.join("history")
     }
 
     pub(super) fn agent(&self, id: usize) -> anyhow::Result<Proc> {
@@ -140,6 +156,10 @@ pub(super) struct Harness {
     pub(super) keys: KeySpace,
     pub(super) observer: zenoh::Session,
     pub(super) seen: Arc<Mutex<Seen>>,
+    /// The agents' histories, read as they grow.
+    pub(super) history: super::history::History,
+    /// Invented records already reported (each is reported once).
+    invented_reported: usize,
     _subscribers: Vec<zenoh::pubsub::Subscriber<()>>,
 }
 
@@ -152,7 +172,14 @@ impl Harness {
         let _ = std::fs::remove_dir_all(&state_dir);
         let recipe = Recipe {
             stats_json: true,
-            agent_flags: vec!["--state-dir".into(), state_dir.display().to_string()],
+            agent_flags: vec![
+                "--state-dir".into(),
+                state_dir.display().to_string(),
+                "--history-dir".into(),
+                state_dir.join("history").display().to_string(),
+                "--range".into(),
+                CHAOS_RANGE_M.into(),
+            ],
             // Faults are the subject here; perception is real only where a scenario needs the
             // face service.
             world_flags: vec![
@@ -249,7 +276,9 @@ impl Harness {
                 seed: spec.seed,
                 duration_s: 0.0,
             },
+            sabotaged: spec.sabotage_no_merge.then_some(1 % spec.robots),
         };
+        let history = super::history::History::new(&launcher.history_dir());
         let face = if images {
             let mut f = launcher.face()?;
             crate::procs::distributed::wait_for_face_service(
@@ -281,6 +310,8 @@ impl Harness {
             keys,
             observer,
             seen,
+            history,
+            invented_reported: 0,
             _subscribers: subscribers,
         })
     }
@@ -341,19 +372,47 @@ impl Harness {
         n
     }
 
-    /// Persons whose freshest-ever record no live agent holds (nor anything fresher).
-    pub(super) fn records_lost(&self) -> u64 {
-        let seen = self.seen.lock().expect("seen");
-        seen.best_ever
-            .values()
-            .filter(|best| {
-                !seen
-                    .latest
-                    .values()
-                    .flatten()
-                    .any(|r| r.person == best.person && !r.freshness_cmp(best).is_lt())
-            })
-            .count() as u64
+    /// Ids of the agents whose process is running.
+    pub(super) fn live_agents(&mut self) -> Vec<RobotId> {
+        let mut live = Vec::new();
+        for (i, a) in self.agents.iter_mut().enumerate() {
+            if a.try_status().is_none() {
+                live.push(RobotId(i as u32));
+            }
+        }
+        live
+    }
+
+    /// The history check from the moment a fault has healed: wait until every live agent holds
+    /// every sighting made up to then (or something fresher), at most [`CONVERGE_LIMIT`]. What is
+    /// still missing, and the wall ms it took (None: it never converged).
+    pub(super) async fn converge(
+        &mut self,
+    ) -> anyhow::Result<(Vec<super::history::Violation>, Option<f64>)> {
+        let healed = Instant::now();
+        let cut = self.seen.lock().expect("seen").clock;
+        loop {
+            self.history.refresh()?;
+            let live = self.live_agents();
+            let lost = self.history.lost(&live, cut);
+            if lost.is_empty() {
+                return Ok((lost, Some(healed.elapsed().as_secs_f64() * 1000.0)));
+            }
+            if healed.elapsed() > CONVERGE_LIMIT {
+                return Ok((lost, None));
+            }
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+    }
+
+    /// Records held that their robot never sighted, not reported before (run once the logs have
+    /// caught up).
+    pub(super) fn new_invented(&mut self) -> anyhow::Result<Vec<super::history::Violation>> {
+        self.history.refresh()?;
+        let invented = self.history.invented();
+        let fresh = invented.len().saturating_sub(self.invented_reported);
+        self.invented_reported = invented.len();
+        Ok(invented.into_iter().rev().take(fresh).collect())
     }
 
     pub(super) async fn kill9(p: &mut Proc) {
@@ -373,7 +432,17 @@ impl Harness {
         processes: usize,
         reconnect: Vec<f64>,
     ) -> anyhow::Result<FaultRow> {
-        tokio::time::sleep(SETTLE).await;
+        let started = Instant::now();
+        let (mut violations, converged_ms) = self.converge().await?;
+        tokio::time::sleep(SETTLE.saturating_sub(started.elapsed())).await;
+        violations.extend(self.new_invented()?);
+        tracing::info!(
+            fault,
+            sightings = self.history.sightings(),
+            violations = violations.len(),
+            converged_ms,
+            "history checked"
+        );
         let (p50, max) = p50_max(&reconnect);
         let survived = self.alive();
         Ok(FaultRow {
@@ -383,13 +452,16 @@ impl Harness {
             survived,
             reconnect_ms_p50: p50,
             reconnect_ms_max: max,
-            records_lost: self.records_lost(),
+            records_lost: violations.iter().filter(|v| v.kind == "lost").count() as u64,
+            violations,
+            converged_ms,
         })
     }
 
     /// Stop everything; the rejection counters of the processes that stopped gracefully, and the
     /// worst agent's gossip merge wait (p99, max) in ms.
-    pub(super) async fn stop(mut self) -> (u64, f64, f64, u64) {
+    pub(super) async fn stop(mut self) -> (u64, f64, f64, u64, Vec<super::report::ProcessRss>) {
+        let rss = self.peak_rss();
         let mut procs: Vec<&mut Proc> = self.agents.iter_mut().collect();
         procs.push(&mut self.world);
         if let Some(f) = self.face.as_mut() {
@@ -421,6 +493,33 @@ impl Harness {
             p99 as f64 / 1000.0,
             max as f64 / 1000.0,
             face_failed,
+            rss,
         )
+    }
+
+    /// Every process's peak resident memory (`VmHWM`), MB.
+    fn peak_rss(&self) -> Vec<super::report::ProcessRss> {
+        let mut procs: Vec<&Proc> = vec![&self.router, &self.world];
+        procs.extend(self.radio.routers.iter());
+        procs.extend(self.face.iter());
+        procs.extend(self.agents.iter());
+        procs
+            .into_iter()
+            .filter_map(|p| {
+                let status = std::fs::read_to_string(format!("/proc/{}/status", p.pid()?)).ok()?;
+                let kb: f64 = status
+                    .lines()
+                    .find_map(|l| l.strip_prefix("VmHWM:"))?
+                    .trim()
+                    .trim_end_matches("kB")
+                    .trim()
+                    .parse()
+                    .ok()?;
+                Some(super::report::ProcessRss {
+                    name: p.name.clone(),
+                    peak_rss_mb: kb / 1024.0,
+                })
+            })
+            .collect()
     }
 }

@@ -137,6 +137,7 @@ impl Harness {
                             })
                             .collect(),
                     };
+                    self.history.note_injected(&g.records);
                     for o in &self.radio_observers {
                         o.put(keys.gossip(Cell { cx, cy }), encode(&g))
                             .await

@@ -2,10 +2,11 @@
 //! injected one scenario after another, and what came of it: processes that survived, how long
 //! reconnecting took, records lost (must be 0), bad inputs tried and rejected.
 //!
-//! "Records lost": after each scenario and a healing pause, for every person, the freshest record
-//! any agent ever published must still be held by some live agent (or superseded by a fresher
-//! one). Agents run with `--state-dir`, so a robot killed before gossiping its newest sighting
-//! still has it when it comes back.
+//! After each scenario and a healing pause the history checker ([`history`]) reads every agent's
+//! history (`--history-dir`): every sighting made up to the heal must be held by every live agent
+//! (or superseded there), within [`harness::CONVERGE_LIMIT`], and no agent may hold a record its
+//! robot never sighted; `records_lost` counts the first kind. Agents run with `--state-dir`, so
+//! a robot killed before gossiping its newest sighting still has it when it comes back.
 //!
 //! The `attacks` scenario runs on a swarm of its own, secure (mutual TLS, access control, signed
 //! sightings), and reports each attack's effect on it ([`attacks`], [`attack_swarm`]).
@@ -18,6 +19,7 @@ mod attacks;
 mod crash;
 pub mod garbage;
 mod harness;
+pub mod history;
 mod input;
 mod link;
 pub mod netns;
@@ -55,6 +57,8 @@ pub struct ChaosSpec {
     pub bin_dir: Option<PathBuf>,
     /// The attacks scenario's target: the secure swarm (false), or a plain one as the baseline.
     pub attack_insecure: bool,
+    /// Robot 1's agent ignores all gossip: the history checker must report it (its own test).
+    pub sabotage_no_merge: bool,
 }
 
 pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
@@ -142,7 +146,7 @@ async fn faults(spec: &ChaosSpec) -> anyhow::Result<ChaosReport> {
         Ok(())
     }
     .await;
-    let (rejected, wait_p99, wait_max, face_failed) = h.stop().await;
+    let (rejected, wait_p99, wait_max, face_failed, processes) = h.stop().await;
     outcome?;
     Ok(ChaosReport {
         faults,
@@ -153,5 +157,6 @@ async fn faults(spec: &ChaosSpec) -> anyhow::Result<ChaosReport> {
         face_queries_failed: images.then_some(face_failed),
         sightings_during_face_outage: during_outage,
         attacks: Vec::new(),
+        processes,
     })
 }

@@ -10,7 +10,21 @@ pub struct FaultRow {
     pub survived: usize,
     pub reconnect_ms_p50: Option<f64>,
     pub reconnect_ms_max: Option<f64>,
+    /// Sightings some live agent neither holds nor has superseded after the healing wait (the
+    /// history checker's `lost` violations).
     pub records_lost: u64,
+    /// What the history checker found after this fault (must be empty).
+    pub violations: Vec<super::history::Violation>,
+    /// Wall ms from the heal until every live agent held every earlier sighting (None: not
+    /// within the limit).
+    pub converged_ms: Option<f64>,
+}
+
+/// A process's peak resident memory over the chaos run.
+#[derive(Debug, Clone, Serialize)]
+pub struct ProcessRss {
+    pub name: String,
+    pub peak_rss_mb: f64,
 }
 
 /// One attack of the `attacks` scenario and what it changed in the swarm (`"none"` is the goal).
@@ -39,6 +53,8 @@ pub struct ChaosReport {
     /// With the attacks scenario: each attack against the secure swarm (or the insecure one,
     /// with `--attack-target insecure`).
     pub attacks: Vec<AttackRow>,
+    /// Peak resident memory of every process of the fault swarm.
+    pub processes: Vec<ProcessRss>,
 }
 
 pub fn table(r: &ChaosReport) -> String {
@@ -60,17 +76,40 @@ pub fn table(r: &ChaosReport) -> String {
 
 fn faults_table(r: &ChaosReport) -> String {
     let ms = |v: Option<f64>| v.map_or("-".into(), |x| format!("{x:.0}"));
-    let mut s = String::from("| fault | injected | processes | survived | reconnect ms p50 | reconnect ms max | records lost |\n|---|---:|---:|---:|---:|---:|---:|\n");
+    let mut s = String::from("| fault | injected | processes | survived | reconnect ms p50 | reconnect ms max | records lost | violations | converged ms |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for f in &r.faults {
         s += &format!(
-            "| {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             f.fault,
             f.injected,
             f.processes,
             f.survived,
             ms(f.reconnect_ms_p50),
             ms(f.reconnect_ms_max),
-            f.records_lost
+            f.records_lost,
+            f.violations.len(),
+            ms(f.converged_ms)
+        );
+    }
+    for f in &r.faults {
+        for v in f.violations.iter().take(10) {
+            s += &format!(
+                "violation after {}: {} {} (sighted by robot {} in location {} at {} ms), robots {:?}\n",
+                f.fault, v.kind, v.person, v.seen_by, v.location, v.seen_at_ms, v.robots
+            );
+        }
+    }
+    if !r.processes.is_empty() {
+        let worst = r
+            .processes
+            .iter()
+            .max_by(|a, b| a.peak_rss_mb.total_cmp(&b.peak_rss_mb))
+            .expect("not empty");
+        s += &format!(
+            "peak RSS: {} processes, largest {} {:.0} MB\n",
+            r.processes.len(),
+            worst.name,
+            worst.peak_rss_mb
         );
     }
     s += &format!(

@@ -11,6 +11,7 @@
 //! idle and pick up again when messages return.
 
 mod face_client;
+mod history_file;
 mod records_file;
 pub mod ros2;
 
@@ -51,6 +52,10 @@ pub struct AgentSetup {
     pub seed: u64,
     /// Where to remember records across restarts (None: memory only).
     pub state_dir: Option<std::path::PathBuf>,
+    /// Where to append every change of the records table (the chaos checker's input).
+    pub history_dir: Option<std::path::PathBuf>,
+    /// Sabotage for the checker's own failure test: ignore all incoming gossip.
+    pub drop_gossip: bool,
     /// The body the brain drives: the swarm's own keys, or a ROS 2 robot.
     pub body: BodyLink,
 }
@@ -232,18 +237,23 @@ pub async fn run(
     ));
     let radio_out = tokio::spawn(radio_outbox(radio.clone(), keys.clone(), radio_rx));
     let state = match &setup.state_dir {
-        Some(dir) => Some(records_file::StateFile::new(dir, id.0)?),
+        Some(dir) => Some(records_file::StateFile::new(dir, keys.run(), id.0)?),
         None => None,
     };
     let remembered = state
         .as_ref()
         .map(records_file::StateFile::load)
         .unwrap_or_default();
+    let history = match &setup.history_dir {
+        Some(dir) => Some(history_file::HistoryFile::open(dir, id)?),
+        None => None,
+    };
     let beliefs = tokio::spawn(publish_beliefs(
         session.clone(),
         keys.clone(),
         belief_rx,
         state,
+        history,
     ));
     let face_failures = Arc::new(AtomicU64::new(0));
     let face = face_client::Client::new(
@@ -340,7 +350,9 @@ pub async fn run(
                     if cell.is_some() && cell != first_cell {
                         stats.gossip_after_cell_change += 1;
                     }
-                    driver.handle(&mut brain, Event::Gossip(g), body.now, &mut body);
+                    if !setup.drop_gossip {
+                        driver.handle(&mut brain, Event::Gossip(g), body.now, &mut body);
+                    }
                 }
                 Inbound::Identified { frame_id, people } => {
                     driver.handle(&mut brain, Event::Identified { frame_id, people }, body.now, &mut body);
@@ -520,8 +532,10 @@ async fn publish_beliefs(
     keys: KeySpace,
     mut rx: mpsc::Receiver<Belief>,
     file: Option<records_file::StateFile>,
+    history: Option<history_file::HistoryFile>,
 ) {
     let file = file.map(Arc::new);
+    let history = history.map(|h| Arc::new(std::sync::Mutex::new(h)));
     let mut batch = Vec::new();
     while let Some(first) = rx.recv().await {
         batch.push(first);
@@ -531,6 +545,13 @@ async fn publish_beliefs(
         if let (Some(f), Some(last)) = (&file, batch.last()) {
             let (f, records) = (f.clone(), last.records.clone());
             let _ = tokio::task::spawn_blocking(move || f.save(&records)).await;
+        }
+        if let Some(h) = &history {
+            let (h, logged) = (h.clone(), batch.clone());
+            let _ = tokio::task::spawn_blocking(move || {
+                h.lock().expect("history").append(&logged);
+            })
+            .await;
         }
         for b in batch.drain(..) {
             if let Err(e) = put_reliable(&session, &keys.belief(b.robot), &b).await {
