@@ -60,7 +60,7 @@ fn scenario(name: &str) -> serde_json::Value {
     assert!(procs
         .iter()
         .all(|p| p["peak_rss_mb"].as_f64().unwrap() > 1.0));
-    if name != "bad-input" && name != "overload" {
+    if !["bad-input", "overload", "reorder-duplicate"].contains(&name) {
         assert!(
             f["reconnect_ms_max"].as_f64().is_some(),
             "{name}: something never came back: {f}"
@@ -100,6 +100,26 @@ fn world_crash() {
 #[test]
 fn router_crash() {
     scenario("router-crash");
+}
+
+#[test]
+fn radio_router_crash() {
+    scenario("radio-router-crash");
+}
+
+#[test]
+fn slow_consumer() {
+    scenario("slow-consumer");
+}
+
+#[test]
+fn reorder_duplicate() {
+    scenario("reorder-duplicate");
+}
+
+#[test]
+fn state_corrupt() {
+    scenario("state-corrupt");
 }
 
 #[test]

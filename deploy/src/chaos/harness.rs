@@ -15,7 +15,13 @@ use swarm_net::{subscribe, InputStats, ZenohArgs};
 
 pub(super) const SETTLE: Duration = Duration::from_secs(3);
 pub(super) const RECONNECT_LIMIT: Duration = Duration::from_secs(30);
-/// How long after a fault has healed every live agent has to hold every earlier sighting.
+/// Gossip periods after a fault has healed within which every live agent must hold every
+/// earlier sighting (K of the checker; measured K is at most 2 in every scenario). An agent that
+/// does not merge can only catch up by seeing everyone itself, which takes far longer.
+pub(super) const CONVERGE_PERIODS: u64 = 20;
+/// The chaos agents' gossip period (their default), simulated ms.
+const GOSSIP_PERIOD_MS: u64 = 1000;
+/// A wall-clock bound on the wait, should the world's clock stall.
 pub(super) const CONVERGE_LIMIT: Duration = Duration::from_secs(20);
 /// The chaos swarm's radio range, m: every robot in range of every other, so what the checker
 /// measures is the network's doing, not the floor's (robots in far rooms would otherwise meet
@@ -384,7 +390,8 @@ impl Harness {
     }
 
     /// The history check from the moment a fault has healed: wait until every live agent holds
-    /// every sighting made up to then (or something fresher), at most [`CONVERGE_LIMIT`]. What is
+    /// every sighting made up to then (or something fresher), at most [`CONVERGE_PERIODS`]
+    /// gossip periods of simulated time. What is
     /// still missing, and the wall ms it took (None: it never converged).
     pub(super) async fn converge(
         &mut self,
@@ -398,7 +405,10 @@ impl Harness {
             if lost.is_empty() {
                 return Ok((lost, Some(healed.elapsed().as_secs_f64() * 1000.0)));
             }
-            if healed.elapsed() > CONVERGE_LIMIT {
+            let now = self.seen.lock().expect("seen").clock;
+            if now.0 > cut.0 + CONVERGE_PERIODS * GOSSIP_PERIOD_MS
+                || healed.elapsed() > CONVERGE_LIMIT
+            {
                 return Ok((lost, None));
             }
             tokio::time::sleep(Duration::from_millis(20)).await;

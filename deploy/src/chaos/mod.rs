@@ -4,7 +4,7 @@
 //!
 //! After each scenario and a healing pause the history checker ([`history`]) reads every agent's
 //! history (`--history-dir`): every sighting made up to the heal must be held by every live agent
-//! (or superseded there), within [`harness::CONVERGE_LIMIT`], and no agent may hold a record its
+//! (or superseded there), within [`harness::CONVERGE_PERIODS`] gossip periods, and no agent may hold a record its
 //! robot never sighted; `records_lost` counts the first kind. Agents run with `--state-dir`, so
 //! a robot killed before gossiping its newest sighting still has it when it comes back.
 //!
@@ -17,6 +17,7 @@
 mod attack_swarm;
 mod attacks;
 mod crash;
+mod disk;
 pub mod garbage;
 mod harness;
 pub mod history;
@@ -24,17 +25,23 @@ mod input;
 mod link;
 pub mod netns;
 pub mod proxy;
+mod replay;
 pub mod report;
+mod stall;
 
 pub use report::{table, AttackRow, ChaosReport, FaultRow};
 
 use harness::Harness;
 use std::path::PathBuf;
 
-pub const SCENARIOS: [&str; 11] = [
+pub const SCENARIOS: [&str; 15] = [
     "agent-crash",
     "world-crash",
     "router-crash",
+    "radio-router-crash",
+    "slow-consumer",
+    "reorder-duplicate",
+    "state-corrupt",
     "link-cut",
     "random-loss",
     "slow-link",
@@ -110,6 +117,18 @@ async fn faults(spec: &ChaosSpec) -> anyhow::Result<ChaosReport> {
         }
         if wanted("router-crash") {
             faults.push(h.router_crash().await?);
+        }
+        if wanted("radio-router-crash") {
+            faults.push(h.radio_router_crash().await?);
+        }
+        if wanted("state-corrupt") {
+            faults.push(h.state_corrupt().await?);
+        }
+        if wanted("reorder-duplicate") {
+            faults.push(h.reorder_duplicate().await?);
+        }
+        if wanted("slow-consumer") {
+            faults.push(h.slow_consumer().await?);
         }
         if wanted("link-cut") {
             faults.push(h.link_cut().await?);
