@@ -12,9 +12,12 @@ use std::time::Duration;
 /// How long gossip is captured before being replayed.
 const CAPTURE: Duration = Duration::from_secs(3);
 
+/// Captured gossip: key and payload of each sample.
+type Captured = Arc<Mutex<Vec<(String, Vec<u8>)>>>;
+
 impl Harness {
     pub(super) async fn reorder_duplicate(&mut self) -> anyhow::Result<FaultRow> {
-        let captured: Arc<Mutex<Vec<(String, Vec<u8>)>>> = Arc::default();
+        let captured: Captured = Arc::default();
         let c = captured.clone();
         let sub = self.radio_observers[0]
             .declare_subscriber(self.keys.all_gossip())
@@ -29,7 +32,7 @@ impl Harness {
         drop(sub);
         let mut messages = std::mem::take(&mut *captured.lock().expect("captured"));
         anyhow::ensure!(!messages.is_empty(), "no gossip to replay");
-        let doubled: Vec<_> = messages.iter().cloned().collect();
+        let doubled = messages.to_vec();
         messages.extend(doubled);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(self.spec.seed);
         messages.shuffle(&mut rng);
