@@ -51,9 +51,10 @@ pub enum Command {
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// Scenarios to run (default: all): agent-crash, world-crash, router-crash,
-        /// radio-router-crash, slow-consumer (SIGSTOP an agent 30 s), reorder-duplicate (captured
+        /// radio-router-crash, router-crash-under-load (radio router A killed under a 10x gossip
+        /// flood), slow-consumer (SIGSTOP an agent 30 s), reorder-duplicate (captured
         /// gossip replayed shuffled and twice), state-corrupt (an agent's state file damaged while
-        /// it is down), link-cut,
+        /// it is down), blackhole (iptables DROP of every packet of one agent for 60 s), link-cut,
         /// slow-link, partition, bad-input, overload, face-outage (this one runs the world on real
         /// images with a face service), attacks (a hostile peer with a stolen robot certificate
         /// against a secure swarm of its own).

@@ -108,6 +108,11 @@ fn radio_router_crash() {
 }
 
 #[test]
+fn router_crash_under_load() {
+    scenario("router-crash-under-load");
+}
+
+#[test]
 fn slow_consumer() {
     scenario("slow-consumer");
 }
@@ -135,6 +140,16 @@ fn random_loss() {
         return;
     }
     scenario("random-loss");
+}
+
+#[test]
+fn blackhole() {
+    // iptables DROP in a network namespace for 60 s: root and iptables (CI has both).
+    if let Some(why) = deploy::chaos::netns::unavailable() {
+        println!("skipped: {why}");
+        return;
+    }
+    scenario("blackhole");
 }
 
 #[test]

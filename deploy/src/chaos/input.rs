@@ -114,7 +114,6 @@ impl Harness {
     /// of real people: they must never win), and ten times the camera rate.
     pub(super) async fn overload(&mut self) -> anyhow::Result<FaultRow> {
         let keys = KeySpace::new(&self.launcher.recipe.run)?;
-        let people = ["alice", "bob", "carol", "dave"];
         let start = Instant::now();
         let mut sent = 0u64;
         // One wall second of flooding = `speed` simulated seconds x 10 messages each.
@@ -122,21 +121,7 @@ impl Harness {
         for k in 0..per_robot {
             for cx in -1..=4 {
                 for cy in -3..=3 {
-                    let g = Gossip {
-                        sender: RobotId(5_000 + k as u32),
-                        sender_pose: Pose::new(cx as f64 * 2.5 + 1.2, cy as f64 * 2.5 + 1.2, 0.0),
-                        sent_at: SimTime(0),
-                        records: people
-                            .iter()
-                            .map(|p| Record {
-                                person: (*p).into(),
-                                location: LocationId(1),
-                                seen_at: SimTime(0),
-                                seen_by: RobotId(5_000),
-                                signature: None,
-                            })
-                            .collect(),
-                    };
+                    let g = phantom_gossip(k, cx, cy);
                     self.history.note_injected(&g.records);
                     for o in &self.radio_observers {
                         o.put(keys.gossip(Cell { cx, cy }), encode(&g))
@@ -166,5 +151,25 @@ impl Harness {
         }
         self.finish("overload", sent, self.processes(), vec![])
             .await
+    }
+}
+
+/// Phantom robot `5000 + k`'s gossip in cell (cx, cy): old records (seen at 0 by robot 5000)
+/// of the real people, which must never win over a real sighting.
+pub(super) fn phantom_gossip(k: u64, cx: i32, cy: i32) -> Gossip {
+    Gossip {
+        sender: RobotId(5_000 + k as u32),
+        sender_pose: Pose::new(cx as f64 * 2.5 + 1.2, cy as f64 * 2.5 + 1.2, 0.0),
+        sent_at: SimTime(0),
+        records: ["alice", "bob", "carol", "dave"]
+            .iter()
+            .map(|p| Record {
+                person: (*p).into(),
+                location: LocationId(1),
+                seen_at: SimTime(0),
+                seen_by: RobotId(5_000),
+                signature: None,
+            })
+            .collect(),
     }
 }

@@ -16,6 +16,7 @@
 
 mod attack_swarm;
 mod attacks;
+mod blackhole;
 mod crash;
 mod disk;
 pub mod garbage;
@@ -34,16 +35,18 @@ pub use report::{table, AttackRow, ChaosReport, FaultRow};
 use harness::Harness;
 use std::path::PathBuf;
 
-pub const SCENARIOS: [&str; 15] = [
+pub const SCENARIOS: [&str; 17] = [
     "agent-crash",
     "world-crash",
     "router-crash",
     "radio-router-crash",
+    "router-crash-under-load",
     "slow-consumer",
     "reorder-duplicate",
     "state-corrupt",
     "link-cut",
     "random-loss",
+    "blackhole",
     "slow-link",
     "partition",
     "bad-input",
@@ -121,6 +124,9 @@ async fn faults(spec: &ChaosSpec) -> anyhow::Result<ChaosReport> {
         if wanted("radio-router-crash") {
             faults.push(h.radio_router_crash().await?);
         }
+        if wanted("router-crash-under-load") {
+            faults.push(h.router_crash_under_load().await?);
+        }
         if wanted("state-corrupt") {
             faults.push(h.state_corrupt().await?);
         }
@@ -140,6 +146,15 @@ async fn faults(spec: &ChaosSpec) -> anyhow::Result<ChaosReport> {
                     tracing::warn!("skipping random-loss: {why}");
                 }
                 Some(why) => anyhow::bail!("random-loss: {why}"),
+            }
+        }
+        if wanted("blackhole") {
+            match netns::unavailable() {
+                None => faults.push(h.blackhole().await?),
+                Some(why) if spec.only.is_empty() => {
+                    tracing::warn!("skipping blackhole: {why}");
+                }
+                Some(why) => anyhow::bail!("blackhole: {why}"),
             }
         }
         if wanted("slow-link") {

@@ -1,9 +1,12 @@
-//! Process faults beyond crashes: a radio router killed and restarted, and a slow consumer (an
-//! agent frozen with SIGSTOP for 30 s, far past Zenoh's 10 s lease, then SIGCONT).
+//! Process faults beyond crashes: a radio router killed and restarted (idle, and under the 10x
+//! gossip flood), and a slow consumer (an agent frozen with SIGSTOP for 30 s, far past Zenoh's
+//! 10 s lease, then SIGCONT).
 
 use super::harness::{group, Harness};
 use super::report::FaultRow;
-use protocol::RobotId;
+use protocol::{encode, Cell, RobotId};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// How long the slow consumer stays frozen.
@@ -12,6 +15,51 @@ const STALL: Duration = Duration::from_secs(30);
 impl Harness {
     /// `kill -9` radio router A (the even robots' radio), restart it on the same port.
     pub(super) async fn radio_router_crash(&mut self) -> anyhow::Result<FaultRow> {
+        let t = self.restart_radio_router_a().await?;
+        let reconnect = self.even_robots_heard(t).await;
+        self.finish("radio-router-crash", 1, self.processes(), reconnect)
+            .await
+    }
+
+    /// The same while phantom robots flood both radio routers at 10x the swarm's gossip rate
+    /// (before, during and after the crash). Injected: flood messages.
+    pub(super) async fn router_crash_under_load(&mut self) -> anyhow::Result<FaultRow> {
+        let stop = Arc::new(AtomicBool::new(false));
+        let sent = Arc::new(AtomicU64::new(0));
+        self.history
+            .note_injected(&super::input::phantom_gossip(0, 0, 0).records);
+        let (sessions, keys) = (self.radio_observers.clone(), self.keys.clone());
+        let (s, n) = (stop.clone(), sent.clone());
+        let flood = tokio::spawn(async move {
+            let mut k = 0u64;
+            while !s.load(Ordering::Relaxed) {
+                for cx in -1..=4 {
+                    for cy in -3..=3 {
+                        let g = encode(&super::input::phantom_gossip(k % 100, cx, cy));
+                        for o in &sessions {
+                            // A dead router refuses nothing: puts to it just go nowhere.
+                            let _ = o.put(keys.gossip(Cell { cx, cy }), g.clone()).await;
+                            n.fetch_add(1, Ordering::Relaxed);
+                        }
+                    }
+                }
+                k += 1;
+                tokio::time::sleep(Duration::from_millis(2)).await;
+            }
+        });
+        tokio::time::sleep(Duration::from_secs(1)).await;
+        let t = self.restart_radio_router_a().await?;
+        let reconnect = self.even_robots_heard(t).await;
+        tokio::time::sleep(Duration::from_secs(1)).await;
+        stop.store(true, Ordering::Relaxed);
+        let _ = flood.await;
+        let sent = sent.load(Ordering::Relaxed);
+        tracing::info!(sent, "flood over");
+        self.finish("router-crash-under-load", sent, self.processes(), reconnect)
+            .await
+    }
+
+    async fn restart_radio_router_a(&mut self) -> anyhow::Result<Instant> {
         Self::kill9(&mut self.radio.routers[0]).await;
         tokio::time::sleep(Duration::from_secs(1)).await;
         let t = Instant::now();
@@ -20,6 +68,11 @@ impl Harness {
             .recipe
             .router("radio-a", 8, &self.radio.endpoints[0], &[])
             .spawn()?;
+        Ok(t)
+    }
+
+    /// How long until both radio routers hear every even robot (router A's) again.
+    async fn even_robots_heard(&self, t: Instant) -> Vec<f64> {
         let mut reconnect = Vec::new();
         // Back when router A hears every even robot again, and router B hears them too.
         for id in (0..self.agents.len()).filter(|i| group(*i) == 0) {
@@ -29,8 +82,7 @@ impl Harness {
                 }
             }
         }
-        self.finish("radio-router-crash", 1, self.processes(), reconnect)
-            .await
+        reconnect
     }
 
     /// Freeze robot 1's agent (SIGSTOP) for 30 s: its sessions' leases expire, the routers queue
