@@ -4,9 +4,8 @@
 //! rules go, the agent must find the swarm again by itself, and the history checker must find
 //! every sighting made on either side of the hole in every live agent.
 
-use super::harness::{group, socket_of, Harness};
+use super::harness::{group, Harness};
 use super::report::FaultRow;
-use super::{netns, proxy};
 use protocol::RobotId;
 use std::time::{Duration, Instant};
 
@@ -16,22 +15,10 @@ pub(super) const BLACKHOLE: Duration = Duration::from_secs(60);
 impl Harness {
     pub(super) async fn blackhole(&mut self) -> anyhow::Result<FaultRow> {
         let victim = 1.min(self.agents.len() - 1);
-        let host = netns::LossyHost::create(std::process::id() + 1)?;
-        let body = proxy::Proxy::start_on(host.host_ip, socket_of(&self.launcher.recipe.endpoint)?)
+        let away = self
+            .move_to_own_host(victim, std::process::id() + 1)
             .await?;
-        let radio =
-            proxy::Proxy::start_on(host.host_ip, socket_of(&self.launcher.radio[victim])?).await?;
-        Self::kill9(&mut self.agents[victim]).await;
-        self.agents[victim] =
-            self.launcher
-                .agent_in(victim, &host, &body.endpoint(), &radio.endpoint())?;
-        let t = Instant::now();
-        anyhow::ensure!(
-            self.heard_after(&format!("robot-{victim}"), t)
-                .await
-                .is_some(),
-            "the agent in its own network namespace was never heard"
-        );
+        let host = &away.host;
         host.set_loss(1.0)?;
         let hole = Instant::now();
         tokio::time::sleep(BLACKHOLE).await;
@@ -56,12 +43,7 @@ impl Harness {
         let row = self
             .finish("blackhole", dropped, self.processes(), reconnect)
             .await;
-        Self::kill9(&mut self.agents[victim]).await;
-        drop((body, radio));
-        drop(host);
-        self.agents[victim] = self.launcher.agent(victim)?;
-        self.heard_after(&format!("robot-{victim}"), Instant::now())
-            .await;
+        self.bring_home(victim, away).await?;
         row
     }
 }

@@ -7,6 +7,12 @@ use super::{netns, proxy};
 use protocol::RobotId;
 use std::time::{Duration, Instant};
 
+/// An agent's host of its own and the forwarders that join it to the swarm (removed on drop).
+pub(super) struct OwnHost {
+    pub(super) host: netns::LossyHost,
+    _forwarders: [proxy::Proxy; 2],
+}
+
 impl Harness {
     /// Cut the radio links of the odd robots for a while: they keep moving and sensing (their
     /// body link is separate), then gossip again once the links return.
@@ -52,23 +58,8 @@ impl Harness {
     /// loss, and once the loss stops its gossip flows at once. Injected: packets dropped.
     pub(super) async fn random_loss(&mut self) -> anyhow::Result<FaultRow> {
         let victim = 1.min(self.agents.len() - 1);
-        let host = netns::LossyHost::create(std::process::id())?;
-        // Forwarders on our end of the veth: to the body router and to the agent's radio link.
-        let body = proxy::Proxy::start_on(host.host_ip, socket_of(&self.launcher.recipe.endpoint)?)
-            .await?;
-        let radio =
-            proxy::Proxy::start_on(host.host_ip, socket_of(&self.launcher.radio[victim])?).await?;
-        Self::kill9(&mut self.agents[victim]).await;
-        self.agents[victim] =
-            self.launcher
-                .agent_in(victim, &host, &body.endpoint(), &radio.endpoint())?;
-        let t = Instant::now();
-        anyhow::ensure!(
-            self.heard_after(&format!("robot-{victim}"), t)
-                .await
-                .is_some(),
-            "the agent in its own network namespace was never heard"
-        );
+        let away = self.move_to_own_host(victim, std::process::id()).await?;
+        let host = &away.host;
         let poses_before = self
             .seen
             .lock()
@@ -110,15 +101,48 @@ impl Harness {
             poses_after > poses_before,
             "robot {victim} fell silent under 30 % loss (poses {poses_before} then {poses_after})"
         );
-        // Back to its normal host (the records stay in its state dir).
-        Self::kill9(&mut self.agents[victim]).await;
-        drop((body, radio));
-        drop(host);
-        self.agents[victim] = self.launcher.agent(victim)?;
-        let back = Instant::now();
-        self.heard_after(&format!("robot-{victim}"), back).await;
+        self.bring_home(victim, away).await?;
         self.finish("random-loss", dropped, self.processes(), reconnect)
             .await
+    }
+
+    /// Move agent `victim` onto a host of its own (network namespace `tag`), reaching the swarm
+    /// through forwarders on our end of the veth pair; returns once it is heard from there.
+    pub(super) async fn move_to_own_host(
+        &mut self,
+        victim: usize,
+        tag: u32,
+    ) -> anyhow::Result<OwnHost> {
+        let host = netns::LossyHost::create(tag)?;
+        let body = proxy::Proxy::start_on(host.host_ip, socket_of(&self.launcher.recipe.endpoint)?)
+            .await?;
+        let radio =
+            proxy::Proxy::start_on(host.host_ip, socket_of(&self.launcher.radio[victim])?).await?;
+        Self::kill9(&mut self.agents[victim]).await;
+        self.agents[victim] =
+            self.launcher
+                .agent_in(victim, &host, &body.endpoint(), &radio.endpoint())?;
+        let t = Instant::now();
+        anyhow::ensure!(
+            self.heard_after(&format!("robot-{victim}"), t)
+                .await
+                .is_some(),
+            "the agent in its own network namespace was never heard"
+        );
+        Ok(OwnHost {
+            host,
+            _forwarders: [body, radio],
+        })
+    }
+
+    /// Back to its normal host (the records stay in its state dir).
+    pub(super) async fn bring_home(&mut self, victim: usize, away: OwnHost) -> anyhow::Result<()> {
+        Self::kill9(&mut self.agents[victim]).await;
+        drop(away);
+        self.agents[victim] = self.launcher.agent(victim)?;
+        self.heard_after(&format!("robot-{victim}"), Instant::now())
+            .await;
+        Ok(())
     }
 
     /// Slow the radio links of the odd robots (200 ms + up to 100 ms jitter each way) for a while:
