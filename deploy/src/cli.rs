@@ -348,11 +348,7 @@ pub fn with_preset(
     args: &ExperimentArgs,
     matches: &clap::ArgMatches,
 ) -> anyhow::Result<ExperimentArgs> {
-    let preset = args.preset.flags();
-    if preset.is_empty() {
-        return crate::sweep::grid::point_args(&crate::sweep::grid::tokens(matches, &[]), &[]);
-    }
-    let mut tokens: Vec<String> = preset.iter().map(|s| s.to_string()).collect();
+    let mut tokens: Vec<String> = args.preset.flags().iter().map(|s| s.to_string()).collect();
     tokens.extend(crate::sweep::grid::tokens(matches, &[]));
     crate::sweep::grid::point_args(&tokens, &[])
 }
