@@ -50,6 +50,14 @@ pub struct Args {
     /// Sabotage, for the chaos checker's own failure test: ignore all incoming gossip.
     #[arg(long = "chaos-drop-gossip", hide = true)]
     pub chaos_drop_gossip: bool,
+    /// Fault injection: the power goes at the N-th operation on the state file's disk (a save
+    /// is 4: write, fsync, rename, fsync of the folder); what survives is left on disk, then abort.
+    #[arg(long = "chaos-power-cut", hide = true, value_name = "N")]
+    pub chaos_power_cut: Option<u64>,
+    /// Measure what the state file's durability costs: N saves of a 4-person table in
+    /// --state-dir (default: the temp dir) with and without fsync, printed as JSON; then exit.
+    #[arg(long = "bench-state-file", value_name = "N")]
+    pub bench_state_file: Option<u32>,
     /// Print the agent's counters as one JSON line on stdout when stopping.
     #[arg(long = "stats-json")]
     pub stats_json: bool,
@@ -169,6 +177,11 @@ async fn main() -> ExitCode {
 }
 
 async fn run(args: Args) -> anyhow::Result<()> {
+    if let Some(n) = args.bench_state_file {
+        let dir = args.state_dir.clone().unwrap_or_else(std::env::temp_dir);
+        println!("{}", shell::bench_state_file(&dir, n)?);
+        return Ok(());
+    }
     let id = args.robot_id()?;
     let plan = args.swarm.plan()?;
     let brain = args.brain(id)?;
@@ -213,6 +226,7 @@ async fn run(args: Args) -> anyhow::Result<()> {
             state_dir: args.state_dir.clone(),
             history_dir: args.history_dir.clone(),
             drop_gossip: args.chaos_drop_gossip,
+            power_cut: args.chaos_power_cut,
             body: match args.body {
                 shell::ros2::BodyKind::Native => shell::BodyLink::Native,
                 shell::ros2::BodyKind::Ros2 => shell::BodyLink::Ros2(Box::new(args.ros2.clone())),

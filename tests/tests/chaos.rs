@@ -128,6 +128,22 @@ fn state_corrupt() {
 }
 
 #[test]
+fn disk_full() {
+    // A size-limited tmpfs needs root to mount (CI has it).
+    if let Some(why) = deploy::chaos::netns::unavailable() {
+        println!("skipped: {why}");
+        return;
+    }
+    scenario("disk-full");
+}
+
+#[test]
+fn power_loss() {
+    let r = scenario("power-loss");
+    assert_eq!(r["faults"][0]["injected"], 3, "{r}");
+}
+
+#[test]
 fn link_cut() {
     scenario("link-cut");
 }

@@ -97,6 +97,10 @@ pub(super) struct Launcher {
     world: WorldRun,
     /// Robot whose agent ignores all gossip (the checker's own failure test).
     sabotaged: Option<usize>,
+    /// Robots whose state lives elsewhere (the disk-full scenario's tmpfs).
+    pub(super) state_dir_of: HashMap<usize, PathBuf>,
+    /// Flags a scenario adds to one robot's next start (a power cut, a clock offset).
+    pub(super) extra_of: HashMap<usize, Vec<String>>,
 }
 
 impl Launcher {
@@ -105,10 +109,17 @@ impl Launcher {
     }
 
     fn agent_spec(&self, id: usize, body: &str, radio: &str) -> ProcSpec {
-        let mut extra = vec!["--radio-connect".to_string(), radio.to_string()];
+        let state = self.state_dir_of.get(&id).unwrap_or(&self.state_dir);
+        let mut extra = vec![
+            "--radio-connect".to_string(),
+            radio.to_string(),
+            "--state-dir".into(),
+            state.display().to_string(),
+        ];
         if self.sabotaged == Some(id) {
             extra.push("--chaos-drop-gossip".into());
         }
+        extra.extend(self.extra_of.get(&id).into_iter().flatten().cloned());
         self.recipe.agent_via(id, body, &extra)
     }
 
@@ -179,8 +190,6 @@ impl Harness {
         let recipe = Recipe {
             stats_json: true,
             agent_flags: vec![
-                "--state-dir".into(),
-                state_dir.display().to_string(),
                 "--history-dir".into(),
                 state_dir.join("history").display().to_string(),
                 "--range".into(),
@@ -283,6 +292,8 @@ impl Harness {
                 duration_s: 0.0,
             },
             sabotaged: spec.sabotage_no_merge.then_some(1 % spec.robots),
+            state_dir_of: HashMap::new(),
+            extra_of: HashMap::new(),
         };
         let history = super::history::History::new(&launcher.history_dir());
         let face = if images {

@@ -29,13 +29,14 @@ pub mod proxy;
 mod replay;
 pub mod report;
 mod stall;
+mod tmpfs;
 
 pub use report::{table, AttackRow, ChaosReport, FaultRow};
 
 use harness::Harness;
 use std::path::PathBuf;
 
-pub const SCENARIOS: [&str; 17] = [
+pub const SCENARIOS: [&str; 19] = [
     "agent-crash",
     "world-crash",
     "router-crash",
@@ -44,6 +45,8 @@ pub const SCENARIOS: [&str; 17] = [
     "slow-consumer",
     "reorder-duplicate",
     "state-corrupt",
+    "disk-full",
+    "power-loss",
     "link-cut",
     "random-loss",
     "blackhole",
@@ -129,6 +132,18 @@ async fn faults(spec: &ChaosSpec) -> anyhow::Result<ChaosReport> {
         }
         if wanted("state-corrupt") {
             faults.push(h.state_corrupt().await?);
+        }
+        if wanted("disk-full") {
+            match netns::unavailable() {
+                None => faults.push(h.disk_full().await?),
+                Some(why) if spec.only.is_empty() => {
+                    tracing::warn!("skipping disk-full: {why}");
+                }
+                Some(why) => anyhow::bail!("disk-full: {why}"),
+            }
+        }
+        if wanted("power-loss") {
+            faults.push(h.power_loss().await?);
         }
         if wanted("reorder-duplicate") {
             faults.push(h.reorder_duplicate().await?);

@@ -10,6 +10,7 @@
 //! Nothing here blocks on a peer: if the world, a peer or the face service disappears, the tasks
 //! idle and pick up again when messages return.
 
+mod disk;
 mod face_client;
 mod history_file;
 mod records_file;
@@ -39,8 +40,12 @@ const INBOX_BYTES: usize = 4 << 20;
 const OUTBOX: usize = 1024;
 /// Frames waiting for the face service; more are dropped (the brain forgets them too).
 const FACE_QUEUE: usize = 2;
+/// How often a state file save that failed is tried again.
+const SAVE_RETRY: Duration = Duration::from_secs(1);
 /// Publish the pose every this many sensor readings.
 const POSE_EVERY: u64 = 5;
+
+pub use records_file::bench as bench_state_file;
 
 pub struct AgentSetup {
     pub id: RobotId,
@@ -56,6 +61,8 @@ pub struct AgentSetup {
     pub history_dir: Option<std::path::PathBuf>,
     /// Sabotage for the checker's own failure test: ignore all incoming gossip.
     pub drop_gossip: bool,
+    /// Simulated power loss: the state file's disk dies at this operation (see `disk::PowerCut`).
+    pub power_cut: Option<u64>,
     /// The body the brain drives: the swarm's own keys, or a ROS 2 robot.
     pub body: BodyLink,
 }
@@ -87,6 +94,8 @@ pub struct AgentStats {
     pub gossip_after_cell_change: u64,
     pub identify_requests: u64,
     pub identify_failures: u64,
+    /// Saves of the state file that failed (a full or broken disk); retried until one succeeds.
+    pub state_save_failures: u64,
     pub clock_resets: u64,
     /// How long gossip waited in the inbox before the brain merged it (microseconds).
     pub gossip_wait_us_p99: u64,
@@ -237,7 +246,10 @@ pub async fn run(
     ));
     let radio_out = tokio::spawn(radio_outbox(radio.clone(), keys.clone(), radio_rx));
     let state = match &setup.state_dir {
-        Some(dir) => Some(records_file::StateFile::new(dir, keys.run(), id.0)?),
+        Some(dir) => Some(match setup.power_cut {
+            Some(ops) => records_file::StateFile::power_cut(dir, keys.run(), id.0, ops)?,
+            None => records_file::StateFile::new(dir, keys.run(), id.0)?,
+        }),
         None => None,
     };
     let remembered = state
@@ -248,12 +260,14 @@ pub async fn run(
         Some(dir) => Some(history_file::HistoryFile::open(dir, id)?),
         None => None,
     };
+    let save_failures = Arc::new(AtomicU64::new(0));
     let beliefs = tokio::spawn(publish_beliefs(
         session.clone(),
         keys.clone(),
         belief_rx,
         state,
         history,
+        save_failures.clone(),
     ));
     let face_failures = Arc::new(AtomicU64::new(0));
     let face = face_client::Client::new(
@@ -370,6 +384,7 @@ pub async fn run(
     radio_out.abort();
     let _ = beliefs.await;
     stats.identify_failures = face_failures.load(Ordering::Relaxed);
+    stats.state_save_failures = save_failures.load(Ordering::Relaxed);
     (stats.gossip_wait_us_p99, stats.gossip_wait_us_max) = waits.p99_max();
     face_task.abort();
     stats.brain = brain.stats().clone();
@@ -526,25 +541,51 @@ async fn subscribe_gossip(
 
 /// Publishes every belief change, in order, each only once the records file holds it (or a newer
 /// table): a robot killed right after publishing still has what it published when it restarts.
-/// Beliefs that queued up meanwhile cost one write, of the newest table, not one each.
+/// Beliefs that queued up meanwhile cost one write, of the newest table, not one each. When the
+/// disk refuses (full, read-only), the belief is published anyway (the swarm's copies are then
+/// the only ones) and the save retried every [`SAVE_RETRY`] until it succeeds.
 async fn publish_beliefs(
     session: Session,
     keys: KeySpace,
     mut rx: mpsc::Receiver<Belief>,
     file: Option<records_file::StateFile>,
     history: Option<history_file::HistoryFile>,
+    save_failures: Arc<AtomicU64>,
 ) {
     let file = file.map(Arc::new);
     let history = history.map(|h| Arc::new(std::sync::Mutex::new(h)));
     let mut batch = Vec::new();
-    while let Some(first) = rx.recv().await {
-        batch.push(first);
+    // The newest table the file does not hold yet.
+    let mut unsaved: Option<Vec<protocol::Record>> = None;
+    let mut retry = tokio::time::interval(SAVE_RETRY);
+    retry.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+    loop {
+        tokio::select! {
+            first = rx.recv() => {
+                let Some(first) = first else { break };
+                batch.push(first);
+            }
+            _ = retry.tick(), if unsaved.is_some() => {}
+        }
         while let Ok(b) = rx.try_recv() {
             batch.push(b);
         }
-        if let (Some(f), Some(last)) = (&file, batch.last()) {
-            let (f, records) = (f.clone(), last.records.clone());
-            let _ = tokio::task::spawn_blocking(move || f.save(&records)).await;
+        if let Some(last) = batch.last() {
+            unsaved = Some(last.records.clone());
+        }
+        if let (Some(f), Some(records)) = (&file, unsaved.take()) {
+            let f = f.clone();
+            let saved = tokio::task::spawn_blocking(move || {
+                let r = f.save(&records);
+                (r, records, f)
+            })
+            .await;
+            if let Ok((Err(e), records, f)) = saved {
+                if save_failures.fetch_add(1, Ordering::Relaxed) % 100 == 0 {
+                    tracing::warn!(path = %f.path().display(), error = %e, "cannot save records; retrying");
+                }
+                unsaved = Some(records);
+            }
         }
         if let Some(h) = &history {
             let (h, logged) = (h.clone(), batch.clone());
