@@ -581,7 +581,10 @@ async fn publish_beliefs(
             })
             .await;
             if let Ok((Err(e), records, f)) = saved {
-                if save_failures.fetch_add(1, Ordering::Relaxed) % 100 == 0 {
+                if save_failures
+                    .fetch_add(1, Ordering::Relaxed)
+                    .is_multiple_of(100)
+                {
                     tracing::warn!(path = %f.path().display(), error = %e, "cannot save records; retrying");
                 }
                 unsaved = Some(records);
