@@ -54,7 +54,8 @@ pub enum Command {
         /// radio-router-crash, router-crash-under-load (radio router A killed under a 10x gossip
         /// flood), slow-consumer (SIGSTOP an agent 30 s), reorder-duplicate (captured
         /// gossip replayed shuffled and twice), state-corrupt (an agent's state file damaged while
-        /// it is down), blackhole (iptables DROP of every packet of one agent for 60 s), link-cut,
+        /// it is down), disk-full (an agent's state on a full tmpfs), power-loss (power cut at three
+        /// points of a save), clock-skew (agents +-0.5 s and +-5 s off), blackhole (iptables DROP of every packet of one agent for 60 s), link-cut,
         /// slow-link, partition, bad-input, overload, face-outage (this one runs the world on real
         /// images with a face service), attacks (a hostile peer with a stolen robot certificate
         /// against a secure swarm of its own).
@@ -69,8 +70,9 @@ pub enum Command {
         json: bool,
         #[arg(long = "bin-dir")]
         bin_dir: Option<PathBuf>,
-        /// Break the swarm on purpose, to show the history checker catches it: `no-merge` makes
-        /// robot 1 ignore all gossip (its violations must then be reported).
+        /// Break the swarm on purpose, to show the checks catch it: `no-merge` makes robot 1
+        /// ignore all gossip (its violations must then be reported); `physical-clock` drops the
+        /// hybrid clock (clock-skew must then report sightings outranked by stale records).
         #[arg(long, value_enum)]
         sabotage: Option<Sabotage>,
     },
@@ -124,6 +126,9 @@ pub enum Command {
 pub enum Sabotage {
     /// Robot 1's agent ignores all gossip.
     NoMerge,
+    /// Every agent stamps its sightings by its own clock alone (`--clock-rule physical`): under
+    /// clock-skew, stale records then outrank fresher sightings.
+    PhysicalClock,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]

@@ -97,6 +97,7 @@ fn main() -> ExitCode {
                 bin_dir: bin_dir.clone(),
                 attack_insecure: *attack_target == deploy::cli::AttackTarget::Insecure,
                 sabotage_no_merge: *sabotage == Some(deploy::cli::Sabotage::NoMerge),
+                sabotage_physical_clock: *sabotage == Some(deploy::cli::Sabotage::PhysicalClock),
             };
             let report = deploy::chaos::run(spec).await?;
             if *json {

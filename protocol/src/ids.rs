@@ -37,6 +37,10 @@ impl SimTime {
     pub fn plus_ms(self, ms: u64) -> SimTime {
         SimTime(self.0.saturating_add(ms))
     }
+    /// Moved by `ms` either way (a clock offset), saturating at 0.
+    pub fn shifted_ms(self, ms: i64) -> SimTime {
+        SimTime(self.0.saturating_add_signed(ms))
+    }
 }
 
 impl fmt::Display for RobotId {

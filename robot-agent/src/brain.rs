@@ -33,6 +33,22 @@ pub struct BrainConfig {
     /// signature verifies against their observer's key. None: unsigned (loopback, in-process).
     pub signer: Option<Arc<SightingSigner>>,
     pub sighting_keys: Option<Arc<SightingKeys>>,
+    /// How the robot stamps its own sightings (*: hybrid).
+    pub clock_rule: ClockRule,
+}
+
+/// How a robot stamps its own sightings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ClockRule {
+    /// A hybrid logical clock: the photo's time, or 1 ms after the freshest record the robot
+    /// held when it took the photo, whichever is later. A sighting made after learning of a
+    /// record then always supersedes it, however far behind this robot's clock is; the future
+    /// tolerance bounds how far ahead any stamp can pull it.
+    #[default]
+    Hybrid,
+    /// The photo's time alone: a robot whose clock is behind loses its own fresher sightings to
+    /// records it already held (kept to measure what the hybrid rule prevents).
+    Physical,
 }
 
 impl Default for BrainConfig {
@@ -48,6 +64,7 @@ impl Default for BrainConfig {
             roster: None,
             signer: None,
             sighting_keys: None,
+            clock_rule: ClockRule::Hybrid,
         }
     }
 }
@@ -108,13 +125,22 @@ pub struct BrainStats {
     pub frames_rejected_future: u64,
     /// Records whose signature does not verify against their `seen_by` (forged or edited).
     pub records_rejected_signature: u64,
+    /// Own sightings stamped later than their photo by the hybrid clock (a record held was
+    /// stamped later: this robot's clock is behind, or that robot's ahead).
+    pub sightings_restamped: u64,
+    /// Own sightings that lost, on arrival, to a record of the same person this robot already
+    /// held when it took the photo: newest-wins keeping stale news (0 under the hybrid clock).
+    pub own_sightings_outranked: u64,
 }
 
 #[derive(Debug, Clone, Copy)]
 struct PendingFrame {
     frame_id: u64,
+    /// The sightings' stamp (see [`ClockRule`]).
     taken_at: SimTime,
     location: LocationId,
+    /// The freshest stamp the robot held when the photo was taken.
+    knew: SimTime,
 }
 
 pub struct Brain {
@@ -128,6 +154,8 @@ pub struct Brain {
     next_gossip: SimTime,
     rng: ChaCha8Rng,
     stats: BrainStats,
+    /// The freshest stamp of any record ever admitted (the hybrid clock's logical part).
+    freshest: SimTime,
 }
 
 impl Brain {
@@ -147,6 +175,7 @@ impl Brain {
             next_gossip,
             rng,
             stats: BrainStats::default(),
+            freshest: SimTime::ZERO,
         }
     }
 
@@ -192,10 +221,15 @@ impl Brain {
             return MergeOutcome::Kept;
         }
         let locations = self.plan.locations.len();
+        let person = r.person.clone();
         let outcome = self
             .table
             .merge_checked(r, now, self.cfg.future_tolerance_ms, locations);
         match outcome {
+            MergeOutcome::Inserted | MergeOutcome::Replaced => {
+                let stamp = self.table.get(&person).map_or(SimTime::ZERO, |r| r.seen_at);
+                self.freshest = self.freshest.max(stamp);
+            }
             MergeOutcome::Rejected(RejectReason::FromTheFuture) => {
                 self.stats.records_rejected_future += 1
             }
@@ -290,10 +324,18 @@ impl Brain {
             self.pending.pop_front();
             self.stats.frames_dropped += 1;
         }
+        let stamp = match self.cfg.clock_rule {
+            ClockRule::Hybrid if self.freshest >= taken_at => {
+                self.stats.sightings_restamped += 1;
+                self.freshest.plus_ms(1)
+            }
+            _ => taken_at,
+        };
         self.pending.push_back(PendingFrame {
             frame_id,
-            taken_at,
+            taken_at: stamp,
             location,
+            knew: self.freshest,
         });
         out.push(Action::Identify { frame_id });
     }
@@ -329,7 +371,16 @@ impl Brain {
             if let Some(signer) = &self.cfg.signer {
                 signer.sign(&mut record);
             }
+            let person = record.person.clone();
             let outcome = self.admit(record, now);
+            if outcome == MergeOutcome::Kept
+                && self
+                    .table
+                    .get(&person)
+                    .is_some_and(|held| held.seen_by != self.id && held.seen_at <= frame.knew)
+            {
+                self.stats.own_sightings_outranked += 1;
+            }
             changed |= outcome.changed();
         }
         if changed {

@@ -14,6 +14,6 @@ pub mod walk;
 
 #[cfg(feature = "cli")]
 pub use args::BrainArgs;
-pub use brain::{Action, Brain, BrainConfig, BrainStats, Event};
+pub use brain::{Action, Brain, BrainConfig, BrainStats, ClockRule, Event};
 pub use driver::{Body, Driver};
 pub use walk::{BallisticWalk, WalkConfig};

@@ -11,6 +11,12 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use swarm_net::{SwarmArgs, ZenohArgs};
 
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ClockRuleArg {
+    Hybrid,
+    Physical,
+}
+
 #[derive(Debug, Parser)]
 #[command(
     name = "robot-agent",
@@ -54,6 +60,18 @@ pub struct Args {
     /// is 4: write, fsync, rename, fsync of the folder); what survives is left on disk, then abort.
     #[arg(long = "chaos-power-cut", hide = true, value_name = "N")]
     pub chaos_power_cut: Option<u64>,
+    /// This robot's clock runs this many ms ahead (negative: behind) of the one it reads, the
+    /// world's or the ROS 2 robot's: a skewed clock, for testing what the merge does with one.
+    #[arg(
+        long = "clock-offset-ms",
+        default_value_t = 0,
+        allow_hyphen_values = true
+    )]
+    pub clock_offset_ms: i64,
+    /// How own sightings are stamped: `hybrid` (a hybrid logical clock: after every record held
+    /// when the photo was taken) or `physical` (the photo's time alone).
+    #[arg(long = "clock-rule", value_enum, default_value = "hybrid")]
+    pub clock_rule: ClockRuleArg,
     /// Measure what the state file's durability costs: N saves of a 4-person table in
     /// --state-dir (default: the temp dir) with and without fsync, printed as JSON; then exit.
     #[arg(long = "bench-state-file", value_name = "N")]
@@ -165,6 +183,10 @@ impl Args {
             future_tolerance_ms: self.future_tolerance_ms,
             signer,
             sighting_keys,
+            clock_rule: match self.clock_rule {
+                ClockRuleArg::Hybrid => robot_agent::ClockRule::Hybrid,
+                ClockRuleArg::Physical => robot_agent::ClockRule::Physical,
+            },
             ..self.brain.config()?
         })
     }
@@ -227,6 +249,7 @@ async fn run(args: Args) -> anyhow::Result<()> {
             history_dir: args.history_dir.clone(),
             drop_gossip: args.chaos_drop_gossip,
             power_cut: args.chaos_power_cut,
+            clock_offset_ms: args.clock_offset_ms,
             body: match args.body {
                 shell::ros2::BodyKind::Native => shell::BodyLink::Native,
                 shell::ros2::BodyKind::Ros2 => shell::BodyLink::Ros2(Box::new(args.ros2.clone())),

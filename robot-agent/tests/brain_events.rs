@@ -389,3 +389,79 @@ fn forged_sightings_are_refused_and_relayed_ones_kept() {
     run(&mut peer, gossip_from(0, vec![mine], 1000), 1000);
     assert!(peer.table().get(&"carol".into()).is_some());
 }
+
+/// Robot 0's clock is 5 s behind robot 1's. It holds robot 1's sighting of ann stamped 15 s
+/// (true time 15 s), then photographs ann itself at its 13.5 s (true time 18.5 s: news).
+/// Stamped by its own clock alone, the newer sighting loses to the one it already held; the
+/// hybrid clock stamps it after what it held, so it wins.
+#[test]
+fn a_sighting_made_after_learning_of_a_record_supersedes_it_however_late_the_clock() {
+    use robot_agent::ClockRule;
+    for (rule, wins) in [(ClockRule::Hybrid, true), (ClockRule::Physical, false)] {
+        let cfg = BrainConfig {
+            clock_rule: rule,
+            ..BrainConfig::default()
+        };
+        let mut b = Brain::new(RobotId(0), plan(), cfg, 1);
+        run(&mut b, sensors(2.0, 4.0, 13_000), 13_000);
+        run(
+            &mut b,
+            gossip_from(1, vec![rec("ann", 0, 15_000, 1)], 13_000),
+            13_000,
+        );
+        assert_eq!(b.table().get(&"ann".into()).unwrap().seen_by, RobotId(1));
+        let frame = Event::CameraFrame {
+            frame_id: 9,
+            taken_at: SimTime(13_500),
+        };
+        run(&mut b, frame, 13_500);
+        let identified = Event::Identified {
+            frame_id: 9,
+            people: vec!["ann".into()],
+        };
+        run(&mut b, identified, 13_600);
+        let held = b.table().get(&"ann".into()).unwrap().clone();
+        assert_eq!(held.seen_by == RobotId(0), wins, "{rule:?}: {held:?}");
+        if wins {
+            assert_eq!(held.seen_at, SimTime(15_001), "1 ms after what it held");
+            assert_eq!(held.location, LocationId(1), "where it saw her");
+            assert_eq!(b.stats().sightings_restamped, 1);
+        } else {
+            assert_eq!(b.stats().own_sightings_outranked, 1);
+        }
+    }
+}
+
+/// With clocks that agree, the hybrid clock changes nothing: a photo is always later than
+/// what the robot held when it took it.
+#[test]
+fn the_hybrid_clock_keeps_the_photo_time_when_clocks_agree() {
+    let mut b = Brain::new(RobotId(0), plan(), BrainConfig::default(), 1);
+    run(&mut b, sensors(2.0, 4.0, 9_000), 9_000);
+    run(
+        &mut b,
+        gossip_from(1, vec![rec("ann", 0, 8_000, 1)], 9_000),
+        9_000,
+    );
+    run(
+        &mut b,
+        Event::CameraFrame {
+            frame_id: 2,
+            taken_at: SimTime(9_500),
+        },
+        9_500,
+    );
+    run(
+        &mut b,
+        Event::Identified {
+            frame_id: 2,
+            people: vec!["ann".into()],
+        },
+        9_600,
+    );
+    assert_eq!(
+        b.table().get(&"ann".into()).unwrap().seen_at,
+        SimTime(9_500)
+    );
+    assert_eq!(b.stats().sightings_restamped, 0);
+}

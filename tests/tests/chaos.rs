@@ -143,6 +143,23 @@ fn power_loss() {
     assert_eq!(r["faults"][0]["injected"], 3, "{r}");
 }
 
+/// Robots 0.5 s and 5 s ahead and behind: the future tolerance refuses the far-ahead stamps for
+/// a while, the hybrid clock restamps sightings after what was held, and no sighting loses to a
+/// stale record. Without the hybrid clock (the sabotage) the robot 5 s behind loses some.
+#[test]
+fn clock_skew() {
+    let counters = |r: &serde_json::Value, c: &str| r["faults"][0]["counters"][c].as_u64().unwrap();
+    let r = scenario("clock-skew");
+    assert!(counters(&r, "records_rejected_future") > 0, "{r}");
+    assert!(counters(&r, "sightings_restamped") > 0, "{r}");
+    assert_eq!(counters(&r, "own_sightings_outranked"), 0, "{r}");
+    let sabotaged = chaos("clock-skew", &["--sabotage", "physical-clock"]);
+    assert!(
+        counters(&sabotaged, "own_sightings_outranked_at_-5000ms") > 0,
+        "stamped by its own clock alone, the late robot's news must lose: {sabotaged}"
+    );
+}
+
 #[test]
 fn link_cut() {
     scenario("link-cut");

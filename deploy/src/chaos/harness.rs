@@ -97,6 +97,8 @@ pub(super) struct Launcher {
     world: WorldRun,
     /// Robot whose agent ignores all gossip (the checker's own failure test).
     sabotaged: Option<usize>,
+    /// Every agent stamps by its own clock alone (the clock-skew scenario's sabotage).
+    physical_clock: bool,
     /// Robots whose state lives elsewhere (the disk-full scenario's tmpfs).
     pub(super) state_dir_of: HashMap<usize, PathBuf>,
     /// Flags a scenario adds to one robot's next start (a power cut, a clock offset).
@@ -118,6 +120,9 @@ impl Launcher {
         ];
         if self.sabotaged == Some(id) {
             extra.push("--chaos-drop-gossip".into());
+        }
+        if self.physical_clock {
+            extra.extend(["--clock-rule".into(), "physical".into()]);
         }
         extra.extend(self.extra_of.get(&id).into_iter().flatten().cloned());
         self.recipe.agent_via(id, body, &extra)
@@ -292,6 +297,7 @@ impl Harness {
                 duration_s: 0.0,
             },
             sabotaged: spec.sabotage_no_merge.then_some(1 % spec.robots),
+            physical_clock: spec.sabotage_physical_clock,
             state_dir_of: HashMap::new(),
             extra_of: HashMap::new(),
         };
@@ -476,6 +482,7 @@ impl Harness {
             records_lost: violations.iter().filter(|v| v.kind == "lost").count() as u64,
             violations,
             converged_ms,
+            counters: Default::default(),
         })
     }
 

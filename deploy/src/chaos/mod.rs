@@ -17,6 +17,7 @@
 mod attack_swarm;
 mod attacks;
 mod blackhole;
+mod clock;
 mod crash;
 mod disk;
 pub mod garbage;
@@ -36,7 +37,7 @@ pub use report::{table, AttackRow, ChaosReport, FaultRow};
 use harness::Harness;
 use std::path::PathBuf;
 
-pub const SCENARIOS: [&str; 19] = [
+pub const SCENARIOS: [&str; 20] = [
     "agent-crash",
     "world-crash",
     "router-crash",
@@ -47,6 +48,7 @@ pub const SCENARIOS: [&str; 19] = [
     "state-corrupt",
     "disk-full",
     "power-loss",
+    "clock-skew",
     "link-cut",
     "random-loss",
     "blackhole",
@@ -72,6 +74,8 @@ pub struct ChaosSpec {
     pub attack_insecure: bool,
     /// Robot 1's agent ignores all gossip: the history checker must report it (its own test).
     pub sabotage_no_merge: bool,
+    /// Agents stamp sightings by their own clock alone: clock-skew must report the damage.
+    pub sabotage_physical_clock: bool,
 }
 
 pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
@@ -144,6 +148,9 @@ async fn faults(spec: &ChaosSpec) -> anyhow::Result<ChaosReport> {
         }
         if wanted("power-loss") {
             faults.push(h.power_loss().await?);
+        }
+        if wanted("clock-skew") {
+            faults.push(h.clock_skew().await?);
         }
         if wanted("reorder-duplicate") {
             faults.push(h.reorder_duplicate().await?);

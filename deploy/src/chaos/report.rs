@@ -18,6 +18,10 @@ pub struct FaultRow {
     /// Wall ms from the heal until every live agent held every earlier sighting (None: not
     /// within the limit).
     pub converged_ms: Option<f64>,
+    /// What the scenario measured beyond the common columns (clock-skew: stamps refused as
+    /// from the future, sightings restamped and outranked).
+    #[serde(skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub counters: std::collections::BTreeMap<String, u64>,
 }
 
 /// A process's peak resident memory over the chaos run.

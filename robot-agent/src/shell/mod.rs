@@ -63,6 +63,8 @@ pub struct AgentSetup {
     pub drop_gossip: bool,
     /// Simulated power loss: the state file's disk dies at this operation (see `disk::PowerCut`).
     pub power_cut: Option<u64>,
+    /// This robot's clock offset from the one it reads, ms (`--clock-offset-ms`).
+    pub clock_offset_ms: i64,
     /// The body the brain drives: the swarm's own keys, or a ROS 2 robot.
     pub body: BodyLink,
 }
@@ -318,7 +320,8 @@ pub async fn run(
             _ = &mut shutdown => break,
             changed = sensors_rx.changed() => {
                 if changed.is_err() { break; }
-                let Some(reading) = sensors_rx.borrow_and_update().clone() else { continue };
+                let Some(mut reading) = sensors_rx.borrow_and_update().clone() else { continue };
+                reading.at = reading.at.shifted_ms(setup.clock_offset_ms);
                 if reading.at.0.saturating_add(5_000) < body.now.0 {
                     // The world restarted its clock: follow it (records keep their old stamps).
                     stats.clock_resets += 1;
@@ -351,7 +354,8 @@ pub async fn run(
             }
             changed = camera_rx.changed() => {
                 if changed.is_err() { break; }
-                let Some(frame) = camera_rx.borrow_and_update().clone() else { continue };
+                let Some(mut frame) = camera_rx.borrow_and_update().clone() else { continue };
+                frame.taken_at = frame.taken_at.shifted_ms(setup.clock_offset_ms);
                 let event = Event::CameraFrame { frame_id: frame.frame_id, taken_at: frame.taken_at };
                 body.frame = Some(frame);
                 driver.handle(&mut brain, event, body.now, &mut body);
