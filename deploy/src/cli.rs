@@ -56,8 +56,9 @@ pub enum Command {
         /// gossip replayed shuffled and twice), state-corrupt (an agent's state file damaged while
         /// it is down), disk-full (an agent's state on a full tmpfs), power-loss (power cut at three
         /// points of a save), clock-skew (agents +-0.5 s and +-5 s off), blackhole (iptables DROP of every packet of one agent for 60 s), link-cut,
-        /// slow-link, partition, bad-input, overload, face-outage (this one runs the world on real
-        /// images with a face service), attacks (a hostile peer with a stolen robot certificate
+        /// slow-link, partition, bad-input, overload, face-outage and face-flood (these run the
+        /// world on real images with a face service; the flood mixes in 4096 x 4096 JPEG bombs),
+        /// payload-64mib (64 MiB puts on every kind of key), attacks (a hostile peer with a stolen robot certificate
         /// against a secure swarm of its own).
         #[arg(long, value_delimiter = ',')]
         only: Vec<String>,
@@ -72,7 +73,8 @@ pub enum Command {
         bin_dir: Option<PathBuf>,
         /// Break the swarm on purpose, to show the checks catch it: `no-merge` makes robot 1
         /// ignore all gossip (its violations must then be reported); `physical-clock` drops the
-        /// hybrid clock (clock-skew must then report sightings outranked by stale records).
+        /// hybrid clock (clock-skew must then report sightings outranked by stale records);
+        /// `fifo-face` drops the face service's per-robot turns (face-flood starves the robots).
         #[arg(long, value_enum)]
         sabotage: Option<Sabotage>,
     },
@@ -129,6 +131,9 @@ pub enum Sabotage {
     /// Every agent stamps its sightings by its own clock alone (`--clock-rule physical`): under
     /// clock-skew, stale records then outrank fresher sightings.
     PhysicalClock,
+    /// The face service queues every robot's frames in one first-come queue
+    /// (`--queue-per-robot 256`): under face-flood the real robots are then starved.
+    FifoFace,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]

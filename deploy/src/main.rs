@@ -98,6 +98,7 @@ fn main() -> ExitCode {
                 attack_insecure: *attack_target == deploy::cli::AttackTarget::Insecure,
                 sabotage_no_merge: *sabotage == Some(deploy::cli::Sabotage::NoMerge),
                 sabotage_physical_clock: *sabotage == Some(deploy::cli::Sabotage::PhysicalClock),
+                sabotage_fifo_face: *sabotage == Some(deploy::cli::Sabotage::FifoFace),
             };
             let report = deploy::chaos::run(spec).await?;
             if *json {

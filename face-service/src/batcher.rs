@@ -1,13 +1,14 @@
 //! Gathers identification requests from every robot into batches: a batch closes at
 //! `max_batch` requests or `max_wait` after its first request, whichever comes first, and runs
-//! on one worker thread that owns the pipeline. The queue is bounded: when it is full a request
-//! is refused at once (the agents back off) instead of piling up.
+//! on one worker thread that owns the pipeline. The queue is bounded, per robot and in all, and
+//! served round-robin over robots ([`FairQueue`]): a full share is refused at once (the agents
+//! back off) instead of piling up, and one robot flooding the service cannot starve the others.
 
+use crate::fair_queue::{FairQueue, Refused};
 use crate::gallery::Gallery;
 use crate::pipeline::Pipeline;
 use anyhow::{anyhow, Result};
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::mpsc::{self, Receiver, RecvTimeoutError, SyncSender, TrySendError};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use tokio::sync::oneshot;
@@ -17,6 +18,8 @@ pub struct BatchConfig {
     pub max_batch: usize,
     pub max_wait: Duration,
     pub queue: usize,
+    /// Of which one robot may hold at most this many (an agent has at most 2 frames pending).
+    pub per_robot: usize,
     /// Worker threads, each with its own pipeline.
     pub workers: usize,
 }
@@ -27,6 +30,7 @@ impl Default for BatchConfig {
             max_batch: 4,
             max_wait: Duration::from_millis(10),
             queue: 256,
+            per_robot: 8,
             workers: 2,
         }
     }
@@ -45,9 +49,18 @@ pub struct BatchStats {
     pub failed: AtomicU64,
 }
 
+/// Closes the queue when the last [`Batcher`] handle goes, which ends the workers.
+struct Closer(Arc<FairQueue<Job>>);
+
+impl Drop for Closer {
+    fn drop(&mut self) {
+        self.0.close();
+    }
+}
+
 #[derive(Clone)]
 pub struct Batcher {
-    tx: SyncSender<Job>,
+    queue: Arc<Closer>,
     pub stats: Arc<BatchStats>,
 }
 
@@ -56,8 +69,8 @@ impl Batcher {
     /// take turns gathering a batch from the shared queue, so one gathers while the others
     /// compute.
     pub fn spawn(pipelines: Vec<Pipeline>, gallery: Gallery, config: BatchConfig) -> Batcher {
-        let (tx, rx) = mpsc::sync_channel::<Job>(config.queue.max(1));
-        let rx = Arc::new(Mutex::new(rx));
+        let queue = Arc::new(FairQueue::new(config.per_robot, config.queue));
+        let rx = Arc::new((queue.clone(), Mutex::new(())));
         let gallery = Arc::new(gallery);
         let stats = Arc::new(BatchStats::default());
         for (i, pipeline) in pipelines.into_iter().enumerate() {
@@ -67,34 +80,46 @@ impl Batcher {
                 .spawn(move || worker(pipeline, &gallery, &rx, config, &stats))
                 .expect("spawning a face worker thread");
         }
-        Batcher { tx, stats }
+        Batcher {
+            queue: Arc::new(Closer(queue)),
+            stats,
+        }
     }
 
-    pub async fn identify(&self, jpeg: Vec<u8>) -> Result<Vec<protocol::Face>> {
+    /// Identify the faces in `jpeg`, a frame of robot `robot` (its share of the queue).
+    pub async fn identify(&self, robot: u32, jpeg: Vec<u8>) -> Result<Vec<protocol::Face>> {
         let (reply, rx) = oneshot::channel();
-        match self.tx.try_send(Job { jpeg, reply }) {
+        match self.queue.0.push(robot, Job { jpeg, reply }) {
             Ok(()) => {}
-            Err(TrySendError::Full(_)) => {
+            Err((Refused::SenderFull, _)) => {
+                self.stats.refused.fetch_add(1, Ordering::Relaxed);
+                return Err(anyhow!(
+                    "face service overloaded: robot {robot} has its share of the queue"
+                ));
+            }
+            Err((Refused::Full, _)) => {
                 self.stats.refused.fetch_add(1, Ordering::Relaxed);
                 return Err(anyhow!("face service overloaded: queue full"));
             }
-            Err(TrySendError::Disconnected(_)) => return Err(anyhow!("face batcher stopped")),
+            Err((Refused::Closed, _)) => return Err(anyhow!("face batcher stopped")),
         }
         rx.await.map_err(|_| anyhow!("face batcher stopped"))?
     }
 }
 
-/// Closes a batch at `max_batch` jobs or `max_wait` after the first; None once disconnected.
-fn gather(rx: &Mutex<Receiver<Job>>, config: BatchConfig) -> Option<Vec<Job>> {
-    let rx = rx.lock().unwrap_or_else(|p| p.into_inner());
-    let first = rx.recv().ok()?;
+/// The queue, and the turn to gather from it (one worker gathers while the others compute).
+type Shared = (Arc<FairQueue<Job>>, Mutex<()>);
+
+/// Closes a batch at `max_batch` jobs or `max_wait` after the first; None once closed.
+fn gather(rx: &Shared, config: BatchConfig) -> Option<Vec<Job>> {
+    let _turn = rx.1.lock().unwrap_or_else(|p| p.into_inner());
+    let first = rx.0.pop(None)?;
     let deadline = Instant::now() + config.max_wait;
     let mut jobs = vec![first];
     while jobs.len() < config.max_batch.max(1) {
-        let left = deadline.saturating_duration_since(Instant::now());
-        match rx.recv_timeout(left) {
-            Ok(job) => jobs.push(job),
-            Err(RecvTimeoutError::Timeout | RecvTimeoutError::Disconnected) => break,
+        match rx.0.pop(Some(deadline)) {
+            Some(job) => jobs.push(job),
+            None => break,
         }
     }
     Some(jobs)
@@ -103,7 +128,7 @@ fn gather(rx: &Mutex<Receiver<Job>>, config: BatchConfig) -> Option<Vec<Job>> {
 fn worker(
     mut pipeline: Pipeline,
     gallery: &Gallery,
-    rx: &Mutex<Receiver<Job>>,
+    rx: &Shared,
     config: BatchConfig,
     stats: &BatchStats,
 ) {

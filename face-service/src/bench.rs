@@ -123,7 +123,9 @@ pub fn run(
                 let mut i = c;
                 while t0.elapsed() < duration {
                     let t = Instant::now();
-                    batcher.identify(jpegs[i % jpegs.len()].clone()).await?;
+                    batcher
+                        .identify(c as u32, jpegs[i % jpegs.len()].clone())
+                        .await?;
                     lat.push(t.elapsed().as_secs_f64() * 1e3);
                     i += clients;
                 }

@@ -8,20 +8,44 @@ use std::io::Cursor;
 /// Frames larger than this are refused rather than decoded (a hostile JPEG header can claim
 /// gigapixels).
 pub const MAX_SIDE: u32 = 4096;
+/// ... and so are frames of more pixels than a 4K UHD camera's (3840 x 2160, above every robot
+/// camera in use: 640 x 480 to 1920 x 1080), read from the header before any decoding: a
+/// solid 4096 x 4096 JPEG of a few hundred kB would otherwise cost ~17 Mpixels of decoding
+/// and 50 MB of memory per request.
+pub const MAX_PIXELS: u64 = 3840 * 2160;
 
 pub fn decode_jpeg(bytes: &[u8]) -> Result<RgbImage> {
+    use image::ImageDecoder;
     let mut reader = ImageReader::with_format(Cursor::new(bytes), ImageFormat::Jpeg);
     let mut limits = image::Limits::default();
     limits.max_image_width = Some(MAX_SIDE);
     limits.max_image_height = Some(MAX_SIDE);
     limits.max_alloc = Some(128 << 20);
     reader.limits(limits);
-    let img = reader.decode().context("not a decodable JPEG")?.into_rgb8();
+    let decoder = reader.into_decoder().context("not a decodable JPEG")?;
+    let (w, h) = decoder.dimensions();
+    anyhow::ensure!(
+        u64::from(w) * u64::from(h) <= MAX_PIXELS,
+        "the JPEG is {w} x {h}, more pixels than the limit of {MAX_PIXELS} (4K UHD)"
+    );
+    let img = image::DynamicImage::from_decoder(decoder)
+        .context("not a decodable JPEG")?
+        .into_rgb8();
     anyhow::ensure!(
         img.width() > 0 && img.height() > 0,
         "the JPEG has no pixels"
     );
     Ok(img)
+}
+
+/// A JPEG of one colour (a decompression bomb at 4096 x 4096: small file, many pixels).
+pub fn solid_jpeg(w: u32, h: u32) -> Vec<u8> {
+    let img = RgbImage::from_pixel(w, h, image::Rgb([200, 60, 60]));
+    let mut out = Vec::new();
+    image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, 50)
+        .encode_image(&img)
+        .expect("encoding into memory");
+    out
 }
 
 pub fn load_image(path: &std::path::Path) -> Result<RgbImage> {
@@ -169,6 +193,20 @@ mod tests {
     #[test]
     fn garbage_is_an_error_not_a_panic() {
         assert!(decode_jpeg(b"definitely not a jpeg").is_err());
+        // A decompression bomb: one colour, 4096 x 4096, a small file. Refused from its header.
+        let bomb = solid_jpeg(4096, 4096);
+        assert!(bomb.len() < 1 << 20, "{} bytes", bomb.len());
+        let e = decode_jpeg(&bomb).unwrap_err().to_string();
+        assert!(e.contains("4096 x 4096") && e.contains("limit"), "{e}");
+        // A real camera's frame still decodes.
+        assert_eq!(
+            decode_jpeg(&solid_jpeg(1920, 1080)).unwrap().dimensions(),
+            (1920, 1080)
+        );
         assert!(decode_jpeg(&[0xff, 0xd8, 0xff, 0xe0, 0, 16]).is_err());
+    }
+
+    fn solid_jpeg(w: u32, h: u32) -> Vec<u8> {
+        super::solid_jpeg(w, h)
     }
 }

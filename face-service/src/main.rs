@@ -123,6 +123,10 @@ struct BatchArgs {
     /// Requests waiting beyond this are refused at once (the agents back off).
     #[arg(long, default_value_t = 256)]
     queue: usize,
+    /// ...and those of one robot beyond this (robots are served in turn, so one flooding the
+    /// service cannot starve the others).
+    #[arg(long = "queue-per-robot", default_value_t = 8)]
+    queue_per_robot: usize,
     /// Worker threads, each with its own models, taking turns to gather batches (0 = one per
     /// core). Intra-op threads are split among them.
     #[arg(long, default_value_t = 0)]
@@ -142,6 +146,7 @@ impl BatchArgs {
             max_batch: self.max_batch.max(1),
             max_wait: Duration::from_millis(self.max_wait_ms),
             queue: self.queue.max(1),
+            per_robot: self.queue_per_robot.max(1),
             workers: self.workers(),
         }
     }

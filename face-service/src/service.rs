@@ -74,7 +74,7 @@ pub async fn serve(
         let batcher = batcher.clone();
         let stats = stats.clone();
         tokio::spawn(async move {
-            match batcher.identify(request.jpeg).await {
+            match batcher.identify(request.robot.0, request.jpeg).await {
                 Ok(faces) => {
                     let reply = IdentifyReply {
                         frame_id: request.frame_id,

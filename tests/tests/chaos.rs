@@ -60,7 +60,15 @@ fn scenario(name: &str) -> serde_json::Value {
     assert!(procs
         .iter()
         .all(|p| p["peak_rss_mb"].as_f64().unwrap() > 1.0));
-    if !["bad-input", "overload", "reorder-duplicate"].contains(&name) {
+    if ![
+        "bad-input",
+        "overload",
+        "reorder-duplicate",
+        "face-flood",
+        "payload-64mib",
+    ]
+    .contains(&name)
+    {
         assert!(
             f["reconnect_ms_max"].as_f64().is_some(),
             "{name}: something never came back: {f}"
@@ -158,6 +166,38 @@ fn clock_skew() {
         counters(&sabotaged, "own_sightings_outranked_at_-5000ms") > 0,
         "stamped by its own clock alone, the late robot's news must lose: {sabotaged}"
     );
+}
+
+/// A phantom robot floods the face service with more queries than its whole queue, bombs among
+/// them: it is refused beyond its share, the bombs by the pixel limit, and the real robots keep
+/// being identified. With one first-come queue (the sabotage) they are starved.
+#[test]
+fn face_flood() {
+    let c = |r: &serde_json::Value, k: &str| r["faults"][0]["counters"][k].as_u64().unwrap();
+    let share = |r: &serde_json::Value| {
+        c(r, "robots_sightings_during") as f64 / c(r, "robots_sightings_before").max(1) as f64
+    };
+    let r = scenario("face-flood");
+    assert!(c(&r, "bombs_refused") > 0, "{r}");
+    assert!(c(&r, "flood_refused") > 0, "{r}");
+    let fifo = chaos("face-flood", &["--sabotage", "fifo-face"]);
+    assert!(
+        share(&r) > 1.0 / 3.0 && share(&fifo) < share(&r),
+        "the robots' sightings during the flood over before: {:.2} with turns, {:.2} first come ({r} {fifo})",
+        share(&r),
+        share(&fifo)
+    );
+}
+
+/// 64 MiB on a robot's sensors, camera, belief, gossip and an identify query: refused at the
+/// transport; nobody grows by the payload.
+#[test]
+fn payload_64mib() {
+    let r = scenario("payload-64mib");
+    let growth = r["faults"][0]["counters"]["peak_rss_growth_mb_max"]
+        .as_u64()
+        .unwrap();
+    assert!(growth < 32, "a process grew by {growth} MB: {r}");
 }
 
 #[test]

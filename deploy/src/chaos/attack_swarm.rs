@@ -132,16 +132,13 @@ impl AttackSwarm {
     /// reassembles anything: only the swarm's side can refuse.
     pub(super) async fn attacker_session(&self) -> anyhow::Result<zenoh::Session> {
         let name = format!("robot-{}", self.attacker().0);
-        let mut c = ZenohArgs {
+        unbounded(ZenohArgs {
             connect: vec![self.endpoint.clone()],
             secure: self.secure.then(|| self.certs.clone()),
             identity: self.secure.then_some(name),
             ..ZenohArgs::default()
-        }
-        .config()?;
-        c.insert_json5("transport/link/rx/max_message_size", "1073741824")
-            .map_err(|e| anyhow::anyhow!("{e}"))?;
-        zenoh::open(c).await.map_err(|e| anyhow::anyhow!("{e}"))
+        })
+        .await
     }
 
     /// Wait until the world's clock runs and every agent has published a belief.
@@ -281,4 +278,22 @@ async fn watch_swarm(
             .map_err(|e| anyhow::anyhow!("{e}"))?,
     );
     Ok(subs)
+}
+
+/// A plain session to `endpoint` whose own transport carries anything (see [`unbounded`]).
+pub(super) async fn unbounded_session(endpoint: &str) -> anyhow::Result<zenoh::Session> {
+    unbounded(ZenohArgs {
+        connect: vec![endpoint.to_string()],
+        ..ZenohArgs::default()
+    })
+    .await
+}
+
+/// A session whose own transport reassembles up to 1 GiB: an attacker's, so that only the
+/// swarm's side can refuse.
+async fn unbounded(args: ZenohArgs) -> anyhow::Result<zenoh::Session> {
+    let mut c = args.config()?;
+    c.insert_json5("transport/link/rx/max_message_size", "1073741824")
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    zenoh::open(c).await.map_err(|e| anyhow::anyhow!("{e}"))
 }

@@ -200,6 +200,12 @@ impl Harness {
                 "--range".into(),
                 CHAOS_RANGE_M.into(),
             ],
+            // One queue for all robots, first come first served: the face-flood sabotage.
+            face_flags: if spec.sabotage_fifo_face {
+                vec!["--queue-per-robot".into(), "256".into()]
+            } else {
+                Vec::new()
+            },
             // Faults are the subject here; perception is real only where a scenario needs the
             // face service.
             world_flags: vec![
@@ -526,7 +532,7 @@ impl Harness {
     }
 
     /// Every process's peak resident memory (`VmHWM`), MB.
-    fn peak_rss(&self) -> Vec<super::report::ProcessRss> {
+    pub(super) fn peak_rss(&self) -> Vec<super::report::ProcessRss> {
         let mut procs: Vec<&Proc> = vec![&self.router, &self.world];
         procs.extend(self.radio.routers.iter());
         procs.extend(self.face.iter());

@@ -20,6 +20,7 @@ mod blackhole;
 mod clock;
 mod crash;
 mod disk;
+mod flood;
 pub mod garbage;
 mod harness;
 pub mod history;
@@ -37,7 +38,7 @@ pub use report::{table, AttackRow, ChaosReport, FaultRow};
 use harness::Harness;
 use std::path::PathBuf;
 
-pub const SCENARIOS: [&str; 20] = [
+pub const SCENARIOS: [&str; 22] = [
     "agent-crash",
     "world-crash",
     "router-crash",
@@ -57,6 +58,8 @@ pub const SCENARIOS: [&str; 20] = [
     "bad-input",
     "overload",
     "face-outage",
+    "face-flood",
+    "payload-64mib",
     "attacks",
 ];
 
@@ -76,6 +79,8 @@ pub struct ChaosSpec {
     pub sabotage_no_merge: bool,
     /// Agents stamp sightings by their own clock alone: clock-skew must report the damage.
     pub sabotage_physical_clock: bool,
+    /// The face service serves all robots from one first-come queue: face-flood must show it.
+    pub sabotage_fifo_face: bool,
 }
 
 pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
@@ -109,7 +114,7 @@ pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
 /// The fault scenarios, one after another on one harness.
 async fn faults(spec: &ChaosSpec) -> anyhow::Result<ChaosReport> {
     let wanted = |s: &str| spec.only.is_empty() || spec.only.iter().any(|o| o == s);
-    let images = wanted("face-outage");
+    let images = wanted("face-outage") || wanted("face-flood");
     if images {
         crate::provisioning::ensure_default_pool()?;
     }
@@ -193,6 +198,12 @@ async fn faults(spec: &ChaosSpec) -> anyhow::Result<ChaosReport> {
         }
         if wanted("overload") {
             faults.push(h.overload().await?);
+        }
+        if wanted("payload-64mib") {
+            faults.push(h.payload_64mib().await?);
+        }
+        if wanted("face-flood") {
+            faults.push(h.face_flood().await?);
         }
         if wanted("face-outage") {
             let (row, during) = h.face_outage().await?;
