@@ -77,6 +77,14 @@ pub enum Command {
         /// `fifo-face` drops the face service's per-robot turns (face-flood starves the robots).
         #[arg(long, value_enum)]
         sabotage: Option<Sabotage>,
+        /// Instead of the scenarios: faults drawn from --seed (kinds, victims, overlaps,
+        /// durations), epoch after epoch for --minutes, the history checker after each. The
+        /// report adds "seed" and "schedule"; the same seed draws the same schedule.
+        #[arg(long)]
+        random: bool,
+        /// With --random: minutes of faults (the checker's waits come on top).
+        #[arg(long, default_value_t = 10.0)]
+        minutes: f64,
     },
     /// A Zenoh router only (one per host in a multi-host swarm; the compose file's `router`).
     Router(crate::procs::router::RouterArgs),

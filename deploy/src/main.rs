@@ -83,6 +83,8 @@ fn main() -> ExitCode {
             json,
             bin_dir,
             sabotage,
+            random,
+            minutes,
         } => block_on(async {
             anyhow::ensure!(*robots >= 2, "--robots must be at least 2");
             anyhow::ensure!(
@@ -99,6 +101,7 @@ fn main() -> ExitCode {
                 sabotage_no_merge: *sabotage == Some(deploy::cli::Sabotage::NoMerge),
                 sabotage_physical_clock: *sabotage == Some(deploy::cli::Sabotage::PhysicalClock),
                 sabotage_fifo_face: *sabotage == Some(deploy::cli::Sabotage::FifoFace),
+                random_minutes: random.then_some(*minutes),
             };
             let report = deploy::chaos::run(spec).await?;
             if *json {

@@ -15,9 +15,12 @@ static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 fn chaos(name: &str, extra: &[&str]) -> serde_json::Value {
     let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
     let o = Command::new(swarm_tests::bin("swarm"))
-        .args([
-            "chaos", "--json", "--robots", "4", "--speed", "10", "--only", name,
-        ])
+        .args(["chaos", "--json", "--robots", "4", "--speed", "10"])
+        .args(if name.is_empty() {
+            vec![]
+        } else {
+            vec!["--only", name]
+        })
         .args(extra)
         .env("RUST_LOG", "error")
         .output()
@@ -198,6 +201,24 @@ fn payload_64mib() {
         .as_u64()
         .unwrap();
     assert!(growth < 32, "a process grew by {growth} MB: {r}");
+}
+
+/// A short random schedule with a fixed seed (overlapping crashes, freezes, cuts, partitions,
+/// router and world crashes, power cuts, skewed clocks): every epoch converges, nothing is lost
+/// or invented, and the report carries the seed and the schedule to rerun it.
+#[test]
+fn random_schedule() {
+    let r = chaos("", &["--random", "--seed", "7", "--minutes", "1"]);
+    assert_eq!(r["seed"], 7, "{r}");
+    let schedule = r["schedule"].as_array().unwrap();
+    let epochs = r["faults"].as_array().unwrap();
+    assert!(schedule.len() >= epochs.len() && epochs.len() >= 3, "{r}");
+    for f in epochs {
+        assert_eq!(f["fault"], "random");
+        assert_eq!(f["violations"].as_array().map(Vec::len), Some(0), "{f}");
+        assert!(f["converged_ms"].as_f64().is_some(), "{f}");
+        assert_eq!(f["survived"], f["processes"], "{f}");
+    }
 }
 
 #[test]

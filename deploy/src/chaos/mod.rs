@@ -28,8 +28,10 @@ mod input;
 mod link;
 pub mod netns;
 pub mod proxy;
+mod random;
 mod replay;
 pub mod report;
+pub mod schedule;
 mod stall;
 mod tmpfs;
 
@@ -81,6 +83,8 @@ pub struct ChaosSpec {
     pub sabotage_physical_clock: bool,
     /// The face service serves all robots from one first-come queue: face-flood must show it.
     pub sabotage_fifo_face: bool,
+    /// `--random --minutes M`: a schedule drawn from `seed` instead of the scenarios.
+    pub random_minutes: Option<f64>,
 }
 
 pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
@@ -90,6 +94,17 @@ pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
             "unknown scenario {s:?}; known: {}",
             SCENARIOS.join(", ")
         );
+    }
+    if let Some(minutes) = spec.random_minutes {
+        anyhow::ensure!(
+            spec.only.is_empty(),
+            "--random draws its own faults: drop --only"
+        );
+        anyhow::ensure!(
+            minutes.is_finite() && minutes > 0.0,
+            "--minutes must be positive, got {minutes}"
+        );
+        return random_schedule(&spec, minutes).await;
     }
     let wanted = |s: &str| spec.only.is_empty() || spec.only.iter().any(|o| o == s);
     let on_harness = SCENARIOS.iter().any(|s| *s != "attacks" && wanted(s));
@@ -109,6 +124,24 @@ pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
         .await?;
     }
     Ok(report)
+}
+
+/// A schedule drawn from the seed, run on one harness, checked after every epoch.
+async fn random_schedule(spec: &ChaosSpec, minutes: f64) -> anyhow::Result<ChaosReport> {
+    let plan = schedule::draw(spec.seed, minutes, spec.robots);
+    let mut h = Harness::start(spec.clone(), false).await?;
+    let outcome = h.random(&plan).await;
+    let (rejected, wait_p99, wait_max, _, processes) = h.stop().await;
+    Ok(ChaosReport {
+        faults: outcome?,
+        bad_inputs_rejected: rejected,
+        gossip_merge_wait_ms_p99: wait_p99,
+        gossip_merge_wait_ms_max: wait_max,
+        processes,
+        seed: Some(spec.seed),
+        schedule: Some(plan),
+        ..ChaosReport::default()
+    })
 }
 
 /// The fault scenarios, one after another on one harness.
@@ -225,5 +258,7 @@ async fn faults(spec: &ChaosSpec) -> anyhow::Result<ChaosReport> {
         sightings_during_face_outage: during_outage,
         attacks: Vec::new(),
         processes,
+        seed: None,
+        schedule: None,
     })
 }

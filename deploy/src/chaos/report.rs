@@ -59,6 +59,11 @@ pub struct ChaosReport {
     pub attacks: Vec<AttackRow>,
     /// Peak resident memory of every process of the fault swarm.
     pub processes: Vec<ProcessRss>,
+    /// With `--random`: the seed and the schedule drawn from it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub schedule: Option<Vec<super::schedule::Planned>>,
 }
 
 pub fn table(r: &ChaosReport) -> String {
@@ -102,6 +107,13 @@ fn faults_table(r: &ChaosReport) -> String {
                 f.fault, v.kind, v.person, v.seen_by, v.location, v.seen_at_ms, v.robots
             );
         }
+    }
+    if let (Some(seed), Some(plan)) = (r.seed, &r.schedule) {
+        s += &format!(
+            "random schedule: seed {seed}, {} faults in {} epochs (the same --seed, --minutes and --robots draw it again)\n",
+            plan.len(),
+            r.faults.len()
+        );
     }
     if !r.processes.is_empty() {
         let worst = r

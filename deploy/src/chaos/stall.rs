@@ -125,7 +125,7 @@ impl Harness {
     }
 }
 
-fn signal(pid: u32, sig: i32) {
+pub(super) fn signal(pid: u32, sig: i32) {
     // SAFETY: signalling our own child.
     unsafe {
         libc::kill(pid as i32, sig);

@@ -1,0 +1,147 @@
+//! Runs a drawn fault schedule ([`super::schedule`]) on the harness: each epoch's faults start
+//! and heal at their drawn times, overlapping, and the history checker scores the epoch once the
+//! last has healed (one report row per epoch, fault `random`).
+
+use super::harness::Harness;
+use super::report::FaultRow;
+use super::schedule::Planned;
+use super::stall::signal;
+use std::time::{Duration, Instant};
+
+impl Harness {
+    pub(super) async fn random(&mut self, plan: &[Planned]) -> anyhow::Result<Vec<FaultRow>> {
+        let epochs = plan.last().map_or(0, |p| p.epoch + 1);
+        let mut rows = Vec::new();
+        let bar = indicatif::ProgressBar::new(epochs as u64).with_style(
+            indicatif::ProgressStyle::with_template(
+                "{spinner} random schedule: epoch {pos}/{len} [{elapsed_precise}] {msg}",
+            )
+            .expect("a valid template"),
+        );
+        for e in 0..epochs {
+            let faults: Vec<&Planned> = plan.iter().filter(|p| p.epoch == e).collect();
+            let mut events: Vec<(f64, bool, &Planned)> = faults
+                .iter()
+                .flat_map(|p| [(p.at_s, true, *p), (p.end_s(), false, *p)])
+                .collect();
+            events.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let t0 = Instant::now();
+            for (at, start, p) in events {
+                let due = t0 + Duration::from_secs_f64(at);
+                tokio::time::sleep_until(due.into()).await;
+                tracing::info!(
+                    epoch = e,
+                    fault = p.fault,
+                    victim = p.victim,
+                    start,
+                    "random fault"
+                );
+                if start {
+                    self.start_fault(p).await?;
+                } else {
+                    self.heal_fault(p).await?;
+                }
+            }
+            let mut row = self
+                .finish("random", faults.len() as u64, self.processes(), Vec::new())
+                .await?;
+            row.counters.insert("epoch".into(), e as u64);
+            bar.set_message(format!(
+                "{} violations so far",
+                rows.iter()
+                    .chain(std::iter::once(&row))
+                    .map(|r: &FaultRow| r.violations.len())
+                    .sum::<usize>()
+            ));
+            bar.inc(1);
+            rows.push(row);
+        }
+        bar.finish_and_clear();
+        Ok(rows)
+    }
+
+    fn victim(&self, p: &Planned) -> anyhow::Result<usize> {
+        let v = p
+            .victim
+            .ok_or_else(|| anyhow::anyhow!("{} needs a victim", p.fault))? as usize;
+        anyhow::ensure!(v < self.agents.len(), "no robot {v}");
+        Ok(v)
+    }
+
+    async fn start_fault(&mut self, p: &Planned) -> anyhow::Result<()> {
+        match p.fault.as_str() {
+            "agent-crash" => {
+                let v = self.victim(p)?;
+                Self::kill9(&mut self.agents[v]).await
+            }
+            "slow-consumer" => {
+                let v = self.victim(p)?;
+                if let Some(pid) = self.agents[v].pid() {
+                    signal(pid, libc::SIGSTOP);
+                }
+            }
+            "link-cut" => self.radio.links[self.victim(p)?].cut(),
+            "slow-link" => self.radio.links[self.victim(p)?].slow(200, 100),
+            "partition" => self.radio.between.cut(),
+            "radio-router-crash" => Self::kill9(&mut self.radio.routers[0]).await,
+            "router-crash" => Self::kill9(&mut self.router).await,
+            "world-crash" => Self::kill9(&mut self.world).await,
+            "power-loss" | "clock-skew" => {
+                let v = self.victim(p)?;
+                let param = p.param.unwrap_or(0).to_string();
+                let flag = if p.fault == "power-loss" {
+                    "--chaos-power-cut"
+                } else {
+                    "--clock-offset-ms"
+                };
+                let _ = self.agents[v].stop(Duration::from_secs(5)).await;
+                self.launcher.extra_of.insert(v, vec![flag.into(), param]);
+                self.agents[v] = self.launcher.agent(v)?;
+            }
+            other => anyhow::bail!("the random schedule has no fault {other:?}"),
+        }
+        Ok(())
+    }
+
+    async fn heal_fault(&mut self, p: &Planned) -> anyhow::Result<()> {
+        match p.fault.as_str() {
+            "agent-crash" => {
+                let v = self.victim(p)?;
+                self.agents[v] = self.launcher.agent(v)?;
+            }
+            "slow-consumer" => {
+                let v = self.victim(p)?;
+                if let Some(pid) = self.agents[v].pid() {
+                    signal(pid, libc::SIGCONT);
+                }
+            }
+            "link-cut" | "slow-link" => self.radio.links[self.victim(p)?].restore(),
+            "partition" => self.radio.between.restore(),
+            "radio-router-crash" => {
+                self.radio.routers[0] = self
+                    .launcher
+                    .recipe
+                    .router("radio-a", 8, &self.radio.endpoints[0], &[])
+                    .spawn()?;
+            }
+            "router-crash" => self.router = self.launcher.router()?,
+            "world-crash" => {
+                let resume = self.seen.lock().expect("seen").clock.as_secs_f64();
+                self.world = self.launcher.world(resume)?;
+            }
+            "power-loss" | "clock-skew" => {
+                // A power cut not reached by now is a plain crash; a skewed clock is set right.
+                let v = self.victim(p)?;
+                if p.fault == "power-loss" {
+                    Self::kill9(&mut self.agents[v]).await;
+                } else {
+                    let _ = self.agents[v].stop(Duration::from_secs(5)).await;
+                }
+                self.launcher.extra_of.remove(&v);
+                self.agents[v] = self.launcher.agent(v)?;
+            }
+            other => anyhow::bail!("the random schedule has no fault {other:?}"),
+        }
+        Ok(())
+    }
+}
