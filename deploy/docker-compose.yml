@@ -42,8 +42,12 @@ services:
 
   robot:
     <<: *image
-    command: ["robot-agent", "--run", "default", "--connect", "quic/router:7447", "--env", "A", "--secure", "/certs", "--future-tolerance-ms", "2500"]
+    command: ["robot-agent", "--run", "default", "--connect", "quic/router:7447", "--env", "A", "--secure", "/certs", "--future-tolerance-ms", "2500", "--state-dir", "/state"]
     volumes:
       - ./certs:/certs:ro
+      - robot-state:/state
     depends_on:
       - router
+
+volumes:
+  robot-state: {}

@@ -221,6 +221,28 @@ fn random_schedule() {
     }
 }
 
+/// Three hosts (network namespaces on one LAN), each started with `swarm up --file host-K.toml`
+/// and a `[host]` section, routers meshed, the world on host 0; host 2 cut off the LAN for 15 s
+/// and reconnected: every robot on every host must hold every sighting.
+#[test]
+fn host_partition() {
+    if let Some(why) = deploy::chaos::netns::unavailable() {
+        println!("skipped: {why}");
+        return;
+    }
+    let r = chaos("host-partition", &[]);
+    let f = &r["faults"][0];
+    assert_eq!(f["fault"], "host-partition", "{r}");
+    assert!(
+        f["injected"].as_u64().unwrap() > 0,
+        "no packet dropped: {f}"
+    );
+    assert_eq!(f["survived"], 3, "{f}");
+    assert_eq!(f["violations"].as_array().map(Vec::len), Some(0), "{f}");
+    assert!(f["converged_ms"].as_f64().is_some(), "{f}");
+    assert_eq!(f["counters"]["robots_heard_after_the_heal"], 6, "{f}");
+}
+
 #[test]
 fn link_cut() {
     scenario("link-cut");

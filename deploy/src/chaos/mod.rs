@@ -24,7 +24,9 @@ mod flood;
 pub mod garbage;
 mod harness;
 pub mod history;
+mod hosts;
 mod input;
+mod lan;
 mod link;
 pub mod netns;
 pub mod proxy;
@@ -40,7 +42,7 @@ pub use report::{table, AttackRow, ChaosReport, FaultRow};
 use harness::Harness;
 use std::path::PathBuf;
 
-pub const SCENARIOS: [&str; 22] = [
+pub const SCENARIOS: [&str; 23] = [
     "agent-crash",
     "world-crash",
     "router-crash",
@@ -62,6 +64,7 @@ pub const SCENARIOS: [&str; 22] = [
     "face-outage",
     "face-flood",
     "payload-64mib",
+    "host-partition",
     "attacks",
 ];
 
@@ -107,12 +110,23 @@ pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
         return random_schedule(&spec, minutes).await;
     }
     let wanted = |s: &str| spec.only.is_empty() || spec.only.iter().any(|o| o == s);
-    let on_harness = SCENARIOS.iter().any(|s| *s != "attacks" && wanted(s));
+    let on_harness = SCENARIOS
+        .iter()
+        .any(|s| !["attacks", "host-partition"].contains(s) && wanted(s));
     let mut report = if on_harness {
         faults(&spec).await?
     } else {
         ChaosReport::default()
     };
+    if wanted("host-partition") {
+        match netns::unavailable() {
+            None => report.faults.push(hosts::run(&spec).await?),
+            Some(why) if spec.only.is_empty() => {
+                tracing::warn!("skipping host-partition: {why}");
+            }
+            Some(why) => anyhow::bail!("host-partition: {why}"),
+        }
+    }
     if wanted("attacks") {
         report.attacks = attacks::run(
             spec.robots,

@@ -13,7 +13,7 @@ pub struct LossyHost {
     pub host_ip: Ipv4Addr,
 }
 
-fn run(args: &[&str]) -> anyhow::Result<String> {
+pub(super) fn run(args: &[&str]) -> anyhow::Result<String> {
     let out = Command::new(args[0])
         .args(&args[1..])
         .output()

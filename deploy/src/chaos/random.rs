@@ -42,8 +42,12 @@ impl Harness {
                     self.heal_fault(p).await?;
                 }
             }
+            // The checker's K periods run from when the network is back, as in the scenarios:
+            // Zenoh's reconnection takes wall seconds (up to ~2 s for a router link), which at
+            // 10x are more simulated periods than K. How long it took is the reconnect column.
+            let reconnect = self.everyone_heard(Instant::now()).await;
             let mut row = self
-                .finish("random", faults.len() as u64, self.processes(), Vec::new())
+                .finish("random", faults.len() as u64, self.processes(), reconnect)
                 .await?;
             row.counters.insert("epoch".into(), e as u64);
             bar.set_message(format!(
@@ -58,6 +62,20 @@ impl Harness {
         }
         bar.finish_and_clear();
         Ok(rows)
+    }
+
+    /// Wall ms from `since` until every agent and the world are heard on the body router and
+    /// every agent's gossip on both radio routers (one entry per process and router heard).
+    async fn everyone_heard(&self, since: Instant) -> Vec<f64> {
+        let mut heard = Vec::new();
+        heard.extend(self.heard_after("world", since).await);
+        for id in 0..self.agents.len() {
+            heard.extend(self.heard_after(&format!("robot-{id}"), since).await);
+            for g in [0, 1] {
+                heard.extend(self.gossip_after(g, id, since).await);
+            }
+        }
+        heard
     }
 
     fn victim(&self, p: &Planned) -> anyhow::Result<usize> {

@@ -49,6 +49,10 @@ pub fn run(args: &RunCommandArgs) -> anyhow::Result<()> {
     )
     .map(std::sync::Arc::new)
     .map_err(|e| anyhow::anyhow!("{} with {}: {e}", plan_arg.describe(), geometry.describe()))?;
+    // The robots keep their records across their own restarts, in the run's folder.
+    let state = args.out.join("state");
+    std::fs::create_dir_all(&state).with_context(|| format!("creating {}", state.display()))?;
+    let state = std::fs::canonicalize(&state)?;
     let spec = RunSpec {
         plan: plan.clone(),
         plan_arg,
@@ -69,6 +73,7 @@ pub fn run(args: &RunCommandArgs) -> anyhow::Result<()> {
             agent_flags(&args.model, args.cell_size),
             args.body.agent_flags(),
             geometry.flags(),
+            vec!["--state-dir".into(), state.display().to_string()],
         ]
         .concat(),
         face_services: args.model.face_services(),

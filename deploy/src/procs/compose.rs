@@ -9,6 +9,8 @@ use super::recipe::{ProcSpec, Recipe, WorldRun};
 use std::path::PathBuf;
 use swarm_files::PlanSource;
 
+/// Where the robots' state volume is mounted.
+const STATE: &str = "/state";
 /// Where the certificate volume is mounted in every container.
 const CERTS: &str = "/certs";
 
@@ -71,6 +73,21 @@ pub fn docker_compose(robots: usize, speed: f64, env: &str, insecure: bool, ros2
     if let Some(i) = robot.args.iter().position(|a| a == "--id") {
         robot.args.drain(i..i + 2);
     }
+    // Records survive a robot container's restart: one named volume, a file per robot id.
+    robot.args.extend(["--state-dir".into(), STATE.into()]);
+    let mut robot_volumes = vec![format!("./certs:{CERTS}:ro")];
+    if insecure {
+        robot_volumes.clear();
+    }
+    robot_volumes.push(format!("robot-state:{STATE}"));
+    let robot_extra = vec![format!(
+        "volumes:\n{}",
+        robot_volumes
+            .iter()
+            .map(|v| format!("      - {v}"))
+            .collect::<Vec<_>>()
+            .join("\n")
+    )];
     let flags = format!(
         "{}{}",
         if insecure { " --insecure" } else { "" },
@@ -109,9 +126,9 @@ pub fn docker_compose(robots: usize, speed: f64, env: &str, insecure: bool, ros2
     s += &service("world", &world, &volumes, Some("router"));
     s += "  # Identifies the robots' camera frames; scale it up to share the load.\n";
     s += &service("face", &face, &volumes, Some("router"));
-    s += &service("robot", &robot, &volumes, Some("router"));
-    s.truncate(s.trim_end().len());
-    s + "\n"
+    s += &service("robot", &robot, &robot_extra, Some("router"));
+    s += "volumes:\n  robot-state: {}\n";
+    s
 }
 
 fn service(name: &str, p: &ProcSpec, extra: &[String], depends_on: Option<&str>) -> String {
@@ -146,6 +163,10 @@ mod tests {
         );
         assert!(generated.contains("\"robot-agent\", \"--run\", \"default\""));
         assert!(!generated.contains("--id"));
+        assert!(
+            generated.contains("\"--state-dir\", \"/state\"")
+                && generated.contains("robot-state:/state")
+        );
         assert!(generated.contains("\"--secure\", \"/certs\""));
         assert!(!generated.contains("--insecure") && !generated.contains("tcp/"));
         let plain = docker_compose(12, 5.0, "A", true, false);

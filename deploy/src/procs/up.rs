@@ -43,6 +43,55 @@ pub struct ComposeFile {
     /// Mutual TLS and access control with the certificates in this directory (made if empty).
     #[serde(default)]
     pub secure: Option<PathBuf>,
+    /// Where the robots keep their records across restarts (`<state_dir>/<run>/robot-N.records`);
+    /// absent: memory only.
+    #[serde(default)]
+    pub state_dir: Option<PathBuf>,
+    /// This host's part of a swarm spread over several hosts (absent: all of it, here).
+    #[serde(default)]
+    pub host: Host,
+}
+
+/// One host of a multi-host swarm: its router listens on `address`, meshes with the other
+/// hosts' routers, and runs the robots named here (and the world, on exactly one host).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Host {
+    /// The address this host's router listens on and its processes connect to.
+    #[serde(default = "loopback")]
+    pub address: String,
+    /// The other hosts' routers, `address:port` (the protocol is this swarm's: TLS when secure).
+    #[serde(default)]
+    pub peers: Vec<String>,
+    /// The robots this host runs (default: all of `robots`).
+    #[serde(default)]
+    pub robot_ids: Option<Vec<usize>>,
+    /// Whether the world-service runs here.
+    #[serde(default = "yes")]
+    pub world: bool,
+    /// Listen beyond loopback without TLS (a network you trust, or a test's namespaces).
+    #[serde(default)]
+    pub insecure: bool,
+}
+
+impl Default for Host {
+    fn default() -> Self {
+        Host {
+            address: loopback(),
+            peers: Vec::new(),
+            robot_ids: None,
+            world: true,
+            insecure: false,
+        }
+    }
+}
+
+fn loopback() -> String {
+    "127.0.0.1".into()
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// Face services to supervise: needed when the world sends images (`--perception images` in
@@ -142,6 +191,13 @@ impl UpArgs {
             c.duration.is_finite() && c.duration >= 0.0,
             "duration must be >= 0"
         );
+        if let Some(ids) = &c.host.robot_ids {
+            anyhow::ensure!(
+                ids.iter().all(|id| *id < c.robots),
+                "[host] robot_ids must be below robots ({}), got {ids:?}",
+                c.robots
+            );
+        }
         KeySpace::new(&c.run)?;
         Ok(c)
     }
@@ -184,11 +240,16 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
     } else {
         "tcp"
     };
-    let endpoint = format!("{proto}/127.0.0.1:{}", c.router_port);
+    let endpoint = format!("{proto}/{}:{}", c.host.address, c.router_port);
+    let mut agent_flags = c.robot.args.clone();
+    if let Some(dir) = &c.state_dir {
+        fresh_state(dir, &c.run)?;
+        agent_flags.extend(["--state-dir".into(), dir.display().to_string()]);
+    }
     let recipe = Recipe {
         secure,
         world_flags: c.world.args.clone(),
-        agent_flags: c.robot.args.clone(),
+        agent_flags,
         face_flags: c.face.args.clone(),
         ..Recipe::new(
             &c.run,
@@ -200,7 +261,23 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
     };
     recipe.check_binaries(c.face.instances > 0)?;
     child::check_port_free(c.router_port)?;
-    let (router, _) = child::open_router(c.router_port, recipe.secure.as_deref(), c.robots).await?;
+    let peers: Vec<String> = c
+        .host
+        .peers
+        .iter()
+        .map(|p| format!("{proto}/{p}"))
+        .collect();
+    let router = swarm_net::ZenohArgs {
+        insecure: c.host.insecure,
+        ..crate::procs::router::router_zenoh(
+            vec![endpoint.clone()],
+            peers,
+            recipe.secure.clone(),
+            c.robots,
+        )
+    }
+    .open()
+    .await?;
     let keys = KeySpace::new(&c.run)?;
     let sim_now = Arc::new(Mutex::new(None::<Clock>));
     let (now2, input) = (sim_now.clone(), Arc::new(InputStats::default()));
@@ -242,14 +319,21 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
     for i in 0..c.face.instances {
         services.push(new_service(recipe.face(i)));
     }
-    for id in 0..c.robots {
+    let robot_ids = c
+        .host
+        .robot_ids
+        .clone()
+        .unwrap_or_else(|| (0..c.robots).collect());
+    for id in robot_ids {
         services.push(new_service(recipe.agent(id)));
     }
-    services.push(new_service(recipe.world(WorldRun {
-        robots: c.robots,
-        seed: c.seed,
-        duration_s: c.duration,
-    })));
+    if c.host.world {
+        services.push(new_service(recipe.world(WorldRun {
+            robots: c.robots,
+            seed: c.seed,
+            duration_s: c.duration,
+        })));
+    }
     for s in &mut services {
         s.start()?;
     }
@@ -341,6 +425,22 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// A fresh `swarm up` is a fresh run: the world's clock starts again at 0, so records an earlier
+/// run left would come back with stamps from another timeline. They are moved to
+/// `<run>.previous` (replacing the one before); restarts within this `swarm up` keep theirs.
+fn fresh_state(dir: &Path, run: &str) -> anyhow::Result<()> {
+    let here = dir.join(run);
+    if here.exists() {
+        let previous = dir.join(format!("{run}.previous"));
+        let _ = std::fs::remove_dir_all(&previous);
+        std::fs::rename(&here, &previous).with_context(|| {
+            format!("cannot move the last run's state {} aside", here.display())
+        })?;
+        tracing::info!(moved_to = %previous.display(), "the last run's state is set aside");
+    }
+    Ok(())
+}
+
 /// The perception the world will run with: its `--perception` flag (either form), else
 /// `SWARM_PERCEPTION` (which it inherits), else the default.
 fn world_perception(args: &[String]) -> String {
@@ -406,7 +506,19 @@ mod tests {
             ("B", 3, Restart::Never)
         );
         assert_eq!(c.router_port, 7447);
+        assert_eq!(
+            c.state_dir.as_deref(),
+            Some(Path::new("swarm-state")),
+            "state kept by default"
+        );
+        assert_eq!((c.host.address.as_str(), c.host.world), ("127.0.0.1", true));
         let bad: Result<ComposeFile, _> = toml::from_str("robots = 1\nbogus = 2");
         assert!(bad.is_err());
+        let host: Host = toml::from_str(
+            "address = \"10.0.0.2\"\npeers = [\"10.0.0.1:7447\"]\nrobot_ids = [4, 5]\nworld = false",
+        )
+        .unwrap();
+        assert_eq!(host.robot_ids, Some(vec![4, 5]));
+        assert!(!host.world && !host.insecure);
     }
 }
