@@ -112,6 +112,21 @@ pub enum Command {
         /// The output folder of `swarm experiment` or `swarm run`.
         dir: PathBuf,
     },
+    /// Write a sweep's shards as a Kubernetes Indexed Job (sweep-job.yaml, then sweep-merge.yaml)
+    /// and a Slurm job array (sweep-array.sh) that run the Docker image, each task one `--shard
+    /// I/N` into a shared folder (deploy/cluster/ is the output for `swarm calibrate`, 10 shards).
+    Cluster {
+        #[arg(long, default_value_t = 10)]
+        shards: usize,
+        #[arg(long, default_value = "swarm:latest")]
+        image: String,
+        #[arg(long, default_value = "out/cluster")]
+        out: PathBuf,
+        /// The sweep every shard runs, after `--` (default: calibrate), e.g. `-- sweep --grid
+        /// door-width=1,2`.
+        #[arg(last = true)]
+        sweep: Vec<String>,
+    },
     /// Print a docker-compose file for the swarm, written from the same process recipe as
     /// `swarm run` and `swarm up` (deploy/docker-compose.yml is its output for 12 robots).
     Compose {
@@ -303,6 +318,15 @@ pub struct SweepArgs {
     /// met or not, and their distance).
     #[arg(long, value_enum)]
     pub against: Option<Against>,
+    /// Run only slice I of N of the grid (the points whose index is I modulo N, 0 <= I < N) and
+    /// write them to OUT/shard-I-of-N.bin, for `--merge` (a Kubernetes Indexed Job or a Slurm
+    /// array runs one slice per task: deploy/cluster/).
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// Join the shards in these folders (or files) into OUT's sweep.csv, sweep.md, sweep.json and
+    /// plots, the same files the sweep on one machine writes; no grid is run.
+    #[arg(long, num_args = 1.., value_name = "DIR")]
+    pub merge: Vec<PathBuf>,
     /// The experiment every point starts from (its flags; --out is the sweep's folder,
     /// default out/sweep or out/calibrate).
     #[command(flatten)]

@@ -112,6 +112,33 @@ fn main() -> ExitCode {
             Ok(())
         }),
         Command::Up(args) => block_on(deploy::procs::up::up(args)),
+        Command::Cluster {
+            shards,
+            image,
+            out,
+            sweep,
+        } => (|| {
+            anyhow::ensure!(*shards >= 1, "--shards must be at least 1");
+            let sweep = if sweep.is_empty() {
+                vec!["calibrate".to_string()]
+            } else {
+                sweep.clone()
+            };
+            anyhow::ensure!(
+                ["sweep", "calibrate"].contains(&sweep[0].as_str()),
+                "the shards run `swarm sweep` or `swarm calibrate`, not {:?}",
+                sweep[0]
+            );
+            std::fs::create_dir_all(out)?;
+            for (name, text) in deploy::sweep::cluster::files(*shards, image, &sweep) {
+                std::fs::write(out.join(name), text)?;
+            }
+            println!(
+                "wrote {}/{{sweep-job.yaml,sweep-merge.yaml,sweep-array.sh}}",
+                out.display()
+            );
+            Ok(())
+        })(),
         Command::Models(deploy::cli::ModelsCommand::Fetch) => deploy::commands::models::fetch(),
         Command::Compose {
             robots,

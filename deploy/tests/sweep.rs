@@ -7,7 +7,11 @@ mod common;
 use common::{swarm, TempDir};
 
 fn sweep(out: &str) -> Output {
-    swarm(&[
+    sweep_with(out, &[])
+}
+
+fn sweep_with(out: &str, extra: &[&str]) -> Output {
+    let mut args = vec![
         "sweep",
         "--preset",
         "quick",
@@ -23,7 +27,52 @@ fn sweep(out: &str) -> Output {
         "paper",
         "--out",
         out,
-    ])
+    ];
+    args.extend_from_slice(extra);
+    swarm(&args)
+}
+
+const SWEEP_FILES: [&str; 6] = [
+    "sweep.csv",
+    "sweep.md",
+    "sweep.svg",
+    "sweep.png",
+    "heatmap.svg",
+    "heatmap.png",
+];
+
+/// Two machines each run a shard (points 0, 2 and 1, 3) into one folder; the merge writes the
+/// files the sweep on one machine writes, byte for byte. A missing shard is a clear error.
+#[test]
+fn two_shards_merged_equal_the_unsharded_sweep() {
+    let (whole, shards, merged) = (
+        TempDir::new("sweep-whole"),
+        TempDir::new("sweep-shards"),
+        TempDir::new("sweep-merged"),
+    );
+    let ok = |o: Output| assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    ok(sweep(whole.path()));
+    ok(sweep_with(shards.path(), &["--shard", "0/2"]));
+    let missing = swarm(&["sweep", "--merge", shards.path(), "--out", merged.path()]);
+    assert!(!missing.status.success());
+    let e = String::from_utf8_lossy(&missing.stderr);
+    assert!(e.contains("shards [1] of 2 are missing"), "{e}");
+    ok(sweep_with(shards.path(), &["--shard", "1/2"]));
+    ok(swarm(&[
+        "sweep",
+        "--merge",
+        shards.path(),
+        "--out",
+        merged.path(),
+    ]));
+    for f in SWEEP_FILES {
+        assert!(
+            std::fs::read(whole.0.join(f)).unwrap() == std::fs::read(merged.0.join(f)).unwrap(),
+            "{f}: the merged shards differ from the sweep on one machine"
+        );
+    }
+    let again = sweep_with(shards.path(), &["--shard", "2/2"]);
+    assert!(!again.status.success(), "a shard outside 0..N is refused");
 }
 
 fn column(csv: &str, name: &str) -> Vec<String> {
@@ -45,14 +94,7 @@ fn a_sweep_is_deterministic_and_reports_mixing_and_the_paper_score() {
         let o = sweep(d.path());
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
-    for f in [
-        "sweep.csv",
-        "sweep.md",
-        "sweep.svg",
-        "sweep.png",
-        "heatmap.svg",
-        "heatmap.png",
-    ] {
+    for f in SWEEP_FILES {
         let x = std::fs::read(a.0.join(f)).unwrap();
         assert!(!x.is_empty(), "{f} is empty");
         assert!(

@@ -11,6 +11,18 @@ use std::sync::Mutex;
 
 static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
+/// Network namespaces, iptables and mounts need root and iptables (CI has both); without them
+/// the test says so and is skipped.
+fn root_available() -> bool {
+    match deploy::chaos::netns::unavailable() {
+        None => true,
+        Some(why) => {
+            println!("skipped: {why}");
+            false
+        }
+    }
+}
+
 /// Run one scenario (with extra flags); its JSON report.
 fn chaos(name: &str, extra: &[&str]) -> serde_json::Value {
     let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
@@ -140,9 +152,7 @@ fn state_corrupt() {
 
 #[test]
 fn disk_full() {
-    // A size-limited tmpfs needs root to mount (CI has it).
-    if let Some(why) = deploy::chaos::netns::unavailable() {
-        println!("skipped: {why}");
+    if !root_available() {
         return;
     }
     scenario("disk-full");
@@ -226,8 +236,7 @@ fn random_schedule() {
 /// and reconnected: every robot on every host must hold every sighting.
 #[test]
 fn host_partition() {
-    if let Some(why) = deploy::chaos::netns::unavailable() {
-        println!("skipped: {why}");
+    if !root_available() {
         return;
     }
     let r = chaos("host-partition", &[]);
@@ -250,9 +259,7 @@ fn link_cut() {
 
 #[test]
 fn random_loss() {
-    // iptables in a network namespace needs root and iptables (CI has both).
-    if let Some(why) = deploy::chaos::netns::unavailable() {
-        println!("skipped: {why}");
+    if !root_available() {
         return;
     }
     scenario("random-loss");
@@ -260,9 +267,7 @@ fn random_loss() {
 
 #[test]
 fn blackhole() {
-    // iptables DROP in a network namespace for 60 s: root and iptables (CI has both).
-    if let Some(why) = deploy::chaos::netns::unavailable() {
-        println!("skipped: {why}");
+    if !root_available() {
         return;
     }
     scenario("blackhole");

@@ -16,11 +16,7 @@ impl Harness {
         }
         tokio::time::sleep(Duration::from_millis(500)).await;
         for &i in &victims {
-            let t = Instant::now();
-            self.agents[i] = self.launcher.agent(i)?;
-            if let Some(ms) = self.heard_after(&format!("robot-{i}"), t).await {
-                reconnect.push(ms);
-            }
+            reconnect.extend(self.respawn_agent(i).await?);
         }
         self.finish(
             "agent-crash",

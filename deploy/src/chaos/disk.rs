@@ -60,13 +60,7 @@ impl Harness {
         }
         std::fs::write(&path, &damaged)?;
         tokio::time::sleep(Duration::from_millis(300)).await;
-        let t = Instant::now();
-        self.agents[victim] = self.launcher.agent(victim)?;
-        let reconnect: Vec<f64> = self
-            .heard_after(&format!("robot-{victim}"), t)
-            .await
-            .into_iter()
-            .collect();
+        let reconnect = self.respawn_agent(victim).await?;
         let set_aside = corrupt_copies(&dir, victim);
         anyhow::ensure!(
             set_aside == 1,
@@ -100,13 +94,7 @@ impl Harness {
         let before = std::fs::read(&there).unwrap_or_default();
         let filler = fs.fill()?;
         self.launcher.state_dir_of.insert(victim, fs.path.clone());
-        let t = Instant::now();
-        self.agents[victim] = self.launcher.agent(victim)?;
-        let reconnect: Vec<f64> = self
-            .heard_after(&format!("robot-{victim}"), t)
-            .await
-            .into_iter()
-            .collect();
+        let reconnect = self.respawn_agent(victim).await?;
         tokio::time::sleep(FULL_FOR).await;
         anyhow::ensure!(
             self.agents[victim].try_status().is_none(),
@@ -184,9 +172,7 @@ impl Harness {
             }
             self.launcher.extra_of.remove(&victim);
             let aside = corrupt_copies(&dir, victim);
-            let t = Instant::now();
-            self.agents[victim] = self.launcher.agent(victim)?;
-            reconnect.extend(self.heard_after(&format!("robot-{victim}"), t).await);
+            reconnect.extend(self.respawn_agent(victim).await?);
             anyhow::ensure!(
                 corrupt_copies(&dir, victim) == aside,
                 "after power lost {what}, robot {victim}'s state file was damaged"

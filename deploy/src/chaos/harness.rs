@@ -448,6 +448,17 @@ impl Harness {
         Ok(invented.into_iter().rev().take(fresh).collect())
     }
 
+    /// Start robot `id`'s agent again; the wall ms until it was heard (none: not within the limit).
+    pub(super) async fn respawn_agent(&mut self, id: usize) -> anyhow::Result<Vec<f64>> {
+        let t = Instant::now();
+        self.agents[id] = self.launcher.agent(id)?;
+        Ok(self
+            .heard_after(&format!("robot-{id}"), t)
+            .await
+            .into_iter()
+            .collect())
+    }
+
     pub(super) async fn kill9(p: &mut Proc) {
         if let Some(pid) = p.pid() {
             // SAFETY: signalling our own child.

@@ -118,14 +118,8 @@ pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
     } else {
         ChaosReport::default()
     };
-    if wanted("host-partition") {
-        match netns::unavailable() {
-            None => report.faults.push(hosts::run(&spec).await?),
-            Some(why) if spec.only.is_empty() => {
-                tracing::warn!("skipping host-partition: {why}");
-            }
-            Some(why) => anyhow::bail!("host-partition: {why}"),
-        }
+    if wanted("host-partition") && root_available("host-partition", &spec)? {
+        report.faults.push(hosts::run(&spec).await?);
     }
     if wanted("attacks") {
         report.attacks = attacks::run(
@@ -138,6 +132,19 @@ pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
         .await?;
     }
     Ok(report)
+}
+
+/// Whether a scenario that needs root (network namespaces, iptables, mounts) can run: when it
+/// cannot, skipped with a warning in a full run, an error when asked for by name.
+fn root_available(scenario: &str, spec: &ChaosSpec) -> anyhow::Result<bool> {
+    match netns::unavailable() {
+        None => Ok(true),
+        Some(why) if spec.only.is_empty() => {
+            tracing::warn!("skipping {scenario}: {why}");
+            Ok(false)
+        }
+        Some(why) => anyhow::bail!("{scenario}: {why}"),
+    }
 }
 
 /// A schedule drawn from the seed, run on one harness, checked after every epoch.
@@ -189,14 +196,8 @@ async fn faults(spec: &ChaosSpec) -> anyhow::Result<ChaosReport> {
         if wanted("state-corrupt") {
             faults.push(h.state_corrupt().await?);
         }
-        if wanted("disk-full") {
-            match netns::unavailable() {
-                None => faults.push(h.disk_full().await?),
-                Some(why) if spec.only.is_empty() => {
-                    tracing::warn!("skipping disk-full: {why}");
-                }
-                Some(why) => anyhow::bail!("disk-full: {why}"),
-            }
+        if wanted("disk-full") && root_available("disk-full", spec)? {
+            faults.push(h.disk_full().await?);
         }
         if wanted("power-loss") {
             faults.push(h.power_loss().await?);
@@ -213,23 +214,11 @@ async fn faults(spec: &ChaosSpec) -> anyhow::Result<ChaosReport> {
         if wanted("link-cut") {
             faults.push(h.link_cut().await?);
         }
-        if wanted("random-loss") {
-            match netns::unavailable() {
-                None => faults.push(h.random_loss().await?),
-                Some(why) if spec.only.is_empty() => {
-                    tracing::warn!("skipping random-loss: {why}");
-                }
-                Some(why) => anyhow::bail!("random-loss: {why}"),
-            }
+        if wanted("random-loss") && root_available("random-loss", spec)? {
+            faults.push(h.random_loss().await?);
         }
-        if wanted("blackhole") {
-            match netns::unavailable() {
-                None => faults.push(h.blackhole().await?),
-                Some(why) if spec.only.is_empty() => {
-                    tracing::warn!("skipping blackhole: {why}");
-                }
-                Some(why) => anyhow::bail!("blackhole: {why}"),
-            }
+        if wanted("blackhole") && root_available("blackhole", spec)? {
+            faults.push(h.blackhole().await?);
         }
         if wanted("slow-link") {
             faults.push(h.slow_link().await?);

@@ -11,7 +11,7 @@ use swarm_sim::seeds;
 /// Resamples for the bootstrap.
 const BOOTSTRAP_RESAMPLES: usize = 2000;
 
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SizeSummary {
     pub robots: usize,
     pub runs: usize,

@@ -18,7 +18,7 @@ const APPROX_TOLERANCE: f64 = 0.10;
 const TIME_FACTOR: f64 = 1.5;
 const PAPER_TYPICAL_S: f64 = 250.0;
 
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Claim {
     /// The paper's words, shortened.
     pub claim: String,

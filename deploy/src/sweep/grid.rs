@@ -18,7 +18,7 @@ const NOT_AXES: [&str; 7] = [
 ];
 
 /// One axis of the grid: a `swarm experiment` flag (without `--`) and its values in order.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Axis {
     pub flag: String,
     pub values: Vec<String>,

@@ -2,9 +2,11 @@
 //! whole in-process experiment on the same seeds; `sweep.csv`, `sweep.md`, `sweep.json` and
 //! plots. With `--against paper` every point is scored against the paper's stated results.
 
+pub mod cluster;
 pub mod grid;
 pub mod plots;
 pub mod point;
+pub mod shard;
 pub mod table;
 
 use crate::cli::{Against, SweepArgs};
@@ -35,6 +37,29 @@ pub enum Mode {
 
 pub fn run(args: &SweepArgs, matches: &ArgMatches, mode: Mode) -> anyhow::Result<()> {
     let experiment = &args.experiment;
+    let out: PathBuf = if matches.value_source("out") == Some(ValueSource::CommandLine) {
+        experiment.out.clone()
+    } else {
+        match mode {
+            Mode::Sweep => "out/sweep".into(),
+            Mode::Calibrate => "out/calibrate".into(),
+        }
+    };
+    if !args.merge.is_empty() {
+        anyhow::ensure!(
+            args.grid.is_empty() && args.shard.is_none(),
+            "--merge takes its grid from the shards: drop --grid and --shard"
+        );
+        let (base, axes, against_paper, results, wall) = shard::merge(&args.merge)?;
+        write(&out, &base, &axes, &results, against_paper, wall)?;
+        println!(
+            "{} points merged from {} folder(s)",
+            results.len(),
+            args.merge.len()
+        );
+        return Ok(());
+    }
+    let slice = args.shard.as_deref().map(shard::parse).transpose()?;
     anyhow::ensure!(
         !experiment.distributed,
         "a sweep runs in process: --distributed is for `swarm experiment`"
@@ -60,14 +85,6 @@ pub fn run(args: &SweepArgs, matches: &ArgMatches, mode: Mode) -> anyhow::Result
             a.flag
         );
     }
-    let out: PathBuf = if matches.value_source("out") == Some(ValueSource::CommandLine) {
-        experiment.out.clone()
-    } else {
-        match mode {
-            Mode::Sweep => "out/sweep".into(),
-            Mode::Calibrate => "out/calibrate".into(),
-        }
-    };
     crate::commands::set_threads(experiment.jobs)?;
     // The preset's flags first: the user's own and then the point's win over them.
     let mut base: Vec<String> = experiment
@@ -77,7 +94,14 @@ pub fn run(args: &SweepArgs, matches: &ArgMatches, mode: Mode) -> anyhow::Result
         .map(|s| s.to_string())
         .collect();
     base.extend(grid::base_tokens(matches));
-    let points = grid::points(&axes);
+    let all_points = grid::points(&axes);
+    let total_points = all_points.len();
+    // This machine's slice: every point, or those of index I modulo N.
+    let (indices, points): (Vec<usize>, Vec<_>) = all_points
+        .into_iter()
+        .enumerate()
+        .filter(|(i, _)| slice.is_none_or(|(k, n)| i % n == k))
+        .unzip();
     // Every point's spec first: a bad value fails before hours of work.
     let specs = points
         .iter()
@@ -115,6 +139,27 @@ pub fn run(args: &SweepArgs, matches: &ArgMatches, mode: Mode) -> anyhow::Result
     }
     bar.finish_and_clear();
     let wall = started.elapsed().as_secs_f64();
+    if let Some((k, n)) = slice {
+        let path = shard::write(
+            &out,
+            &shard::ShardFile {
+                shard: k,
+                of: n,
+                base: base.clone(),
+                axes: axes.clone(),
+                against_paper,
+                total_points,
+                points: indices.into_iter().zip(results).collect(),
+                wall_seconds: wall,
+            },
+        )?;
+        println!(
+            "shard {k} of {n}: {} of {total_points} points, {total} runs in {wall:.1} s wall -> {} (join with --merge)",
+            points.len(),
+            path.display()
+        );
+        return Ok(());
+    }
     write(&out, &base, &axes, &results, against_paper, wall)?;
     println!(
         "{} points, {total} runs, {:.0} simulated s in {wall:.1} s wall",

@@ -5,7 +5,7 @@ use crate::report::claims::{self, Claim};
 use crate::report::mixing;
 use swarm_sim::experiment::RunResult;
 
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct PointResult {
     /// `(flag, value)` of each axis.
     pub point: Vec<(String, String)>,

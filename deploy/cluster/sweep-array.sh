@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Written by `swarm cluster --shards 10 --image swarm:latest -- calibrate`.
+# One array task per slice of the grid, all into out/shards; then the merge:
+#   apptainer build swarm.sif docker-daemon://swarm:latest
+#   mkdir -p out/shards && job=$(sbatch --parsable deploy/cluster/sweep-array.sh)
+#   sbatch --dependency=afterok:$job --wrap "apptainer exec swarm.sif swarm calibrate --merge out/shards --out out/sweep"
+#SBATCH --job-name=swarm-sweep
+#SBATCH --array=0-9
+#SBATCH --cpus-per-task=2
+#SBATCH --mem=1G
+#SBATCH --time=02:00:00
+#SBATCH --output=out/shards/%a.log
+set -euo pipefail
+mkdir -p out/shards
+exec apptainer exec "${SWARM_SIF:-swarm.sif}" swarm calibrate --shard "$SLURM_ARRAY_TASK_ID/10" --out out/shards
