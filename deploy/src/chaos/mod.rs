@@ -1,6 +1,7 @@
 //! `swarm chaos`: the real processes (a separate router, the world, N agents) with faults
 //! injected one scenario after another, and what came of it: processes that survived, how long
-//! reconnecting took, records lost (must be 0), bad inputs tried and rejected.
+//! reconnecting took, what the history checker found (must be nothing), bad inputs tried and
+//! rejected, every process's peak memory.
 //!
 //! After each scenario and a healing pause the history checker ([`history`]) reads every agent's
 //! history (`--history-dir`): every sighting made up to the heal must be held by every live agent
@@ -11,8 +12,13 @@
 //! The `attacks` scenario runs on a swarm of its own, secure (mutual TLS, access control, signed
 //! sightings), and reports each attack's effect on it ([`attacks`], [`attack_swarm`]).
 //!
+//! `host-partition` runs a swarm of its own over three hosts (network namespaces, [`hosts`]);
+//! `--random` draws a schedule of overlapping faults from the seed ([`schedule`], run by
+//! [`random`]) and checks after each epoch.
+//!
 //! The pieces: [`harness`] (the swarm and its observer), the faults ([`crash`], [`link`],
-//! [`input`], with [`garbage`], [`netns`] and [`proxy`] as their tools) and [`report`].
+//! [`input`], [`stall`], [`replay`], [`blackhole`], [`disk`], [`clock`], [`flood`], with
+//! [`garbage`], [`netns`], [`lan`], [`tmpfs`] and [`proxy`] as their tools) and [`report`].
 
 mod attack_swarm;
 mod attacks;
