@@ -208,7 +208,17 @@ pub struct KeepUp {
     /// Commands the world received per robot per tick: below 1, agents answer late or not at all
     /// (a robot whose command is older than the timeout stops).
     pub command_ratio: f64,
+    /// Per agent, mean over the agents: peak RSS, and CPU ms per simulated second.
+    pub agent_rss_mb: f64,
+    pub agent_cpu_ms_per_sim_s: f64,
+    /// CPU cores all agents together kept busy over the run's wall time.
+    pub agents_cores: f64,
+    /// ... the `swarm` process, which hosts the router (and the run's collector), and the world.
+    pub router_cores: f64,
+    pub world_cores: f64,
     pub keeps_up: bool,
+    /// What stopped it, when it did not keep up.
+    pub limit: Option<String>,
 }
 
 /// Distributed runs of `wall_seconds` each at increasing speeds, per swarm size, until the world
@@ -242,7 +252,9 @@ pub async fn keepup(
                 range: 2.5,
                 secure: None,
             };
+            let cpu_before = swarm_net::own_cpu_seconds();
             let out = distributed::run(&spec).await?;
+            let router_cpu_s = swarm_net::own_cpu_seconds() - cpu_before;
             let world = out
                 .process_stats
                 .iter()
@@ -255,6 +267,35 @@ pub async fn keepup(
             let ticks = world["ticks"].as_f64().unwrap_or(0.0).max(1.0);
             let command_ratio =
                 world["commands_received"].as_f64().unwrap_or(0.0) / (ticks * robots as f64);
+            let agents: Vec<&serde_json::Value> = out
+                .process_stats
+                .iter()
+                .filter(|(n, _)| n.starts_with("robot-"))
+                .map(|(_, v)| v)
+                .collect();
+            let mean = |k: &str| {
+                agents.iter().filter_map(|v| v[k].as_f64()).sum::<f64>()
+                    / agents.len().max(1) as f64
+            };
+            let agents_cpu_s: f64 = agents.iter().filter_map(|v| v["cpu_s"].as_f64()).sum();
+            // Over the world's run (the part that must keep up), not the starting and stopping.
+            let agents_cores = agents_cpu_s / wall.max(1e-9);
+            let router_cores = router_cpu_s / wall.max(1e-9);
+            let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as f64;
+            let world_cores = world["cpu_s"].as_f64().unwrap_or(0.0) / wall.max(1e-9);
+            let keeps_up = achieved >= 0.95 * speed && command_ratio >= 0.8;
+            let limit = (!keeps_up).then(|| {
+                let busy = agents_cores + router_cores + world_cores;
+                if busy >= 0.75 * cores {
+                    format!(
+                        "CPU: agents {agents_cores:.2} + router {router_cores:.2} + world {world_cores:.2} of {cores} cores"
+                    )
+                } else if command_ratio < 0.8 {
+                    "the agents' commands came late with CPU to spare (scheduling)".into()
+                } else {
+                    "the world's tick (its publish fan-out) fell behind".into()
+                }
+            });
             let row = KeepUp {
                 robots,
                 target_speed: speed,
@@ -262,7 +303,13 @@ pub async fn keepup(
                 late_ticks: world["late_ticks"].as_u64().unwrap_or(0),
                 max_lag_ms: world["max_lag_ms"].as_f64().unwrap_or(0.0),
                 command_ratio,
-                keeps_up: achieved >= 0.95 * speed && command_ratio >= 0.8,
+                agent_rss_mb: mean("peak_rss_mb"),
+                agent_cpu_ms_per_sim_s: mean("cpu_ms_per_sim_s"),
+                agents_cores,
+                router_cores,
+                world_cores,
+                keeps_up,
+                limit,
             };
             tracing::info!(?row, "keep-up point");
             let stop = !row.keeps_up;

@@ -58,18 +58,23 @@ fn main() -> ExitCode {
         }) => block_on(async {
             let rows =
                 deploy::bench_net::keepup(robots, speeds, *wall_seconds, bin_dir.clone()).await?;
-            println!("| robots | target speed | achieved | late ticks | max lag ms | commands / tick / robot | keeps up |");
-            println!("|---:|---:|---:|---:|---:|---:|---|");
+            println!("| robots | target speed | achieved | late ticks | max lag ms | commands / tick / robot | agent RSS MB | agent CPU ms / sim s | agents' cores | router cores | world cores | keeps up |");
+            println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|");
             for r in rows {
                 println!(
-                    "| {} | {} | {:.1} | {} | {:.0} | {:.2} | {} |",
+                    "| {} | {} | {:.1} | {} | {:.0} | {:.2} | {:.1} | {:.1} | {:.2} | {:.2} | {:.2} | {} |",
                     r.robots,
                     r.target_speed,
                     r.achieved_speed,
                     r.late_ticks,
                     r.max_lag_ms,
                     r.command_ratio,
-                    r.keeps_up
+                    r.agent_rss_mb,
+                    r.agent_cpu_ms_per_sim_s,
+                    r.agents_cores,
+                    r.router_cores,
+                    r.world_cores,
+                    r.limit.as_deref().map_or("yes".to_string(), |l| format!("no: {l}"))
                 );
             }
             Ok(())

@@ -28,6 +28,8 @@ pub struct Pace {
 pub struct WorldStats {
     pub sim_seconds: f64,
     pub wall_seconds: f64,
+    /// CPU seconds the world used (user + system).
+    pub cpu_s: f64,
     pub ticks: u64,
     /// Ticks that started later than one tick behind schedule.
     pub late_ticks: u64,
@@ -229,6 +231,7 @@ pub async fn run(
     }
     stats.sim_seconds = world.now().as_secs_f64();
     stats.wall_seconds = started.elapsed().as_secs_f64();
+    stats.cpu_s = swarm_net::own_cpu_seconds();
     stats.commands_rejected += input.rejected() + misaddressed.load(Ordering::Relaxed);
     if let Some(f) = &fleet {
         stats.commands_rejected += f.rejected.load(Ordering::Relaxed);

@@ -551,18 +551,9 @@ impl Harness {
         procs
             .into_iter()
             .filter_map(|p| {
-                let status = std::fs::read_to_string(format!("/proc/{}/status", p.pid()?)).ok()?;
-                let kb: f64 = status
-                    .lines()
-                    .find_map(|l| l.strip_prefix("VmHWM:"))?
-                    .trim()
-                    .trim_end_matches("kB")
-                    .trim()
-                    .parse()
-                    .ok()?;
                 Some(super::report::ProcessRss {
                     name: p.name.clone(),
-                    peak_rss_mb: kb / 1024.0,
+                    peak_rss_mb: p.usage()?.peak_rss_mb,
                 })
             })
             .collect()

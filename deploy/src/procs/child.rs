@@ -176,10 +176,43 @@ impl Proc {
         }
     }
 
+    /// Its peak resident memory (`VmHWM`) and CPU time so far (user + system), from `/proc`,
+    /// while it runs.
+    pub fn usage(&self) -> Option<Usage> {
+        let pid = self.pid()?;
+        let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+        let kb: f64 = status
+            .lines()
+            .find_map(|l| l.strip_prefix("VmHWM:"))?
+            .trim()
+            .trim_end_matches("kB")
+            .trim()
+            .parse()
+            .ok()?;
+        let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+        // After the command's ")": state is field 3, utime 14 and stime 15 (man 5 proc).
+        let fields: Vec<&str> = stat.rsplit_once(')')?.1.split_whitespace().collect();
+        let ticks: f64 =
+            fields.get(11)?.parse::<f64>().ok()? + fields.get(12)?.parse::<f64>().ok()?;
+        // SAFETY: sysconf has no preconditions.
+        let per_s = unsafe { libc::sysconf(libc::_SC_CLK_TCK) }.max(1) as f64;
+        Some(Usage {
+            peak_rss_mb: kb / 1024.0,
+            cpu_s: ticks / per_s,
+        })
+    }
+
     /// Lines the process printed on stdout so far.
     pub fn stdout_lines(&self) -> Vec<String> {
         self.stdout.lock().expect("stdout buffer").clone()
     }
+}
+
+/// What a process has used (see [`Proc::usage`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Usage {
+    pub peak_rss_mb: f64,
+    pub cpu_s: f64,
 }
 
 /// Stop them all at once: SIGTERM to every one, then one shared grace period, then SIGKILL.

@@ -152,8 +152,13 @@ pub async fn run(spec: &RunSpec) -> anyhow::Result<RunOutput> {
             return Err(e);
         }
     };
-    // Let the last beliefs arrive, then stop the agents.
+    // Let the last beliefs arrive, then stop the agents; what each used, read while it runs.
     tokio::time::sleep(Duration::from_millis(300)).await;
+    let usage: Vec<(String, child::Usage)> = agents
+        .iter()
+        .chain(faces.iter())
+        .filter_map(|p| Some((p.name.clone(), p.usage()?)))
+        .collect();
     stop_all(&mut world, &mut agents, &mut faces).await;
     anyhow::ensure!(status.success(), "world-service failed ({status})");
     for p in std::iter::once(&world)
@@ -167,6 +172,18 @@ pub async fn run(spec: &RunSpec) -> anyhow::Result<RunOutput> {
             .find_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
         {
             process_stats.push((p.name.clone(), v));
+        }
+    }
+    for (name, stats) in process_stats.iter_mut() {
+        if let (Some((_, u)), Some(obj)) =
+            (usage.iter().find(|(n, _)| n == name), stats.as_object_mut())
+        {
+            obj.insert("peak_rss_mb".into(), u.peak_rss_mb.into());
+            obj.insert("cpu_s".into(), u.cpu_s.into());
+            obj.insert(
+                "cpu_ms_per_sim_s".into(),
+                (1000.0 * u.cpu_s / spec.duration_s.max(1e-9)).into(),
+            );
         }
     }
     let world_sim = process_stats

@@ -365,6 +365,18 @@ pub async fn shutdown_signal() {
     }
 }
 
+/// CPU seconds (user + system) this process has used so far: what a benchmark reads to say
+/// which process a swarm's time goes to.
+pub fn own_cpu_seconds() -> f64 {
+    // SAFETY: getrusage only fills the struct it is given.
+    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+    if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) } != 0 {
+        return 0.0;
+    }
+    let t = |tv: libc::timeval| tv.tv_sec as f64 + tv.tv_usec as f64 / 1e6;
+    t(u.ru_utime) + t(u.ru_stime)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
