@@ -189,10 +189,13 @@ fn up_restarts_killed_processes_and_stops_everything_on_sigterm() {
         .unwrap()
         .port()
         .to_string();
+    // State is kept by default; here in a temp folder, checked below and removed.
+    let state = std::env::temp_dir().join(format!("swarm-up-state-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&state);
     let up = Command::new(bin("swarm"))
         .env("SWARM_PERCEPTION", "parametric")
+        .args(["up", "--state-dir", state.to_str().unwrap()])
         .args([
-            "up",
             "--no-viewer",
             "--robots",
             "2",
@@ -255,6 +258,16 @@ fn up_restarts_killed_processes_and_stops_everything_on_sigterm() {
         std::time::Duration::from_secs(5),
         || processes_mentioning(&run_name).is_empty(),
     );
+    // The robots kept their records in the run's state folder.
+    let saved = std::fs::read_dir(state.join(&run_name))
+        .map(|d| {
+            d.flatten()
+                .filter(|e| e.file_name().to_string_lossy().ends_with(".records"))
+                .count()
+        })
+        .unwrap_or(0);
+    let _ = std::fs::remove_dir_all(&state);
+    assert!(saved > 0, "swarm up kept no state file");
 }
 
 /// The compose file is valid (CI installs Debian's docker-compose to check it offline).

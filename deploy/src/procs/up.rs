@@ -150,6 +150,9 @@ pub struct UpArgs {
     /// certs`, or here if DIR is empty).
     #[arg(long)]
     pub secure: Option<PathBuf>,
+    /// Where the robots keep their records (overrides the file's `state_dir`).
+    #[arg(long = "state-dir")]
+    pub state_dir: Option<PathBuf>,
     #[command(flatten)]
     pub viewer: crate::viewer::ViewerArgs,
 }
@@ -181,6 +184,9 @@ impl UpArgs {
         );
         if let Some(dir) = &self.secure {
             c.secure = Some(dir.clone());
+        }
+        if let Some(dir) = &self.state_dir {
+            c.state_dir = Some(dir.clone());
         }
         anyhow::ensure!(c.robots > 0, "robots must be at least 1");
         anyhow::ensure!(
@@ -495,6 +501,7 @@ mod tests {
             status_every: 10.0,
             bin_dir: None,
             secure: None,
+            state_dir: None,
             viewer: crate::viewer::ViewerArgs {
                 viewer: "127.0.0.1:0".parse().unwrap(),
                 no_viewer: true,
