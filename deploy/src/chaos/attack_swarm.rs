@@ -186,12 +186,7 @@ impl AttackSwarm {
         child::stop_all(procs, Duration::from_secs(5)).await;
         let mut stats = HashMap::new();
         for p in std::iter::once(&self.world).chain(self.agents.iter()) {
-            if let Some(v) = p
-                .stdout_lines()
-                .iter()
-                .rev()
-                .find_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
-            {
+            if let Some(v) = p.stats_json() {
                 stats.insert(p.name.clone(), v);
             }
         }

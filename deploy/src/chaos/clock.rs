@@ -40,14 +40,9 @@ impl Harness {
         let mut counters: BTreeMap<String, u64> = BTreeMap::new();
         for &(id, offset) in &skewed {
             let _ = self.agents[id].stop(Duration::from_secs(5)).await;
-            let stats = self.agents[id]
-                .stdout_lines()
-                .iter()
-                .rev()
-                .find_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
-                .ok_or_else(|| {
-                    anyhow::anyhow!("robot {id} (clock {offset:+} ms) left no counters")
-                })?;
+            let stats = self.agents[id].stats_json().ok_or_else(|| {
+                anyhow::anyhow!("robot {id} (clock {offset:+} ms) left no counters")
+            })?;
             for c in COUNTERS {
                 let v = stats["brain"][c].as_u64().unwrap_or(0);
                 *counters.entry(c.into()).or_default() += v;

@@ -132,10 +132,7 @@ impl Harness {
         }
         let _ = self.agents[victim].stop(Duration::from_secs(5)).await;
         row.injected = self.agents[victim]
-            .stdout_lines()
-            .iter()
-            .rev()
-            .find_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+            .stats_json()
             .and_then(|v| v["state_save_failures"].as_u64())
             .unwrap_or(0);
         anyhow::ensure!(
@@ -145,7 +142,8 @@ impl Harness {
         std::fs::copy(&there, &normal)?;
         self.launcher.state_dir_of.remove(&victim);
         drop(fs);
-        self.agents[victim] = self.launcher.agent(victim)?;
+        // Back on the normal disk, and heard, before the next scenario (or the RSS readout).
+        self.respawn_agent(victim).await?;
         Ok(row)
     }
 

@@ -21,6 +21,11 @@ pub(super) const RECONNECT_LIMIT: Duration = Duration::from_secs(30);
 pub(super) const CONVERGE_PERIODS: u64 = 20;
 /// The chaos agents' gossip period (their default), simulated ms.
 const GOSSIP_PERIOD_MS: u64 = 1000;
+
+/// The simulated time by which every live agent must hold every sighting made up to `healed`.
+pub(super) fn converge_deadline(healed: SimTime) -> SimTime {
+    healed.plus_ms(CONVERGE_PERIODS * GOSSIP_PERIOD_MS)
+}
 /// A wall-clock bound on the wait, should the world's clock stall.
 pub(super) const CONVERGE_LIMIT: Duration = Duration::from_secs(20);
 /// The chaos swarm's radio range, m: every robot in range of every other, so what the checker
@@ -429,9 +434,7 @@ impl Harness {
                 return Ok((lost, Some(healed.elapsed().as_secs_f64() * 1000.0)));
             }
             let now = self.seen.lock().expect("seen").clock;
-            if now.0 > cut.0 + CONVERGE_PERIODS * GOSSIP_PERIOD_MS
-                || healed.elapsed() > CONVERGE_LIMIT
-            {
+            if now > converge_deadline(cut) || healed.elapsed() > CONVERGE_LIMIT {
                 return Ok((lost, None));
             }
             tokio::time::sleep(Duration::from_millis(20)).await;
@@ -519,12 +522,7 @@ impl Harness {
         }
         let (mut rejected, mut p99, mut max, mut face_failed) = (0u64, 0u64, 0u64, 0u64);
         for p in self.agents.iter().chain(std::iter::once(&self.world)) {
-            if let Some(v) = p
-                .stdout_lines()
-                .iter()
-                .rev()
-                .find_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
-            {
+            if let Some(v) = p.stats_json() {
                 rejected += v["messages_rejected"].as_u64().unwrap_or(0)
                     + v["commands_rejected"].as_u64().unwrap_or(0);
                 p99 = p99.max(v["gossip_wait_us_p99"].as_u64().unwrap_or(0));

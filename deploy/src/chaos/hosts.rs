@@ -28,8 +28,6 @@ const ROBOTS_PER_HOST: usize = 2;
 const VICTIM: usize = 2;
 const CUT_FOR: Duration = Duration::from_secs(15);
 const PORT: u16 = 7447;
-const CONVERGE_PERIODS: u64 = 20;
-const GOSSIP_PERIOD_MS: u64 = 1000;
 const WAIT_LIMIT: Duration = Duration::from_secs(60);
 
 fn robots_of(k: usize) -> Vec<usize> {
@@ -194,7 +192,7 @@ async fn partition_and_check(lan: &Lan, run: &str, dir: &Path) -> anyhow::Result
             break (lost, Some(healed.elapsed().as_secs_f64() * 1000.0));
         }
         let now = watch.lock().expect("watch").clock;
-        if now.0 > cut.0 + CONVERGE_PERIODS * GOSSIP_PERIOD_MS || healed.elapsed() > WAIT_LIMIT {
+        if now > super::harness::converge_deadline(cut) || healed.elapsed() > WAIT_LIMIT {
             break (lost, None);
         }
         tokio::time::sleep(Duration::from_millis(20)).await;

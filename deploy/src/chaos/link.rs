@@ -139,9 +139,7 @@ impl Harness {
     pub(super) async fn bring_home(&mut self, victim: usize, away: OwnHost) -> anyhow::Result<()> {
         Self::kill9(&mut self.agents[victim]).await;
         drop(away);
-        self.agents[victim] = self.launcher.agent(victim)?;
-        self.heard_after(&format!("robot-{victim}"), Instant::now())
-            .await;
+        self.respawn_agent(victim).await?;
         Ok(())
     }
 

@@ -135,13 +135,7 @@ impl Harness {
             }
             "link-cut" | "slow-link" => self.radio.links[self.victim(p)?].restore(),
             "partition" => self.radio.between.restore(),
-            "radio-router-crash" => {
-                self.radio.routers[0] = self
-                    .launcher
-                    .recipe
-                    .router("radio-a", 8, &self.radio.endpoints[0], &[])
-                    .spawn()?;
-            }
+            "radio-router-crash" => self.spawn_radio_router_a()?,
             "router-crash" => self.router = self.launcher.router()?,
             "world-crash" => {
                 let resume = self.seen.lock().expect("seen").clock.as_secs_f64();

@@ -63,12 +63,18 @@ impl Harness {
         Self::kill9(&mut self.radio.routers[0]).await;
         tokio::time::sleep(Duration::from_secs(1)).await;
         let t = Instant::now();
+        self.spawn_radio_router_a()?;
+        Ok(t)
+    }
+
+    /// Radio router A (the even robots' radio) again, on its port.
+    pub(super) fn spawn_radio_router_a(&mut self) -> anyhow::Result<()> {
         self.radio.routers[0] = self
             .launcher
             .recipe
             .router("radio-a", 8, &self.radio.endpoints[0], &[])
             .spawn()?;
-        Ok(t)
+        Ok(())
     }
 
     /// How long until both radio routers hear every even robot (router A's) again.

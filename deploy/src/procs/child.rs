@@ -202,6 +202,14 @@ impl Proc {
         })
     }
 
+    /// The last JSON line the process printed on stdout (its `--stats-json` counters).
+    pub fn stats_json(&self) -> Option<serde_json::Value> {
+        self.stdout_lines()
+            .iter()
+            .rev()
+            .find_map(|l| serde_json::from_str(l).ok())
+    }
+
     /// Lines the process printed on stdout so far.
     pub fn stdout_lines(&self) -> Vec<String> {
         self.stdout.lock().expect("stdout buffer").clone()

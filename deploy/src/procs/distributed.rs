@@ -165,12 +165,7 @@ pub async fn run(spec: &RunSpec) -> anyhow::Result<RunOutput> {
         .chain(agents.iter())
         .chain(faces.iter())
     {
-        if let Some(v) = p
-            .stdout_lines()
-            .iter()
-            .rev()
-            .find_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
-        {
+        if let Some(v) = p.stats_json() {
             process_stats.push((p.name.clone(), v));
         }
     }

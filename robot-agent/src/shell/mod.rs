@@ -574,7 +574,7 @@ async fn publish_beliefs(
         while let Ok(b) = rx.try_recv() {
             batch.push(b);
         }
-        if let Some(last) = batch.last() {
+        if let (Some(_), Some(last)) = (&file, batch.last()) {
             unsaved = Some(last.records.clone());
         }
         if let (Some(f), Some(records)) = (&file, unsaved.take()) {
