@@ -498,11 +498,50 @@ pub struct BenchSimArgs {
     /// corridor, so the density stays that of the paper's largest swarm.
     #[arg(long = "robots-per-copy", default_value_t = 12)]
     pub robots_per_copy: usize,
+    /// Worker threads to time each size with, comma-separated: numbers or `all` (every core).
+    /// Every count must give the same trace; the bench checks it.
+    #[arg(long, value_delimiter = ',', default_value = "1,all")]
+    pub threads: Vec<Threads>,
+    /// Also time the simulation as it was before it was made fast (reference lidar and location
+    /// lookups, one robot at a time, one thread), and give each row's ratio to it.
+    #[arg(long)]
+    pub baseline: bool,
     #[command(flatten)]
     pub model: ModelArgs,
     /// Print JSON instead of a table.
     #[arg(long)]
     pub json: bool,
+}
+
+/// A thread count: a number, or `all` for one per core.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Threads {
+    All,
+    Count(usize),
+}
+
+impl Threads {
+    pub fn count(self) -> usize {
+        match self {
+            Threads::All => std::thread::available_parallelism().map_or(1, |n| n.get()),
+            Threads::Count(n) => n,
+        }
+    }
+}
+
+impl std::str::FromStr for Threads {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "all" => Ok(Threads::All),
+            n => match n.parse::<usize>() {
+                Ok(n) if n > 0 => Ok(Threads::Count(n)),
+                _ => Err(format!(
+                    "a thread count is a positive number or `all`, not {n:?}"
+                )),
+            },
+        }
+    }
 }
 
 fn check_positive(name: &str, v: f64) -> anyhow::Result<()> {

@@ -6,11 +6,15 @@
 //! A plan is data (`FloorPlanFile`, e.g. TOML). Walls are derived: every polygon edge is a wall
 //! except where a door segment lies on it; extra walls (furniture, pillars) may be listed too.
 
-use crate::geometry::{point_in_polygon, polygon_area, polygon_edges, Segment, P2};
+use crate::buckets::{bounding_box, StaticBuckets};
+use crate::geometry::{
+    distance_to_polygon_boundary, point_in_polygon, polygon_area, polygon_edges, Segment, P2,
+};
 use crate::ids::LocationId;
 use nalgebra::Point2;
 use serde::{Deserialize, Serialize};
 use std::collections::HashSet;
+use std::sync::OnceLock;
 use thiserror::Error;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -88,6 +92,30 @@ pub struct FloorPlan {
     pub walls: Vec<Segment>,
     /// `adjacency[l]`: locations reachable from `l` through one door, ascending.
     pub adjacency: Vec<Vec<LocationId>>,
+    /// Built on the first lookup; not on the wire.
+    #[serde(skip)]
+    index: LocationIndex,
+}
+
+/// Locations bucketed by their boxes grown by [`NEAR_MARGIN`]: `locate` and `locate_near` look
+/// at the few locations around a point, not at every room of the floor.
+#[derive(Default, Clone)]
+struct LocationIndex(OnceLock<StaticBuckets>);
+
+/// `locate_near` tolerances up to this use the index; larger ones scan every location.
+const NEAR_MARGIN: f64 = 0.5;
+
+impl PartialEq for LocationIndex {
+    /// A cache: two plans are equal by their data, whether or not either has been looked into.
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl std::fmt::Debug for LocationIndex {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("LocationIndex")
+    }
 }
 
 const EPS: f64 = 1e-6;
@@ -168,6 +196,7 @@ impl FloorPlan {
             doors,
             walls,
             adjacency,
+            index: LocationIndex::default(),
         })
     }
 
@@ -192,28 +221,63 @@ impl FloorPlan {
 
     /// The location containing `p`, if any (first match on shared edges).
     pub fn locate(&self, p: &P2) -> Option<LocationId> {
+        self.candidates(p)
+            .iter()
+            .map(|&i| &self.locations[i as usize])
+            .find(|l| point_in_polygon(p, &l.polygon))
+            .map(|l| l.id)
+    }
+
+    /// The location containing `p`, or else the one whose boundary is nearest to `p` within
+    /// `tolerance` (a robot straddling a doorway is in one of the two rooms).
+    pub fn locate_near(&self, p: &P2, tolerance: f64) -> Option<LocationId> {
+        self.locate(p).or_else(|| {
+            if tolerance <= NEAR_MARGIN {
+                let near = self.candidates(p).iter();
+                nearest_within(p, tolerance, near.map(|&i| &self.locations[i as usize]))
+            } else {
+                nearest_within(p, tolerance, self.locations.iter())
+            }
+        })
+    }
+
+    /// [`FloorPlan::locate`] by trying every location in turn: the reference the index is
+    /// tested against, and the baseline of `swarm bench sim`.
+    pub fn locate_linear(&self, p: &P2) -> Option<LocationId> {
         self.locations
             .iter()
             .find(|l| point_in_polygon(p, &l.polygon))
             .map(|l| l.id)
     }
 
-    /// The location containing `p`, or the one whose boundary is nearest within `tolerance`
-    /// (a robot standing in a door gap is on the boundary of two polygons).
-    pub fn locate_near(&self, p: &P2, tolerance: f64) -> Option<LocationId> {
-        self.locate(p).or_else(|| {
-            self.locations
-                .iter()
-                .map(|l| {
-                    (
-                        l.id,
-                        crate::geometry::distance_to_polygon_boundary(p, &l.polygon),
-                    )
-                })
-                .filter(|(_, d)| *d <= tolerance)
-                .min_by(|a, b| a.1.total_cmp(&b.1))
-                .map(|(id, _)| id)
-        })
+    /// [`FloorPlan::locate_near`] by trying every location in turn.
+    pub fn locate_near_linear(&self, p: &P2, tolerance: f64) -> Option<LocationId> {
+        self.locate_linear(p)
+            .or_else(|| nearest_within(p, tolerance, self.locations.iter()))
+    }
+
+    /// Ids of the locations whose box, grown by [`NEAR_MARGIN`], may hold `p`, ascending.
+    fn candidates(&self, p: &P2) -> &[u32] {
+        self.index
+            .0
+            .get_or_init(|| {
+                let boxes: Vec<_> = self
+                    .locations
+                    .iter()
+                    .map(|l| bounding_box(l.polygon.iter().copied(), NEAR_MARGIN))
+                    .collect();
+                let (lo, hi) = self.bounds();
+                let (lo, hi) = (
+                    P2::new(lo.x - NEAR_MARGIN, lo.y - NEAR_MARGIN),
+                    P2::new(hi.x + NEAR_MARGIN, hi.y + NEAR_MARGIN),
+                );
+                // About one location per cell: a room's cells hold it and its neighbours.
+                let cell = ((hi.x - lo.x) * (hi.y - lo.y) / self.locations.len().max(1) as f64)
+                    .sqrt()
+                    .max(0.5);
+                StaticBuckets::new(lo, hi, cell, &boxes)
+            })
+            .at(p)
     }
 
     /// Axis-aligned bounds `(min, max)` of all locations.
@@ -226,6 +290,19 @@ impl FloorPlan {
         }
         (lo, hi)
     }
+}
+
+/// The first of `locations` whose boundary is nearest to `p`, if within `tolerance`.
+fn nearest_within<'a>(
+    p: &P2,
+    tolerance: f64,
+    locations: impl Iterator<Item = &'a Location>,
+) -> Option<LocationId> {
+    locations
+        .map(|l| (l.id, distance_to_polygon_boundary(p, &l.polygon)))
+        .filter(|(_, d)| *d <= tolerance)
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(id, _)| id)
 }
 
 fn finite_seg(s: &Segment) -> bool {

@@ -4,6 +4,7 @@
 //! Pure data and functions: no I/O, no clocks, no async. Everything that needs "now" takes it as an
 //! argument, so the same code runs in a real process, on a robot and in the deterministic simulation.
 
+pub mod buckets;
 pub mod envelope;
 pub mod floorplan;
 pub mod geometry;

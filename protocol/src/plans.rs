@@ -167,6 +167,29 @@ mod tests {
     }
 
     #[test]
+    fn indexed_lookups_agree_with_trying_every_location() {
+        for env in BUILTIN_ENVIRONMENTS {
+            let file = parse_plan_file(builtin_source(env).unwrap()).unwrap();
+            let plan = FloorPlan::from_file(tiled(&file, 7).unwrap()).unwrap();
+            let (lo, hi) = plan.bounds();
+            // A lattice finer than any wall thickness, beyond the plan's edges too.
+            for i in 0..=700 {
+                for j in 0..=60 {
+                    let p = crate::P2::new(
+                        lo.x - 1.0 + (hi.x - lo.x + 2.0) * i as f64 / 700.0,
+                        lo.y - 1.0 + (hi.y - lo.y + 2.0) * j as f64 / 60.0,
+                    );
+                    assert_eq!(plan.locate(&p), plan.locate_linear(&p), "{env} {p:?}");
+                    for tol in [0.1, 0.2, 0.5, 2.0] {
+                        let (a, b) = (plan.locate_near(&p, tol), plan.locate_near_linear(&p, tol));
+                        assert_eq!(a, b, "{env} {p:?} {tol}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
     fn bad_files_give_clear_errors() {
         let err = parse_plan("name = 3").unwrap_err();
         assert!(err.starts_with("floor plan:"), "{err}");

@@ -40,6 +40,18 @@ impl Driver {
         carry_out(brain, now, body, &mut actions);
         self.actions = actions;
     }
+
+    /// Carry out `actions` the brain already decided at `now` (draining them): for a
+    /// simulation that lets brains decide on several threads and acts in a fixed order.
+    pub fn carry_out(
+        &mut self,
+        brain: &mut Brain,
+        now: SimTime,
+        actions: &mut Vec<Action>,
+        body: &mut dyn Body,
+    ) {
+        carry_out(brain, now, body, actions);
+    }
 }
 
 fn carry_out(brain: &mut Brain, now: SimTime, body: &mut dyn Body, actions: &mut Vec<Action>) {

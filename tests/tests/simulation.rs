@@ -27,6 +27,7 @@ fn config(env: &str, robots: usize, seconds: u64, seed: u64) -> SimConfig {
         world: WorldConfig::default(),
         brain: BrainConfig::default(),
         camera_period_ms: 1000,
+        baseline: false,
     }
 }
 
@@ -148,4 +149,54 @@ fn a_small_swarm_converges_to_one_table() {
             );
         }
     }
+}
+
+/// 300 robots on 25 copies of environment A for 60 s.
+fn big_swarm() -> SimConfig {
+    let file = world_service::parse_plan_file(world_service::builtin_source("A").unwrap()).unwrap();
+    let plan = protocol::FloorPlan::from_file(world_service::tiled(&file, 25).unwrap()).unwrap();
+    SimConfig {
+        plan: Arc::new(plan),
+        ..config("A", 300, 60, 5)
+    }
+}
+
+fn run_on(threads: usize, cfg: &SimConfig) -> (swarm_sim::Trace, swarm_sim::SimStats) {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(|| sim::run(cfg, &mut perception()).unwrap())
+}
+
+#[test]
+fn any_thread_count_gives_the_same_run() {
+    let cfg = big_swarm();
+    let (one, stats) = run_on(1, &cfg);
+    assert!(
+        stats.gossip_delivered > 0 && !one.beliefs.is_empty() && stats.location_changes > 0,
+        "a run with something in it: {stats:?}"
+    );
+    for threads in [2, 3, 8] {
+        let (trace, s) = run_on(threads, &cfg);
+        assert_eq!(s, stats, "{threads} threads");
+        assert!(trace == one, "{threads} threads gave another trace");
+    }
+}
+
+#[test]
+fn the_fast_sensing_gives_the_baseline_run() {
+    // Culled beams, rotated beam directions and indexed lookups against casting every beam with
+    // its own sine and cosine and trying every location: the same run, to the bit.
+    let cfg = big_swarm();
+    let (fast, stats) = run_on(2, &cfg);
+    let (baseline, s) = run_on(
+        1,
+        &SimConfig {
+            baseline: true,
+            ..cfg
+        },
+    );
+    assert_eq!(s, stats);
+    assert!(baseline == fast, "the baseline sensing gave another trace");
 }

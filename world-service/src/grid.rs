@@ -1,7 +1,8 @@
 //! A uniform bucket grid over the floor for "which robots are near this point" queries, so
 //! collisions and lidar stay near-linear in the number of robots.
 
-use protocol::P2;
+use protocol::buckets::{bounding_box, cell_index, StaticBuckets};
+use protocol::{Segment, P2};
 
 #[derive(Debug, Clone)]
 pub struct Grid {
@@ -27,16 +28,10 @@ impl Grid {
     }
 
     fn coords(&self, p: &P2) -> (usize, usize) {
-        let c = ((p.x - self.origin.x) / self.cell).floor();
-        let r = ((p.y - self.origin.y) / self.cell).floor();
-        let clamp = |v: f64, n: usize| {
-            if v.is_finite() {
-                v.clamp(0.0, (n - 1) as f64) as usize
-            } else {
-                0
-            }
-        };
-        (clamp(c, self.cols), clamp(r, self.rows))
+        (
+            cell_index((p.x - self.origin.x) / self.cell, self.cols),
+            cell_index((p.y - self.origin.y) / self.cell, self.rows),
+        )
     }
 
     pub fn rebuild(&mut self, points: impl Iterator<Item = P2>) {
@@ -70,34 +65,28 @@ impl Grid {
     }
 }
 
-/// Static walls bucketed by the cells their bounding boxes overlap, so a robot checks only the
-/// walls near it (a big floor has thousands).
+/// Static walls listed under every cell from which they may come within `reach`, so a robot
+/// checks only the walls near it (a big floor has thousands) with one slice lookup.
 #[derive(Debug, Clone)]
 pub struct WallIndex {
-    grid: Grid,
+    buckets: StaticBuckets,
 }
 
 impl WallIndex {
-    pub fn new(lo: P2, hi: P2, cell: f64, walls: &[protocol::Segment]) -> WallIndex {
-        let mut grid = Grid::new(lo, hi, cell);
-        for (i, w) in walls.iter().enumerate() {
-            let (c0, r0) = grid.coords(&P2::new(w.a.x.min(w.b.x), w.a.y.min(w.b.y)));
-            let (c1, r1) = grid.coords(&P2::new(w.a.x.max(w.b.x), w.a.y.max(w.b.y)));
-            for r in r0..=r1 {
-                for c in c0..=c1 {
-                    grid.buckets[r * grid.cols + c].push(i);
-                }
-            }
+    pub fn new(lo: P2, hi: P2, cell: f64, walls: &[Segment], reach: f64) -> WallIndex {
+        let boxes: Vec<_> = walls
+            .iter()
+            .map(|w| bounding_box([w.a, w.b], reach))
+            .collect();
+        WallIndex {
+            buckets: StaticBuckets::new(lo, hi, cell, &boxes),
         }
-        WallIndex { grid }
     }
 
-    /// Indices of walls that may come within `radius` of `p`, ascending and without repeats.
-    pub fn near(&self, p: &P2, radius: f64, out: &mut Vec<usize>) {
-        out.clear();
-        self.grid.for_each_near(p, radius, |i| out.push(i));
-        out.sort_unstable();
-        out.dedup();
+    /// Indices of the walls that may come within `reach` of `p` (a superset: callers check the
+    /// distance), ascending.
+    pub fn near(&self, p: &P2) -> &[u32] {
+        self.buckets.at(p)
     }
 }
 
@@ -123,17 +112,22 @@ mod tests {
     }
 
     #[test]
-    fn wall_index_finds_long_walls_from_any_cell_they_cross() {
-        use protocol::Segment;
+    fn wall_index_lists_every_wall_within_reach() {
         let walls = vec![
             Segment::new(P2::new(0.0, 5.0), P2::new(10.0, 5.0)),
             Segment::new(P2::new(9.0, 0.0), P2::new(9.0, 1.0)),
+            Segment::new(P2::new(3.0, 3.0), P2::new(7.0, 8.0)),
         ];
-        let idx = WallIndex::new(P2::new(0.0, 0.0), P2::new(10.0, 10.0), 1.0, &walls);
-        let mut out = Vec::new();
-        idx.near(&P2::new(5.5, 5.2), 0.3, &mut out);
-        assert_eq!(out, vec![0]);
-        idx.near(&P2::new(9.5, 0.5), 0.3, &mut out);
-        assert_eq!(out, vec![1]);
+        let idx = WallIndex::new(P2::new(0.0, 0.0), P2::new(10.0, 10.0), 0.7, &walls, 0.3);
+        assert!(idx.near(&P2::new(5.5, 5.2)).contains(&0));
+        assert!(idx.near(&P2::new(9.5, 0.5)).contains(&1));
+        for k in 0..10_000 {
+            let p = P2::new((k % 100) as f64 / 10.0, (k / 100) as f64 / 10.0);
+            for (i, w) in walls.iter().enumerate() {
+                if w.distance_to(&p) <= 0.3 {
+                    assert!(idx.near(&p).contains(&(i as u32)), "wall {i} at {p:?}");
+                }
+            }
+        }
     }
 }

@@ -1,13 +1,257 @@
 //! A 360-degree ray-cast LIDAR against walls and other robots' bodies.
+//!
+//! [`Lidar`] casts each wall and body only against the beams inside the angle it covers as seen
+//! from the robot, and turns the beam directions with one rotation per scan; [`scan_reference`]
+//! casts every beam against everything, with a sine and cosine per beam, and is kept as the
+//! oracle the fast scan is tested against and as `swarm bench sim --baseline`.
 
 use nalgebra::Vector2;
 use protocol::geometry::ray_circle_hit;
 use protocol::{LidarScan, Pose, Segment, P2};
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
-/// Cast `beams` rays evenly over 360 degrees from `pose`, beam 0 pointing backwards (-pi) so the
-/// scan is symmetric around straight ahead. `walls` and `bodies` should already be pruned to those
-/// within `range` (the caller has a grid); every hit beyond `range` reads `range`.
-pub fn scan(
+/// Beam 0 points backwards (-pi) so the scan is symmetric around straight ahead.
+const ANGLE_MIN: f64 = -PI;
+
+/// Beams within this angle outside a wall's or body's extent are still cast: the extent comes
+/// from [`fast_atan2`], whose error is 20 times smaller, so no beam that hits is skipped (the
+/// beams cast are tested exactly).
+const ANGLE_SLACK: f64 = 2e-4;
+
+/// `atan2` to within 1e-5 rad (a degree-11 odd polynomial on `[-1, 1]`, then octant symmetry):
+/// only decides which beams to cast, at a fraction of libm's cost.
+fn fast_atan2(y: f64, x: f64) -> f64 {
+    let (ax, ay) = (x.abs(), y.abs());
+    let (num, den) = if ay > ax { (ax, ay) } else { (ay, ax) };
+    if den == 0.0 {
+        return 0.0;
+    }
+    let t = num / den;
+    let t2 = t * t;
+    let mut a = t
+        * (0.999_977_26
+            + t2 * (-0.332_623_47
+                + t2 * (0.193_543_46
+                    + t2 * (-0.116_432_87 + t2 * (0.052_653_32 - t2 * 0.011_721_20)))));
+    if ay > ax {
+        a = FRAC_PI_2 - a;
+    }
+    if x < 0.0 {
+        a = PI - a;
+    }
+    if y < 0.0 {
+        -a
+    } else {
+        a
+    }
+}
+
+/// `floor` for the beam arithmetic's small values, without a libm call.
+fn floor_i64(v: f64) -> i64 {
+    let t = v as i64;
+    if (t as f64) > v {
+        t - 1
+    } else {
+        t
+    }
+}
+
+fn cross(a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
+    a.x * b.y - a.y * b.x
+}
+
+/// Squared distance from `p` to segment `w`.
+fn distance_squared(w: &Segment, p: &P2) -> f64 {
+    let ab = w.b - w.a;
+    let len2 = ab.norm_squared();
+    let t = if len2 > 0.0 {
+        ((p - w.a).dot(&ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p - (w.a + ab * t)).norm_squared()
+}
+
+/// A lidar's fixed geometry: its range and its beams' directions relative to beam 0.
+#[derive(Debug, Clone)]
+pub struct Lidar {
+    range: f64,
+    inc: f64,
+    /// `(cos, sin)` of `inc * i`.
+    offsets: Vec<(f64, f64)>,
+}
+
+impl Lidar {
+    pub fn new(beams: usize, range: f64) -> Lidar {
+        let inc = TAU / beams.max(1) as f64;
+        Lidar {
+            range,
+            inc,
+            offsets: (0..beams)
+                .map(|i| {
+                    let (s, c) = (inc * i as f64).sin_cos();
+                    (c, s)
+                })
+                .collect(),
+        }
+    }
+
+    /// A scan from `pose`: feed it the walls and bodies near the robot, then [`Scan::finish`].
+    /// Everything farther than the range may be fed too; it cannot shorten a beam.
+    pub fn start(&self, pose: &Pose) -> Scan<'_> {
+        let turn = pose.theta + ANGLE_MIN;
+        // Into [0, 2 pi) (give or take a rounding) without libm's fmod.
+        let base = turn - TAU * floor_i64(turn / TAU) as f64;
+        let (sin, cos) = base.sin_cos();
+        Scan {
+            lidar: self,
+            origin: pose.position(),
+            base,
+            dirs: self
+                .offsets
+                .iter()
+                .map(|&(c, s)| Vector2::new(cos * c - sin * s, sin * c + cos * s))
+                .collect(),
+            ranges: vec![self.range as f32; self.offsets.len()],
+        }
+    }
+}
+
+/// One scan being cast.
+pub struct Scan<'a> {
+    lidar: &'a Lidar,
+    origin: P2,
+    base: f64,
+    /// The beams' directions: beam 0's turned by each beam's offset.
+    dirs: Vec<Vector2<f64>>,
+    /// Kept in f32 as cast: rounding is monotonic, so the minimum of rounded hits is the rounded
+    /// minimum.
+    ranges: Vec<f32>,
+}
+
+impl Scan<'_> {
+    fn dir(&self, k: usize) -> Vector2<f64> {
+        self.dirs[k]
+    }
+
+    /// Angle of `v` from beam 0, in `[0, 2 pi)` give or take the slack.
+    fn angle_of(&self, v: &Vector2<f64>) -> f64 {
+        // `base` is in [0, 2 pi), the arc tangent in [-pi, pi].
+        let mut a = fast_atan2(v.y, v.x) - self.base;
+        while a < 0.0 {
+            a += TAU;
+        }
+        a
+    }
+
+    /// Calls `f` with every beam whose angle from beam 0 lies in `[from, from + len]`, widened
+    /// by the slack, wrapping around the circle.
+    fn for_beams(&mut self, from: f64, len: f64, mut f: impl FnMut(&mut Self, usize)) {
+        let n = self.lidar.offsets.len() as i64;
+        if n == 0 {
+            return;
+        }
+        // From the beam at or below the start: at most one beam more than needed.
+        let first = floor_i64((from - ANGLE_SLACK) / self.lidar.inc);
+        let last = floor_i64((from + len + ANGLE_SLACK) / self.lidar.inc);
+        // `first` is at least -n (the spans start at -pi / 2 or later), so wrapping is an add or
+        // a subtract, not a division per beam.
+        let mut k = first;
+        while k < 0 {
+            k += n;
+        }
+        for _ in first..=last.min(first + n - 1) {
+            if k >= n {
+                k -= n;
+            }
+            f(self, k as usize);
+            k += 1;
+        }
+    }
+
+    fn hit(&mut self, k: usize, s: f64) {
+        let r = &mut self.ranges[k];
+        *r = r.min(s as f32);
+    }
+
+    pub fn wall(&mut self, w: &Segment) {
+        let (range, o) = (self.lidar.range, self.origin);
+        let outside = |a: f64, b: f64, v: f64| v < a.min(b) - range || v > a.max(b) + range;
+        if outside(w.a.x, w.b.x, o.x) || outside(w.a.y, w.b.y, o.y) {
+            return; // its box is beyond the range
+        }
+        if distance_squared(w, &o) > range * range * (1.0 + 1e-9) {
+            return; // every hit would read beyond the range
+        }
+        let (va, vb) = (w.a - self.origin, w.b - self.origin);
+        let (aa, ab) = (self.angle_of(&va), self.angle_of(&vb));
+        // Seen from outside it, a segment covers the shorter arc between its ends.
+        let d = (ab - aa).rem_euclid(TAU);
+        let (from, len) = if d <= PI { (aa, d) } else { (ab, TAU - d) };
+        // `Segment::ray_hit`'s arithmetic with what does not depend on the beam done once, and
+        // its divisions only for a hit: the ray meets the wall's line at s = (w x e) / (dir x e),
+        // inside the wall when u = (w x dir) / (dir x e) is in [0, 1].
+        let e = w.b - w.a;
+        let num = cross(&va, &e);
+        self.for_beams(from, len, |scan, k| {
+            let dir = scan.dir(k);
+            let denom = cross(&dir, &e);
+            if denom.abs() < 1e-12 {
+                return; // parallel: a grazing ray does not "see" a zero-thickness wall
+            }
+            let cw = cross(&va, &dir);
+            // u in [0, 1] and s >= 0, with the signs of the numerators against the denominator's.
+            let inside = if denom > 0.0 {
+                (0.0..=denom).contains(&cw) && num >= 0.0
+            } else {
+                (denom..=0.0).contains(&cw) && num <= 0.0
+            };
+            if inside {
+                scan.hit(k, num / denom);
+            }
+        });
+    }
+
+    pub fn body(&mut self, centre: &P2, radius: f64) {
+        let v = centre - self.origin;
+        let reach = self.lidar.range + radius + 1e-6;
+        let dist2 = v.norm_squared();
+        if dist2 > reach * reach {
+            return; // every hit would read beyond the range
+        }
+        let dist = dist2.sqrt();
+        let origin = self.origin;
+        let cast = |scan: &mut Self, k: usize| {
+            if let Some(s) = ray_circle_hit(&origin, &scan.dir(k), centre, radius) {
+                scan.hit(k, s);
+            }
+        };
+        if dist <= radius || dist.is_nan() {
+            // Inside the body (or NaN): no shortcut.
+            for k in 0..self.lidar.offsets.len() {
+                cast(self, k);
+            }
+            return;
+        }
+        // asin is convex on [0, 1], so asin(x) <= x * pi / 2: a bound, not the angle.
+        let half = radius / dist * FRAC_PI_2;
+        let centre_angle = self.angle_of(&v);
+        self.for_beams(centre_angle - half, 2.0 * half, cast);
+    }
+
+    pub fn finish(self) -> LidarScan {
+        LidarScan {
+            angle_min: ANGLE_MIN as f32,
+            angle_increment: self.lidar.inc as f32,
+            range_max: self.lidar.range as f32,
+            ranges: self.ranges,
+        }
+    }
+}
+
+/// Cast `beams` rays evenly over 360 degrees from `pose`, each against every wall and body.
+/// Every hit beyond `range` reads `range`.
+pub fn scan_reference(
     pose: &Pose,
     beams: usize,
     range: f64,
@@ -15,11 +259,10 @@ pub fn scan(
     bodies: &[(P2, f64)],
 ) -> LidarScan {
     let origin = pose.position();
-    let inc = std::f64::consts::TAU / beams.max(1) as f64;
-    let angle_min = -std::f64::consts::PI;
+    let inc = TAU / beams.max(1) as f64;
     let ranges = (0..beams)
         .map(|i| {
-            let a = pose.theta + angle_min + inc * i as f64;
+            let a = pose.theta + ANGLE_MIN + inc * i as f64;
             let dir = Vector2::new(a.cos(), a.sin());
             let mut best = range;
             for w in walls {
@@ -36,7 +279,7 @@ pub fn scan(
         })
         .collect();
     LidarScan {
-        angle_min: angle_min as f32,
+        angle_min: ANGLE_MIN as f32,
         angle_increment: inc as f32,
         range_max: range as f32,
         ranges,
@@ -46,16 +289,103 @@ pub fn scan(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn fast(
+        pose: &Pose,
+        beams: usize,
+        range: f64,
+        walls: &[Segment],
+        bodies: &[(P2, f64)],
+    ) -> LidarScan {
+        let lidar = Lidar::new(beams, range);
+        let mut scan = lidar.start(pose);
+        for w in walls {
+            scan.wall(w);
+        }
+        for (c, r) in bodies {
+            scan.body(c, *r);
+        }
+        scan.finish()
+    }
+
+    #[test]
+    fn fast_atan2_is_within_a_twentieth_of_the_slack() {
+        let mut worst = 0.0f64;
+        for i in 0..100_000 {
+            let a = -PI + TAU * i as f64 / 100_000.0;
+            for r in [1e-3, 1.0, 7.0] {
+                let (y, x) = (r * a.sin(), r * a.cos());
+                let err = (fast_atan2(y, x) - y.atan2(x)).abs();
+                // The same angle either side of the cut at pi.
+                worst = worst.max(err.min(TAU - err));
+            }
+        }
+        assert!(worst < ANGLE_SLACK / 20.0, "{worst}");
+        assert_eq!(fast_atan2(0.0, 0.0), 0.0);
+    }
 
     #[test]
     fn sees_the_wall_ahead_and_a_robot_behind() {
         let wall = Segment::new(P2::new(2.0, -5.0), P2::new(2.0, 5.0));
         let body = (P2::new(-1.0, 0.0), 0.1);
-        let s = scan(&Pose::new(0.0, 0.0, 0.0), 36, 3.5, &[wall], &[body]);
-        let ahead = s.ranges[18]; // -pi + 18 * 10 deg = 0
-        assert!((ahead - 2.0).abs() < 1e-5, "{ahead}");
-        assert!((s.ranges[0] - 0.9).abs() < 1e-5, "{}", s.ranges[0]);
-        assert!((s.ranges[9] - 3.5).abs() < 1e-5); // straight right: nothing
-        assert!((s.bearing(18)).abs() < 1e-5);
+        for s in [
+            scan_reference(&Pose::new(0.0, 0.0, 0.0), 36, 3.5, &[wall], &[body]),
+            fast(&Pose::new(0.0, 0.0, 0.0), 36, 3.5, &[wall], &[body]),
+        ] {
+            let ahead = s.ranges[18]; // -pi + 18 * 10 deg = 0
+            assert!((ahead - 2.0).abs() < 1e-5, "{ahead}");
+            assert!((s.ranges[0] - 0.9).abs() < 1e-5, "{}", s.ranges[0]);
+            assert!((s.ranges[9] - 3.5).abs() < 1e-5); // straight right: nothing
+            assert!((s.bearing(18)).abs() < 1e-5);
+        }
+    }
+
+    /// Random rooms of walls and bodies, beams through wall ends and along walls: the culled
+    /// scan reads what casting every beam against everything reads.
+    #[test]
+    fn culled_scan_equals_casting_every_beam() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut worst = 0.0f32;
+        for case in 0..4000 {
+            let beams = [4, 36, 37, 360][case % 4];
+            let pose = Pose::new(
+                rng.gen_range(-1.0..1.0),
+                rng.gen_range(-1.0..1.0),
+                rng.gen_range(-10.0..10.0),
+            );
+            let mut walls: Vec<Segment> = (0..rng.gen_range(0..12))
+                .map(|_| {
+                    let mut p = || P2::new(rng.gen_range(-5.0..5.0), rng.gen_range(-5.0..5.0));
+                    let (a, b) = (p(), p());
+                    Segment::new(a, b)
+                })
+                .collect();
+            // Walls whose ends lie a hair inside beams 3 and 7 (far less than the atan2 error),
+            // and one along beam 5's line.
+            let at = |k: f64, off: f64, d: f64| {
+                let a = pose.theta + ANGLE_MIN + TAU / beams as f64 * k + off;
+                pose.position() + Vector2::new(a.cos(), a.sin()) * d
+            };
+            walls.push(Segment::new(at(3.0, -1e-7, 1.5), at(3.0, 0.3, 2.0)));
+            walls.push(Segment::new(at(7.0, -0.4, 2.5), at(7.0, 1e-7, 1.0)));
+            walls.push(Segment::new(at(5.0, 0.0, 0.5), at(5.0, 0.0, 2.0)));
+            let bodies: Vec<(P2, f64)> = (0..rng.gen_range(0..8))
+                .map(|_| {
+                    let c = P2::new(rng.gen_range(-4.0..4.0), rng.gen_range(-4.0..4.0));
+                    (c, 0.105)
+                })
+                .collect();
+            let reference = scan_reference(&pose, beams, 3.5, &walls, &bodies);
+            let culled = fast(&pose, beams, 3.5, &walls, &bodies);
+            assert_eq!(reference.ranges.len(), culled.ranges.len());
+            for (k, (r, c)) in reference.ranges.iter().zip(&culled.ranges).enumerate() {
+                // Beam directions by rotation differ from sin/cos of the sum in the last bit.
+                assert!((r - c).abs() <= 1e-5, "case {case} beam {k}: {r} vs {c}");
+                worst = worst.max((r - c).abs());
+            }
+        }
+        assert!(worst < 1e-5);
     }
 }

@@ -3,8 +3,8 @@
 use crate::camera::FrameTruth;
 use crate::config::WorldConfig;
 use crate::grid::{Grid, WallIndex};
-use crate::kinematics::{clamp_velocity, hits_wall, integrate};
-use crate::lidar;
+use crate::kinematics::{clamp_velocity, integrate};
+use crate::lidar::{self, Lidar};
 use crate::people::People;
 use protocol::{
     FloorPlan, Imu, MoveEvent, PersonState, Pose, RobotId, Segment, SensorReading, SimTime,
@@ -56,10 +56,25 @@ pub struct World {
     now: SimTime,
     rng: ChaCha8Rng,
     grid: Grid,
-    walls: WallIndex,
+    /// Walls that may touch a robot (or a robot being placed), for collisions.
+    touch_walls: WallIndex,
+    /// Walls within lidar range.
+    lidar_walls: WallIndex,
+    lidar: Lidar,
     truth: Vec<MoveEvent>,
-    /// Scratch buffer for wall queries.
-    near_walls: Vec<usize>,
+    /// Scratch for [`World::step`].
+    proposals: Vec<Proposal>,
+    /// Sense with the reference lidar and location lookup (`swarm bench sim --baseline`).
+    baseline: bool,
+}
+
+/// A robot's move before other robots are considered.
+#[derive(Debug, Clone, Copy)]
+struct Proposal {
+    v: Velocity,
+    next: Pose,
+    /// A wall is in the way.
+    walled: bool,
 }
 
 /// Clearance kept from walls and other robots when placing robots.
@@ -101,12 +116,19 @@ impl World {
                 plan: plan.name.clone(),
             });
         }
+        let touch_walls = WallIndex::new(lo, hi, 0.5, &plan.walls, r + PLACEMENT_MARGIN);
+        let hits_wall = |p: &P2, radius: f64| {
+            touch_walls
+                .near(p)
+                .iter()
+                .any(|&w| plan.walls[w as usize].distance_to(p) < radius)
+        };
         let mut attempts = 0usize;
         let max_attempts = 10_000 + robots * 1000;
         while bodies.len() < robots && attempts < max_attempts {
             attempts += 1;
             let p = P2::new(rng.gen_range(lo.x..hi.x), rng.gen_range(lo.y..hi.y));
-            if plan.locate(&p).is_none() || hits_wall(&p, r + PLACEMENT_MARGIN, &plan.walls) {
+            if plan.locate(&p).is_none() || hits_wall(&p, r + PLACEMENT_MARGIN) {
                 continue;
             }
             let mut free = true;
@@ -141,10 +163,14 @@ impl World {
             });
         }
         grid.rebuild(positions.iter().copied());
-        let walls = WallIndex::new(lo, hi, cfg.robot.lidar_range.max(1.0), &plan.walls);
+        let range = cfg.robot.lidar_range;
+        let lidar_walls = WallIndex::new(lo, hi, 1.0, &plan.walls, range);
         Ok(World {
-            walls,
-            near_walls: Vec::new(),
+            touch_walls,
+            lidar_walls,
+            lidar: Lidar::new(cfg.robot.lidar_beams, range),
+            baseline: false,
+            proposals: Vec::with_capacity(robots),
             plan,
             cfg,
             bodies,
@@ -154,6 +180,14 @@ impl World {
             grid,
             truth: Vec::new(),
         })
+    }
+
+    /// Sense as the world did before its lidar culled beams and its lookups were indexed: every
+    /// beam against every wall and body near the robot, locations tried one by one. The same
+    /// readings to the last f32 bit or so; kept as the baseline `swarm bench sim` compares with.
+    pub fn with_baseline_sensing(mut self) -> World {
+        self.baseline = true;
+        self
     }
 
     /// Start the clock at `t` instead of 0: a restarted world-service resumes the run's time, so
@@ -225,13 +259,15 @@ impl World {
         let r = rc.radius;
         self.grid
             .rebuild(self.bodies.iter().map(|b| b.pose.position()));
-        // Robots move one after another in id order: deterministic, and each sees the others'
-        // latest positions so two robots cannot step into the same spot.
-        for i in 0..self.bodies.len() {
-            let b = &self.bodies[i];
+        // Where each robot's command would take it, and whether a wall is in the way: depends
+        // on nothing another robot does this step. (Not worth threads: a step's physics takes
+        // 0.1 ms for 1000 robots, about what waking a second thread takes.)
+        let (now, plan, touch_walls) = (self.now, &self.plan, &self.touch_walls);
+        self.proposals.clear();
+        self.proposals.extend(self.bodies.iter().map(|b| {
             let fresh = b
                 .cmd_at
-                .is_some_and(|t| self.now.saturating_sub(t).0 <= rc.command_timeout_ms);
+                .is_some_and(|t| now.saturating_sub(t).0 <= rc.command_timeout_ms);
             let v = if fresh {
                 clamp_velocity(b.cmd, rc.max_linear, rc.max_angular)
             } else {
@@ -239,11 +275,17 @@ impl World {
             };
             let next = integrate(&b.pose, v, dt);
             let p = next.position();
-            self.walls.near(&p, r, &mut self.near_walls);
-            let mut blocked = self
-                .near_walls
+            let walled = touch_walls
+                .near(&p)
                 .iter()
-                .any(|&w| self.plan.walls[w].distance_to(&p) < r);
+                .any(|&w| plan.walls[w as usize].distance_to(&p) < r);
+            Proposal { v, next, walled }
+        }));
+        // Robots move one after another in id order: deterministic, and each sees the others'
+        // latest positions so two robots cannot step into the same spot.
+        for (i, &Proposal { v, next, walled }) in self.proposals.iter().enumerate() {
+            let p = next.position();
+            let mut blocked = walled;
             if !blocked {
                 let bodies = &self.bodies;
                 // Grid positions are from the start of the step; robots move < 0.1 m per step.
@@ -280,30 +322,53 @@ impl World {
         let b = self.bodies.get(i).ok_or(WorldError::UnknownRobot(id))?;
         let rc = &self.cfg.robot;
         let p = b.pose.position();
-        let mut near = Vec::new();
-        self.walls.near(&p, rc.lidar_range, &mut near);
-        let walls: Vec<Segment> = near
-            .iter()
-            .map(|&w| self.plan.walls[w])
-            .filter(|w| w.distance_to(&p) <= rc.lidar_range)
-            .collect();
-        let mut bodies = Vec::new();
-        self.grid
-            .for_each_near(&p, rc.lidar_range + rc.radius, |j| {
-                if j != i {
-                    bodies.push((self.bodies[j].pose.position(), rc.radius));
-                }
-            });
+        let lidar = if self.baseline {
+            self.scan_baseline(i)
+        } else {
+            let mut scan = self.lidar.start(&b.pose);
+            for &w in self.lidar_walls.near(&p) {
+                scan.wall(&self.plan.walls[w as usize]);
+            }
+            // Grid positions are from the start of the step; robots move < 0.1 m per step.
+            self.grid
+                .for_each_near(&p, rc.lidar_range + rc.radius + 0.1, |j| {
+                    if j != i {
+                        scan.body(&self.bodies[j].pose.position(), rc.radius);
+                    }
+                });
+            scan.finish()
+        };
         Ok(SensorReading {
             robot: id,
             at: self.now,
             pose: b.pose,
-            lidar: lidar::scan(&b.pose, rc.lidar_beams, rc.lidar_range, &walls, &bodies),
+            lidar,
             imu: Imu {
                 yaw_rate: b.applied.angular,
                 linear_acceleration: b.accel,
             },
         })
+    }
+
+    fn scan_baseline(&self, i: usize) -> protocol::LidarScan {
+        let rc = &self.cfg.robot;
+        let pose = self.bodies[i].pose;
+        let p = pose.position();
+        let walls: Vec<Segment> = self
+            .lidar_walls
+            .near(&p)
+            .iter()
+            .map(|&w| self.plan.walls[w as usize])
+            .filter(|w| w.distance_to(&p) <= rc.lidar_range)
+            .collect();
+        let mut bodies = Vec::new();
+        self.grid
+            .for_each_near(&p, rc.lidar_range + rc.radius + 0.1, |j| {
+                if j != i {
+                    bodies.push((self.bodies[j].pose.position(), rc.radius));
+                }
+            });
+        lidar::scan_reference(&pose, rc.lidar_beams, rc.lidar_range, &walls, &bodies)
     }
 
     /// A camera frame of robot `id` now: its location and who is there.
@@ -314,7 +379,11 @@ impl World {
             .get_mut(id.0 as usize)
             .ok_or(WorldError::UnknownRobot(id))?;
         b.frames += 1;
-        let location = self.plan.locate_near(&b.pose.position(), r);
+        let location = if self.baseline {
+            self.plan.locate_near_linear(&b.pose.position(), r)
+        } else {
+            self.plan.locate_near(&b.pose.position(), r)
+        };
         let present = self
             .people
             .states

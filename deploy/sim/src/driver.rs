@@ -6,7 +6,8 @@ use crate::trace::{BeliefUpdate, Trace};
 use protocol::{Belief, FloorPlan, Gossip, PersonId, RobotId, SimTime, Velocity};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use robot_agent::{Body, Brain, BrainConfig, Driver, Event};
+use rayon::prelude::*;
+use robot_agent::{Action, Body, Brain, BrainConfig, Driver, Event};
 use std::sync::Arc;
 use world_service::{CameraSchedule, FrameTruth, Perception, World, WorldConfig, WorldError};
 
@@ -20,6 +21,9 @@ pub struct SimConfig {
     pub brain: BrainConfig,
     /// Camera period, ms (*: 1 frame/s per robot).
     pub camera_period_ms: u64,
+    /// Run as the simulation ran before it was made fast: the reference lidar and location
+    /// lookups, one robot after another (`swarm bench sim --baseline`).
+    pub baseline: bool,
 }
 
 /// Counters summed over a run's robots.
@@ -68,6 +72,9 @@ pub fn run_observed(
     observe: &mut dyn FnMut(&World),
 ) -> Result<(Trace, SimStats), WorldError> {
     let mut world = World::new(cfg.plan.clone(), cfg.world.clone(), cfg.robots, cfg.seed)?;
+    if cfg.baseline {
+        world = world.with_baseline_sensing();
+    }
     let mut brains: Vec<Brain> = world
         .robot_ids()
         .map(|id| {
@@ -92,13 +99,24 @@ pub fn run_observed(
     let mut occupied = vec![false; cfg.plan.locations.len()];
     let mut last_location: Vec<_> = brains.iter().map(|_| None).collect();
     let mut hearers = Vec::new();
+    let mut steering: Vec<Vec<Action>> = brains.iter().map(|_| Vec::new()).collect();
 
     // Sense -> think -> act, then physics.
     loop {
         let now = world.now();
+        if cfg.baseline {
+            for (i, (brain, actions)) in brains.iter_mut().zip(&mut steering).enumerate() {
+                brain.handle(
+                    Event::Sensors(world.sensors(RobotId(i as u32))?),
+                    now,
+                    actions,
+                );
+            }
+        } else {
+            sense_and_steer(&world, &mut brains, &mut steering, now)?;
+        }
         for (i, brain) in brains.iter_mut().enumerate() {
             let id = RobotId(i as u32);
-            let reading = world.sensors(id)?;
             let frame = if camera.due(i, now) {
                 let frame = world.camera(id)?;
                 // Mixing, sampled at the camera rate: how often robots change location.
@@ -120,7 +138,7 @@ pub fn run_observed(
                 rng: &mut perception_rng,
                 error: None,
             };
-            driver.handle(brain, Event::Sensors(reading), now, &mut body);
+            driver.carry_out(brain, now, &mut steering[i], &mut body);
             if let Some(f) = &frame {
                 let event = Event::CameraFrame {
                     frame_id: f.frame_id,
@@ -182,6 +200,32 @@ pub fn run_observed(
         stats.bumps += world.bumps(RobotId(i as u32));
     }
     Ok((trace, stats))
+}
+
+/// Robots per task when sensing on several threads: a scan costs a few microseconds, so
+/// smaller tasks would cost more to hand out than to do.
+const ROBOTS_PER_TASK: usize = 32;
+
+/// Every robot's sensor reading and its brain's reaction to it, on all of rayon's threads.
+/// The same as doing them one robot after another: a reading depends only on the poses, which
+/// nothing changes before the physics step, and a brain's reaction only on its own state; the
+/// actions are carried out afterwards in robot order.
+fn sense_and_steer(
+    world: &World,
+    brains: &mut [Brain],
+    steering: &mut [Vec<Action>],
+    now: SimTime,
+) -> Result<(), WorldError> {
+    brains
+        .par_iter_mut()
+        .zip(steering.par_iter_mut())
+        .enumerate()
+        .with_min_len(ROBOTS_PER_TASK)
+        .try_for_each(|(i, (brain, actions))| {
+            let reading = world.sensors(RobotId(i as u32))?;
+            brain.handle(Event::Sensors(reading), now, actions);
+            Ok(())
+        })
 }
 
 /// One second's sample of which locations hold a robot.

@@ -83,6 +83,7 @@ pub fn run(spec: &ExperimentSpec, on_done: impl Fn() + Sync) -> anyhow::Result<V
                 world: spec.world.clone(),
                 brain: spec.brain.clone(),
                 camera_period_ms: spec.camera_period_ms,
+                baseline: false,
             };
             let mut perception = spec.perception.clone();
             let (trace, stats) = driver::run(&cfg, &mut perception).map_err(|err| {
