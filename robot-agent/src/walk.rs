@@ -76,7 +76,14 @@ pub struct BallisticWalk {
 
 /// Angle in (-pi, pi].
 pub fn wrap(a: f64) -> f64 {
-    let a = (a + PI).rem_euclid(2.0 * PI) - PI;
+    let t = a + PI;
+    // Already within a turn, the remainder is `t` itself: skip libm's fmod (the same bits).
+    let t = if (0.0..2.0 * PI).contains(&t) {
+        t
+    } else {
+        t.rem_euclid(2.0 * PI)
+    };
+    let a = t - PI;
     if a == -PI {
         PI
     } else {

@@ -4,13 +4,19 @@
 use protocol::buckets::{bounding_box, cell_index, StaticBuckets};
 use protocol::{Segment, P2};
 
+/// Points bucketed by cell in one flat array (a counting sort per rebuild), each with its
+/// position, so a query reads a few contiguous runs of memory and no one else's state.
 #[derive(Debug, Clone)]
 pub struct Grid {
     origin: P2,
     cell: f64,
     cols: usize,
     rows: usize,
-    buckets: Vec<Vec<usize>>,
+    /// `entries[starts[c]..starts[c + 1]]`: the points of cell `c`, by index.
+    starts: Vec<u32>,
+    entries: Vec<(u32, P2)>,
+    /// Scratch: each point's cell and position.
+    pending: Vec<(u32, P2)>,
 }
 
 impl Grid {
@@ -23,7 +29,9 @@ impl Grid {
             cell,
             cols,
             rows,
-            buckets: vec![Vec::new(); cols * rows],
+            starts: vec![0; cols * rows + 1],
+            entries: Vec::new(),
+            pending: Vec::new(),
         }
     }
 
@@ -34,32 +42,46 @@ impl Grid {
         )
     }
 
+    /// Holds exactly `points` (point `i` with index `i`) from now on.
     pub fn rebuild(&mut self, points: impl Iterator<Item = P2>) {
-        for b in &mut self.buckets {
-            b.clear();
-        }
-        for (i, p) in points.enumerate() {
+        self.pending.clear();
+        self.starts.fill(0);
+        for p in points {
             let (c, r) = self.coords(&p);
-            self.buckets[r * self.cols + c].push(i);
+            let cell = r * self.cols + c;
+            self.pending.push((cell as u32, p));
+            self.starts[cell + 1] += 1;
         }
+        let cells = self.cols * self.rows;
+        for c in 0..cells {
+            self.starts[c + 1] += self.starts[c];
+        }
+        // Each point to its cell's next free slot; that moves every start to the next cell's,
+        // so they are shifted back after.
+        self.entries.resize(self.pending.len(), (0, P2::origin()));
+        for (i, &(cell, p)) in self.pending.iter().enumerate() {
+            let slot = &mut self.starts[cell as usize];
+            self.entries[*slot as usize] = (i as u32, p);
+            *slot += 1;
+        }
+        self.starts.copy_within(0..cells, 1);
+        self.starts[0] = 0;
     }
 
-    /// Add one point with index `i` (for incremental building).
-    pub fn insert(&mut self, i: usize, p: P2) {
-        let (c, r) = self.coords(&p);
-        self.buckets[r * self.cols + c].push(i);
-    }
-
-    /// Calls `f` with every index whose bucket overlaps the square of half-side `radius` around
-    /// `p` (a superset of the points within `radius`; callers check the distance).
-    pub fn for_each_near(&self, p: &P2, radius: f64, mut f: impl FnMut(usize)) {
+    /// Calls `f` with the index and position of every point whose cell overlaps the square of
+    /// half-side `radius` around `p` (a superset of the points within `radius`; callers check
+    /// the distance).
+    pub fn for_each_near(&self, p: &P2, radius: f64, mut f: impl FnMut(usize, &P2)) {
         let (c0, r0) = self.coords(&P2::new(p.x - radius, p.y - radius));
         let (c1, r1) = self.coords(&P2::new(p.x + radius, p.y + radius));
         for r in r0..=r1 {
-            for c in c0..=c1 {
-                for &i in &self.buckets[r * self.cols + c] {
-                    f(i);
-                }
+            // A row's cells are contiguous: one run of entries.
+            let (from, to) = (
+                self.starts[r * self.cols + c0],
+                self.starts[r * self.cols + c1 + 1],
+            );
+            for (i, q) in &self.entries[from as usize..to as usize] {
+                f(*i as usize, q);
             }
         }
     }
@@ -100,14 +122,24 @@ mod tests {
             .map(|i| P2::new((i * 37 % 101) as f64 / 10.0, (i * 53 % 97) as f64 / 10.0))
             .collect();
         let mut g = Grid::new(P2::new(0.0, 0.0), P2::new(10.0, 10.0), 0.7);
+        // Twice: a rebuild forgets what the last one held.
+        g.rebuild(pts.iter().map(|p| P2::new(10.0 - p.x, p.y)));
         g.rebuild(pts.iter().copied());
-        let q = P2::new(4.2, 5.1);
-        let mut near = Vec::new();
-        g.for_each_near(&q, 1.5, |i| near.push(i));
-        for (i, p) in pts.iter().enumerate() {
-            if (p - q).norm() <= 1.5 {
-                assert!(near.contains(&i));
+        for q in [P2::new(4.2, 5.1), P2::new(0.0, 0.0), P2::new(9.9, 3.0)] {
+            let mut near = Vec::new();
+            g.for_each_near(&q, 1.5, |i, p| {
+                assert_eq!(*p, pts[i], "the position of point {i}");
+                near.push(i);
+            });
+            for (i, p) in pts.iter().enumerate() {
+                if (p - q).norm() <= 1.5 {
+                    assert!(near.contains(&i), "point {i} near {q:?}");
+                }
             }
+            let mut unique = near.clone();
+            unique.sort_unstable();
+            unique.dedup();
+            assert_eq!(unique.len(), near.len(), "each point once");
         }
     }
 

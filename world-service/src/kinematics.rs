@@ -25,6 +25,9 @@ pub fn integrate(pose: &Pose, v: Velocity, dt: f64) -> Pose {
 
 /// Angle in (-pi, pi].
 pub fn wrap_angle(a: f64) -> f64 {
+    if a > -std::f64::consts::PI && a <= std::f64::consts::PI {
+        return a; // what the remainder below would give, without libm's fmod
+    }
     let mut a = a % std::f64::consts::TAU;
     if a <= -std::f64::consts::PI {
         a += std::f64::consts::TAU;

@@ -107,11 +107,8 @@ impl Lidar {
             lidar: self,
             origin: pose.position(),
             base,
-            dirs: self
-                .offsets
-                .iter()
-                .map(|&(c, s)| Vector2::new(cos * c - sin * s, sin * c + cos * s))
-                .collect(),
+            cos,
+            sin,
             ranges: vec![self.range as f32; self.offsets.len()],
         }
     }
@@ -122,8 +119,9 @@ pub struct Scan<'a> {
     lidar: &'a Lidar,
     origin: P2,
     base: f64,
-    /// The beams' directions: beam 0's turned by each beam's offset.
-    dirs: Vec<Vector2<f64>>,
+    /// Beam 0's direction; beam k's is it turned by k's offset.
+    cos: f64,
+    sin: f64,
     /// Kept in f32 as cast: rounding is monotonic, so the minimum of rounded hits is the rounded
     /// minimum.
     ranges: Vec<f32>,
@@ -131,7 +129,8 @@ pub struct Scan<'a> {
 
 impl Scan<'_> {
     fn dir(&self, k: usize) -> Vector2<f64> {
-        self.dirs[k]
+        let (c, s) = self.lidar.offsets[k];
+        Vector2::new(self.cos * c - self.sin * s, self.sin * c + self.cos * s)
     }
 
     /// Angle of `v` from beam 0, in `[0, 2 pi)` give or take the slack.

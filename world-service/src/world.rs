@@ -123,6 +123,8 @@ impl World {
                 .iter()
                 .any(|&w| plan.walls[w as usize].distance_to(p) < radius)
         };
+        // positions[..in_grid] are in the grid.
+        let mut in_grid = 0;
         let mut attempts = 0usize;
         let max_attempts = 10_000 + robots * 1000;
         while bodies.len() < robots && attempts < max_attempts {
@@ -131,15 +133,18 @@ impl World {
             if plan.locate(&p).is_none() || hits_wall(&p, r + PLACEMENT_MARGIN) {
                 continue;
             }
-            let mut free = true;
-            grid.for_each_near(&p, 2.0 * r + PLACEMENT_MARGIN, |j| {
-                free &= (positions[j] - p).norm() >= 2.0 * r + PLACEMENT_MARGIN;
-            });
+            let gap = 2.0 * r + PLACEMENT_MARGIN;
+            let mut free = positions[in_grid..].iter().all(|q| (q - p).norm() >= gap);
+            grid.for_each_near(&p, gap, |_, q| free &= (q - p).norm() >= gap);
             if !free {
                 continue;
             }
-            grid.insert(positions.len(), p);
             positions.push(p);
+            // The last few placed are checked one by one; the grid takes them in batches.
+            if positions.len() - in_grid >= 64 {
+                grid.rebuild(positions.iter().copied());
+                in_grid = positions.len();
+            }
             bodies.push(Body {
                 pose: Pose::new(
                     p.x,
@@ -231,9 +236,8 @@ impl World {
     /// Robots whose centre is within `radius` of `p` now, ascending by id.
     pub fn robots_within(&self, p: &P2, radius: f64, out: &mut Vec<RobotId>) {
         out.clear();
-        // The grid holds positions from the start of the step; robots move < 0.1 m per step.
-        self.grid.for_each_near(p, radius + 0.1, |j| {
-            if (self.bodies[j].pose.position() - p).norm() <= radius {
+        self.grid.for_each_near(p, radius, |j, q| {
+            if (q - p).norm() <= radius {
                 out.push(RobotId(j as u32));
             }
         });
@@ -257,8 +261,6 @@ impl World {
         let dt = self.cfg.dt_ms as f64 / 1000.0;
         let rc = &self.cfg.robot;
         let r = rc.radius;
-        self.grid
-            .rebuild(self.bodies.iter().map(|b| b.pose.position()));
         // Where each robot's command would take it, and whether a wall is in the way: depends
         // on nothing another robot does this step. (Not worth threads: a step's physics takes
         // 0.1 ms for 1000 robots, about what waking a second thread takes.)
@@ -289,7 +291,7 @@ impl World {
             if !blocked {
                 let bodies = &self.bodies;
                 // Grid positions are from the start of the step; robots move < 0.1 m per step.
-                self.grid.for_each_near(&p, 2.0 * r + 0.1, |j| {
+                self.grid.for_each_near(&p, 2.0 * r + 0.1, |j, _| {
                     blocked |= j != i && (bodies[j].pose.position() - p).norm() < 2.0 * r;
                 });
             }
@@ -308,6 +310,9 @@ impl World {
             }
             b.accel = (b.applied.linear - prev_linear) / dt;
         }
+        // Between steps the grid holds where the robots are.
+        self.grid
+            .rebuild(self.bodies.iter().map(|b| b.pose.position()));
         self.now = self.now.plus_ms(self.cfg.dt_ms);
         let moves = self
             .people
@@ -329,11 +334,10 @@ impl World {
             for &w in self.lidar_walls.near(&p) {
                 scan.wall(&self.plan.walls[w as usize]);
             }
-            // Grid positions are from the start of the step; robots move < 0.1 m per step.
             self.grid
-                .for_each_near(&p, rc.lidar_range + rc.radius + 0.1, |j| {
+                .for_each_near(&p, rc.lidar_range + rc.radius, |j, q| {
                     if j != i {
-                        scan.body(&self.bodies[j].pose.position(), rc.radius);
+                        scan.body(q, rc.radius);
                     }
                 });
             scan.finish()
@@ -363,9 +367,9 @@ impl World {
             .collect();
         let mut bodies = Vec::new();
         self.grid
-            .for_each_near(&p, rc.lidar_range + rc.radius + 0.1, |j| {
+            .for_each_near(&p, rc.lidar_range + rc.radius, |j, q| {
                 if j != i {
-                    bodies.push((self.bodies[j].pose.position(), rc.radius));
+                    bodies.push((*q, rc.radius));
                 }
             });
         lidar::scan_reference(&pose, rc.lidar_beams, rc.lidar_range, &walls, &bodies)
