@@ -105,6 +105,14 @@ fn bad_input_is_a_clear_error_not_a_panic() {
         );
         assert!(!err.contains("panicked"), "{args:?}: {err}");
     }
+    // Refused while parsing the flags: clap's usage error (exit 2).
+    let o = swarm(&["bench", "sim", "--threads", "0"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("a thread count is a positive number or `all`"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -113,17 +121,37 @@ fn bench_reports_simulation_speed() {
         "bench",
         "sim",
         "--robots",
-        "4,12",
+        "4,100",
         "--sim-seconds",
         "20",
+        "--threads",
+        "1,2",
+        "--baseline",
         "--json",
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let rows: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let rows = rows.as_array().unwrap();
-    assert_eq!(rows.len(), 2);
+    // A row per size and thread count (the bench itself fails if the traces differ).
+    let shape: Vec<(u64, u64)> = rows
+        .iter()
+        .map(|r| {
+            (
+                r["robots"].as_u64().unwrap(),
+                r["threads"].as_u64().unwrap(),
+            )
+        })
+        .collect();
+    assert_eq!(shape, [(4, 1), (4, 2), (100, 1), (100, 2)]);
     for r in rows {
         assert!(r["sim_seconds_per_wall_second"].as_f64().unwrap() > 0.0);
+        let rate = r["robot_steps_per_second"].as_f64().unwrap();
+        let base = r["baseline_robot_steps_per_second"].as_f64().unwrap();
+        let ratio = r["ratio_to_baseline"].as_f64().unwrap();
+        assert!(
+            base > 0.0 && (ratio - rate / base).abs() < 1e-9 * ratio,
+            "{r}"
+        );
     }
 }
 
