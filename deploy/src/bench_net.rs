@@ -3,6 +3,7 @@
 
 use crate::procs::child as launch;
 use crate::procs::distributed::{self, RunSpec};
+use anyhow::Context;
 use protocol::{Gossip, LocationId, Pose, Record, RobotId, SimTime};
 use serde::Serialize;
 use std::time::{Duration, Instant};
@@ -201,6 +202,8 @@ async fn ping_pong(
 #[derive(Debug, Serialize)]
 pub struct KeepUp {
     pub robots: usize,
+    /// Copies of environment A the swarm ran on.
+    pub floor_copies: usize,
     pub target_speed: f64,
     pub achieved_speed: f64,
     pub late_ticks: u64,
@@ -208,6 +211,9 @@ pub struct KeepUp {
     /// Commands the world received per robot per tick: below 1, agents answer late or not at all
     /// (a robot whose command is older than the timeout stops).
     pub command_ratio: f64,
+    /// Gossip messages an agent received per simulated second (its 3x3 cells; the fan-out a
+    /// dense swarm pays for), mean over the agents.
+    pub gossip_heard_per_sim_s: f64,
     /// Per agent, mean over the agents: peak RSS, and CPU ms per simulated second.
     pub agent_rss_mb: f64,
     pub agent_cpu_ms_per_sim_s: f64,
@@ -221,6 +227,34 @@ pub struct KeepUp {
     pub limit: Option<String>,
 }
 
+/// A folder for the tiled plans the child processes read, removed when dropped.
+struct PlanDir(std::path::PathBuf);
+
+impl Drop for PlanDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn tempdir_for_plans() -> anyhow::Result<PlanDir> {
+    let dir = std::env::temp_dir().join(format!("swarm-keepup-plans-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    Ok(PlanDir(dir))
+}
+
+/// Environment A, or `copies` of it side by side written where every process can read it.
+fn tiled_plan(dir: &std::path::Path, copies: usize) -> anyhow::Result<swarm_files::PlanSource> {
+    let a = swarm_files::PlanSource::Builtin("A".into());
+    if copies <= 1 {
+        return Ok(a);
+    }
+    let tiled = protocol::tiled(&a.read()?, copies).map_err(anyhow::Error::msg)?;
+    let path = dir.join(format!("A-x{copies}.toml"));
+    let text = toml::to_string(&tiled).context("writing the tiled plan")?;
+    std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(swarm_files::PlanSource::File(path))
+}
+
 /// Distributed runs of `wall_seconds` each at increasing speeds, per swarm size, until the world
 /// no longer reaches 95 % of its target or the agents no longer answer 80 % of the ticks (with
 /// the 1 s command timeout, no robot then ever stops for want of a command).
@@ -228,15 +262,20 @@ pub async fn keepup(
     sizes: &[usize],
     speeds: &[f64],
     wall_seconds: f64,
+    robots_per_copy: usize,
     bin_dir: Option<std::path::PathBuf>,
 ) -> anyhow::Result<Vec<KeepUp>> {
-    let plan = swarm_files::PlanSource::Builtin("A".into()).load()?;
+    anyhow::ensure!(robots_per_copy > 0, "--robots-per-copy must be at least 1");
+    let plans = tempdir_for_plans()?;
     let mut rows = Vec::new();
     for &robots in sizes {
+        let copies = robots.div_ceil(robots_per_copy).max(1);
+        let plan_arg = tiled_plan(&plans.0, copies)?;
+        let plan = plan_arg.load()?;
         for &speed in speeds {
             let spec = RunSpec {
                 plan: plan.clone(),
-                plan_arg: swarm_files::PlanSource::Builtin("A".into()),
+                plan_arg: plan_arg.clone(),
                 robots,
                 duration_s: (speed * wall_seconds).round().max(1.0),
                 speed,
@@ -296,8 +335,16 @@ pub async fn keepup(
                     "the world's tick (its publish fan-out) fell behind".into()
                 }
             });
+            let gossip_heard = agents
+                .iter()
+                .filter_map(|v| v["brain"]["gossip_received"].as_f64())
+                .sum::<f64>()
+                / agents.len().max(1) as f64
+                / sim.max(1e-9);
             let row = KeepUp {
                 robots,
+                floor_copies: copies,
+                gossip_heard_per_sim_s: gossip_heard,
                 target_speed: speed,
                 achieved_speed: achieved,
                 late_ticks: world["late_ticks"].as_u64().unwrap_or(0),

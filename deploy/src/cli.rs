@@ -303,6 +303,11 @@ pub enum BenchCommand {
         /// Wall seconds per point.
         #[arg(long = "wall-seconds", default_value_t = 5.0)]
         wall_seconds: f64,
+        /// Robots per copy of environment A, copies side by side as in `swarm bench sim`: 12 keeps
+        /// the density of the paper's largest swarm; as many as the swarm crowds it all into one
+        /// copy, where a gossip message reaches dozens of agents.
+        #[arg(long = "robots-per-copy", default_value_t = 12)]
+        robots_per_copy: usize,
         #[arg(long = "bin-dir")]
         bin_dir: Option<PathBuf>,
     },

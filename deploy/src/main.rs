@@ -54,21 +54,30 @@ fn main() -> ExitCode {
             robots,
             speeds,
             wall_seconds,
+            robots_per_copy,
             bin_dir,
         }) => block_on(async {
-            let rows =
-                deploy::bench_net::keepup(robots, speeds, *wall_seconds, bin_dir.clone()).await?;
-            println!("| robots | target speed | achieved | late ticks | max lag ms | commands / tick / robot | agent RSS MB | agent CPU ms / sim s | agents' cores | router cores | world cores | keeps up |");
-            println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|");
+            let rows = deploy::bench_net::keepup(
+                robots,
+                speeds,
+                *wall_seconds,
+                *robots_per_copy,
+                bin_dir.clone(),
+            )
+            .await?;
+            println!("| robots | floor copies | target speed | achieved | late ticks | max lag ms | commands / tick / robot | gossip heard / agent / sim s | agent RSS MB | agent CPU ms / sim s | agents' cores | router cores | world cores | keeps up |");
+            println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|");
             for r in rows {
                 println!(
-                    "| {} | {} | {:.1} | {} | {:.0} | {:.2} | {:.1} | {:.1} | {:.2} | {:.2} | {:.2} | {} |",
+                    "| {} | {} | {} | {:.1} | {} | {:.0} | {:.2} | {:.1} | {:.1} | {:.1} | {:.2} | {:.2} | {:.2} | {} |",
                     r.robots,
+                    r.floor_copies,
                     r.target_speed,
                     r.achieved_speed,
                     r.late_ticks,
                     r.max_lag_ms,
                     r.command_ratio,
+                    r.gossip_heard_per_sim_s,
                     r.agent_rss_mb,
                     r.agent_cpu_ms_per_sim_s,
                     r.agents_cores,

@@ -300,3 +300,50 @@ impl Drop for KillOnDrop {
         }
     }
 }
+
+/// `swarm bench keepup` on tiled floors: the plan it writes is the one every process reads, and
+/// a row reports the copies and the gossip each agent heard. (Whether it keeps up depends on the
+/// machine; not asserted.)
+#[test]
+fn keepup_runs_the_swarm_on_tiled_copies() {
+    let o = Command::new(bin("swarm"))
+        .args([
+            "bench",
+            "keepup",
+            "--robots",
+            "4",
+            "--speeds",
+            "5",
+            "--wall-seconds",
+            "2",
+            "--robots-per-copy",
+            "2",
+        ])
+        .env("RUST_LOG", "warn")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let pid = o.id();
+    let o = o.wait_with_output().unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{out}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let row: Vec<&str> = out
+        .lines()
+        .last()
+        .unwrap()
+        .split('|')
+        .map(str::trim)
+        .collect();
+    assert_eq!(&row[1..3], ["4", "2"], "4 robots on 2 copies: {out}");
+    let heard: f64 = row[8].parse().unwrap();
+    assert!(heard.is_finite() && heard >= 0.0, "{out}");
+    let achieved: f64 = row[4].parse().unwrap();
+    assert!(achieved > 0.0, "the world ran: {out}");
+    let plans = std::env::temp_dir().join(format!("swarm-keepup-plans-{pid}"));
+    assert!(!plans.exists(), "the tiled plans are removed");
+}
