@@ -1,6 +1,6 @@
 //! Differential-drive (unicycle) kinematics with collisions against walls and other robots.
 
-use protocol::{Pose, Segment, Velocity, P2};
+use protocol::{Pose, Velocity};
 
 /// Limit a command to what the motors can do; non-finite commands are a stop.
 pub fn clamp_velocity(v: Velocity, max_linear: f64, max_angular: f64) -> Velocity {
@@ -35,11 +35,6 @@ pub fn wrap_angle(a: f64) -> f64 {
         a -= std::f64::consts::TAU;
     }
     a
-}
-
-/// Whether a robot disc of `radius` at `p` overlaps any wall.
-pub fn hits_wall(p: &P2, radius: f64, walls: &[Segment]) -> bool {
-    walls.iter().any(|w| w.distance_to(p) < radius)
 }
 
 #[cfg(test)]
