@@ -239,6 +239,9 @@ impl Drop for PlanDir {
 fn tempdir_for_plans() -> anyhow::Result<PlanDir> {
     let dir = std::env::temp_dir().join(format!("swarm-keepup-plans-{}", std::process::id()));
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    // Absolute, so children started in other folders find it whatever TMPDIR says.
+    let dir =
+        std::fs::canonicalize(&dir).with_context(|| format!("cannot resolve {}", dir.display()))?;
     Ok(PlanDir(dir))
 }
 

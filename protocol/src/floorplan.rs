@@ -83,7 +83,8 @@ pub enum FloorPlanError {
     NonFinite,
 }
 
-/// A validated plan with derived walls and adjacency.
+/// A validated plan with derived walls and adjacency. Treat it as frozen once made: lookups
+/// build an index of its locations on first use (make a new plan with `from_file` to change it).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FloorPlan {
     pub name: String,

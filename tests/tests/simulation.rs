@@ -187,7 +187,11 @@ fn any_thread_count_gives_the_same_run() {
 #[test]
 fn the_fast_sensing_gives_the_baseline_run() {
     // Culled beams, rotated beam directions and indexed lookups against casting every beam with
-    // its own sine and cosine and trying every location: the same run, to the bit.
+    // its own sine and cosine and trying every location: the same run, to the bit. (Rotated
+    // directions may move a reading by one f32 step, which could flip a turn; that happens
+    // neither in this run nor in the paper experiment, whose events.csv is the same as before.
+    // Should a change elsewhere make it happen, the lidar's own test says whether the cast is
+    // still within its tolerance.)
     let cfg = big_swarm();
     let (fast, stats) = run_on(2, &cfg);
     let (baseline, s) = run_on(

@@ -72,6 +72,9 @@ impl Grid {
     /// half-side `radius` around `p` (a superset of the points within `radius`; callers check
     /// the distance).
     pub fn for_each_near(&self, p: &P2, radius: f64, mut f: impl FnMut(usize, &P2)) {
+        if radius.is_nan() || radius < 0.0 {
+            return;
+        }
         let (c0, r0) = self.coords(&P2::new(p.x - radius, p.y - radius));
         let (c1, r1) = self.coords(&P2::new(p.x + radius, p.y + radius));
         for r in r0..=r1 {

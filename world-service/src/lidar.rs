@@ -48,9 +48,9 @@ fn fast_atan2(y: f64, x: f64) -> f64 {
 
 /// `floor` for the beam arithmetic's small values, without a libm call.
 fn floor_i64(v: f64) -> i64 {
-    let t = v as i64;
+    let t = v as i64; // saturates; NaN is 0
     if (t as f64) > v {
-        t - 1
+        t.saturating_sub(1)
     } else {
         t
     }
@@ -100,8 +100,13 @@ impl Lidar {
     /// Everything farther than the range may be fed too; it cannot shorten a beam.
     pub fn start(&self, pose: &Pose) -> Scan<'_> {
         let turn = pose.theta + ANGLE_MIN;
-        // Into [0, 2 pi) (give or take a rounding) without libm's fmod.
-        let base = turn - TAU * floor_i64(turn / TAU) as f64;
+        // Into [0, 2 pi) (give or take a rounding), without libm's fmod for a heading of a few
+        // turns (the world keeps it within one).
+        let base = if turn.abs() < 1e6 {
+            turn - TAU * floor_i64(turn / TAU) as f64
+        } else {
+            turn.rem_euclid(TAU)
+        };
         let (sin, cos) = base.sin_cos();
         Scan {
             lidar: self,
@@ -137,8 +142,11 @@ impl Scan<'_> {
     fn angle_of(&self, v: &Vector2<f64>) -> f64 {
         // `base` is in [0, 2 pi), the arc tangent in [-pi, pi].
         let mut a = fast_atan2(v.y, v.x) - self.base;
-        while a < 0.0 {
-            a += TAU;
+        // Twice at most (and never for a heading that is not finite, whose scan reads nothing).
+        for _ in 0..2 {
+            if a < 0.0 {
+                a += TAU;
+            }
         }
         a
     }
@@ -150,16 +158,24 @@ impl Scan<'_> {
         if n == 0 {
             return;
         }
+        if !(from.is_finite() && len.is_finite()) {
+            // A heading that is not finite: every beam (they read the range, as the reference's).
+            for k in 0..n as usize {
+                f(self, k);
+            }
+            return;
+        }
         // From the beam at or below the start: at most one beam more than needed.
         let first = floor_i64((from - ANGLE_SLACK) / self.lidar.inc);
         let last = floor_i64((from + len + ANGLE_SLACK) / self.lidar.inc);
-        // `first` is at least -n (the spans start at -pi / 2 or later), so wrapping is an add or
-        // a subtract, not a division per beam.
-        let mut k = first;
-        while k < 0 {
-            k += n;
-        }
-        for _ in first..=last.min(first + n - 1) {
+        // The spans start within a turn of beam 0 (a remainder only for those starting below
+        // it); after that wrapping is a subtraction, not a division per beam.
+        let mut k = if (0..n).contains(&first) {
+            first
+        } else {
+            first.rem_euclid(n)
+        };
+        for _ in first..=last.min(first.saturating_add(n - 1)) {
             if k >= n {
                 k -= n;
             }
@@ -225,8 +241,8 @@ impl Scan<'_> {
                 scan.hit(k, s);
             }
         };
-        if dist <= radius || dist.is_nan() {
-            // Inside the body (or NaN): no shortcut.
+        if dist <= radius || dist.is_nan() || radius.is_nan() || radius <= 0.0 {
+            // Inside the body, or not a body: no shortcut.
             for k in 0..self.lidar.offsets.len() {
                 cast(self, k);
             }
@@ -323,6 +339,30 @@ mod tests {
         }
         assert!(worst < ANGLE_SLACK / 20.0, "{worst}");
         assert_eq!(fast_atan2(0.0, 0.0), 0.0);
+    }
+
+    #[test]
+    fn odd_poses_and_bodies_read_as_the_reference_reads_them() {
+        let wall = Segment::new(P2::new(2.0, -5.0), P2::new(2.0, 5.0));
+        for theta in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN, 1e300, -1e20] {
+            let pose = Pose::new(0.0, 0.0, theta);
+            let r = scan_reference(&pose, 36, 3.5, &[wall], &[]);
+            let f = fast(&pose, 36, 3.5, &[wall], &[]);
+            assert_eq!(r.ranges.len(), f.ranges.len());
+            assert!(
+                f.ranges.iter().all(|v| v.is_finite() && *v <= 3.5),
+                "{theta}"
+            );
+        }
+        for radius in [-0.1, 0.0, f64::NAN] {
+            let pose = Pose::new(0.0, 0.0, 0.3);
+            let bodies = [(P2::new(1.0, 0.0), radius)];
+            let (r, f) = (
+                scan_reference(&pose, 36, 3.5, &[], &bodies),
+                fast(&pose, 36, 3.5, &[], &bodies),
+            );
+            assert_eq!(r.ranges, f.ranges, "radius {radius}");
+        }
     }
 
     #[test]

@@ -188,8 +188,10 @@ impl World {
     }
 
     /// Sense as the world did before its lidar culled beams and its lookups were indexed: every
-    /// beam against every wall and body near the robot, locations tried one by one. The same
-    /// readings to the last f32 bit or so; kept as the baseline `swarm bench sim` compares with.
+    /// beam against every wall and body near the robot with its own sine and cosine, locations
+    /// tried one by one (the robot grid and wall index are the new ones). Readings may differ
+    /// from the fast cast's in the last f32 bit (beam directions by rotation there); kept as the
+    /// baseline `swarm bench sim` compares with.
     pub fn with_baseline_sensing(mut self) -> World {
         self.baseline = true;
         self
