@@ -267,11 +267,7 @@ impl FloorPlan {
                     .iter()
                     .map(|l| bounding_box(l.polygon.iter().copied(), NEAR_MARGIN))
                     .collect();
-                let (lo, hi) = self.bounds();
-                let (lo, hi) = (
-                    P2::new(lo.x - NEAR_MARGIN, lo.y - NEAR_MARGIN),
-                    P2::new(hi.x + NEAR_MARGIN, hi.y + NEAR_MARGIN),
-                );
+                let (lo, hi) = bounding_box(boxes.iter().flat_map(|&(a, b)| [a, b]), 0.0);
                 // About one location per cell: a room's cells hold it and its neighbours.
                 let cell = ((hi.x - lo.x) * (hi.y - lo.y) / self.locations.len().max(1) as f64)
                     .sqrt()
@@ -283,13 +279,12 @@ impl FloorPlan {
 
     /// Axis-aligned bounds `(min, max)` of all locations.
     pub fn bounds(&self) -> (P2, P2) {
-        let mut lo = Point2::new(f64::INFINITY, f64::INFINITY);
-        let mut hi = Point2::new(f64::NEG_INFINITY, f64::NEG_INFINITY);
-        for p in self.locations.iter().flat_map(|l| &l.polygon) {
-            lo = Point2::new(lo.x.min(p.x), lo.y.min(p.y));
-            hi = Point2::new(hi.x.max(p.x), hi.y.max(p.y));
-        }
-        (lo, hi)
+        bounding_box(
+            self.locations
+                .iter()
+                .flat_map(|l| l.polygon.iter().copied()),
+            0.0,
+        )
     }
 }
 

@@ -62,19 +62,8 @@ pub struct World {
     lidar_walls: WallIndex,
     lidar: Lidar,
     truth: Vec<MoveEvent>,
-    /// Scratch for [`World::step`].
-    proposals: Vec<Proposal>,
     /// Sense with the reference lidar and location lookup (`swarm bench sim --baseline`).
     baseline: bool,
-}
-
-/// A robot's move before other robots are considered.
-#[derive(Debug, Clone, Copy)]
-struct Proposal {
-    v: Velocity,
-    next: Pose,
-    /// A wall is in the way.
-    walled: bool,
 }
 
 /// Clearance kept from walls and other robots when placing robots.
@@ -175,7 +164,6 @@ impl World {
             lidar_walls,
             lidar: Lidar::new(cfg.robot.lidar_beams, range),
             baseline: false,
-            proposals: Vec::with_capacity(robots),
             plan,
             cfg,
             bodies,
@@ -263,15 +251,13 @@ impl World {
         let dt = self.cfg.dt_ms as f64 / 1000.0;
         let rc = &self.cfg.robot;
         let r = rc.radius;
-        // Where each robot's command would take it, and whether a wall is in the way: depends
-        // on nothing another robot does this step. (Not worth threads: a step's physics takes
-        // 0.1 ms for 1000 robots, about what waking a second thread takes.)
-        let (now, plan, touch_walls) = (self.now, &self.plan, &self.touch_walls);
-        self.proposals.clear();
-        self.proposals.extend(self.bodies.iter().map(|b| {
+        // Robots move one after another in id order: deterministic, and each sees the others'
+        // latest positions so two robots cannot step into the same spot.
+        for i in 0..self.bodies.len() {
+            let b = &self.bodies[i];
             let fresh = b
                 .cmd_at
-                .is_some_and(|t| now.saturating_sub(t).0 <= rc.command_timeout_ms);
+                .is_some_and(|t| self.now.saturating_sub(t).0 <= rc.command_timeout_ms);
             let v = if fresh {
                 clamp_velocity(b.cmd, rc.max_linear, rc.max_angular)
             } else {
@@ -279,17 +265,11 @@ impl World {
             };
             let next = integrate(&b.pose, v, dt);
             let p = next.position();
-            let walled = touch_walls
+            let mut blocked = self
+                .touch_walls
                 .near(&p)
                 .iter()
-                .any(|&w| plan.walls[w as usize].distance_to(&p) < r);
-            Proposal { v, next, walled }
-        }));
-        // Robots move one after another in id order: deterministic, and each sees the others'
-        // latest positions so two robots cannot step into the same spot.
-        for (i, &Proposal { v, next, walled }) in self.proposals.iter().enumerate() {
-            let p = next.position();
-            let mut blocked = walled;
+                .any(|&w| self.plan.walls[w as usize].distance_to(&p) < r);
             if !blocked {
                 let bodies = &self.bodies;
                 // Grid positions are from the start of the step; robots move < 0.1 m per step.
