@@ -72,6 +72,35 @@ pub struct BallisticWalk {
     /// Where the robot was at the last cruising step, and for how many steps it has not moved.
     last_cruise: Option<(f64, f64)>,
     stalled_steps: u32,
+    /// The beams of the front arc for the scans' layout, worked out once (every scan of a
+    /// lidar has the same).
+    front: FrontArc,
+}
+
+/// The beams within the front arc of scans laid out as `layout` (first angle, increment and
+/// count, as bits): their index and bearing from straight ahead, in beam order.
+#[derive(Debug, Clone, Default)]
+struct FrontArc {
+    layout: Option<(u32, u32, usize)>,
+    beams: Vec<(usize, f64)>,
+}
+
+impl FrontArc {
+    fn beams(&mut self, scan: &LidarScan, half_angle: f64) -> &[(usize, f64)] {
+        let layout = (
+            scan.angle_min.to_bits(),
+            scan.angle_increment.to_bits(),
+            scan.ranges.len(),
+        );
+        if self.layout != Some(layout) {
+            self.layout = Some(layout);
+            self.beams = (0..scan.ranges.len())
+                .map(|i| (i, wrap(scan.bearing(i) as f64)))
+                .filter(|(_, b)| b.abs() <= half_angle)
+                .collect();
+        }
+        &self.beams
+    }
 }
 
 /// Angle in (-pi, pi].
@@ -100,6 +129,7 @@ impl BallisticWalk {
             stalls: 0,
             last_cruise: None,
             stalled_steps: 0,
+            front: FrontArc::default(),
         }
     }
 
@@ -119,13 +149,27 @@ impl BallisticWalk {
 
     /// The nearest return within `half_angle` of straight ahead: (range, relative bearing).
     fn nearest_within(scan: &LidarScan, half_angle: f64) -> Option<(f64, f64)> {
-        scan.ranges
-            .iter()
-            .enumerate()
-            .filter(|(_, r)| r.is_finite())
-            .map(|(i, r)| (*r as f64, wrap(scan.bearing(i) as f64)))
-            .filter(|(_, b)| b.abs() <= half_angle)
+        let beams = (0..scan.ranges.len()).map(|i| (i, wrap(scan.bearing(i) as f64)));
+        Self::nearest_of(scan, beams.filter(|(_, b)| b.abs() <= half_angle))
+    }
+
+    /// The nearest finite return of `beams` (index, bearing); the first of equals.
+    fn nearest_of(
+        scan: &LidarScan,
+        beams: impl Iterator<Item = (usize, f64)>,
+    ) -> Option<(f64, f64)> {
+        beams
+            .filter_map(|(i, b)| {
+                let r = *scan.ranges.get(i)?;
+                r.is_finite().then_some((r as f64, b))
+            })
             .min_by(|a, b| a.0.total_cmp(&b.0))
+    }
+
+    /// [`Self::nearest_within`] the front arc.
+    fn nearest_ahead(&mut self, scan: &LidarScan) -> Option<(f64, f64)> {
+        let half_angle = self.cfg.front_half_angle;
+        Self::nearest_of(scan, self.front.beams(scan, half_angle).iter().copied())
     }
 
     fn start_turn(&mut self, pose: &Pose, obstacle_bearing: f64, rng: &mut impl Rng) {
@@ -196,7 +240,7 @@ impl BallisticWalk {
             self.start_turn(pose, bearing, rng);
             return self.control(pose, scan, rng);
         }
-        match Self::nearest_within(scan, self.cfg.front_half_angle) {
+        match self.nearest_ahead(scan) {
             Some((range, bearing)) if range < self.cfg.avoid_distance => {
                 self.start_turn(pose, bearing, rng);
                 self.control(pose, scan, rng)
@@ -306,5 +350,33 @@ mod tests {
             spins.iter().any(|n| *n <= 5) && spins.iter().any(|n| *n >= 15),
             "{spins:?}"
         );
+    }
+
+    /// The front arc worked out once per layout finds what going through every beam finds,
+    /// also when the lidar's layout changes under it.
+    #[test]
+    fn the_remembered_front_arc_finds_the_nearest_obstacle_ahead() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mut w = BallisticWalk::new(WalkConfig::default());
+        for case in 0..300 {
+            let n = [36, 36, 37, 360, 4][case % 5];
+            let mut scan = scan_with(3.5);
+            scan.angle_increment = std::f32::consts::TAU / n as f32;
+            scan.angle_min = if case % 7 == 0 {
+                -1.0
+            } else {
+                -std::f32::consts::PI
+            };
+            scan.ranges = (0..n)
+                .map(|_| match rng.gen_range(0..10) {
+                    0 => f32::INFINITY,
+                    1 => f32::NAN,
+                    2 => 1.0, // ties: the first is kept
+                    _ => rng.gen_range(0.1..3.5),
+                })
+                .collect();
+            let expected = BallisticWalk::nearest_within(&scan, w.cfg.front_half_angle);
+            assert_eq!(w.nearest_ahead(&scan), expected, "case {case}");
+        }
     }
 }

@@ -60,16 +60,20 @@ fn cross(a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
     a.x * b.y - a.y * b.x
 }
 
-/// Squared distance from `p` to segment `w`.
-fn distance_squared(w: &Segment, p: &P2) -> f64 {
-    let ab = w.b - w.a;
-    let len2 = ab.norm_squared();
-    let t = if len2 > 0.0 {
-        ((p - w.a).dot(&ab) / len2).clamp(0.0, 1.0)
+/// Whether the segment from `va` to `vb` (seen from the origin, `e = vb - va`) lies farther
+/// than `sqrt(limit2)` from it, without a division: beyond the segment's ends the distance is
+/// an end's, between them the cross product over the length.
+fn beyond(va: &Vector2<f64>, vb: &Vector2<f64>, e: &Vector2<f64>, limit2: f64) -> bool {
+    let along = -va.dot(e); // where the origin projects, times the length squared
+    let len2 = e.norm_squared();
+    if along <= 0.0 {
+        va.norm_squared() > limit2
+    } else if along >= len2 {
+        vb.norm_squared() > limit2
     } else {
-        0.0
-    };
-    (p - (w.a + ab * t)).norm_squared()
+        let c = cross(va, e);
+        c * c > limit2 * len2
+    }
 }
 
 /// A lidar's fixed geometry: its range and its beams' directions relative to beam 0.
@@ -77,6 +81,8 @@ fn distance_squared(w: &Segment, p: &P2) -> f64 {
 pub struct Lidar {
     range: f64,
     inc: f64,
+    /// Beams per radian: beam spans by a multiplication, not a division.
+    per_rad: f64,
     /// `(cos, sin)` of `inc * i`.
     offsets: Vec<(f64, f64)>,
 }
@@ -87,6 +93,7 @@ impl Lidar {
         Lidar {
             range,
             inc,
+            per_rad: 1.0 / inc,
             offsets: (0..beams)
                 .map(|i| {
                     let (s, c) = (inc * i as f64).sin_cos();
@@ -108,34 +115,40 @@ impl Lidar {
             turn.rem_euclid(TAU)
         };
         let (sin, cos) = base.sin_cos();
+        let n = self.offsets.len();
+        let mut buf = Vec::with_capacity(3 * n);
+        buf.extend(self.offsets.iter().map(|&(c, s)| cos * c - sin * s));
+        buf.extend(self.offsets.iter().map(|&(c, s)| sin * c + cos * s));
+        buf.resize(3 * n, self.range);
         Scan {
             lidar: self,
             origin: pose.position(),
             base,
-            cos,
-            sin,
-            ranges: vec![self.range as f32; self.offsets.len()],
+            buf,
         }
     }
 }
+
+/// Beam counts up to this cast every wall against every beam, a loop the compiler vectorises;
+/// larger ones only against the beams inside the angle the wall covers, which costs two arc
+/// tangents per wall and pays when most beams would miss it.
+const EVERY_BEAM_UP_TO: usize = 64;
 
 /// One scan being cast.
 pub struct Scan<'a> {
     lidar: &'a Lidar,
     origin: P2,
+    /// Beam 0's angle.
     base: f64,
-    /// Beam 0's direction; beam k's is it turned by k's offset.
-    cos: f64,
-    sin: f64,
-    /// Kept in f32 as cast: rounding is monotonic, so the minimum of rounded hits is the rounded
-    /// minimum.
-    ranges: Vec<f32>,
+    /// Three runs of one value per beam: the direction's x, its y (beam 0's direction turned by
+    /// the beam's offset), and the nearest hit so far. Hits are kept in f64 and rounded once at
+    /// the end: rounding is monotonic, so that is the minimum of the rounded hits.
+    buf: Vec<f64>,
 }
 
 impl Scan<'_> {
-    fn dir(&self, k: usize) -> Vector2<f64> {
-        let (c, s) = self.lidar.offsets[k];
-        Vector2::new(self.cos * c - self.sin * s, self.sin * c + self.cos * s)
+    fn beams(&self) -> usize {
+        self.lidar.offsets.len()
     }
 
     /// Angle of `v` from beam 0, in `[0, 2 pi)` give or take the slack.
@@ -151,42 +164,31 @@ impl Scan<'_> {
         a
     }
 
-    /// Calls `f` with every beam whose angle from beam 0 lies in `[from, from + len]`, widened
-    /// by the slack, wrapping around the circle.
-    fn for_beams(&mut self, from: f64, len: f64, mut f: impl FnMut(&mut Self, usize)) {
-        let n = self.lidar.offsets.len() as i64;
-        if n == 0 {
-            return;
-        }
+    /// The beams whose angle from beam 0 lies in `[from, from + len]`, widened by the slack,
+    /// as at most two runs `lo..hi` (the second where the span wraps past the last beam).
+    fn spans(&self, from: f64, len: f64) -> [(usize, usize); 2] {
+        let n = self.beams();
         if !(from.is_finite() && len.is_finite()) {
             // A heading that is not finite: every beam (they read the range, as the reference's).
-            for k in 0..n as usize {
-                f(self, k);
-            }
-            return;
+            return [(0, n), (0, 0)];
         }
-        // From the beam at or below the start: at most one beam more than needed.
-        let first = floor_i64((from - ANGLE_SLACK) / self.lidar.inc);
-        let last = floor_i64((from + len + ANGLE_SLACK) / self.lidar.inc);
-        // The spans start within a turn of beam 0 (a remainder only for those starting below
-        // it); after that wrapping is a subtraction, not a division per beam.
-        let mut k = if (0..n).contains(&first) {
+        if n == 0 {
+            return [(0, 0), (0, 0)];
+        }
+        let n64 = n as i64;
+        // From the beam at or below the start: at most one beam more than needed. The product
+        // may round differently from the quotient; the slack is far wider.
+        let first = floor_i64((from - ANGLE_SLACK) * self.lidar.per_rad);
+        let last = floor_i64((from + len + ANGLE_SLACK) * self.lidar.per_rad);
+        let count = last.saturating_sub(first).saturating_add(1).clamp(0, n64) as usize;
+        // The spans start within a turn of beam 0 (a remainder only for those starting below).
+        let lo = if (0..n64).contains(&first) {
             first
         } else {
-            first.rem_euclid(n)
-        };
-        for _ in first..=last.min(first.saturating_add(n - 1)) {
-            if k >= n {
-                k -= n;
-            }
-            f(self, k as usize);
-            k += 1;
-        }
-    }
-
-    fn hit(&mut self, k: usize, s: f64) {
-        let r = &mut self.ranges[k];
-        *r = r.min(s as f32);
+            first.rem_euclid(n64)
+        } as usize;
+        let end = lo + count;
+        [(lo, end.min(n)), (0, end.saturating_sub(n))]
     }
 
     pub fn wall(&mut self, w: &Segment) {
@@ -195,36 +197,54 @@ impl Scan<'_> {
         if outside(w.a.x, w.b.x, o.x) || outside(w.a.y, w.b.y, o.y) {
             return; // its box is beyond the range
         }
-        if distance_squared(w, &o) > range * range * (1.0 + 1e-9) {
+        let (va, vb) = (w.a - o, w.b - o);
+        let e = w.b - w.a;
+        if beyond(&va, &vb, &e, range * range * (1.0 + 1e-9)) {
             return; // every hit would read beyond the range
         }
-        let (va, vb) = (w.a - self.origin, w.b - self.origin);
+        let n = self.beams();
+        // From a point on the wall every beam that is not parallel to it meets it at once;
+        // the arc between its ends would cover only half of them.
+        if n <= EVERY_BEAM_UP_TO || cross(&va, &e) == 0.0 {
+            self.cast_wall(0, n, &va, &e);
+            return;
+        }
         let (aa, ab) = (self.angle_of(&va), self.angle_of(&vb));
-        // Seen from outside it, a segment covers the shorter arc between its ends.
-        let d = (ab - aa).rem_euclid(TAU);
+        // Seen from outside it, a segment covers the shorter arc between its ends. Both angles
+        // are within a turn (give or take the slack), so this is `rem_euclid` without fmod.
+        let d = ab - aa;
+        let d = if d < 0.0 {
+            d + TAU
+        } else if d >= TAU {
+            d - TAU
+        } else {
+            d
+        };
         let (from, len) = if d <= PI { (aa, d) } else { (ab, TAU - d) };
-        // `Segment::ray_hit`'s arithmetic with what does not depend on the beam done once, and
-        // its divisions only for a hit: the ray meets the wall's line at s = (w x e) / (dir x e),
-        // inside the wall when u = (w x dir) / (dir x e) is in [0, 1].
-        let e = w.b - w.a;
-        let num = cross(&va, &e);
-        self.for_beams(from, len, |scan, k| {
-            let dir = scan.dir(k);
-            let denom = cross(&dir, &e);
-            if denom.abs() < 1e-12 {
-                return; // parallel: a grazing ray does not "see" a zero-thickness wall
-            }
-            let cw = cross(&va, &dir);
-            // u in [0, 1] and s >= 0, with the signs of the numerators against the denominator's.
-            let inside = if denom > 0.0 {
-                (0.0..=denom).contains(&cw) && num >= 0.0
-            } else {
-                (denom..=0.0).contains(&cw) && num <= 0.0
-            };
-            if inside {
-                scan.hit(k, num / denom);
-            }
-        });
+        for (lo, hi) in self.spans(from, len) {
+            self.cast_wall(lo, hi, &va, &e);
+        }
+    }
+
+    /// Beams `lo..hi` against the wall from `origin + va` along `e`: `Segment::ray_hit`'s
+    /// arithmetic, with what does not depend on the beam done once and no branch per beam. The
+    /// ray meets the wall's line at s = (va x e) / (dir x e), inside the wall when
+    /// u = (va x dir) / (dir x e) is in [0, 1]; the signs of the numerators against the
+    /// denominator's decide that without dividing.
+    fn cast_wall(&mut self, lo: usize, hi: usize, va: &Vector2<f64>, e: &Vector2<f64>) {
+        let n = self.beams();
+        let num = cross(va, e);
+        let (dirs, best) = self.buf.split_at_mut(2 * n);
+        let (dx, dy) = dirs.split_at(n);
+        for ((b, &x), &y) in best[lo..hi].iter_mut().zip(&dx[lo..hi]).zip(&dy[lo..hi]) {
+            let denom = x * e.y - y * e.x;
+            let cw = va.x * y - va.y * x;
+            let s = num / denom;
+            // Parallel (|denom| < 1e-12): a grazing ray does not "see" a zero-thickness wall.
+            let ahead = (denom >= 1e-12 && cw >= 0.0 && cw <= denom && num >= 0.0)
+                || (denom <= -1e-12 && cw <= 0.0 && cw >= denom && num <= 0.0);
+            *b = if ahead && s < *b { s } else { *b };
+        }
     }
 
     pub fn body(&mut self, centre: &P2, radius: f64) {
@@ -235,31 +255,33 @@ impl Scan<'_> {
             return; // every hit would read beyond the range
         }
         let dist = dist2.sqrt();
-        let origin = self.origin;
-        let cast = |scan: &mut Self, k: usize| {
-            if let Some(s) = ray_circle_hit(&origin, &scan.dir(k), centre, radius) {
-                scan.hit(k, s);
-            }
-        };
-        if dist <= radius || dist.is_nan() || radius.is_nan() || radius <= 0.0 {
+        let spans = if dist <= radius || dist.is_nan() || radius.is_nan() || radius <= 0.0 {
             // Inside the body, or not a body: no shortcut.
-            for k in 0..self.lidar.offsets.len() {
-                cast(self, k);
+            [(0, self.beams()), (0, 0)]
+        } else {
+            // asin is convex on [0, 1], so asin(x) <= x * pi / 2: a bound, not the angle.
+            let half = radius / dist * FRAC_PI_2;
+            self.spans(self.angle_of(&v) - half, 2.0 * half)
+        };
+        let n = self.beams();
+        let (dirs, best) = self.buf.split_at_mut(2 * n);
+        for (lo, hi) in spans {
+            for k in lo..hi {
+                let dir = Vector2::new(dirs[k], dirs[n + k]);
+                if let Some(s) = ray_circle_hit(&self.origin, &dir, centre, radius) {
+                    best[k] = best[k].min(s);
+                }
             }
-            return;
         }
-        // asin is convex on [0, 1], so asin(x) <= x * pi / 2: a bound, not the angle.
-        let half = radius / dist * FRAC_PI_2;
-        let centre_angle = self.angle_of(&v);
-        self.for_beams(centre_angle - half, 2.0 * half, cast);
     }
 
     pub fn finish(self) -> LidarScan {
+        let n = self.beams();
         LidarScan {
             angle_min: ANGLE_MIN as f32,
             angle_increment: self.lidar.inc as f32,
             range_max: self.lidar.range as f32,
-            ranges: self.ranges,
+            ranges: self.buf[2 * n..].iter().map(|&r| r as f32).collect(),
         }
     }
 }
@@ -362,6 +384,22 @@ mod tests {
                 fast(&pose, 36, 3.5, &[], &bodies),
             );
             assert_eq!(r.ranges, f.ranges, "radius {radius}");
+        }
+    }
+
+    /// From a point on a wall every beam not along it meets the wall at once, whether every
+    /// beam is cast or only those within the arc between the wall's ends.
+    #[test]
+    fn a_lidar_on_a_wall_reads_zero_all_round() {
+        let wall = Segment::new(P2::new(-2.0, 0.0), P2::new(3.0, 0.0));
+        for beams in [36, 360] {
+            let pose = Pose::new(0.5, 0.0, 0.3);
+            let (r, f) = (
+                scan_reference(&pose, beams, 3.5, &[wall], &[]),
+                fast(&pose, beams, 3.5, &[wall], &[]),
+            );
+            assert_eq!(r.ranges, f.ranges, "{beams} beams");
+            assert!(f.ranges.iter().filter(|&&v| v == 0.0).count() >= beams - 2);
         }
     }
 
