@@ -72,6 +72,7 @@ impl StaticBuckets {
         grid
     }
 
+    #[inline] // hot in the world's step and sensing, another crate
     fn coords(&self, p: &P2) -> (usize, usize) {
         (
             cell_index((p.x - self.lo.x) / self.cell, self.cols),
@@ -91,6 +92,7 @@ impl StaticBuckets {
 
     /// The items whose box overlaps the cell holding `p` (a superset of those whose box holds
     /// `p`), ascending.
+    #[inline] // hot in the world's step and sensing, another crate
     pub fn at(&self, p: &P2) -> &[u32] {
         let (c, r) = self.coords(p);
         let i = r * self.cols + c;
@@ -100,6 +102,7 @@ impl StaticBuckets {
 
 /// The cell of a coordinate `v` measured in cells from the grid's origin, clamped to `0..n`
 /// (not finite: 0). The floor by truncation: libm's `floor` is a call on baseline x86-64.
+#[inline] // hot in the world's step and sensing, another crate
 pub fn cell_index(v: f64, n: usize) -> usize {
     if !v.is_finite() || v < 0.0 {
         return 0;

@@ -22,6 +22,7 @@ impl Segment {
     }
 
     /// Distance from `p` to the closest point of the segment.
+    #[inline] // hot in the world's step and sensing, another crate
     pub fn distance_to(&self, p: &P2) -> f64 {
         let ab = self.b - self.a;
         let len2 = ab.norm_squared();
@@ -56,6 +57,7 @@ fn cross(a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
 }
 
 /// Distance along a ray (unit `dir`) to a circle, if it hits it from outside.
+#[inline] // hot in the world's step and sensing, another crate
 pub fn ray_circle_hit(origin: &P2, dir: &Vector2<f64>, centre: &P2, radius: f64) -> Option<f64> {
     let oc = origin - centre;
     let b = oc.dot(dir);
