@@ -77,11 +77,12 @@ pub struct BallisticWalk {
     front: FrontArc,
 }
 
-/// The beams within the front arc of scans laid out as `layout` (first angle, increment and
-/// count, as bits): their index and bearing from straight ahead, in beam order.
+/// The beams within the front arc for scans laid out as `layout` (first angle, increment,
+/// count, and the arc's half angle, as bits): their index and bearing from straight ahead, in
+/// beam order.
 #[derive(Debug, Clone, Default)]
 struct FrontArc {
-    layout: Option<(u32, u32, usize)>,
+    layout: Option<(u32, u32, usize, u64)>,
     beams: Vec<(usize, f64)>,
 }
 
@@ -91,6 +92,7 @@ impl FrontArc {
             scan.angle_min.to_bits(),
             scan.angle_increment.to_bits(),
             scan.ranges.len(),
+            half_angle.to_bits(),
         );
         if self.layout != Some(layout) {
             self.layout = Some(layout);

@@ -1,7 +1,8 @@
 //! A 360-degree ray-cast LIDAR against walls and other robots' bodies.
 //!
-//! [`Lidar`] casts each wall and body only against the beams inside the angle it covers as seen
-//! from the robot, and turns the beam directions with one rotation per scan; [`scan_reference`]
+//! [`Lidar`] turns the beam directions with one rotation per scan and casts each body only
+//! against the beams inside the angle it covers as seen from the robot; walls against every beam
+//! in one vectorised loop for the usual few beams, and like bodies above 64; [`scan_reference`]
 //! casts every beam against everything, with a sine and cosine per beam, and is kept as the
 //! oracle the fast scan is tested against and as `swarm bench sim --baseline`.
 
@@ -203,9 +204,7 @@ impl Scan<'_> {
             return; // every hit would read beyond the range
         }
         let n = self.beams();
-        // From a point on the wall every beam that is not parallel to it meets it at once;
-        // the arc between its ends would cover only half of them.
-        if n <= EVERY_BEAM_UP_TO || cross(&va, &e) == 0.0 {
+        if n <= EVERY_BEAM_UP_TO {
             self.cast_wall(0, n, &va, &e);
             return;
         }
@@ -220,6 +219,13 @@ impl Scan<'_> {
         } else {
             d
         };
+        if (d - PI).abs() <= ANGLE_SLACK {
+            // The ends are (nearly) opposite: the robot is on the wall's line or a rounding off
+            // it, where every beam not along the wall meets it at once, and the arc tangents'
+            // error could pick the wrong half turn. Every beam, then.
+            self.cast_wall(0, n, &va, &e);
+            return;
+        }
         let (from, len) = if d <= PI { (aa, d) } else { (ab, TAU - d) };
         for (lo, hi) in self.spans(from, len) {
             self.cast_wall(lo, hi, &va, &e);
@@ -388,18 +394,32 @@ mod tests {
     }
 
     /// From a point on a wall every beam not along it meets the wall at once, whether every
-    /// beam is cast or only those within the arc between the wall's ends.
+    /// beam is cast or only those within the arc between the wall's ends; also on slanted walls,
+    /// where the point is on the line only to a rounding.
     #[test]
     fn a_lidar_on_a_wall_reads_zero_all_round() {
-        let wall = Segment::new(P2::new(-2.0, 0.0), P2::new(3.0, 0.0));
+        let flat = Segment::new(P2::new(-2.0, 0.0), P2::new(3.0, 0.0));
         for beams in [36, 360] {
             let pose = Pose::new(0.5, 0.0, 0.3);
             let (r, f) = (
-                scan_reference(&pose, beams, 3.5, &[wall], &[]),
-                fast(&pose, beams, 3.5, &[wall], &[]),
+                scan_reference(&pose, beams, 3.5, &[flat], &[]),
+                fast(&pose, beams, 3.5, &[flat], &[]),
             );
             assert_eq!(r.ranges, f.ranges, "{beams} beams");
             assert!(f.ranges.iter().filter(|&&v| v == 0.0).count() >= beams - 2);
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        for case in 0..2000 {
+            let a = P2::new(rng.gen_range(-3.0..3.0), rng.gen_range(-3.0..3.0));
+            let b = P2::new(rng.gen_range(-3.0..3.0), rng.gen_range(-3.0..3.0));
+            let on = a + (b - a) * rng.gen_range(0.05..0.95);
+            let pose = Pose::new(on.x, on.y, rng.gen_range(-4.0..4.0));
+            let wall = Segment::new(a, b);
+            let r = scan_reference(&pose, 360, 3.5, &[wall], &[]);
+            let f = fast(&pose, 360, 3.5, &[wall], &[]);
+            for (k, (r, f)) in r.ranges.iter().zip(&f.ranges).enumerate() {
+                assert!((r - f).abs() <= 1e-5, "case {case} beam {k}: {r} vs {f}");
+            }
         }
     }
 
@@ -419,8 +439,11 @@ mod tests {
         }
     }
 
-    /// Random rooms of walls and bodies, beams through wall ends and along walls: the culled
-    /// scan reads what casting every beam against everything reads.
+    /// Random rooms of walls and bodies, beams through wall ends and along walls: the fast scan
+    /// (walls culled by angle for 360 beams, every beam for the rest; bodies always culled)
+    /// reads what casting every beam against everything reads, to the last f32 steps that beam
+    /// directions by rotation may move (the bits of whole runs are compared in the simulation
+    /// tests).
     #[test]
     fn culled_scan_equals_casting_every_beam() {
         let mut rng = ChaCha8Rng::seed_from_u64(7);
