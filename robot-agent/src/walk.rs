@@ -96,13 +96,17 @@ impl FrontArc {
         );
         if self.layout != Some(layout) {
             self.layout = Some(layout);
-            self.beams = (0..scan.ranges.len())
-                .map(|i| (i, wrap(scan.bearing(i) as f64)))
-                .filter(|(_, b)| b.abs() <= half_angle)
-                .collect();
+            self.beams = arc(scan, half_angle).collect();
         }
         &self.beams
     }
+}
+
+/// The beams of `scan` within `half_angle` of straight ahead: index and bearing, in beam order.
+fn arc(scan: &LidarScan, half_angle: f64) -> impl Iterator<Item = (usize, f64)> + '_ {
+    (0..scan.ranges.len())
+        .map(|i| (i, wrap(scan.bearing(i) as f64)))
+        .filter(move |(_, b)| b.abs() <= half_angle)
 }
 
 /// Angle in (-pi, pi].
@@ -151,8 +155,7 @@ impl BallisticWalk {
 
     /// The nearest return within `half_angle` of straight ahead: (range, relative bearing).
     fn nearest_within(scan: &LidarScan, half_angle: f64) -> Option<(f64, f64)> {
-        let beams = (0..scan.ranges.len()).map(|i| (i, wrap(scan.bearing(i) as f64)));
-        Self::nearest_of(scan, beams.filter(|(_, b)| b.abs() <= half_angle))
+        Self::nearest_of(scan, arc(scan, half_angle))
     }
 
     /// The nearest finite return of `beams` (index, bearing); the first of equals.

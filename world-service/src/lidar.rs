@@ -61,29 +61,11 @@ fn cross(a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
     a.x * b.y - a.y * b.x
 }
 
-/// Whether the segment from `va` to `vb` (seen from the origin, `e = vb - va`) lies farther
-/// than `sqrt(limit2)` from it, without a division: beyond the segment's ends the distance is
-/// an end's, between them the cross product over the length.
-fn beyond(va: &Vector2<f64>, vb: &Vector2<f64>, e: &Vector2<f64>, limit2: f64) -> bool {
-    let along = -va.dot(e); // where the origin projects, times the length squared
-    let len2 = e.norm_squared();
-    if along <= 0.0 {
-        va.norm_squared() > limit2
-    } else if along >= len2 {
-        vb.norm_squared() > limit2
-    } else {
-        let c = cross(va, e);
-        c * c > limit2 * len2
-    }
-}
-
 /// A lidar's fixed geometry: its range and its beams' directions relative to beam 0.
 #[derive(Debug, Clone)]
 pub struct Lidar {
     range: f64,
     inc: f64,
-    /// Beams per radian: beam spans by a multiplication, not a division.
-    per_rad: f64,
     /// `(cos, sin)` of `inc * i`.
     offsets: Vec<(f64, f64)>,
 }
@@ -94,7 +76,6 @@ impl Lidar {
         Lidar {
             range,
             inc,
-            per_rad: 1.0 / inc,
             offsets: (0..beams)
                 .map(|i| {
                     let (s, c) = (inc * i as f64).sin_cos();
@@ -177,10 +158,9 @@ impl Scan<'_> {
             return [(0, 0), (0, 0)];
         }
         let n64 = n as i64;
-        // From the beam at or below the start: at most one beam more than needed. The product
-        // may round differently from the quotient; the slack is far wider.
-        let first = floor_i64((from - ANGLE_SLACK) * self.lidar.per_rad);
-        let last = floor_i64((from + len + ANGLE_SLACK) * self.lidar.per_rad);
+        // From the beam at or below the start: at most one beam more than needed.
+        let first = floor_i64((from - ANGLE_SLACK) / self.lidar.inc);
+        let last = floor_i64((from + len + ANGLE_SLACK) / self.lidar.inc);
         let count = last.saturating_sub(first).saturating_add(1).clamp(0, n64) as usize;
         // The spans start within a turn of beam 0 (a remainder only for those starting below).
         let lo = if (0..n64).contains(&first) {
@@ -198,27 +178,19 @@ impl Scan<'_> {
         if outside(w.a.x, w.b.x, o.x) || outside(w.a.y, w.b.y, o.y) {
             return; // its box is beyond the range
         }
-        let (va, vb) = (w.a - o, w.b - o);
-        let e = w.b - w.a;
-        if beyond(&va, &vb, &e, range * range * (1.0 + 1e-9)) {
+        if w.distance_to(&o) > range * (1.0 + 1e-9) {
             return; // every hit would read beyond the range
         }
+        let (va, vb) = (w.a - o, w.b - o);
+        let e = w.b - w.a;
         let n = self.beams();
         if n <= EVERY_BEAM_UP_TO {
             self.cast_wall(0, n, &va, &e);
             return;
         }
         let (aa, ab) = (self.angle_of(&va), self.angle_of(&vb));
-        // Seen from outside it, a segment covers the shorter arc between its ends. Both angles
-        // are within a turn (give or take the slack), so this is `rem_euclid` without fmod.
-        let d = ab - aa;
-        let d = if d < 0.0 {
-            d + TAU
-        } else if d >= TAU {
-            d - TAU
-        } else {
-            d
-        };
+        // Seen from outside it, a segment covers the shorter arc between its ends.
+        let d = (ab - aa).rem_euclid(TAU);
         if (d - PI).abs() <= ANGLE_SLACK {
             // The ends are (nearly) opposite: the robot is on the wall's line or a rounding off
             // it, where every beam not along the wall meets it at once, and the arc tangents'
