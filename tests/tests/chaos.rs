@@ -183,20 +183,31 @@ fn clock_skew() {
 
 /// A phantom robot floods the face service with more queries than its whole queue, bombs among
 /// them: it is refused beyond its share, the bombs by the pixel limit, and the real robots keep
-/// being identified. With one first-come queue (the sabotage) they are starved.
+/// being identified: none of their queries fails (each has one in flight against a share of 8)
+/// and their sightings go on. With one first-come queue (the sabotage) the flood holds the queue:
+/// the robots' queries are refused and they are named less than with turns.
 #[test]
 fn face_flood() {
     let c = |r: &serde_json::Value, k: &str| r["faults"][0]["counters"][k].as_u64().unwrap();
+    let failed = |r: &serde_json::Value| r["face_queries_failed"].as_u64().unwrap();
     let share = |r: &serde_json::Value| {
         c(r, "robots_sightings_during") as f64 / c(r, "robots_sightings_before").max(1) as f64
     };
     let r = scenario("face-flood");
     assert!(c(&r, "bombs_refused") > 0, "{r}");
     assert!(c(&r, "flood_refused") > 0, "{r}");
+    assert!(r["face_queries"].as_u64().unwrap() > 0, "{r}");
+    assert_eq!(
+        failed(&r),
+        0,
+        "a real robot's query failed under the flood: {r}"
+    );
+    assert!(c(&r, "robots_sightings_during") > 0, "{r}");
     let fifo = chaos("face-flood", &["--sabotage", "fifo-face"]);
     assert!(
-        share(&r) > 1.0 / 3.0 && share(&fifo) < share(&r),
-        "the robots' sightings during the flood over before: {:.2} with turns, {:.2} first come ({r} {fifo})",
+        failed(&fifo) > 0 && share(&fifo) < share(&r),
+        "first come must starve the robots: {} of their queries failed, sightings during the flood over before {:.2} with turns, {:.2} first come ({r} {fifo})",
+        failed(&fifo),
         share(&r),
         share(&fifo)
     );

@@ -1,9 +1,10 @@
 //! Attack-sized input against the fault swarm: a phantom robot flooding the face service (its
 //! frames, and decompression bombs among them), and 64 MiB payloads on every kind of key.
 //!
-//! - face-flood: robot 99 keeps [`FLOOD_IN_FLIGHT`] identify queries open for [`FLOOD_FOR`],
-//!   more than the whole queue,
-//!   one in ten a solid 4096 x 4096 JPEG. The service serves robots in turn with a share of the
+//! - face-flood: robot 99 asks through [`FLOOD_IN_FLIGHT`] lanes for [`FLOOD_FOR`], each lane
+//!   one identify query at a time and at most one per [`FLOOD_LANE_PERIOD`] (more open queries
+//!   than the whole queue, the same offered load whichever the queue policy), one in ten a
+//!   solid 4096 x 4096 JPEG. The service serves robots in turn with a share of the
 //!   queue each, so the flood is refused beyond its share and the real robots keep being
 //!   identified: their sightings during the flood are compared with as long a stretch before.
 //!   Bombs are refused from their header (the pixel limit).
@@ -22,9 +23,10 @@ use std::time::{Duration, Instant};
 const FLOOD_FOR: Duration = Duration::from_secs(10);
 /// More than the service's whole queue (256), so that a first-come queue would be full of it.
 const FLOOD_IN_FLIGHT: usize = 320;
-/// A refused lane waits this long before it asks again (as a client backing off would; a
-/// flood that retries at once measures the machine's CPU, not the queue).
-const FLOOD_RETRY: Duration = Duration::from_millis(250);
+/// Each lane asks at most once per period, answered or refused, so the flood offers the same
+/// load (at most 320 queries/s) to both queue policies: refused at once, a lane that retried at
+/// once would offer several times more and measure the machine's CPU, not the queue.
+const FLOOD_LANE_PERIOD: Duration = Duration::from_secs(1);
 const FLOODER: RobotId = RobotId(99);
 const PAYLOAD: usize = 64 << 20;
 
@@ -64,7 +66,12 @@ impl Harness {
             let (frame, bomb, c) = (frame.clone(), bomb.clone(), counts.clone());
             tasks.push(tokio::spawn(async move {
                 let mut k = lane as u64;
+                // Lanes spread over the first period rather than all at once.
+                let mut next = tokio::time::Instant::now()
+                    + FLOOD_LANE_PERIOD.mul_f64(lane as f64 / FLOOD_IN_FLIGHT as f64);
                 while started.elapsed() < FLOOD_FOR {
+                    tokio::time::sleep_until(next).await;
+                    next += FLOOD_LANE_PERIOD;
                     let is_bomb = k.is_multiple_of(10);
                     let jpeg = if is_bomb { bomb.clone() } else { frame.clone() };
                     let req = IdentifyRequest {
@@ -90,8 +97,6 @@ impl Harness {
                                 let why = e.payload().try_to_string().unwrap_or_default();
                                 if is_bomb && why.contains("limit") {
                                     c.bombs_refused.fetch_add(1, Ordering::Relaxed);
-                                } else {
-                                    tokio::time::sleep(FLOOD_RETRY).await;
                                 }
                                 c.refused.fetch_add(1, Ordering::Relaxed)
                             }

@@ -190,6 +190,18 @@ pub(super) struct Harness {
     _subscribers: Vec<zenoh::pubsub::Subscriber<()>>,
 }
 
+/// What the agents said when the harness stopped them, over the whole run.
+pub(super) struct Stopped {
+    pub rejected: u64,
+    /// The worst agent's gossip merge wait, ms.
+    pub wait_ms_p99: f64,
+    pub wait_ms_max: f64,
+    /// Frames the agents handed to the face client, and queries that failed (refused, timed out).
+    pub face_queries: u64,
+    pub face_failed: u64,
+    pub processes: Vec<super::report::ProcessRss>,
+}
+
 impl Harness {
     pub(super) async fn start(spec: ChaosSpec, images: bool) -> anyhow::Result<Harness> {
         let port = child::free_port()?;
@@ -508,7 +520,7 @@ impl Harness {
 
     /// Stop everything; the rejection counters of the processes that stopped gracefully, and the
     /// worst agent's gossip merge wait (p99, max) in ms.
-    pub(super) async fn stop(mut self) -> (u64, f64, f64, u64, Vec<super::report::ProcessRss>) {
+    pub(super) async fn stop(mut self) -> Stopped {
         let rss = self.peak_rss();
         let mut procs: Vec<&mut Proc> = self.agents.iter_mut().collect();
         procs.push(&mut self.world);
@@ -520,24 +532,27 @@ impl Harness {
         for r in self.radio.routers.iter_mut() {
             let _ = r.stop(Duration::from_secs(2)).await;
         }
-        let (mut rejected, mut p99, mut max, mut face_failed) = (0u64, 0u64, 0u64, 0u64);
+        let (mut rejected, mut p99, mut max) = (0u64, 0u64, 0u64);
+        let (mut face_queries, mut face_failed) = (0u64, 0u64);
         for p in self.agents.iter().chain(std::iter::once(&self.world)) {
             if let Some(v) = p.stats_json() {
                 rejected += v["messages_rejected"].as_u64().unwrap_or(0)
                     + v["commands_rejected"].as_u64().unwrap_or(0);
                 p99 = p99.max(v["gossip_wait_us_p99"].as_u64().unwrap_or(0));
                 max = max.max(v["gossip_wait_us_max"].as_u64().unwrap_or(0));
+                face_queries += v["identify_requests"].as_u64().unwrap_or(0);
                 face_failed += v["identify_failures"].as_u64().unwrap_or(0);
             }
         }
         let _ = std::fs::remove_dir_all(&self.launcher.state_dir);
-        (
+        Stopped {
             rejected,
-            p99 as f64 / 1000.0,
-            max as f64 / 1000.0,
+            wait_ms_p99: p99 as f64 / 1000.0,
+            wait_ms_max: max as f64 / 1000.0,
+            face_queries,
             face_failed,
-            rss,
-        )
+            processes: rss,
+        }
     }
 
     /// Every process's peak resident memory (`VmHWM`), MB.

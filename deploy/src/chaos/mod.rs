@@ -158,13 +158,13 @@ async fn random_schedule(spec: &ChaosSpec, minutes: f64) -> anyhow::Result<Chaos
     let plan = schedule::draw(spec.seed, minutes, spec.robots);
     let mut h = Harness::start(spec.clone(), false).await?;
     let outcome = h.random(&plan).await;
-    let (rejected, wait_p99, wait_max, _, processes) = h.stop().await;
+    let stopped = h.stop().await;
     Ok(ChaosReport {
         faults: outcome?,
-        bad_inputs_rejected: rejected,
-        gossip_merge_wait_ms_p99: wait_p99,
-        gossip_merge_wait_ms_max: wait_max,
-        processes,
+        bad_inputs_rejected: stopped.rejected,
+        gossip_merge_wait_ms_p99: stopped.wait_ms_p99,
+        gossip_merge_wait_ms_max: stopped.wait_ms_max,
+        processes: stopped.processes,
         seed: Some(spec.seed),
         schedule: Some(plan),
         ..ChaosReport::default()
@@ -255,18 +255,19 @@ async fn faults(spec: &ChaosSpec) -> anyhow::Result<ChaosReport> {
         Ok(())
     }
     .await;
-    let (rejected, wait_p99, wait_max, face_failed, processes) = h.stop().await;
+    let stopped = h.stop().await;
     outcome?;
     Ok(ChaosReport {
         faults,
         bad_inputs_tried: tried,
-        bad_inputs_rejected: rejected + face_refused,
-        gossip_merge_wait_ms_p99: wait_p99,
-        gossip_merge_wait_ms_max: wait_max,
-        face_queries_failed: images.then_some(face_failed),
+        bad_inputs_rejected: stopped.rejected + face_refused,
+        gossip_merge_wait_ms_p99: stopped.wait_ms_p99,
+        gossip_merge_wait_ms_max: stopped.wait_ms_max,
+        face_queries: images.then_some(stopped.face_queries),
+        face_queries_failed: images.then_some(stopped.face_failed),
         sightings_during_face_outage: during_outage,
         attacks: Vec::new(),
-        processes,
+        processes: stopped.processes,
         seed: None,
         schedule: None,
     })

@@ -49,8 +49,10 @@ pub struct ChaosReport {
     /// merge: p99 and max, ms.
     pub gossip_merge_wait_ms_p99: f64,
     pub gossip_merge_wait_ms_max: f64,
-    /// With the face-outage scenario: identification queries the agents gave up on over the
-    /// whole run (each agent backs off, 200 ms doubling to 5 s, so this stays small).
+    /// With a face service: frames the agents asked it to identify over the whole run...
+    pub face_queries: Option<u64>,
+    /// ...and queries they gave up on (refused or timed out; each agent then backs off, 200 ms
+    /// doubling to 5 s, so under face-outage this stays small).
     pub face_queries_failed: Option<u64>,
     /// Sightings stamped while the face service was down (must be 0: nothing else names people).
     pub sightings_during_face_outage: Option<u64>,
