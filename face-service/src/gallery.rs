@@ -69,17 +69,38 @@ impl Gallery {
         self.people.iter().map(|p| p.name.clone()).collect()
     }
 
+    /// How near matching `descriptor` came to another answer: the nearest person's distance to
+    /// the threshold and, when someone is named, to the runner-up's distance.
+    pub fn margin(&self, descriptor: &[f32]) -> f32 {
+        let mut d: Vec<f32> = self
+            .people
+            .iter()
+            .map(|p| self.distance_to(p, descriptor))
+            .collect();
+        d.sort_by(f32::total_cmp);
+        match d.as_slice() {
+            [] => f32::INFINITY,
+            [d1] => (d1 - self.threshold).abs(),
+            [d1, d2, ..] if *d1 <= self.threshold => (d1 - self.threshold).abs().min(d2 - d1),
+            [d1, ..] => (d1 - self.threshold).abs(),
+        }
+    }
+
+    fn distance_to(&self, p: &Person, descriptor: &[f32]) -> f32 {
+        match self.mode {
+            MatchMode::Mean => distance(&p.mean, descriptor),
+            MatchMode::Nearest => p
+                .descriptors
+                .iter()
+                .map(|e| distance(e, descriptor))
+                .fold(f32::INFINITY, f32::min),
+        }
+    }
+
     pub fn identify(&self, descriptor: &[f32]) -> Match {
         let mut best: Option<(f32, &str)> = None;
         for p in &self.people {
-            let d = match self.mode {
-                MatchMode::Mean => distance(&p.mean, descriptor),
-                MatchMode::Nearest => p
-                    .descriptors
-                    .iter()
-                    .map(|e| distance(e, descriptor))
-                    .fold(f32::INFINITY, f32::min),
-            };
+            let d = self.distance_to(p, descriptor);
             if best.is_none_or(|(bd, _)| d < bd) {
                 best = Some((d, &p.name));
             }
@@ -118,5 +139,24 @@ mod tests {
         m.mode = MatchMode::Mean;
         // The mean of "a" is (0, 0.5): (0, 1.0) is 0.5 away, still accepted.
         assert_eq!(m.identify(&[0.0, 1.0]).person.as_deref(), Some("a"));
+    }
+
+    #[test]
+    fn the_margin_is_the_nearer_of_the_threshold_and_the_runner_up() {
+        let mut g = Gallery::new(0.5, MatchMode::Nearest);
+        g.enrol("a", vec![0.0, 0.0]);
+        g.enrol("b", vec![1.0, 0.0]);
+        // Named a at 0.4: 0.1 from the threshold, b 0.2 further.
+        assert!((g.margin(&[0.4, 0.0]) - 0.1).abs() < 1e-6);
+        // Named a at 0.45 with b at 0.55: the runner-up is 0.1 away, the threshold 0.05.
+        assert!((g.margin(&[0.45, 0.0]) - 0.05).abs() < 1e-6);
+        // Between them, both 0.5 away: a tie, no margin.
+        assert!(g.margin(&[0.5, 0.0]) < 1e-6);
+        // Nobody named: only the threshold counts.
+        assert!((g.margin(&[0.5, 2.0]) - (2.0f32.hypot(0.5) - 0.5)).abs() < 1e-5);
+        assert_eq!(
+            Gallery::new(0.5, MatchMode::Mean).margin(&[0.0]),
+            f32::INFINITY
+        );
     }
 }

@@ -8,6 +8,7 @@ pub mod dataset;
 pub mod detector;
 pub mod embedder;
 pub mod eval;
+pub mod exact_blur;
 pub mod fair_queue;
 pub mod gallery;
 pub mod image_ops;

@@ -108,8 +108,7 @@ impl Pipeline {
                     // Most confident first (NMS sorted them); a frame of a crowd is capped.
                     for d in dets.into_iter().take(MAX_FACES_PER_IMAGE) {
                         let (l, r) = (d.keypoints[RIGHT_EYE], d.keypoints[LEFT_EYE]);
-                        let eye_px = ((l[0] - r[0]).powi(2) + (l[1] - r[1]).powi(2)).sqrt();
-                        if eye_px < self.options.min_eye_px {
+                        if eye_distance(&d) < self.options.min_eye_px {
                             continue;
                         }
                         let Some(t) = self.embedder.config.alignment(l, r) else {
@@ -180,6 +179,56 @@ pub fn to_wire(gallery: &Gallery, faces: &[FoundFace]) -> Vec<protocol::Face> {
             }
         })
         .collect()
+}
+
+/// How near the pipeline's decisions on one image came to going the other way (each the
+/// smallest over the image): any anchor's score to `min_score`, any face's eye distance to
+/// `min_eye_px`, any face's match to the gallery's threshold or runner-up. Outcomes recorded on
+/// two machines may differ only where one of these is within the last bits of arithmetic.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Margins {
+    pub score: f32,
+    pub eye_px: f32,
+    pub distance: f32,
+}
+
+impl Margins {
+    /// Within what another machine's kernels could move: 1e-3 of score or distance (ONNX
+    /// Runtime's results differ by ~1e-6 relative between CPU kernels), 1e-2 px of eye distance.
+    pub fn borderline(&self) -> bool {
+        self.score < 1e-3 || self.distance < 1e-3 || self.eye_px < 1e-2
+    }
+}
+
+impl Pipeline {
+    /// The margins of the pipeline's decisions on one JPEG.
+    pub fn margins(&mut self, gallery: &Gallery, jpeg: &[u8]) -> Result<Margins> {
+        let img = decode_jpeg(jpeg)?;
+        let (detections, score) = self.detector.detect_with_margin(&img)?;
+        let eye_px = detections
+            .iter()
+            .take(MAX_FACES_PER_IMAGE)
+            .map(|d| (eye_distance(d) - self.options.min_eye_px).abs())
+            .fold(f32::INFINITY, f32::min);
+        let faces = self
+            .describe_images(&[Ok(img)])
+            .pop()
+            .unwrap_or_else(|| Ok(Vec::new()))?;
+        let distance = faces
+            .iter()
+            .map(|f| gallery.margin(&f.descriptor))
+            .fold(f32::INFINITY, f32::min);
+        Ok(Margins {
+            score,
+            eye_px,
+            distance,
+        })
+    }
+}
+
+fn eye_distance(d: &Detection) -> f32 {
+    let (l, r) = (d.keypoints[RIGHT_EYE], d.keypoints[LEFT_EYE]);
+    ((l[0] - r[0]).powi(2) + (l[1] - r[1]).powi(2)).sqrt()
 }
 
 /// The face to enrol from a photo of one person: the most confident detection.

@@ -18,6 +18,18 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::path::Path;
 
+/// Bumped whenever the generator makes other pixels from the same seed: a pool in the cache
+/// from another version is generated again.
+pub const GENERATOR_VERSION: u32 = 2;
+const VERSION_FILE: &str = "generator-version";
+
+/// Whether `dir` holds a whole pool made by this generator.
+pub fn is_current(dir: &Path) -> bool {
+    dir.join("manifest.csv").is_file()
+        && std::fs::read_to_string(dir.join(VERSION_FILE))
+            .is_ok_and(|v| v.trim() == GENERATOR_VERSION.to_string())
+}
+
 pub const FRAME_W: u32 = 320;
 pub const FRAME_H: u32 = 240;
 
@@ -91,7 +103,9 @@ fn face_sources(paths: &ModelPaths, pipeline: &mut Pipeline, n: usize) -> Result
         if chosen.iter().any(|(d, _)| distance(d, &f.descriptor) < 0.6) {
             continue;
         }
-        let [x, y, w, h] = f.detection.bbox;
+        // Whole pixels: the detector's last bits differ between hosts (ONNX Runtime's kernels,
+        // libm's exp), and the pool's pixels must not.
+        let [x, y, w, h] = f.detection.bbox.map(f32::round);
         let side = w.max(h) * 2.0;
         let (cx, cy) = (x + w / 2.0, y + h / 2.0);
         let x0 = ((cx - side / 2.0).max(0.0) as u32).min(img.width() - 1);
@@ -102,7 +116,7 @@ fn face_sources(paths: &ModelPaths, pipeline: &mut Pipeline, n: usize) -> Result
             continue;
         }
         let crop = image::imageops::crop_imm(&img, x0, y0, cw, ch).to_image();
-        let kp = f.detection.keypoints;
+        let kp = f.detection.keypoints.map(|p| p.map(f32::round));
         let eyes = [
             [kp[RIGHT_EYE][0] - x0 as f32, kp[RIGHT_EYE][1] - y0 as f32],
             [kp[LEFT_EYE][0] - x0 as f32, kp[LEFT_EYE][1] - y0 as f32],
@@ -195,7 +209,7 @@ fn paste_face(dst: &mut RgbImage, src: &FaceSource, eye_px: f32, cx: f32, cy: f3
 fn degrade(img: &mut RgbImage, rng: &mut ChaCha8Rng) {
     let sigma = rng.gen_range(0.0..1.4f32);
     if sigma > 0.3 {
-        *img = image::imageops::blur(img, sigma);
+        *img = crate::exact_blur::blur(img, sigma);
     }
     let noise = rng.gen_range(0.0..10.0f32);
     for p in img.pixels_mut() {
@@ -306,11 +320,12 @@ pub fn generate(
         .map(|(p, o)| format!("{} = {o}\n", p.0))
         .collect();
     std::fs::write(tmp.join("sources.txt"), text)?;
+    std::fs::write(tmp.join(VERSION_FILE), format!("{GENERATOR_VERSION}\n"))?;
     let _ = std::fs::remove_dir_all(dir);
     if let Err(e) = std::fs::rename(&tmp, dir) {
         // Another process installed the same pool first: keep theirs.
         let _ = std::fs::remove_dir_all(&tmp);
-        if !dir.join("manifest.csv").is_file() {
+        if !is_current(dir) {
             return Err(e).with_context(|| format!("installing the pool at {}", dir.display()));
         }
     }
@@ -322,7 +337,7 @@ pub fn generate(
 
 /// Ensures the default pool exists (generating it on first use).
 pub fn ensure_default(paths: &ModelPaths, pipeline: &mut Pipeline) -> Result<()> {
-    if paths.pool_dir().join("manifest.csv").is_file() {
+    if is_current(&paths.pool_dir()) {
         return Ok(());
     }
     tracing::info!(dir = %paths.pool_dir().display(), "generating the image pool");

@@ -38,12 +38,20 @@ fn the_embedded_outcomes_are_what_the_real_pipeline_records() {
     let check = deploy::provisioning::check_embedded_outcomes().unwrap();
     assert!(check.frames >= 100, "{check:?}");
     assert!(check.agrees(), "{check:?}");
-    // And the check can fail: one frame named differently is caught.
+    // And the check can fail: one frame with a face named differently is caught, margins and all.
     let mut embedded = world_service::perception::embedded_outcomes().unwrap();
-    embedded[0].identities.push("mallory".into());
-    let recorded = world_service::perception::embedded_outcomes().unwrap();
-    let sabotaged = deploy::provisioning::OutcomesCheck::compare(&recorded, &embedded);
-    assert_eq!(sabotaged.other_identities.len(), 1, "{sabotaged:?}");
+    let named = embedded
+        .iter_mut()
+        .find(|o| !o.identities.is_empty())
+        .unwrap();
+    named.identities.push("mallory".into());
+    let sabotaged = deploy::provisioning::check_outcomes_against(&embedded).unwrap();
+    assert_eq!(
+        sabotaged.other_identities.len(),
+        check.other_identities.len() + 1,
+        "{sabotaged:?}"
+    );
+    assert!(!sabotaged.agrees(), "{sabotaged:?}");
 }
 
 #[test]

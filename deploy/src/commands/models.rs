@@ -12,16 +12,20 @@ pub fn fetch() -> anyhow::Result<()> {
     let check = crate::provisioning::check_embedded_outcomes()?;
     if check.agrees() {
         println!(
-            "the recorded outcomes agree with the embedded copy ({} frames)",
-            check.frames
+            "the recorded outcomes agree with the embedded copy ({} frames; {} of them borderline \
+             here, {} with other JPEG bytes)",
+            check.frames,
+            check.borderline.len(),
+            check.other_bytes.len()
         );
     } else {
         eprintln!(
-            "warning: the recorded outcomes differ from the embedded copy: {} frames differ, {} \
-             frames named other people (of {}); in-process runs use the embedded copy, or these \
-             with --pool {}",
-            check.other_frames.len(),
+            "warning: the recorded outcomes differ from the embedded copy: {} frames missing, {} \
+             frames named other people ({} of them borderline) of {}; in-process runs use the \
+             embedded copy, or these with --pool {}",
+            check.missing.len(),
             check.other_identities.len(),
+            check.borderline.len(),
             check.frames,
             swarm_files::default_pool_dir().display()
         );
