@@ -89,6 +89,9 @@ pub struct AgentStats {
     pub beliefs_shed: u64,
     /// Own gossip rounds dropped because the radio was not keeping up (the next round has it all).
     pub gossip_shed: u64,
+    /// Own gossip rounds sent before the beliefs queued ahead of them were saved and logged
+    /// (the disk took longer than 2 s).
+    pub gossip_unlogged: u64,
     pub cell_changes: u64,
     /// Sensor readings or frames whose payload names another robot than the key (refused).
     pub misaddressed: u64,
@@ -166,6 +169,9 @@ const RADIO_QUEUE: usize = 64;
 /// Beliefs are published only on change, so one lost is never re-sent: they get their own queue
 /// (deeper, and not behind commands), published with congestion control Block.
 const BELIEF_QUEUE: usize = 4096;
+/// How long gossip waits for the beliefs before it to be saved and logged (a save takes
+/// milliseconds; a disk that hangs longer gets gossip sent unlogged, counted).
+const LOG_BEFORE_GOSSIP: Duration = Duration::from_secs(2);
 
 /// `session` carries the robot's body (sensors, camera, commands), its telemetry (pose, belief)
 /// and the face service; `radio` carries gossip. They are the same session unless the robot's
@@ -238,7 +244,11 @@ pub async fn run(
         }
     };
 
-    let (radio_tx, radio_rx) = mpsc::channel::<(Cell, Gossip)>(RADIO_QUEUE);
+    let (radio_tx, radio_rx) = mpsc::channel::<(Cell, Gossip, u64)>(RADIO_QUEUE);
+    // How many beliefs the beliefs task has saved and logged: gossip waits for the beliefs
+    // queued before it, so no record leaves the robot before its own files hold it.
+    let (logged_tx, logged_rx) = watch::channel(0u64);
+    let gossip_unlogged = Arc::new(AtomicU64::new(0));
     let outbox = tokio::spawn(outbox(
         session.clone(),
         keys.clone(),
@@ -246,7 +256,13 @@ pub async fn run(
         cmd_out,
         body_sent.clone(),
     ));
-    let radio_out = tokio::spawn(radio_outbox(radio.clone(), keys.clone(), radio_rx));
+    let radio_out = tokio::spawn(radio_outbox(
+        radio.clone(),
+        keys.clone(),
+        radio_rx,
+        logged_rx,
+        gossip_unlogged.clone(),
+    ));
     let state = match &setup.state_dir {
         Some(dir) => Some(match setup.power_cut {
             Some(ops) => records_file::StateFile::power_cut(dir, keys.run(), id.0, ops)?,
@@ -270,6 +286,7 @@ pub async fn run(
         state,
         history,
         save_failures.clone(),
+        logged_tx,
     ));
     let face_failures = Arc::new(AtomicU64::new(0));
     let face = face_client::Client::new(
@@ -306,6 +323,7 @@ pub async fn run(
         commands: out_tx.clone(),
         radio: radio_tx,
         beliefs: belief_tx.clone(),
+        beliefs_queued: 0,
         face: face_tx,
         counts: ShellCounts::default(),
     };
@@ -334,7 +352,7 @@ pub async fn run(
                     let n = records.len();
                     brain.restore(records, now);
                     tracing::info!(records = n, kept = brain.table().len(), "restored records from the last run");
-                    let _ = belief_tx.try_send(Belief { robot: id, at: now, records: brain.table().to_vec() });
+                    body.belief(Belief { robot: id, at: now, records: brain.table().to_vec() });
                 }
                 let pose = reading.pose;
                 driver.handle(&mut brain, Event::Sensors(reading), now, &mut body);
@@ -388,6 +406,7 @@ pub async fn run(
     radio_out.abort();
     let _ = beliefs.await;
     stats.identify_failures = face_failures.load(Ordering::Relaxed);
+    stats.gossip_unlogged = gossip_unlogged.load(Ordering::Relaxed);
     stats.state_save_failures = save_failures.load(Ordering::Relaxed);
     (stats.gossip_wait_us_p99, stats.gossip_wait_us_max) = waits.p99_max();
     face_task.abort();
@@ -438,8 +457,10 @@ struct ShellBody {
     /// The camera frame being handled (its JPEG goes to the face service on `identify`).
     frame: Option<CameraFrame>,
     commands: mpsc::Sender<Outbound>,
-    radio: mpsc::Sender<(Cell, Gossip)>,
+    /// Gossip with the count of beliefs queued before it (it leaves once they are logged).
+    radio: mpsc::Sender<(Cell, Gossip, u64)>,
     beliefs: mpsc::Sender<Belief>,
+    beliefs_queued: u64,
     face: mpsc::Sender<CameraFrame>,
     counts: ShellCounts,
 }
@@ -458,7 +479,7 @@ impl Body for ShellBody {
 
     fn broadcast(&mut self, g: Gossip) {
         let c = Cell::of(g.sender_pose.x, g.sender_pose.y, self.cell_size);
-        if self.radio.try_send((c, g)).is_err() {
+        if self.radio.try_send((c, g, self.beliefs_queued)).is_err() {
             self.counts.gossip_shed += 1;
         }
     }
@@ -466,6 +487,8 @@ impl Body for ShellBody {
     fn belief(&mut self, b: Belief) {
         if self.beliefs.try_send(b).is_err() {
             self.counts.beliefs_shed += 1;
+        } else {
+            self.beliefs_queued += 1;
         }
     }
 
@@ -547,7 +570,10 @@ async fn subscribe_gossip(
 /// table): a robot killed right after publishing still has what it published when it restarts.
 /// Beliefs that queued up meanwhile cost one write, of the newest table, not one each. When the
 /// disk refuses (full, read-only), the belief is published anyway (the swarm's copies are then
-/// the only ones) and the save retried every [`SAVE_RETRY`] until it succeeds.
+/// the only ones) and the save retried every [`SAVE_RETRY`] until it succeeds. `logged_count`
+/// counts the beliefs saved (or refused by the disk) and logged: the robot's gossip waits for
+/// it, so what it tells others is in its own files first (a robot killed between the two would
+/// otherwise have told the swarm sightings its state file and history never held).
 async fn publish_beliefs(
     session: Session,
     keys: KeySpace,
@@ -555,9 +581,18 @@ async fn publish_beliefs(
     file: Option<records_file::StateFile>,
     history: Option<history_file::HistoryFile>,
     save_failures: Arc<AtomicU64>,
+    logged_count: watch::Sender<u64>,
 ) {
     let file = file.map(Arc::new);
     let history = history.map(|h| Arc::new(std::sync::Mutex::new(h)));
+    let (puts, mut to_put) = mpsc::channel::<Belief>(BELIEF_QUEUE);
+    let publisher = tokio::spawn(async move {
+        while let Some(b) = to_put.recv().await {
+            if let Err(e) = put_reliable(&session, &keys.belief(b.robot), &b).await {
+                tracing::debug!(error = %e, "publishing a belief failed");
+            }
+        }
+    });
     let mut batch = Vec::new();
     // The newest table the file does not hold yet.
     let mut unsaved: Option<Vec<protocol::Record>> = None;
@@ -601,18 +636,37 @@ async fn publish_beliefs(
             })
             .await;
         }
+        logged_count.send_modify(|n| *n += batch.len() as u64);
+        // Publishing goes on in its own task: a slow link must not hold up the files (and so
+        // the gossip that waits for them). Only a backlog of a whole queue waits here.
         for b in batch.drain(..) {
-            if let Err(e) = put_reliable(&session, &keys.belief(b.robot), &b).await {
-                tracing::debug!(error = %e, "publishing a belief failed");
+            if puts.send(b).await.is_err() {
+                break;
             }
         }
     }
+    drop(puts);
+    let _ = publisher.await;
 }
 
 /// Publishes what the brain decided. Network errors are logged and the message dropped: the
 /// next command, pose or gossip round supersedes it.
-async fn radio_outbox(radio: Session, keys: KeySpace, mut rx: mpsc::Receiver<(Cell, Gossip)>) {
-    while let Some((cell, g)) = rx.recv().await {
+async fn radio_outbox(
+    radio: Session,
+    keys: KeySpace,
+    mut rx: mpsc::Receiver<(Cell, Gossip, u64)>,
+    mut logged: watch::Receiver<u64>,
+    unlogged: Arc<AtomicU64>,
+) {
+    while let Some((cell, g, beliefs_before)) = rx.recv().await {
+        // A disk that hangs must not silence the robot: after a while the gossip goes anyway.
+        let wait = logged.wait_for(|n| *n >= beliefs_before);
+        if !matches!(
+            tokio::time::timeout(LOG_BEFORE_GOSSIP, wait).await,
+            Ok(Ok(_))
+        ) {
+            unlogged.fetch_add(1, Ordering::Relaxed);
+        }
         if let Err(e) = put(&radio, &keys.gossip(cell), &g).await {
             tracing::debug!(error = %e, "gossip publish failed");
         }
