@@ -34,9 +34,9 @@ pub struct OutcomesCheck {
     pub other_bytes: Vec<String>,
     /// Frames named other people.
     pub other_identities: Vec<String>,
-    /// Of those, the frames where the pipeline here found a decision within the last bits of
-    /// its threshold ([`face_service::pipeline::Margins::borderline`]): another machine may
-    /// decide them the other way, so they do not count against the embedded copy.
+    /// Of those, the frames where the pipeline here names others with a threshold moved by the
+    /// last bits ([`face_service::Pipeline::is_borderline`]): another machine may decide them
+    /// the other way, so they do not count against the embedded copy.
     pub borderline: Vec<String>,
 }
 
@@ -112,9 +112,13 @@ pub fn check_outcomes_against(embedded: &[Outcome]) -> anyhow::Result<OutcomesCh
         )?;
         check.excuse(|file| {
             let jpeg = std::fs::read(pool.join(file))?;
-            let m = pipeline.margins(&gallery, &jpeg)?;
-            tracing::debug!(file, ?m, "a frame named otherwise than the embedded copy");
-            Ok(m.borderline())
+            let borderline = pipeline.is_borderline(&gallery, &jpeg)?;
+            tracing::debug!(
+                file,
+                borderline,
+                "a frame named otherwise than the embedded copy"
+            );
+            Ok(borderline)
         })?;
     }
     Ok(check)

@@ -67,12 +67,6 @@ impl Detector {
     }
 
     pub fn detect(&mut self, img: &RgbImage) -> Result<Vec<Detection>> {
-        Ok(self.detect_with_margin(img)?.0)
-    }
-
-    /// The detections, and how near any anchor's score came to `min_score` (a score that
-    /// close could fall on the other side on another machine).
-    pub fn detect_with_margin(&mut self, img: &RgbImage) -> Result<(Vec<Detection>, f32)> {
         let lb = letterbox(img, self.size);
         let input: Vec<f32> = lb
             .pixels
@@ -102,10 +96,8 @@ impl Detector {
         }
         let mut raw = Vec::new();
         let inv = 1.0 / self.size as f32;
-        let mut margin = f32::INFINITY;
         for (i, (&logit, anchor)) in scores.iter().zip(&self.anchors).enumerate() {
             let score = 1.0 / (1.0 + (-logit.clamp(-80.0, 80.0)).exp());
-            margin = margin.min((score - self.min_score).abs());
             // NaN fails this test too, so a broken output never becomes a detection.
             if score.is_nan() || score < self.min_score {
                 continue;
@@ -141,7 +133,7 @@ impl Detector {
                 keypoints,
             });
         }
-        Ok((weighted_nms(raw, self.nms_iou), margin))
+        Ok(weighted_nms(raw, self.nms_iou))
     }
 }
 

@@ -69,9 +69,9 @@ impl Gallery {
         self.people.iter().map(|p| p.name.clone()).collect()
     }
 
-    /// How near matching `descriptor` came to another answer: the nearest person's distance to
-    /// the threshold and, when someone is named, to the runner-up's distance.
-    pub fn margin(&self, descriptor: &[f32]) -> f32 {
+    /// How far the runner-up is behind the person named for `descriptor` (infinite when
+    /// nobody is named: then only the threshold decides).
+    pub fn runner_up_gap(&self, descriptor: &[f32]) -> f32 {
         let mut d: Vec<f32> = self
             .people
             .iter()
@@ -79,10 +79,8 @@ impl Gallery {
             .collect();
         d.sort_by(f32::total_cmp);
         match d.as_slice() {
-            [] => f32::INFINITY,
-            [d1] => (d1 - self.threshold).abs(),
-            [d1, d2, ..] if *d1 <= self.threshold => (d1 - self.threshold).abs().min(d2 - d1),
-            [d1, ..] => (d1 - self.threshold).abs(),
+            [d1, d2, ..] if *d1 <= self.threshold => d2 - d1,
+            _ => f32::INFINITY,
         }
     }
 
@@ -142,20 +140,17 @@ mod tests {
     }
 
     #[test]
-    fn the_margin_is_the_nearer_of_the_threshold_and_the_runner_up() {
+    fn the_runner_up_gap_counts_only_when_someone_is_named() {
         let mut g = Gallery::new(0.5, MatchMode::Nearest);
         g.enrol("a", vec![0.0, 0.0]);
         g.enrol("b", vec![1.0, 0.0]);
-        // Named a at 0.4: 0.1 from the threshold, b 0.2 further.
-        assert!((g.margin(&[0.4, 0.0]) - 0.1).abs() < 1e-6);
-        // Named a at 0.45 with b at 0.55: the runner-up is 0.1 away, the threshold 0.05.
-        assert!((g.margin(&[0.45, 0.0]) - 0.05).abs() < 1e-6);
-        // Between them, both 0.5 away: a tie, no margin.
-        assert!(g.margin(&[0.5, 0.0]) < 1e-6);
-        // Nobody named: only the threshold counts.
-        assert!((g.margin(&[0.5, 2.0]) - (2.0f32.hypot(0.5) - 0.5)).abs() < 1e-5);
+        assert!((g.runner_up_gap(&[0.4, 0.0]) - 0.2).abs() < 1e-6);
+        // Between them, both 0.5 away: a tie.
+        assert!(g.runner_up_gap(&[0.5, 0.0]) < 1e-6);
+        // Nobody named.
+        assert_eq!(g.runner_up_gap(&[0.5, 2.0]), f32::INFINITY);
         assert_eq!(
-            Gallery::new(0.5, MatchMode::Mean).margin(&[0.0]),
+            Gallery::new(0.5, MatchMode::Mean).runner_up_gap(&[0.0]),
             f32::INFINITY
         );
     }

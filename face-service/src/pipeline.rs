@@ -181,48 +181,61 @@ pub fn to_wire(gallery: &Gallery, faces: &[FoundFace]) -> Vec<protocol::Face> {
         .collect()
 }
 
-/// How near the pipeline's decisions on one image came to going the other way (each the
-/// smallest over the image): any anchor's score to `min_score`, any face's eye distance to
-/// `min_eye_px`, any face's match to the gallery's threshold or runner-up. Outcomes recorded on
-/// two machines may differ only where one of these is within the last bits of arithmetic.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Margins {
-    pub score: f32,
-    pub eye_px: f32,
-    pub distance: f32,
-}
-
-impl Margins {
-    /// Within what another machine's kernels could move: 1e-3 of score or distance (ONNX
-    /// Runtime's results differ by ~1e-6 relative between CPU kernels), 1e-2 px of eye distance.
-    pub fn borderline(&self) -> bool {
-        self.score < 1e-3 || self.distance < 1e-3 || self.eye_px < 1e-2
-    }
-}
+/// How far another machine's arithmetic could move a decision: ONNX Runtime's CPU kernels and
+/// libm differ in the last bits (~1e-6 relative); 1e-3 is far beyond that and far below what
+/// separates decisions that are not on an edge.
+pub const BORDERLINE: f32 = 1e-3;
 
 impl Pipeline {
-    /// The margins of the pipeline's decisions on one JPEG.
-    pub fn margins(&mut self, gallery: &Gallery, jpeg: &[u8]) -> Result<Margins> {
+    /// Whether another machine could name other people in this JPEG: the names change with the
+    /// detector's score threshold, the match threshold or the eye limit moved by
+    /// [`BORDERLINE`] either way, or a named face's runner-up is within it.
+    pub fn is_borderline(&mut self, gallery: &Gallery, jpeg: &[u8]) -> Result<bool> {
         let img = decode_jpeg(jpeg)?;
-        let (detections, score) = self.detector.detect_with_margin(&img)?;
-        let eye_px = detections
-            .iter()
-            .take(MAX_FACES_PER_IMAGE)
-            .map(|d| (eye_distance(d) - self.options.min_eye_px).abs())
-            .fold(f32::INFINITY, f32::min);
         let faces = self
-            .describe_images(&[Ok(img)])
+            .describe_images(&[Ok(img.clone())])
             .pop()
             .unwrap_or_else(|| Ok(Vec::new()))?;
-        let distance = faces
+        if faces
             .iter()
-            .map(|f| gallery.margin(&f.descriptor))
-            .fold(f32::INFINITY, f32::min);
-        Ok(Margins {
-            score,
-            eye_px,
-            distance,
-        })
+            .any(|f| gallery.runner_up_gap(&f.descriptor) < BORDERLINE)
+        {
+            return Ok(true);
+        }
+        let base = self.names(gallery, &img)?;
+        let (score, eye) = (self.detector.min_score, self.options.min_eye_px);
+        for delta in [-BORDERLINE, BORDERLINE] {
+            self.detector.min_score = score + delta;
+            let moved_score = self.names(gallery, &img);
+            self.detector.min_score = score;
+            self.options.min_eye_px = eye + delta * 10.0;
+            let moved_eye = self.names(gallery, &img);
+            self.options.min_eye_px = eye;
+            let mut g = gallery.clone();
+            g.threshold += delta;
+            let moved_match = self.names(&g, &img);
+            for names in [moved_score, moved_eye, moved_match] {
+                if names? != base {
+                    return Ok(true);
+                }
+            }
+        }
+        Ok(false)
+    }
+
+    /// Whom the pipeline names in one image, sorted, once each.
+    fn names(&mut self, gallery: &Gallery, img: &RgbImage) -> Result<Vec<String>> {
+        let faces = self
+            .describe_images(&[Ok(img.clone())])
+            .pop()
+            .unwrap_or_else(|| Ok(Vec::new()))?;
+        let mut names: Vec<String> = to_wire(gallery, &faces)
+            .into_iter()
+            .filter_map(|f| f.person.map(|p| p.0))
+            .collect();
+        names.sort();
+        names.dedup();
+        Ok(names)
     }
 }
 

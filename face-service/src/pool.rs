@@ -63,8 +63,51 @@ struct FaceSource {
     origin: String,
 }
 
-/// The clearest faces of the demo photos, one per person, all of different people (their
-/// descriptors at least `min_apart` from each other).
+/// Where a face is cut from a demo photo: whole pixels, so that the cut is the same wherever it
+/// is made.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cut {
+    /// Demo photo index (`demo/sample{photo + 1}.jpg`) and the face's rank in the detector's
+    /// output when it was chosen.
+    pub photo: usize,
+    pub face: usize,
+    /// x, y, width, height in the photo.
+    pub rect: [u32; 4],
+    /// Right and left eye in the crop.
+    pub eyes: [[u32; 2]; 2],
+}
+
+/// The default pool's four faces, as [`choose_cuts`] chose them from the demo photos. Pinned,
+/// because the detector's last bits differ between machines (ONNX Runtime's CPU kernels, libm's
+/// `exp`): a keypoint on a rounding edge, or two faces ranked nearly alike, would otherwise make
+/// another pool elsewhere. A test checks that the detector still chooses these.
+pub const DEFAULT_CUTS: [Cut; 4] = [
+    Cut {
+        photo: 2,
+        face: 1,
+        rect: [943, 131, 488, 488],
+        eyes: [[178, 185], [282, 211]],
+    },
+    Cut {
+        photo: 5,
+        face: 1,
+        rect: [1026, 233, 472, 472],
+        eyes: [[198, 191], [296, 198]],
+    },
+    Cut {
+        photo: 5,
+        face: 0,
+        rect: [131, 427, 440, 440],
+        eyes: [[191, 180], [284, 169]],
+    },
+    Cut {
+        photo: 5,
+        face: 2,
+        rect: [1356, 204, 468, 468],
+        eyes: [[171, 176], [265, 192]],
+    },
+];
+
 /// Each demo photo with the faces the pipeline finds in it.
 pub fn demo_faces(
     paths: &ModelPaths,
@@ -82,7 +125,9 @@ pub fn demo_faces(
     Ok(out)
 }
 
-fn face_sources(paths: &ModelPaths, pipeline: &mut Pipeline, n: usize) -> Result<Vec<FaceSource>> {
+/// The clearest faces of the demo photos, `n` of them, all of different people (descriptors at
+/// least 0.6 apart), most clear first: a face's eye distance times its score ranks it.
+pub fn choose_cuts(paths: &ModelPaths, pipeline: &mut Pipeline, n: usize) -> Result<Vec<Cut>> {
     let mut candidates = Vec::new();
     for (i, img, faces) in demo_faces(paths, pipeline)? {
         for (k, f) in faces.into_iter().enumerate() {
@@ -91,42 +136,42 @@ fn face_sources(paths: &ModelPaths, pipeline: &mut Pipeline, n: usize) -> Result
                 f.detection.keypoints[LEFT_EYE],
             );
             let eye_px = ((l[0] - r[0]).powi(2) + (l[1] - r[1]).powi(2)).sqrt();
-            candidates.push((eye_px * f.detection.score, i, k, f, img.clone()));
+            candidates.push((eye_px * f.detection.score, i, k, f, img.dimensions()));
         }
     }
     candidates.sort_by(|a, b| b.0.total_cmp(&a.0));
-    let mut chosen: Vec<(Vec<f32>, FaceSource)> = Vec::new();
-    for (_, i, k, f, img) in candidates {
+    let mut chosen: Vec<(Vec<f32>, Cut)> = Vec::new();
+    for (_, photo, face, f, (iw, ih)) in candidates {
         if chosen.len() == n {
             break;
         }
         if chosen.iter().any(|(d, _)| distance(d, &f.descriptor) < 0.6) {
             continue;
         }
-        // Whole pixels: the detector's last bits differ between hosts (ONNX Runtime's kernels,
-        // libm's exp), and the pool's pixels must not.
         let [x, y, w, h] = f.detection.bbox.map(f32::round);
         let side = w.max(h) * 2.0;
         let (cx, cy) = (x + w / 2.0, y + h / 2.0);
-        let x0 = ((cx - side / 2.0).max(0.0) as u32).min(img.width() - 1);
-        let y0 = ((cy - side / 2.0).max(0.0) as u32).min(img.height() - 1);
-        let cw = (side as u32).min(img.width() - x0);
-        let ch = (side as u32).min(img.height() - y0);
+        let x0 = ((cx - side / 2.0).max(0.0) as u32).min(iw - 1);
+        let y0 = ((cy - side / 2.0).max(0.0) as u32).min(ih - 1);
+        let cw = (side as u32).min(iw - x0);
+        let ch = (side as u32).min(ih - y0);
         if cw < 8 || ch < 8 {
             continue;
         }
-        let crop = image::imageops::crop_imm(&img, x0, y0, cw, ch).to_image();
-        let kp = f.detection.keypoints.map(|p| p.map(f32::round));
-        let eyes = [
-            [kp[RIGHT_EYE][0] - x0 as f32, kp[RIGHT_EYE][1] - y0 as f32],
-            [kp[LEFT_EYE][0] - x0 as f32, kp[LEFT_EYE][1] - y0 as f32],
-        ];
+        let eye = |p: [f32; 2]| {
+            [
+                (p[0].round().max(0.0) as u32).saturating_sub(x0),
+                (p[1].round().max(0.0) as u32).saturating_sub(y0),
+            ]
+        };
+        let kp = f.detection.keypoints;
         chosen.push((
             f.descriptor,
-            FaceSource {
-                crop,
-                eyes,
-                origin: format!("demo/sample{}.jpg face {k}", i + 1),
+            Cut {
+                photo,
+                face,
+                rect: [x0, y0, cw, ch],
+                eyes: [eye(kp[RIGHT_EYE]), eye(kp[LEFT_EYE])],
             },
         ));
     }
@@ -136,7 +181,38 @@ fn face_sources(paths: &ModelPaths, pipeline: &mut Pipeline, n: usize) -> Result
             chosen.len()
         );
     }
-    Ok(chosen.into_iter().map(|(_, s)| s).collect())
+    Ok(chosen.into_iter().map(|(_, c)| c).collect())
+}
+
+/// The faces for `n` people: the pinned cuts for up to four (the choice is greedy, so the first
+/// n of four are the n it would choose), the detector's choice beyond.
+fn face_sources(paths: &ModelPaths, pipeline: &mut Pipeline, n: usize) -> Result<Vec<FaceSource>> {
+    let cuts = if n <= DEFAULT_CUTS.len() {
+        DEFAULT_CUTS[..n].to_vec()
+    } else {
+        choose_cuts(paths, pipeline, n)?
+    };
+    cuts.iter()
+        .map(|c| {
+            let img = load_image(&paths.demo_photo(c.photo))?;
+            let [x0, y0, w, h] = c.rect;
+            if x0 + w > img.width() || y0 + h > img.height() {
+                bail!(
+                    "demo photo {} is smaller than the pinned cut {c:?}",
+                    c.photo + 1
+                );
+            }
+            Ok(FaceSource {
+                crop: image::imageops::crop_imm(&img, x0, y0, w, h).to_image(),
+                eyes: c.eyes.map(|e| e.map(|v| v as f32)),
+                origin: format!(
+                    "demo/sample{}.jpg face {} at {x0},{y0} {w}x{h}",
+                    c.photo + 1,
+                    c.face
+                ),
+            })
+        })
+        .collect()
 }
 
 /// A room: wall and floor in the location's colours, a door, a window, furniture, noise.

@@ -38,20 +38,45 @@ fn the_embedded_outcomes_are_what_the_real_pipeline_records() {
     let check = deploy::provisioning::check_embedded_outcomes().unwrap();
     assert!(check.frames >= 100, "{check:?}");
     assert!(check.agrees(), "{check:?}");
-    // And the check can fail: one frame with a face named differently is caught, margins and all.
+    // The pool is generated here, from the pinned faces, to the same bytes.
+    assert!(check.other_bytes.is_empty(), "{check:?}");
+    // And the check can fail: a frame with a face named differently is caught, margins and all.
     let mut embedded = world_service::perception::embedded_outcomes().unwrap();
     let named = embedded
         .iter_mut()
-        .find(|o| !o.identities.is_empty())
+        .find(|o| !o.identities.is_empty() && !check.other_identities.contains(&o.file))
         .unwrap();
     named.identities.push("mallory".into());
+    let file = named.file.clone();
     let sabotaged = deploy::provisioning::check_outcomes_against(&embedded).unwrap();
-    assert_eq!(
-        sabotaged.other_identities.len(),
-        check.other_identities.len() + 1,
-        "{sabotaged:?}"
-    );
+    assert!(sabotaged.other_identities.contains(&file), "{sabotaged:?}");
+    assert!(!sabotaged.borderline.contains(&file), "{sabotaged:?}");
     assert!(!sabotaged.agrees(), "{sabotaged:?}");
+}
+
+/// The default pool's faces are pinned; the detector, run here, still chooses the same faces of
+/// the same photos, cut within a pixel (its last bits may differ from the machine that pinned
+/// them).
+#[test]
+fn the_pinned_pool_faces_are_what_the_detector_chooses() {
+    let paths = provisioned();
+    let mut pipeline =
+        face_service::Pipeline::load(paths, face_service::PipelineOptions::default()).unwrap();
+    let pinned = face_service::pool::DEFAULT_CUTS;
+    let chosen = face_service::pool::choose_cuts(paths, &mut pipeline, pinned.len()).unwrap();
+    for (c, p) in chosen.iter().zip(&pinned) {
+        let near = |a: u32, b: u32| a.abs_diff(b) <= 1;
+        assert!(
+            (c.photo, c.face) == (p.photo, p.face)
+                && c.rect.iter().zip(&p.rect).all(|(a, b)| near(*a, *b))
+                && c.eyes
+                    .iter()
+                    .flatten()
+                    .zip(p.eyes.iter().flatten())
+                    .all(|(a, b)| near(*a, *b)),
+            "chosen {chosen:?}, pinned {pinned:?}"
+        );
+    }
 }
 
 #[test]

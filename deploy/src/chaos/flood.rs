@@ -69,9 +69,13 @@ impl Harness {
                 // Lanes spread over the first period rather than all at once.
                 let mut next = tokio::time::Instant::now()
                     + FLOOD_LANE_PERIOD.mul_f64(lane as f64 / FLOOD_IN_FLIGHT as f64);
-                while started.elapsed() < FLOOD_FOR {
+                loop {
                     tokio::time::sleep_until(next).await;
-                    next += FLOOD_LANE_PERIOD;
+                    if started.elapsed() >= FLOOD_FOR {
+                        break;
+                    }
+                    // After a slow answer the lane asks at once, not in a burst of catching up.
+                    next = (next + FLOOD_LANE_PERIOD).max(tokio::time::Instant::now());
                     let is_bomb = k.is_multiple_of(10);
                     let jpeg = if is_bomb { bomb.clone() } else { frame.clone() };
                     let req = IdentifyRequest {

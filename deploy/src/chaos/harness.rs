@@ -518,12 +518,12 @@ impl Harness {
         })
     }
 
-    /// Stop everything; the rejection counters of the processes that stopped gracefully, and the
-    /// worst agent's gossip merge wait (p99, max) in ms.
+    /// Stop everything, the agents first (a face query cut off by the face service stopping
+    /// would count as the agent's failure); what the agents that stopped gracefully counted.
     pub(super) async fn stop(mut self) -> Stopped {
         let rss = self.peak_rss();
-        let mut procs: Vec<&mut Proc> = self.agents.iter_mut().collect();
-        procs.push(&mut self.world);
+        child::stop_all(self.agents.iter_mut(), Duration::from_secs(5)).await;
+        let mut procs: Vec<&mut Proc> = vec![&mut self.world];
         if let Some(f) = self.face.as_mut() {
             procs.push(f);
         }

@@ -49,7 +49,8 @@ pub struct ChaosReport {
     /// merge: p99 and max, ms.
     pub gossip_merge_wait_ms_p99: f64,
     pub gossip_merge_wait_ms_max: f64,
-    /// With a face service: frames the agents asked it to identify over the whole run...
+    /// With a face service: frames the agents handed to their face client over the whole run
+    /// (those skipped while a client backs off or is busy included)...
     pub face_queries: Option<u64>,
     /// ...and queries they gave up on (refused or timed out; each agent then backs off, 200 ms
     /// doubling to 5 s, so under face-outage this stays small).

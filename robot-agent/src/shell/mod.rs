@@ -169,6 +169,8 @@ const RADIO_QUEUE: usize = 64;
 /// Beliefs are published only on change, so one lost is never re-sent: they get their own queue
 /// (deeper, and not behind commands), published with congestion control Block.
 const BELIEF_QUEUE: usize = 4096;
+/// Beliefs saved and waiting for the network (a backlog beyond holds the beliefs task up).
+const BELIEF_PUTS: usize = 256;
 /// How long gossip waits for the beliefs before it to be saved and logged (a save takes
 /// milliseconds; a disk that hangs longer gets gossip sent unlogged, counted).
 const LOG_BEFORE_GOSSIP: Duration = Duration::from_secs(2);
@@ -244,7 +246,7 @@ pub async fn run(
         }
     };
 
-    let (radio_tx, radio_rx) = mpsc::channel::<(Cell, Gossip, u64)>(RADIO_QUEUE);
+    let (radio_tx, radio_rx) = mpsc::channel::<(Cell, Gossip, Logged)>(RADIO_QUEUE);
     // How many beliefs the beliefs task has saved and logged: gossip waits for the beliefs
     // queued before it, so no record leaves the robot before its own files hold it.
     let (logged_tx, logged_rx) = watch::channel(0u64);
@@ -396,6 +398,9 @@ pub async fn run(
             },
         }
     }
+    // A query in flight when the swarm stops (the face service may be going down too) is not a
+    // failure of the service: the client stops first.
+    face_task.abort();
     drop(gossip_subs);
     // The body holds senders of the queues below: they must be gone for those tasks to end.
     let counts = std::mem::take(&mut body.counts);
@@ -409,7 +414,6 @@ pub async fn run(
     stats.gossip_unlogged = gossip_unlogged.load(Ordering::Relaxed);
     stats.state_save_failures = save_failures.load(Ordering::Relaxed);
     (stats.gossip_wait_us_p99, stats.gossip_wait_us_max) = waits.p99_max();
-    face_task.abort();
     stats.brain = brain.stats().clone();
     stats.messages_received = input.received();
     stats.messages_rejected = input.rejected();
@@ -437,6 +441,13 @@ pub async fn run(
     Ok(stats)
 }
 
+/// A gossip round's place behind the beliefs: it leaves once the beliefs queued before it are
+/// saved and logged.
+struct Logged {
+    beliefs_before: u64,
+    queued: tokio::time::Instant,
+}
+
 /// What the shell counts while carrying out the brain's actions.
 #[derive(Debug, Default)]
 struct ShellCounts {
@@ -457,8 +468,7 @@ struct ShellBody {
     /// The camera frame being handled (its JPEG goes to the face service on `identify`).
     frame: Option<CameraFrame>,
     commands: mpsc::Sender<Outbound>,
-    /// Gossip with the count of beliefs queued before it (it leaves once they are logged).
-    radio: mpsc::Sender<(Cell, Gossip, u64)>,
+    radio: mpsc::Sender<(Cell, Gossip, Logged)>,
     beliefs: mpsc::Sender<Belief>,
     beliefs_queued: u64,
     face: mpsc::Sender<CameraFrame>,
@@ -479,7 +489,11 @@ impl Body for ShellBody {
 
     fn broadcast(&mut self, g: Gossip) {
         let c = Cell::of(g.sender_pose.x, g.sender_pose.y, self.cell_size);
-        if self.radio.try_send((c, g, self.beliefs_queued)).is_err() {
+        let logged = Logged {
+            beliefs_before: self.beliefs_queued,
+            queued: tokio::time::Instant::now(),
+        };
+        if self.radio.try_send((c, g, logged)).is_err() {
             self.counts.gossip_shed += 1;
         }
     }
@@ -585,7 +599,7 @@ async fn publish_beliefs(
 ) {
     let file = file.map(Arc::new);
     let history = history.map(|h| Arc::new(std::sync::Mutex::new(h)));
-    let (puts, mut to_put) = mpsc::channel::<Belief>(BELIEF_QUEUE);
+    let (puts, mut to_put) = mpsc::channel::<Belief>(BELIEF_PUTS);
     let publisher = tokio::spawn(async move {
         while let Some(b) = to_put.recv().await {
             if let Err(e) = put_reliable(&session, &keys.belief(b.robot), &b).await {
@@ -654,17 +668,16 @@ async fn publish_beliefs(
 async fn radio_outbox(
     radio: Session,
     keys: KeySpace,
-    mut rx: mpsc::Receiver<(Cell, Gossip, u64)>,
+    mut rx: mpsc::Receiver<(Cell, Gossip, Logged)>,
     mut logged: watch::Receiver<u64>,
     unlogged: Arc<AtomicU64>,
 ) {
-    while let Some((cell, g, beliefs_before)) = rx.recv().await {
-        // A disk that hangs must not silence the robot: after a while the gossip goes anyway.
-        let wait = logged.wait_for(|n| *n >= beliefs_before);
-        if !matches!(
-            tokio::time::timeout(LOG_BEFORE_GOSSIP, wait).await,
-            Ok(Ok(_))
-        ) {
+    while let Some((cell, g, after)) = rx.recv().await {
+        // A disk that hangs must not silence the robot: each round waits at most
+        // LOG_BEFORE_GOSSIP from when it was made, then goes anyway.
+        let wait = logged.wait_for(|n| *n >= after.beliefs_before);
+        let deadline = after.queued + LOG_BEFORE_GOSSIP;
+        if !matches!(tokio::time::timeout_at(deadline, wait).await, Ok(Ok(_))) {
             unlogged.fetch_add(1, Ordering::Relaxed);
         }
         if let Err(e) = put(&radio, &keys.gossip(cell), &g).await {
