@@ -192,30 +192,30 @@ impl Pipeline {
     /// [`BORDERLINE`] either way, or a named face's runner-up is within it.
     pub fn is_borderline(&mut self, gallery: &Gallery, jpeg: &[u8]) -> Result<bool> {
         let img = decode_jpeg(jpeg)?;
-        let faces = self
-            .describe_images(&[Ok(img.clone())])
-            .pop()
-            .unwrap_or_else(|| Ok(Vec::new()))?;
+        let faces = self.describe_one(&img)?;
         if faces
             .iter()
             .any(|f| gallery.runner_up_gap(&f.descriptor) < BORDERLINE)
         {
             return Ok(true);
         }
-        let base = self.names(gallery, &img)?;
+        let base = named_people(to_wire(gallery, &faces));
         let (score, eye) = (self.detector.min_score, self.options.min_eye_px);
         for delta in [-BORDERLINE, BORDERLINE] {
+            // The match threshold needs no new run: the same faces against a moved gallery.
+            let mut moved = gallery.clone();
+            moved.threshold += delta;
+            if named_people(to_wire(&moved, &faces)) != base {
+                return Ok(true);
+            }
             self.detector.min_score = score + delta;
-            let moved_score = self.names(gallery, &img);
+            let moved_score = self.describe_one(&img);
             self.detector.min_score = score;
             self.options.min_eye_px = eye + delta * 10.0;
-            let moved_eye = self.names(gallery, &img);
+            let moved_eye = self.describe_one(&img);
             self.options.min_eye_px = eye;
-            let mut g = gallery.clone();
-            g.threshold += delta;
-            let moved_match = self.names(&g, &img);
-            for names in [moved_score, moved_eye, moved_match] {
-                if names? != base {
+            for faces in [moved_score, moved_eye] {
+                if named_people(to_wire(gallery, &faces?)) != base {
                     return Ok(true);
                 }
             }
@@ -223,23 +223,23 @@ impl Pipeline {
         Ok(false)
     }
 
-    /// Whom the pipeline names in one image, sorted, once each.
-    fn names(&mut self, gallery: &Gallery, img: &RgbImage) -> Result<Vec<String>> {
-        let faces = self
-            .describe_images(&[Ok(img.clone())])
+    fn describe_one(&mut self, img: &RgbImage) -> Result<Vec<FoundFace>> {
+        self.describe_images(&[Ok(img.clone())])
             .pop()
-            .unwrap_or_else(|| Ok(Vec::new()))?;
-        let mut names: Vec<String> = to_wire(gallery, &faces)
-            .into_iter()
-            .filter_map(|f| f.person.map(|p| p.0))
-            .collect();
-        names.sort();
-        names.dedup();
-        Ok(names)
+            .unwrap_or_else(|| Ok(Vec::new()))
     }
 }
 
-fn eye_distance(d: &Detection) -> f32 {
+/// Whom a frame's faces name, sorted, each once: a frame's outcome.
+pub fn named_people(faces: Vec<protocol::Face>) -> Vec<protocol::PersonId> {
+    let mut ids: Vec<protocol::PersonId> = faces.into_iter().filter_map(|f| f.person).collect();
+    ids.sort();
+    ids.dedup();
+    ids
+}
+
+/// The distance between a detection's eyes, in source pixels.
+pub fn eye_distance(d: &Detection) -> f32 {
     let (l, r) = (d.keypoints[RIGHT_EYE], d.keypoints[LEFT_EYE]);
     ((l[0] - r[0]).powi(2) + (l[1] - r[1]).powi(2)).sqrt()
 }

@@ -82,31 +82,22 @@ pub struct Cut {
 /// `exp`): a keypoint on a rounding edge, or two faces ranked nearly alike, would otherwise make
 /// another pool elsewhere. A test checks that the detector still chooses these.
 pub const DEFAULT_CUTS: [Cut; 4] = [
-    Cut {
-        photo: 2,
-        face: 1,
-        rect: [943, 131, 488, 488],
-        eyes: [[178, 185], [282, 211]],
-    },
-    Cut {
-        photo: 5,
-        face: 1,
-        rect: [1026, 233, 472, 472],
-        eyes: [[198, 191], [296, 198]],
-    },
-    Cut {
-        photo: 5,
-        face: 0,
-        rect: [131, 427, 440, 440],
-        eyes: [[191, 180], [284, 169]],
-    },
-    Cut {
-        photo: 5,
-        face: 2,
-        rect: [1356, 204, 468, 468],
-        eyes: [[171, 176], [265, 192]],
-    },
+    Cut::new(2, 1, [943, 131, 488, 488], [[178, 185], [282, 211]]),
+    Cut::new(5, 1, [1026, 233, 472, 472], [[198, 191], [296, 198]]),
+    Cut::new(5, 0, [131, 427, 440, 440], [[191, 180], [284, 169]]),
+    Cut::new(5, 2, [1356, 204, 468, 468], [[171, 176], [265, 192]]),
 ];
+
+impl Cut {
+    const fn new(photo: usize, face: usize, rect: [u32; 4], eyes: [[u32; 2]; 2]) -> Cut {
+        Cut {
+            photo,
+            face,
+            rect,
+            eyes,
+        }
+    }
+}
 
 /// Each demo photo with the faces the pipeline finds in it.
 pub fn demo_faces(
@@ -131,12 +122,8 @@ pub fn choose_cuts(paths: &ModelPaths, pipeline: &mut Pipeline, n: usize) -> Res
     let mut candidates = Vec::new();
     for (i, img, faces) in demo_faces(paths, pipeline)? {
         for (k, f) in faces.into_iter().enumerate() {
-            let (l, r) = (
-                f.detection.keypoints[RIGHT_EYE],
-                f.detection.keypoints[LEFT_EYE],
-            );
-            let eye_px = ((l[0] - r[0]).powi(2) + (l[1] - r[1]).powi(2)).sqrt();
-            candidates.push((eye_px * f.detection.score, i, k, f, img.dimensions()));
+            let clarity = crate::pipeline::eye_distance(&f.detection) * f.detection.score;
+            candidates.push((clarity, i, k, f, img.dimensions()));
         }
     }
     candidates.sort_by(|a, b| b.0.total_cmp(&a.0));

@@ -67,14 +67,10 @@ pub fn record(
                 tracing::warn!(file = %file, error = %e, "pool frame unreadable");
                 Vec::new()
             });
-            let mut ids: Vec<protocol::PersonId> =
-                faces.into_iter().filter_map(|f| f.person).collect();
-            ids.sort();
-            ids.dedup();
             outcomes.push(Outcome {
                 file: file.clone(),
                 sha256: sha.clone(),
-                identities: ids,
+                identities: crate::pipeline::named_people(faces),
             });
         }
     }
