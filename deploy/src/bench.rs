@@ -5,7 +5,7 @@ use protocol::FloorPlan;
 use serde::Serialize;
 use std::sync::Arc;
 use std::time::Instant;
-use swarm_sim::driver::{self as sim, SimConfig};
+use swarm_sim::driver::{self as sim, Sensing, SimConfig};
 
 #[derive(Debug, Clone, Serialize)]
 pub struct SimBench {
@@ -23,6 +23,8 @@ pub struct SimBench {
     pub baseline_robot_steps_per_second: Option<f64>,
     /// `robot_steps_per_second` over the baseline's.
     pub ratio_to_baseline: Option<f64>,
+    /// The same size and thread count with every beam of every scan cast (`--full-scans`).
+    pub full_scans_robot_steps_per_second: Option<f64>,
 }
 
 /// One timed run: its trace (to check every thread count gives the same) and wall seconds.
@@ -68,30 +70,47 @@ pub fn run(args: &BenchSimArgs) -> anyhow::Result<Vec<SimBench>> {
             world: world.clone(),
             brain: args.model.brain()?,
             camera_period_ms: args.model.camera_period_ms(),
-            baseline: false,
+            sensing: Sensing::AsRead,
         };
         let steps = (cfg.duration_ms / world.dt_ms * robots as u64) as f64;
+        let mut first: Option<swarm_sim::Trace> = None;
+        // Every run of this size must give the first one's trace.
+        let mut same = |trace: swarm_sim::Trace, what: &str| match &first {
+            None => {
+                first = Some(trace);
+                Ok(())
+            }
+            Some(t) => {
+                anyhow::ensure!(
+                    *t == trace,
+                    "{robots} robots {what} gave another trace than the first run of that \
+                     size: the simulation is not deterministic"
+                );
+                Ok(())
+            }
+        };
         let baseline = if args.baseline {
-            cfg.baseline = true;
-            let (_, wall) = time_one(&cfg, args, &world, 1)?;
-            cfg.baseline = false;
+            cfg.sensing = Sensing::Baseline;
+            let (trace, wall) = time_one(&cfg, args, &world, 1)?;
+            same(trace, "with the baseline sensing")?;
             tracing::info!(robots, wall, "baseline done");
             Some(steps / wall)
         } else {
             None
         };
-        let mut first: Option<swarm_sim::Trace> = None;
         for threads in args.threads.iter().map(|t| t.count()) {
+            let full_scans = if args.full_scans {
+                cfg.sensing = Sensing::Full;
+                let (trace, wall) = time_one(&cfg, args, &world, threads)?;
+                same(trace, &format!("on {threads} threads with full scans"))?;
+                tracing::info!(robots, threads, wall, "full scans done");
+                Some(steps / wall)
+            } else {
+                None
+            };
+            cfg.sensing = Sensing::AsRead;
             let (trace, wall) = time_one(&cfg, args, &world, threads)?;
-            match &first {
-                None => first = Some(trace),
-                Some(t) => anyhow::ensure!(
-                    *t == trace,
-                    "{robots} robots on {threads} threads gave another trace than on {} \
-                     threads: the simulation is not deterministic",
-                    args.threads[0].count()
-                ),
-            }
+            same(trace, &format!("on {threads} threads"))?;
             let rate = steps / wall;
             out.push(SimBench {
                 robots,
@@ -103,6 +122,7 @@ pub fn run(args: &BenchSimArgs) -> anyhow::Result<Vec<SimBench>> {
                 robot_steps_per_second: rate,
                 baseline_robot_steps_per_second: baseline,
                 ratio_to_baseline: baseline.map(|b| rate / b),
+                full_scans_robot_steps_per_second: full_scans,
             });
             tracing::info!(robots, threads, wall, "bench done");
         }
@@ -113,13 +133,13 @@ pub fn run(args: &BenchSimArgs) -> anyhow::Result<Vec<SimBench>> {
 /// A Markdown table of the results.
 pub fn table(rows: &[SimBench]) -> String {
     let mut s = String::from(
-        "| robots | floor copies | threads | sim s | wall s | sim s / wall s | robot-steps / s | baseline robot-steps / s | ratio |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| robots | floor copies | threads | sim s | wall s | sim s / wall s | robot-steps / s | baseline robot-steps / s | ratio | full-scan robot-steps / s |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     let opt =
         |v: Option<f64>, digits: usize| v.map_or("-".to_string(), |v| format!("{v:.digits$}"));
     for r in rows {
         s += &format!(
-            "| {} | {} | {} | {:.0} | {:.3} | {:.0} | {:.0} | {} | {} |\n",
+            "| {} | {} | {} | {:.0} | {:.3} | {:.0} | {:.0} | {} | {} | {} |\n",
             r.robots,
             r.floor_copies,
             r.threads,
@@ -129,6 +149,7 @@ pub fn table(rows: &[SimBench]) -> String {
             r.robot_steps_per_second,
             opt(r.baseline_robot_steps_per_second, 0),
             opt(r.ratio_to_baseline, 1),
+            opt(r.full_scans_robot_steps_per_second, 0),
         );
     }
     s

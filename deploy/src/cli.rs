@@ -511,6 +511,10 @@ pub struct BenchSimArgs {
     /// lookups, one robot at a time, one thread), and give each row's ratio to it.
     #[arg(long)]
     pub baseline: bool,
+    /// Also time each size and thread count with every beam of every scan cast, instead of
+    /// only what each robot's controller reads of it (the same run; the bench checks it).
+    #[arg(long = "full-scans")]
+    pub full_scans: bool,
     #[command(flatten)]
     pub model: ModelArgs,
     /// Print JSON instead of a table.

@@ -16,6 +16,7 @@ pub mod plan_geometry;
 pub mod plans;
 pub mod pool;
 pub mod records;
+pub mod scan_need;
 pub mod sighting;
 
 pub use envelope::{decode, encode, DecodeError, MAX_PAYLOAD_BYTES, PROTOCOL_VERSION};
@@ -31,4 +32,5 @@ pub use plans::{
     builtin_environment, builtin_source, parse_plan, parse_plan_file, tiled, BUILTIN_ENVIRONMENTS,
 };
 pub use records::{MergeOutcome, Record, RecordTable, RejectReason};
+pub use scan_need::ScanNeed;
 pub use sighting::{SightingKeys, SightingSigner, Signature};

@@ -3,7 +3,8 @@
 use crate::walk::{BallisticWalk, WalkConfig};
 use protocol::{
     Belief, FloorPlan, Gossip, LocationId, MergeOutcome, PersonId, Pose, Record, RecordTable,
-    RejectReason, RobotId, SensorReading, SightingKeys, SightingSigner, SimTime, Velocity,
+    RejectReason, RobotId, ScanNeed, SensorReading, SightingKeys, SightingSigner, SimTime,
+    Velocity,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -296,6 +297,15 @@ impl Brain {
             Event::Gossip(g) => self.on_gossip(g, now, out),
             Event::Timer => self.on_timer(now, out),
         }
+    }
+
+    /// What handling a sensor reading taken at `pose` will read of its lidar scan (a simulator
+    /// may cast only that; see [`ScanNeed`]).
+    pub fn scan_need(&self, pose: &Pose) -> ScanNeed {
+        if !pose.is_finite() {
+            return ScanNeed::Nothing;
+        }
+        self.walk.scan_need(pose)
     }
 
     fn on_sensors(&mut self, s: SensorReading, out: &mut Vec<Action>) {

@@ -4,7 +4,7 @@
 //! steps (jammed against another robot or a wall edge outside the front arc) turns away from the
 //! nearest return anywhere around it.
 
-use protocol::{LidarScan, Pose, Velocity};
+use protocol::{LidarScan, Pose, ScanNeed, Velocity};
 use rand::Rng;
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -62,6 +62,8 @@ enum Mode {
 const STALL_STEPS: u32 = 3;
 /// Progress below this per step (m) counts as none.
 const STALL_DISTANCE: f64 = 0.002;
+/// A turn within this of its target heading (rad) is done.
+const TURN_DONE: f64 = 0.05;
 
 #[derive(Debug, Clone)]
 pub struct BallisticWalk {
@@ -79,15 +81,16 @@ pub struct BallisticWalk {
 
 /// The beams within the front arc for scans laid out as `layout` (first angle, increment,
 /// count, and the arc's half angle, as bits): their index and bearing from straight ahead, in
-/// beam order.
+/// beam order; and what a cruising robot reads of such a scan.
 #[derive(Debug, Clone, Default)]
 struct FrontArc {
     layout: Option<(u32, u32, usize, u64)>,
     beams: Vec<(usize, f64)>,
+    need: Option<ScanNeed>,
 }
 
 impl FrontArc {
-    fn beams(&mut self, scan: &LidarScan, half_angle: f64) -> &[(usize, f64)] {
+    fn beams(&mut self, scan: &LidarScan, half_angle: f64, within: f64) -> &[(usize, f64)] {
         let layout = (
             scan.angle_min.to_bits(),
             scan.angle_increment.to_bits(),
@@ -97,6 +100,11 @@ impl FrontArc {
         if self.layout != Some(layout) {
             self.layout = Some(layout);
             self.beams = arc(scan, half_angle).collect();
+            self.need = Some(if within.is_finite() {
+                ScanNeed::part(self.beams.iter().map(|&(i, _)| i), within)
+            } else {
+                ScanNeed::All
+            });
         }
         &self.beams
     }
@@ -173,8 +181,54 @@ impl BallisticWalk {
 
     /// [`Self::nearest_within`] the front arc.
     fn nearest_ahead(&mut self, scan: &LidarScan) -> Option<(f64, f64)> {
-        let half_angle = self.cfg.front_half_angle;
-        Self::nearest_of(scan, self.front.beams(scan, half_angle).iter().copied())
+        let (half_angle, within) = (self.cfg.front_half_angle, self.avoid_within());
+        Self::nearest_of(
+            scan,
+            self.front.beams(scan, half_angle, within).iter().copied(),
+        )
+    }
+
+    /// Hits nearer than this decide whether to avoid: a hit at or beyond it, rounded to the
+    /// scan's f32, still reads at least the avoid distance (f32 rounds by under 1e-7 of it).
+    fn avoid_within(&self) -> f64 {
+        self.cfg.avoid_distance.max(0.0) * (1.0 + 1e-6)
+    }
+
+    /// Whether a turn toward `target` is done at `pose`.
+    fn turned(target: f64, pose: &Pose) -> bool {
+        let err = wrap(target - pose.theta);
+        // A NaN heading goes on as cruising.
+        err.abs() <= TURN_DONE || err.is_nan()
+    }
+
+    /// The steps without progress counted once the robot is at `pose`.
+    fn stalled_steps_at(&self, pose: &Pose) -> u32 {
+        match self.last_cruise {
+            Some((x, y)) => {
+                let moved = ((pose.x - x).powi(2) + (pose.y - y).powi(2)).sqrt();
+                if moved < STALL_DISTANCE {
+                    self.stalled_steps + 1
+                } else {
+                    0
+                }
+            }
+            None => self.stalled_steps,
+        }
+    }
+
+    /// What [`Self::control`] at `pose` will read of its scan: nothing while turning or
+    /// spinning, every beam when stuck, else the front arc's hits nearer than the avoid
+    /// distance (every beam until a scan has shown the lidar's layout).
+    pub fn scan_need(&self, pose: &Pose) -> ScanNeed {
+        match self.mode {
+            Mode::Spin { .. } => return ScanNeed::Nothing,
+            Mode::Turn { target } if !Self::turned(target, pose) => return ScanNeed::Nothing,
+            _ => {}
+        }
+        if self.stalled_steps_at(pose) >= STALL_STEPS {
+            return ScanNeed::All;
+        }
+        self.front.need.clone().unwrap_or(ScanNeed::All)
     }
 
     fn start_turn(&mut self, pose: &Pose, obstacle_bearing: f64, rng: &mut impl Rng) {
@@ -220,8 +274,8 @@ impl BallisticWalk {
             };
         }
         if let Mode::Turn { target } = self.mode {
-            let err = wrap(target - pose.theta);
-            if err.abs() > 0.05 {
+            if !Self::turned(target, pose) {
+                let err = wrap(target - pose.theta);
                 // Slow down near the target so one control step does not overshoot it.
                 let w = (3.0 * err.abs()).min(self.cfg.turn_speed);
                 return Velocity {
@@ -231,14 +285,7 @@ impl BallisticWalk {
             }
             self.mode = Mode::Cruise;
         }
-        if let Some((x, y)) = self.last_cruise {
-            let moved = ((pose.x - x).powi(2) + (pose.y - y).powi(2)).sqrt();
-            self.stalled_steps = if moved < STALL_DISTANCE {
-                self.stalled_steps + 1
-            } else {
-                0
-            };
-        }
+        self.stalled_steps = self.stalled_steps_at(pose);
         if self.stalled_steps >= STALL_STEPS {
             self.stalls += 1;
             let bearing = Self::nearest_within(scan, PI).map_or(0.0, |(_, b)| b);

@@ -4,7 +4,7 @@ use deploy::report::files::events_csv;
 use protocol::{RecordTable, Segment};
 use robot_agent::BrainConfig;
 use std::sync::Arc;
-use swarm_sim::driver::{self as sim, SimConfig};
+use swarm_sim::driver::{self as sim, Sensing, SimConfig};
 use swarm_sim::experiment::{self, ExperimentSpec};
 use swarm_sim::metrics::DEFAULT_EXCLUDED_TAIL_MS;
 use world_service::ParametricPerception;
@@ -27,7 +27,7 @@ fn config(env: &str, robots: usize, seconds: u64, seed: u64) -> SimConfig {
         world: WorldConfig::default(),
         brain: BrainConfig::default(),
         camera_period_ms: 1000,
-        baseline: false,
+        sensing: Sensing::AsRead,
     }
 }
 
@@ -186,21 +186,27 @@ fn any_thread_count_gives_the_same_run() {
 
 #[test]
 fn the_fast_sensing_gives_the_baseline_run() {
-    // Culled beams, rotated beam directions and indexed lookups against casting every beam with
-    // its own sine and cosine and trying every location: the same run, to the bit. (Rotated
-    // directions may move a reading by one f32 step, which could flip a turn; that happens
-    // neither in this run nor in the paper experiment, whose events.csv is the same as before.
-    // Should a change elsewhere make it happen, the lidar's own test says whether the cast is
-    // still within its tolerance.)
+    // Culled beams, rotated beam directions, indexed lookups and scans cast only as far as the
+    // brains read them, against casting every beam with its own sine and cosine and trying
+    // every location: the same run, to the bit. (Rotated directions may move a reading by one
+    // f32 step, which could flip a turn; that happens neither in this run nor in the paper
+    // experiment, whose events.csv is the same as before. Should a change elsewhere make it
+    // happen, the lidar's own test says whether the cast is still within its tolerance.)
     let cfg = big_swarm();
     let (fast, stats) = run_on(2, &cfg);
-    let (baseline, s) = run_on(
-        1,
-        &SimConfig {
-            baseline: true,
-            ..cfg
-        },
+    assert!(
+        stats.turns > 0 && stats.stalls > 0,
+        "turns and stalls: {stats:?}"
     );
-    assert_eq!(s, stats);
-    assert!(baseline == fast, "the baseline sensing gave another trace");
+    for sensing in [Sensing::Full, Sensing::Baseline] {
+        let (other, s) = run_on(
+            1,
+            &SimConfig {
+                sensing,
+                ..cfg.clone()
+            },
+        );
+        assert_eq!(s, stats, "{sensing:?}");
+        assert!(other == fast, "{sensing:?} sensing gave another trace");
+    }
 }

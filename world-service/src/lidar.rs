@@ -8,7 +8,7 @@
 
 use nalgebra::Vector2;
 use protocol::geometry::ray_circle_hit;
-use protocol::{LidarScan, Pose, Segment, P2};
+use protocol::{LidarScan, Pose, ScanNeed, Segment, P2};
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 /// Beam 0 points backwards (-pi) so the scan is symmetric around straight ahead.
@@ -88,6 +88,23 @@ impl Lidar {
     /// A scan from `pose`: feed it the walls and bodies near the robot, then [`Scan::finish`].
     /// Everything farther than the range may be fed too; it cannot shorten a beam.
     pub fn start(&self, pose: &Pose) -> Scan<'_> {
+        self.start_part(pose, &ScanNeed::All)
+    }
+
+    /// A scan from `pose` of only what `need` asks for: the beams outside it read NaN, and
+    /// those that hit nothing nearer than its range (when nearer than the lidar's) infinity.
+    pub fn start_part(&self, pose: &Pose, need: &ScanNeed) -> Scan<'_> {
+        let n = self.offsets.len();
+        let (runs, range) = match need {
+            ScanNeed::Nothing => ([(0, 0), (0, 0)], self.range),
+            ScanNeed::All => ([(0, n), (0, 0)], self.range),
+            ScanNeed::Part { runs, within } => (
+                runs.clone()
+                    .map(|r| (r.start.min(n), r.end.min(n).max(r.start.min(n)))),
+                // A NaN range casts to the lidar's.
+                within.min(self.range),
+            ),
+        };
         let turn = pose.theta + ANGLE_MIN;
         // Into [0, 2 pi) (give or take a rounding), without libm's fmod for a heading of a few
         // turns (the world keeps it within one).
@@ -96,17 +113,27 @@ impl Lidar {
         } else {
             turn.rem_euclid(TAU)
         };
-        let (sin, cos) = base.sin_cos();
-        let n = self.offsets.len();
-        let mut buf = Vec::with_capacity(3 * n);
-        buf.extend(self.offsets.iter().map(|&(c, s)| cos * c - sin * s));
-        buf.extend(self.offsets.iter().map(|&(c, s)| sin * c + cos * s));
-        buf.resize(3 * n, self.range);
+        let mut buf = vec![f64::NAN; 3 * n];
+        if runs.iter().any(|&(lo, hi)| lo < hi) {
+            let (sin, cos) = base.sin_cos();
+            let (dx, rest) = buf.split_at_mut(n);
+            let (dy, best) = rest.split_at_mut(n);
+            for &(lo, hi) in &runs {
+                for k in lo..hi {
+                    let (c, s) = self.offsets[k];
+                    dx[k] = cos * c - sin * s;
+                    dy[k] = sin * c + cos * s;
+                    best[k] = range;
+                }
+            }
+        }
         Scan {
             lidar: self,
             origin: pose.position(),
             base,
             buf,
+            runs,
+            range,
         }
     }
 }
@@ -126,6 +153,10 @@ pub struct Scan<'a> {
     /// the beam's offset), and the nearest hit so far. Hits are kept in f64 and rounded once at
     /// the end: rounding is monotonic, so that is the minimum of the rounded hits.
     buf: Vec<f64>,
+    /// The beams cast, as at most two runs `lo..hi`.
+    runs: [(usize, usize); 2],
+    /// Hits at or beyond this are not cast: the lidar's range, or a nearer one asked for.
+    range: f64,
 }
 
 impl Scan<'_> {
@@ -172,8 +203,23 @@ impl Scan<'_> {
         [(lo, end.min(n)), (0, end.saturating_sub(n))]
     }
 
+    /// Hits at or beyond this are not cast.
+    pub fn range(&self) -> f64 {
+        self.range
+    }
+
+    /// The parts of `spans` that are cast: at most four runs, some empty.
+    fn cast_in(&self, spans: [(usize, usize); 2]) -> [(usize, usize); 4] {
+        let [a, b] = spans;
+        let [r, q] = self.runs;
+        [(a, r), (a, q), (b, r), (b, q)].map(|(s, t)| {
+            let lo = s.0.max(t.0);
+            (lo, s.1.min(t.1).max(lo))
+        })
+    }
+
     pub fn wall(&mut self, w: &Segment) {
-        let (range, o) = (self.lidar.range, self.origin);
+        let (range, o) = (self.range, self.origin);
         let outside = |a: f64, b: f64, v: f64| v < a.min(b) - range || v > a.max(b) + range;
         if outside(w.a.x, w.b.x, o.x) || outside(w.a.y, w.b.y, o.y) {
             return; // its box is beyond the range
@@ -185,7 +231,9 @@ impl Scan<'_> {
         let e = w.b - w.a;
         let n = self.beams();
         if n <= EVERY_BEAM_UP_TO {
-            self.cast_wall(0, n, &va, &e);
+            for (lo, hi) in self.runs {
+                self.cast_wall(lo, hi, &va, &e);
+            }
             return;
         }
         let (aa, ab) = (self.angle_of(&va), self.angle_of(&vb));
@@ -195,11 +243,13 @@ impl Scan<'_> {
             // The ends are (nearly) opposite: the robot is on the wall's line or a rounding off
             // it, where every beam not along the wall meets it at once, and the arc tangents'
             // error could pick the wrong half turn. Every beam, then.
-            self.cast_wall(0, n, &va, &e);
+            for (lo, hi) in self.runs {
+                self.cast_wall(lo, hi, &va, &e);
+            }
             return;
         }
         let (from, len) = if d <= PI { (aa, d) } else { (ab, TAU - d) };
-        for (lo, hi) in self.spans(from, len) {
+        for (lo, hi) in self.cast_in(self.spans(from, len)) {
             self.cast_wall(lo, hi, &va, &e);
         }
     }
@@ -227,7 +277,7 @@ impl Scan<'_> {
 
     pub fn body(&mut self, centre: &P2, radius: f64) {
         let v = centre - self.origin;
-        let reach = self.lidar.range + radius + 1e-6;
+        let reach = self.range + radius + 1e-6;
         let dist2 = v.norm_squared();
         if dist2 > reach * reach {
             return; // every hit would read beyond the range
@@ -242,8 +292,9 @@ impl Scan<'_> {
             self.spans(self.angle_of(&v) - half, 2.0 * half)
         };
         let n = self.beams();
+        let cast = self.cast_in(spans);
         let (dirs, best) = self.buf.split_at_mut(2 * n);
-        for (lo, hi) in spans {
+        for (lo, hi) in cast {
             for k in lo..hi {
                 let dir = Vector2::new(dirs[k], dirs[n + k]);
                 if let Some(s) = ray_circle_hit(&self.origin, &dir, centre, radius) {
@@ -259,7 +310,17 @@ impl Scan<'_> {
             angle_min: ANGLE_MIN as f32,
             angle_increment: self.lidar.inc as f32,
             range_max: self.lidar.range as f32,
-            ranges: self.buf[2 * n..].iter().map(|&r| r as f32).collect(),
+            ranges: self.buf[2 * n..]
+                .iter()
+                .map(|&r| {
+                    // Nothing nearer than a shortened range: not "the range", but beyond it.
+                    if r >= self.range && self.range < self.lidar.range {
+                        f32::INFINITY
+                    } else {
+                        r as f32
+                    }
+                })
+                .collect(),
         }
     }
 }

@@ -7,8 +7,8 @@ use crate::kinematics::{clamp_velocity, integrate};
 use crate::lidar::{self, Lidar};
 use crate::people::People;
 use protocol::{
-    FloorPlan, Imu, MoveEvent, PersonState, Pose, RobotId, Segment, SensorReading, SimTime,
-    Velocity, P2,
+    FloorPlan, Imu, MoveEvent, PersonState, Pose, RobotId, ScanNeed, Segment, SensorReading,
+    SimTime, Velocity, P2,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -60,6 +60,8 @@ pub struct World {
     touch_walls: WallIndex,
     /// Walls within lidar range.
     lidar_walls: WallIndex,
+    /// Walls within [`CLOSE_REACH`], for scans asked to a shorter range (a cruising robot's).
+    close_walls: WallIndex,
     lidar: Lidar,
     truth: Vec<MoveEvent>,
     /// Sense with the reference lidar and location lookup (`swarm bench sim --baseline`).
@@ -68,6 +70,9 @@ pub struct World {
 
 /// Clearance kept from walls and other robots when placing robots.
 const PLACEMENT_MARGIN: f64 = 0.05;
+
+/// Scans asked to within this range (m) look up walls in an index of their own.
+const CLOSE_REACH: f64 = 0.5;
 
 impl World {
     /// A world with `robots` robots at random free positions and the people in their start rooms.
@@ -159,9 +164,11 @@ impl World {
         grid.rebuild(positions.iter().copied());
         let range = cfg.robot.lidar_range;
         let lidar_walls = WallIndex::new(lo, hi, 1.0, &plan.walls, range);
+        let close_walls = WallIndex::new(lo, hi, 0.5, &plan.walls, CLOSE_REACH);
         Ok(World {
             touch_walls,
             lidar_walls,
+            close_walls,
             lidar: Lidar::new(cfg.robot.lidar_beams, range),
             baseline: false,
             plan,
@@ -305,6 +312,12 @@ impl World {
 
     /// The robot's sensors now: exact pose, lidar and IMU.
     pub fn sensors(&self, id: RobotId) -> Result<SensorReading, WorldError> {
+        self.sensors_for(id, &ScanNeed::All)
+    }
+
+    /// [`World::sensors`] with only what `need` asks for of the lidar cast (see
+    /// [`Lidar::start_part`]); the baseline casts every beam.
+    pub fn sensors_for(&self, id: RobotId, need: &ScanNeed) -> Result<SensorReading, WorldError> {
         let i = id.0 as usize;
         let b = self.bodies.get(i).ok_or(WorldError::UnknownRobot(id))?;
         let rc = &self.cfg.robot;
@@ -312,16 +325,23 @@ impl World {
         let lidar = if self.baseline {
             self.scan_baseline(i)
         } else {
-            let mut scan = self.lidar.start(&b.pose);
-            for &w in self.lidar_walls.near(&p) {
-                scan.wall(&self.plan.walls[w as usize]);
-            }
-            self.grid
-                .for_each_near(&p, rc.lidar_range + rc.radius, |j, q| {
+            let mut scan = self.lidar.start_part(&b.pose, need);
+            let range = scan.range();
+            let walls = if range <= CLOSE_REACH {
+                self.close_walls.near(&p)
+            } else {
+                self.lidar_walls.near(&p)
+            };
+            if !matches!(need, ScanNeed::Nothing) {
+                for &w in walls {
+                    scan.wall(&self.plan.walls[w as usize]);
+                }
+                self.grid.for_each_near(&p, range + rc.radius, |j, q| {
                     if j != i {
                         scan.body(q, rc.radius);
                     }
                 });
+            }
             scan.finish()
         };
         Ok(SensorReading {

@@ -21,9 +21,21 @@ pub struct SimConfig {
     pub brain: BrainConfig,
     /// Camera period, ms (*: 1 frame/s per robot).
     pub camera_period_ms: u64,
-    /// Run as the simulation ran before it was made fast: the reference lidar and location
+    pub sensing: Sensing,
+}
+
+/// How much of each lidar scan the world casts. Every choice gives the same run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Sensing {
+    /// Only what each brain will read of its scan (nothing while it turns, the front arc's
+    /// near hits while it cruises; see `Brain::scan_need`) (*).
+    #[default]
+    AsRead,
+    /// Every beam of every scan, to the lidar's range (`swarm bench sim --full-scans`).
+    Full,
+    /// As the simulation ran before it was made fast: the reference lidar and location
     /// lookups, one robot after another (`swarm bench sim --baseline`).
-    pub baseline: bool,
+    Baseline,
 }
 
 /// Counters summed over a run's robots.
@@ -72,7 +84,8 @@ pub fn run_observed(
     observe: &mut dyn FnMut(&World),
 ) -> Result<(Trace, SimStats), WorldError> {
     let mut world = World::new(cfg.plan.clone(), cfg.world.clone(), cfg.robots, cfg.seed)?;
-    if cfg.baseline {
+    let baseline = cfg.sensing == Sensing::Baseline;
+    if baseline {
         world = world.with_baseline_sensing();
     }
     let mut brains: Vec<Brain> = world
@@ -104,7 +117,7 @@ pub fn run_observed(
     // Sense -> think -> act, then physics.
     loop {
         let now = world.now();
-        if cfg.baseline {
+        if baseline {
             for (i, (brain, actions)) in brains.iter_mut().zip(&mut steering).enumerate() {
                 brain.handle(
                     Event::Sensors(world.sensors(RobotId(i as u32))?),
@@ -113,7 +126,8 @@ pub fn run_observed(
                 );
             }
         } else {
-            sense_and_steer(&world, &mut brains, &mut steering, now)?;
+            let as_read = cfg.sensing == Sensing::AsRead;
+            sense_and_steer(&world, &mut brains, &mut steering, now, as_read)?;
         }
         for (i, brain) in brains.iter_mut().enumerate() {
             let id = RobotId(i as u32);
@@ -209,12 +223,14 @@ const ROBOTS_PER_TASK: usize = 32;
 /// Every robot's sensor reading and its brain's reaction to it, on all of rayon's threads.
 /// The same as doing them one robot after another: a reading depends only on the poses, which
 /// nothing changes before the physics step, and a brain's reaction only on its own state; the
-/// actions are carried out afterwards in robot order.
+/// actions are carried out afterwards in robot order. With `as_read`, each scan casts only
+/// what the brain will read of it.
 fn sense_and_steer(
     world: &World,
     brains: &mut [Brain],
     steering: &mut [Vec<Action>],
     now: SimTime,
+    as_read: bool,
 ) -> Result<(), WorldError> {
     brains
         .par_iter_mut()
@@ -222,7 +238,11 @@ fn sense_and_steer(
         .enumerate()
         .with_min_len(ROBOTS_PER_TASK)
         .try_for_each(|(i, (brain, actions))| {
-            let reading = world.sensors(RobotId(i as u32))?;
+            let id = RobotId(i as u32);
+            let reading = match world.pose(id) {
+                Some(pose) if as_read => world.sensors_for(id, &brain.scan_need(&pose))?,
+                _ => world.sensors(id)?,
+            };
             brain.handle(Event::Sensors(reading), now, actions);
             Ok(())
         })

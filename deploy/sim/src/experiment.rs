@@ -1,6 +1,6 @@
 //! The paper's experiment in one process: environments x swarm sizes x runs, in parallel.
 
-use crate::driver::{self, SimConfig, SimStats};
+use crate::driver::{self, Sensing, SimConfig, SimStats};
 use crate::metrics::{self, EventOutcome};
 use crate::seeds;
 use protocol::FloorPlan;
@@ -83,7 +83,7 @@ pub fn run(spec: &ExperimentSpec, on_done: impl Fn() + Sync) -> anyhow::Result<V
                 world: spec.world.clone(),
                 brain: spec.brain.clone(),
                 camera_period_ms: spec.camera_period_ms,
-                baseline: false,
+                sensing: Sensing::AsRead,
             };
             let mut perception = spec.perception.clone();
             let (trace, stats) = driver::run(&cfg, &mut perception).map_err(|err| {

@@ -13,7 +13,7 @@ pub mod metrics;
 pub mod seeds;
 pub mod trace;
 
-pub use driver::{run, run_observed, SimConfig, SimStats};
+pub use driver::{run, run_observed, Sensing, SimConfig, SimStats};
 pub use experiment::{ExperimentSpec, RunResult};
 pub use metrics::{evaluate, EventOutcome, DEFAULT_EXCLUDED_TAIL_MS, LEVELS};
 pub use trace::{BeliefUpdate, Trace};
