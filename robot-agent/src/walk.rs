@@ -431,4 +431,84 @@ mod tests {
             assert_eq!(w.nearest_ahead(&scan), expected, "case {case}");
         }
     }
+
+    /// `scan` as a simulator casting only `need` reads it: NaN outside, infinity beyond a
+    /// shortened range (the f32 reading rounded from a hit at or beyond it).
+    fn as_cast(scan: &LidarScan, need: &ScanNeed) -> LidarScan {
+        let mut part = scan.clone();
+        for (k, r) in part.ranges.iter_mut().enumerate() {
+            *r = match need {
+                _ if !need.covers(k) => f32::NAN,
+                ScanNeed::Part { within, .. } if f64::from(*r) >= *within => f32::INFINITY,
+                _ => *r,
+            };
+        }
+        part
+    }
+
+    /// A walk fed only what [`BallisticWalk::scan_need`] asks for does what a walk fed whole
+    /// scans does, step for step: through turns, spins, stalls and obstacles at the avoid
+    /// distance, for both turn models.
+    #[test]
+    fn a_walk_fed_only_what_it_needs_walks_as_one_fed_whole_scans() {
+        let mut rng = ChaCha8Rng::seed_from_u64(8);
+        let mut needs = [0usize; 3];
+        for turn in [TurnModel::Away, TurnModel::AutoMoDe { rwm: 6 }] {
+            let cfg = WalkConfig {
+                turn,
+                ..WalkConfig::default()
+            };
+            let (mut whole, mut part) = (BallisticWalk::new(cfg.clone()), BallisticWalk::new(cfg));
+            let (mut rng_w, mut rng_p) =
+                (ChaCha8Rng::seed_from_u64(1), ChaCha8Rng::seed_from_u64(1));
+            let (mut pose, mut held) = (Pose::new(0.0, 0.0, 0.0), 0);
+            for step in 0..20_000 {
+                let mut scan = scan_with(3.5);
+                // Half the scans show nothing near, the rest obstacles all round.
+                let clear = rng.gen_bool(0.5);
+                for r in scan.ranges.iter_mut() {
+                    *r = match rng.gen_range(0..8) {
+                        _ if clear => rng.gen_range(0.6..3.5),
+                        // At the avoid distance, give or take an f32 step.
+                        0 => 0.35f32 + [-1e-7, 0.0, 1e-7, 3e-8][rng.gen_range(0..4)],
+                        1 => rng.gen_range(0.1..0.6),
+                        _ => rng.gen_range(0.6..3.5),
+                    };
+                }
+                let need = part.scan_need(&pose);
+                needs[match need {
+                    ScanNeed::Nothing => 0,
+                    ScanNeed::Part { .. } => 1,
+                    ScanNeed::All => 2,
+                }] += 1;
+                let v = whole.control(&pose, &scan, &mut rng_w);
+                let u = part.control(&pose, &as_cast(&scan, &need), &mut rng_p);
+                assert_eq!(v, u, "step {step} ({turn:?}, {need:?})");
+                // Now and then the robot is held where it is for a few steps, so it stalls.
+                if held == 0 && rng.gen_bool(0.05) {
+                    held = rng.gen_range(1..8);
+                }
+                if held > 0 {
+                    held -= 1;
+                } else {
+                    pose = Pose::new(
+                        pose.x + 0.1 * v.linear * pose.theta.cos(),
+                        pose.y + 0.1 * v.linear * pose.theta.sin(),
+                        wrap(pose.theta + 0.1 * v.angular),
+                    );
+                }
+            }
+            assert_eq!(
+                (whole.turns(), whole.stalls()),
+                (part.turns(), part.stalls())
+            );
+            assert!(
+                whole.turns() > 100 && whole.stalls() > 10,
+                "{turn:?}: {} turns, {} stalls",
+                whole.turns(),
+                whole.stalls()
+            );
+        }
+        assert!(needs.iter().all(|&n| n > 100), "needs seen: {needs:?}");
+    }
 }

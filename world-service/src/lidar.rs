@@ -521,4 +521,73 @@ mod tests {
         }
         assert!(worst < 1e-5);
     }
+
+    /// A scan of some beams to a shorter range reads what the whole scan reads on those beams
+    /// where it hits nearer than that range, infinity where it does not, and NaN elsewhere.
+    #[test]
+    fn a_part_scan_reads_the_whole_scan_where_it_casts() {
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let mut near_hits = 0;
+        for case in 0..4000 {
+            let beams = [36, 37, 360][case % 3];
+            let pose = Pose::new(
+                rng.gen_range(-1.0..1.0),
+                rng.gen_range(-1.0..1.0),
+                rng.gen_range(-10.0..10.0),
+            );
+            let walls: Vec<Segment> = (0..rng.gen_range(0..12))
+                .map(|_| {
+                    let mut p = || P2::new(rng.gen_range(-2.0..2.0), rng.gen_range(-2.0..2.0));
+                    Segment::new(p(), p())
+                })
+                .collect();
+            let bodies: Vec<(P2, f64)> = (0..rng.gen_range(0..8))
+                .map(|_| {
+                    (
+                        P2::new(rng.gen_range(-2.0..2.0), rng.gen_range(-2.0..2.0)),
+                        0.105,
+                    )
+                })
+                .collect();
+            let a = rng.gen_range(0..beams);
+            let b = rng.gen_range(0..beams);
+            let within = [0.35, 1.0, 3.5, 9.0][case % 4];
+            let need = match case % 5 {
+                0 => ScanNeed::Nothing,
+                1 => ScanNeed::All,
+                _ => ScanNeed::Part {
+                    runs: [a.min(b)..a.max(b), 0..rng.gen_range(0..beams)],
+                    within,
+                },
+            };
+            let lidar = Lidar::new(beams, 3.5);
+            let cast = |need: &ScanNeed| {
+                let mut scan = lidar.start_part(&pose, need);
+                walls.iter().for_each(|w| scan.wall(w));
+                bodies.iter().for_each(|(c, r)| scan.body(c, *r));
+                scan.finish()
+            };
+            let (whole, part) = (cast(&ScanNeed::All), cast(&need));
+            let short = match &need {
+                ScanNeed::Part { within, .. } => *within < 3.5,
+                _ => false,
+            };
+            for (k, (w, p)) in whole.ranges.iter().zip(&part.ranges).enumerate() {
+                let ok = if !need.covers(k) {
+                    p.is_nan()
+                } else if short && *p == f32::INFINITY {
+                    // Beyond the range asked for (a hit just under it may round up to it).
+                    f64::from(*w) >= within * (1.0 - 1e-7)
+                } else {
+                    near_hits += usize::from(short);
+                    p.to_bits() == w.to_bits() && (!short || f64::from(*w) < within * (1.0 + 1e-7))
+                };
+                assert!(ok, "case {case} beam {k} of {need:?}: {p} (whole scan {w})");
+            }
+        }
+        assert!(
+            near_hits > 1000,
+            "{near_hits} beams hit within a short range"
+        );
+    }
 }
