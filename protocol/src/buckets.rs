@@ -94,9 +94,20 @@ impl StaticBuckets {
     /// `p`), ascending.
     #[inline] // hot in the world's step and sensing, another crate
     pub fn at(&self, p: &P2) -> &[u32] {
+        self.in_cell(self.cell_of(p))
+    }
+
+    /// The cell holding `p` (points outside are clamped to the border cells).
+    #[inline]
+    pub fn cell_of(&self, p: &P2) -> usize {
         let (c, r) = self.coords(p);
-        let i = r * self.cols + c;
-        &self.items[self.starts[i] as usize..self.starts[i + 1] as usize]
+        r * self.cols + c
+    }
+
+    /// The items listed in `cell` (a cell of [`StaticBuckets::cell_of`]), ascending.
+    #[inline]
+    pub fn in_cell(&self, cell: usize) -> &[u32] {
+        &self.items[self.starts[cell] as usize..self.starts[cell + 1] as usize]
     }
 }
 

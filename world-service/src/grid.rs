@@ -113,6 +113,16 @@ impl WallIndex {
     pub fn near(&self, p: &P2) -> &[u32] {
         self.buckets.at(p)
     }
+
+    /// The cell holding `p`: every point of it has the same [`WallIndex::near`].
+    pub fn cell_of(&self, p: &P2) -> usize {
+        self.buckets.cell_of(p)
+    }
+
+    /// [`WallIndex::near`] any point of `cell`.
+    pub fn in_cell(&self, cell: usize) -> &[u32] {
+        self.buckets.in_cell(cell)
+    }
 }
 
 #[cfg(test)]

@@ -12,6 +12,7 @@ pub mod config;
 pub mod grid;
 pub mod kinematics;
 pub mod lidar;
+pub mod near_walls;
 pub mod people;
 pub mod perception;
 pub mod world;

@@ -94,6 +94,19 @@ impl Lidar {
     /// A scan from `pose` of only what `need` asks for: the beams outside it read NaN, and
     /// those that hit nothing nearer than its range (when nearer than the lidar's) infinity.
     pub fn start_part(&self, pose: &Pose, need: &ScanNeed) -> Scan<'_> {
+        self.start_turned(pose, &Heading::of(pose.theta), need)
+    }
+
+    /// [`Lidar::start_part`] with beam 0's direction for the pose's heading already worked
+    /// out (it is worked out again if `heading` is another heading's).
+    pub fn start_turned(&self, pose: &Pose, heading: &Heading, need: &ScanNeed) -> Scan<'_> {
+        let fresh;
+        let heading = if heading.theta.to_bits() == pose.theta.to_bits() {
+            heading
+        } else {
+            fresh = Heading::of(pose.theta);
+            &fresh
+        };
         let n = self.offsets.len();
         let (runs, range) = match need {
             ScanNeed::Nothing => ([(0, 0), (0, 0)], self.range),
@@ -105,17 +118,9 @@ impl Lidar {
                 within.min(self.range),
             ),
         };
-        let turn = pose.theta + ANGLE_MIN;
-        // Into [0, 2 pi) (give or take a rounding), without libm's fmod for a heading of a few
-        // turns (the world keeps it within one).
-        let base = if turn.abs() < 1e6 {
-            turn - TAU * floor_i64(turn / TAU) as f64
-        } else {
-            turn.rem_euclid(TAU)
-        };
+        let (base, sin, cos) = (heading.base, heading.sin, heading.cos);
         let mut buf = vec![f64::NAN; 3 * n];
         if runs.iter().any(|&(lo, hi)| lo < hi) {
-            let (sin, cos) = base.sin_cos();
             let (dx, rest) = buf.split_at_mut(n);
             let (dy, best) = rest.split_at_mut(n);
             for &(lo, hi) in &runs {
@@ -134,6 +139,45 @@ impl Lidar {
             buf,
             runs,
             range,
+        }
+    }
+}
+
+/// Beam 0's angle for a heading, and its sine and cosine: where a scan's beam directions are
+/// turned from. Worth keeping while the heading stays (a cruising robot's does for many scans).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Heading {
+    theta: f64,
+    base: f64,
+    sin: f64,
+    cos: f64,
+}
+
+impl Heading {
+    pub fn of(theta: f64) -> Heading {
+        let turn = theta + ANGLE_MIN;
+        // Into [0, 2 pi) (give or take a rounding), without libm's fmod for a heading of a few
+        // turns (the world keeps it within one).
+        let base = if turn.abs() < 1e6 {
+            turn - TAU * floor_i64(turn / TAU) as f64
+        } else {
+            turn.rem_euclid(TAU)
+        };
+        let (sin, cos) = base.sin_cos();
+        Heading {
+            theta,
+            base,
+            sin,
+            cos,
+        }
+    }
+
+    /// The same heading if `theta` is it, else the heading of `theta`.
+    pub fn at(self, theta: f64) -> Heading {
+        if self.theta.to_bits() == theta.to_bits() {
+            self
+        } else {
+            Heading::of(theta)
         }
     }
 }

@@ -4,7 +4,8 @@ use crate::camera::FrameTruth;
 use crate::config::WorldConfig;
 use crate::grid::{Grid, WallIndex};
 use crate::kinematics::{clamp_velocity, integrate};
-use crate::lidar::{self, Lidar};
+use crate::lidar::{self, Heading, Lidar};
+use crate::near_walls::NearWalls;
 use crate::people::People;
 use protocol::{
     FloorPlan, Imu, MoveEvent, PersonState, Pose, RobotId, ScanNeed, Segment, SensorReading,
@@ -39,6 +40,10 @@ pub enum WorldError {
 #[derive(Debug, Clone)]
 struct Body {
     pose: Pose,
+    /// The lidar's turn for the pose's heading, kept while the heading stays.
+    heading: Heading,
+    /// The walls of `close_walls` near the robot.
+    near: NearWalls,
     cmd: Velocity,
     cmd_at: Option<SimTime>,
     /// What the wheels actually did in the last step (zero linear if blocked).
@@ -60,8 +65,10 @@ pub struct World {
     touch_walls: WallIndex,
     /// Walls within lidar range.
     lidar_walls: WallIndex,
-    /// Walls within [`CLOSE_REACH`], for scans asked to a shorter range (a cruising robot's).
+    /// Walls within `close_reach`: those a robot may touch in its next step, and those a scan
+    /// asked to a shorter range (a cruising robot's) may see; each robot keeps its own.
     close_walls: WallIndex,
+    close_reach: f64,
     lidar: Lidar,
     truth: Vec<MoveEvent>,
     /// Sense with the reference lidar and location lookup (`swarm bench sim --baseline`).
@@ -71,7 +78,8 @@ pub struct World {
 /// Clearance kept from walls and other robots when placing robots.
 const PLACEMENT_MARGIN: f64 = 0.05;
 
-/// Scans asked to within this range (m) look up walls in an index of their own.
+/// Scans asked to within this range (m), or more if a robot's radius and step need it, read
+/// the walls each robot keeps near it.
 const CLOSE_REACH: f64 = 0.5;
 
 impl World {
@@ -111,6 +119,10 @@ impl World {
             });
         }
         let touch_walls = WallIndex::new(lo, hi, 0.5, &plan.walls, r + PLACEMENT_MARGIN);
+        // Walls a robot may touch after its next step are within its radius and a step of where
+        // it is now (a step is under 0.1 m, checked above).
+        let close_reach = CLOSE_REACH.max(r + 0.1);
+        let close_walls = WallIndex::new(lo, hi, 0.5, &plan.walls, close_reach);
         let hits_wall = |p: &P2, radius: f64| {
             touch_walls
                 .near(p)
@@ -139,12 +151,15 @@ impl World {
                 grid.rebuild(positions.iter().copied());
                 in_grid = positions.len();
             }
+            let pose = Pose::new(
+                p.x,
+                p.y,
+                rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI),
+            );
             bodies.push(Body {
-                pose: Pose::new(
-                    p.x,
-                    p.y,
-                    rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI),
-                ),
+                pose,
+                heading: Heading::of(pose.theta),
+                near: NearWalls::at(&close_walls, &plan.walls, &p),
                 cmd: Velocity::STOP,
                 cmd_at: None,
                 applied: Velocity::STOP,
@@ -164,11 +179,11 @@ impl World {
         grid.rebuild(positions.iter().copied());
         let range = cfg.robot.lidar_range;
         let lidar_walls = WallIndex::new(lo, hi, 1.0, &plan.walls, range);
-        let close_walls = WallIndex::new(lo, hi, 0.5, &plan.walls, CLOSE_REACH);
         Ok(World {
             touch_walls,
             lidar_walls,
             close_walls,
+            close_reach,
             lidar: Lidar::new(cfg.robot.lidar_beams, range),
             baseline: false,
             plan,
@@ -272,11 +287,16 @@ impl World {
             };
             let next = integrate(&b.pose, v, dt);
             let p = next.position();
-            let mut blocked = self
-                .touch_walls
-                .near(&p)
-                .iter()
-                .any(|&w| self.plan.walls[w as usize].distance_to(&p) < r);
+            let walls = &self.plan.walls;
+            // The walls the robot keeps near where it is hold every wall it may touch at `p`.
+            let mut blocked = match b.near.walls() {
+                Some(near) => near.iter().any(|w| w.distance_to(&p) < r),
+                None => self
+                    .touch_walls
+                    .near(&p)
+                    .iter()
+                    .any(|&w| walls[w as usize].distance_to(&p) < r),
+            };
             if !blocked {
                 let bodies = &self.bodies;
                 // Grid positions are from the start of the step; robots move < 0.1 m per step.
@@ -297,6 +317,9 @@ impl World {
                 b.pose = next;
                 b.applied = v;
             }
+            b.heading = b.heading.at(b.pose.theta);
+            b.near
+                .follow(&self.close_walls, &self.plan.walls, &b.pose.position());
             b.accel = (b.applied.linear - prev_linear) / dt;
         }
         // Between steps the grid holds where the robots are.
@@ -325,16 +348,23 @@ impl World {
         let lidar = if self.baseline {
             self.scan_baseline(i)
         } else {
-            let mut scan = self.lidar.start_part(&b.pose, need);
+            let mut scan = self.lidar.start_turned(&b.pose, &b.heading, need);
             let range = scan.range();
-            let walls = if range <= CLOSE_REACH {
-                self.close_walls.near(&p)
-            } else {
-                self.lidar_walls.near(&p)
-            };
             if !matches!(need, ScanNeed::Nothing) {
-                for &w in walls {
-                    scan.wall(&self.plan.walls[w as usize]);
+                match b.near.walls() {
+                    Some(near) if range <= self.close_reach => {
+                        near.iter().for_each(|w| scan.wall(w))
+                    }
+                    _ => {
+                        let index = if range <= self.close_reach {
+                            &self.close_walls
+                        } else {
+                            &self.lidar_walls
+                        };
+                        for &w in index.near(&p) {
+                            scan.wall(&self.plan.walls[w as usize]);
+                        }
+                    }
                 }
                 self.grid.for_each_near(&p, range + rc.radius, |j, q| {
                     if j != i {
