@@ -27,4 +27,4 @@ pub use perception::{
 pub use protocol::plans::{
     builtin_environment, builtin_source, parse_plan, parse_plan_file, tiled, BUILTIN_ENVIRONMENTS,
 };
-pub use world::{World, WorldError};
+pub use world::{PlannedMove, World, WorldError};

@@ -35,6 +35,8 @@ pub enum WorldError {
     StepTooLong { step: f64 },
     #[error("robot {0} does not exist")]
     UnknownRobot(RobotId),
+    #[error("the planned moves are not one per robot, in order, from this step")]
+    StalePlans,
 }
 
 #[derive(Debug, Clone)]
@@ -42,8 +44,6 @@ struct Body {
     pose: Pose,
     /// The lidar's turn for the pose's heading, kept while the heading stays.
     heading: Heading,
-    /// The walls of `close_walls` near the robot.
-    near: NearWalls,
     cmd: Velocity,
     cmd_at: Option<SimTime>,
     /// What the wheels actually did in the last step (zero linear if blocked).
@@ -69,10 +69,32 @@ pub struct World {
     /// asked to a shorter range (a cruising robot's) may see; each robot keeps its own.
     close_walls: WallIndex,
     close_reach: f64,
+    /// By robot: the walls of `close_walls` near it (beside the bodies, which stay small for
+    /// the physics' look at the neighbours).
+    near: Vec<NearWalls>,
     lidar: Lidar,
     truth: Vec<MoveEvent>,
     /// Sense with the reference lidar and location lookup (`swarm bench sim --baseline`).
     baseline: bool,
+}
+
+/// A robot moves less than this in one step (m): [`World::new`] refuses longer steps.
+const ROBOT_REACH: f64 = 0.1;
+
+/// A robot's move in the next step, worked out from the world as it is before the step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlannedMove {
+    robot: usize,
+    at: SimTime,
+    /// The command as the motors carry it out.
+    v: Velocity,
+    /// Where it goes unless blocked (its heading changes even then).
+    next: Pose,
+    heading: Heading,
+    /// A wall is in the way.
+    wall: bool,
+    /// Another robot was near enough at the start of the step to be in the way.
+    crowded: bool,
 }
 
 /// Clearance kept from walls and other robots when placing robots.
@@ -91,7 +113,7 @@ impl World {
         seed: u64,
     ) -> Result<World, WorldError> {
         let step = cfg.robot.max_linear * cfg.dt_ms as f64 / 1000.0;
-        if step >= 0.1_f64.min(cfg.robot.radius) {
+        if step >= ROBOT_REACH.min(cfg.robot.radius) {
             // Collisions are checked at the end of each step; longer steps could jump a wall.
             return Err(WorldError::StepTooLong { step });
         }
@@ -159,7 +181,6 @@ impl World {
             bodies.push(Body {
                 pose,
                 heading: Heading::of(pose.theta),
-                near: NearWalls::at(&close_walls, &plan.walls, &p),
                 cmd: Velocity::STOP,
                 cmd_at: None,
                 applied: Velocity::STOP,
@@ -182,6 +203,10 @@ impl World {
         Ok(World {
             touch_walls,
             lidar_walls,
+            near: positions
+                .iter()
+                .map(|p| NearWalls::at(&close_walls, &plan.walls, p))
+                .collect(),
             close_walls,
             close_reach,
             lidar: Lidar::new(cfg.robot.lidar_beams, range),
@@ -270,56 +295,114 @@ impl World {
 
     /// Advance physics and people by one step of `dt_ms`; returns the people's moves in it.
     pub fn step(&mut self) -> Vec<MoveEvent> {
+        let plans: Vec<PlannedMove> = (0..self.bodies.len()).map(|i| self.plan_of(i)).collect();
+        self.commit(&plans)
+    }
+
+    /// What robot `id` will do in the next step as far as it depends on nothing but the world
+    /// now: its next pose, whether a wall stops it, whether another robot might. Independent
+    /// for each robot, so a simulator may work them out on several threads, then hand them all
+    /// to [`World::step_planned`].
+    pub fn plan_move(&self, id: RobotId) -> Result<PlannedMove, WorldError> {
+        let i = id.0 as usize;
+        if i >= self.bodies.len() {
+            return Err(WorldError::UnknownRobot(id));
+        }
+        Ok(self.plan_of(i))
+    }
+
+    /// [`World::step`] with each robot's [`World::plan_move`] from now, in robot order: the
+    /// same step.
+    pub fn step_planned(&mut self, plans: &[PlannedMove]) -> Result<Vec<MoveEvent>, WorldError> {
+        let fits = plans.len() == self.bodies.len()
+            && plans
+                .iter()
+                .enumerate()
+                .all(|(i, m)| m.robot == i && m.at == self.now);
+        if !fits {
+            return Err(WorldError::StalePlans);
+        }
+        Ok(self.commit(plans))
+    }
+
+    fn plan_of(&self, i: usize) -> PlannedMove {
         let dt = self.cfg.dt_ms as f64 / 1000.0;
         let rc = &self.cfg.robot;
         let r = rc.radius;
+        let b = &self.bodies[i];
+        let fresh = b
+            .cmd_at
+            .is_some_and(|t| self.now.saturating_sub(t).0 <= rc.command_timeout_ms);
+        let v = if fresh {
+            clamp_velocity(b.cmd, rc.max_linear, rc.max_angular)
+        } else {
+            Velocity::STOP
+        };
+        let next = integrate(&b.pose, v, dt);
+        let p = next.position();
+        let walls = &self.plan.walls;
+        // The walls the robot keeps near where it is hold every wall it may touch at `p`.
+        let wall = match self.near[i].walls() {
+            Some(near) => near.iter().any(|w| w.distance_to(&p) < r),
+            None => self
+                .touch_walls
+                .near(&p)
+                .iter()
+                .any(|&w| walls[w as usize].distance_to(&p) < r),
+        };
+        let mut crowded = false;
+        if !wall {
+            let reach2 = (ROBOT_REACH + 2.0 * r + 1e-9).powi(2);
+            self.grid.for_each_near(&p, ROBOT_REACH + 2.0 * r, |j, q| {
+                crowded |= j != i && (q - p).norm_squared() <= reach2;
+            });
+        }
+        PlannedMove {
+            robot: i,
+            at: self.now,
+            v,
+            next,
+            heading: b.heading.at(next.theta),
+            wall,
+            crowded,
+        }
+    }
+
+    fn commit(&mut self, plans: &[PlannedMove]) -> Vec<MoveEvent> {
+        let dt = self.cfg.dt_ms as f64 / 1000.0;
+        let r = self.cfg.robot.radius;
         // Robots move one after another in id order: deterministic, and each sees the others'
         // latest positions so two robots cannot step into the same spot.
-        for i in 0..self.bodies.len() {
-            let b = &self.bodies[i];
-            let fresh = b
-                .cmd_at
-                .is_some_and(|t| self.now.saturating_sub(t).0 <= rc.command_timeout_ms);
-            let v = if fresh {
-                clamp_velocity(b.cmd, rc.max_linear, rc.max_angular)
-            } else {
-                Velocity::STOP
-            };
-            let next = integrate(&b.pose, v, dt);
-            let p = next.position();
-            let walls = &self.plan.walls;
-            // The walls the robot keeps near where it is hold every wall it may touch at `p`.
-            let mut blocked = match b.near.walls() {
-                Some(near) => near.iter().any(|w| w.distance_to(&p) < r),
-                None => self
-                    .touch_walls
-                    .near(&p)
-                    .iter()
-                    .any(|&w| walls[w as usize].distance_to(&p) < r),
-            };
-            if !blocked {
+        for (i, m) in plans.iter().enumerate() {
+            let p = m.next.position();
+            let mut blocked = m.wall;
+            if !blocked && m.crowded {
                 let bodies = &self.bodies;
-                // Grid positions are from the start of the step; robots move < 0.1 m per step.
-                self.grid.for_each_near(&p, 2.0 * r + 0.1, |j, _| {
-                    blocked |= j != i && (bodies[j].pose.position() - p).norm() < 2.0 * r;
+                // Grid positions are from the start of the step, and robots move less than
+                // ROBOT_REACH per step: a robot whose grid position is farther than that
+                // cannot have come within 2 r since.
+                let reach2 = (ROBOT_REACH + 2.0 * r + 1e-9).powi(2);
+                self.grid.for_each_near(&p, ROBOT_REACH + 2.0 * r, |j, q| {
+                    blocked |= j != i
+                        && (q - p).norm_squared() <= reach2
+                        && (bodies[j].pose.position() - p).norm() < 2.0 * r;
                 });
             }
             let b = &mut self.bodies[i];
             let prev_linear = b.applied.linear;
             if blocked {
-                b.pose.theta = next.theta;
+                b.pose.theta = m.next.theta;
                 b.applied = Velocity {
                     linear: 0.0,
-                    angular: v.angular,
+                    angular: m.v.angular,
                 };
-                b.bumps += u64::from(v.linear != 0.0);
+                b.bumps += u64::from(m.v.linear != 0.0);
             } else {
-                b.pose = next;
-                b.applied = v;
+                b.pose = m.next;
+                b.applied = m.v;
             }
-            b.heading = b.heading.at(b.pose.theta);
-            b.near
-                .follow(&self.close_walls, &self.plan.walls, &b.pose.position());
+            b.heading = m.heading;
+            self.near[i].follow(&self.close_walls, &self.plan.walls, &b.pose.position());
             b.accel = (b.applied.linear - prev_linear) / dt;
         }
         // Between steps the grid holds where the robots are.
@@ -351,7 +434,7 @@ impl World {
             let mut scan = self.lidar.start_turned(&b.pose, &b.heading, need);
             let range = scan.range();
             if !matches!(need, ScanNeed::Nothing) {
-                match b.near.walls() {
+                match self.near[i].walls() {
                     Some(near) if range <= self.close_reach => {
                         near.iter().for_each(|w| scan.wall(w))
                     }

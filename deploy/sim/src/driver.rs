@@ -9,7 +9,9 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use robot_agent::{Action, Body, Brain, BrainConfig, Driver, Event};
 use std::sync::Arc;
-use world_service::{CameraSchedule, FrameTruth, Perception, World, WorldConfig, WorldError};
+use world_service::{
+    CameraSchedule, FrameTruth, Perception, PlannedMove, World, WorldConfig, WorldError,
+};
 
 #[derive(Debug, Clone)]
 pub struct SimConfig {
@@ -113,6 +115,10 @@ pub fn run_observed(
     let mut last_location: Vec<_> = brains.iter().map(|_| None).collect();
     let mut hearers = Vec::new();
     let mut steering: Vec<Vec<Action>> = brains.iter().map(|_| Vec::new()).collect();
+    let mut plans: Vec<PlannedMove> = world
+        .robot_ids()
+        .map(|id| world.plan_move(id))
+        .collect::<Result<_, _>>()?;
 
     // Sense -> think -> act, then physics.
     loop {
@@ -201,7 +207,12 @@ pub fn run_observed(
         if now.0 >= cfg.duration_ms {
             break;
         }
-        trace.moves.extend(world.step());
+        if baseline {
+            trace.moves.extend(world.step());
+        } else {
+            plan_moves(&world, &mut plans)?;
+            trace.moves.extend(world.step_planned(&plans)?);
+        }
         observe(&world);
     }
     for (i, b) in brains.iter().enumerate() {
@@ -244,6 +255,19 @@ fn sense_and_steer(
                 _ => world.sensors(id)?,
             };
             brain.handle(Event::Sensors(reading), now, actions);
+            Ok(())
+        })
+}
+
+/// Every robot's move in the coming step as far as it depends on the world before it, on all
+/// of rayon's threads; the world then carries them out one robot after another.
+fn plan_moves(world: &World, plans: &mut [PlannedMove]) -> Result<(), WorldError> {
+    plans
+        .par_iter_mut()
+        .enumerate()
+        .with_min_len(ROBOTS_PER_TASK)
+        .try_for_each(|(i, m)| {
+            *m = world.plan_move(RobotId(i as u32))?;
             Ok(())
         })
 }
