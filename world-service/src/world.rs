@@ -519,3 +519,58 @@ impl World {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use protocol::plans::builtin_environment;
+
+    fn world(seed: u64) -> World {
+        let plan = Arc::new(builtin_environment("A").unwrap());
+        World::new(plan, WorldConfig::default(), 12, seed).unwrap()
+    }
+
+    /// Planned moves carried out are the step, and plans that are not this step's, one per
+    /// robot in order, are refused with the world untouched.
+    #[test]
+    fn planned_moves_are_the_step_and_stale_ones_are_refused() {
+        let (mut stepped, mut planned) = (world(3), world(3));
+        for k in 0..300 {
+            for w in [&mut stepped, &mut planned] {
+                for id in w.robot_ids().collect::<Vec<_>>() {
+                    let v = Velocity {
+                        linear: 0.2,
+                        angular: if k % 40 < 5 { 1.5 } else { 0.0 },
+                    };
+                    w.set_command(id, v).unwrap();
+                }
+            }
+            let plans: Vec<_> = planned
+                .robot_ids()
+                .map(|id| planned.plan_move(id).unwrap())
+                .collect();
+            let mut reversed = plans.clone();
+            reversed.reverse();
+            assert_eq!(planned.step_planned(&reversed), Err(WorldError::StalePlans));
+            assert_eq!(
+                planned.step_planned(&plans[1..]),
+                Err(WorldError::StalePlans)
+            );
+            assert_eq!(stepped.step(), planned.step_planned(&plans).unwrap());
+            assert_eq!(
+                planned.step_planned(&plans),
+                Err(WorldError::StalePlans),
+                "old"
+            );
+            for id in stepped.robot_ids() {
+                assert_eq!(stepped.pose(id), planned.pose(id), "step {k}");
+            }
+        }
+        let bumps: u64 = stepped.robot_ids().map(|id| stepped.bumps(id)).sum();
+        assert!(bumps > 0, "robots met walls or each other");
+        assert_eq!(
+            planned.plan_move(RobotId(12)),
+            Err(WorldError::UnknownRobot(RobotId(12)))
+        );
+    }
+}
