@@ -35,6 +35,11 @@ impl CameraSchedule {
         }
     }
 
+    /// Whether robot `i` takes a frame at `now`, without advancing its schedule.
+    pub fn is_due(&self, i: usize, now: SimTime) -> bool {
+        self.next.get(i).is_some_and(|next| now >= *next)
+    }
+
     /// Whether robot `i` takes a frame at `now`; advances its schedule past `now` if so.
     pub fn due(&mut self, i: usize, now: SimTime) -> bool {
         let Some(next) = self.next.get_mut(i) else {
@@ -61,7 +66,9 @@ mod tests {
             let mut t = 0;
             while t < 60_000 {
                 for (i, f) in fired.iter_mut().enumerate() {
-                    *f += u32::from(s.due(i, SimTime(t)));
+                    let due = s.is_due(i, SimTime(t));
+                    assert_eq!(s.due(i, SimTime(t)), due);
+                    *f += u32::from(due);
                 }
                 t += dt;
             }

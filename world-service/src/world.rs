@@ -37,6 +37,8 @@ pub enum WorldError {
     UnknownRobot(RobotId),
     #[error("the planned moves are not one per robot, in order, from this step")]
     StalePlans,
+    #[error("robot {0}'s frame is not the one its camera takes now")]
+    StaleFrame(RobotId),
 }
 
 #[derive(Debug, Clone)]
@@ -492,12 +494,19 @@ impl World {
 
     /// A camera frame of robot `id` now: its location and who is there.
     pub fn camera(&mut self, id: RobotId) -> Result<FrameTruth, WorldError> {
+        let frame = self.look(id)?;
+        self.take_frame(frame)
+    }
+
+    /// The frame robot `id`'s camera would take now, without taking it: independent for each
+    /// robot, so a simulator may work them out on several threads, then
+    /// [`World::take_frame`] each.
+    pub fn look(&self, id: RobotId) -> Result<FrameTruth, WorldError> {
         let r = self.cfg.robot.radius;
         let b = self
             .bodies
-            .get_mut(id.0 as usize)
+            .get(id.0 as usize)
             .ok_or(WorldError::UnknownRobot(id))?;
-        b.frames += 1;
         let location = if self.baseline {
             self.plan.locate_near_linear(&b.pose.position(), r)
         } else {
@@ -512,11 +521,25 @@ impl World {
             .collect();
         Ok(FrameTruth {
             robot: id,
-            frame_id: b.frames,
+            frame_id: b.frames + 1,
             taken_at: self.now,
             location,
             present,
         })
+    }
+
+    /// Take the frame [`World::look`] gave for its robot now (its camera counts it).
+    pub fn take_frame(&mut self, frame: FrameTruth) -> Result<FrameTruth, WorldError> {
+        let now = self.now;
+        let b = self
+            .bodies
+            .get_mut(frame.robot.0 as usize)
+            .ok_or(WorldError::UnknownRobot(frame.robot))?;
+        if frame.frame_id != b.frames + 1 || frame.taken_at != now {
+            return Err(WorldError::StaleFrame(frame.robot));
+        }
+        b.frames += 1;
+        Ok(frame)
     }
 }
 

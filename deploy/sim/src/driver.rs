@@ -114,7 +114,7 @@ pub fn run_observed(
     let mut occupied = vec![false; cfg.plan.locations.len()];
     let mut last_location: Vec<_> = brains.iter().map(|_| None).collect();
     let mut hearers = Vec::new();
-    let mut steering: Vec<Vec<Action>> = brains.iter().map(|_| Vec::new()).collect();
+    let mut steering: Vec<Steering> = brains.iter().map(|_| Steering::default()).collect();
     let mut plans: Vec<PlannedMove> = world
         .robot_ids()
         .map(|id| world.plan_move(id))
@@ -124,21 +124,26 @@ pub fn run_observed(
     loop {
         let now = world.now();
         if baseline {
-            for (i, (brain, actions)) in brains.iter_mut().zip(&mut steering).enumerate() {
+            for (i, (brain, steer)) in brains.iter_mut().zip(&mut steering).enumerate() {
                 brain.handle(
                     Event::Sensors(world.sensors(RobotId(i as u32))?),
                     now,
-                    actions,
+                    &mut steer.actions,
                 );
             }
         } else {
             let as_read = cfg.sensing == Sensing::AsRead;
-            sense_and_steer(&world, &mut brains, &mut steering, now, as_read)?;
+            sense_and_steer(&world, &camera, &mut brains, &mut steering, now, as_read)?;
         }
         for (i, brain) in brains.iter_mut().enumerate() {
             let id = RobotId(i as u32);
+            let steer = &mut steering[i];
+            let looked = steer.frame.take();
             let frame = if camera.due(i, now) {
-                let frame = world.camera(id)?;
+                let frame = match looked {
+                    Some(look) => world.take_frame(look)?,
+                    None => world.camera(id)?,
+                };
                 // Mixing, sampled at the camera rate: how often robots change location.
                 if frame.location.is_some() && frame.location != last_location[i] {
                     stats.location_changes += u64::from(last_location[i].is_some());
@@ -158,7 +163,7 @@ pub fn run_observed(
                 rng: &mut perception_rng,
                 error: None,
             };
-            driver.carry_out(brain, now, &mut steering[i], &mut body);
+            driver.carry_out(brain, now, &mut steer.actions, &mut body);
             if let Some(f) = &frame {
                 let event = Event::CameraFrame {
                     frame_id: f.frame_id,
@@ -166,7 +171,9 @@ pub fn run_observed(
                 };
                 driver.handle(brain, event, now, &mut body);
             }
-            driver.handle(brain, Event::Timer, now, &mut body);
+            if !std::mem::take(&mut steer.timer_done) {
+                driver.handle(brain, Event::Timer, now, &mut body);
+            }
             if let Some(e) = body.error {
                 return Err(e);
             }
@@ -231,15 +238,29 @@ pub fn run_observed(
 /// smaller tasks would cost more to hand out than to do.
 const ROBOTS_PER_TASK: usize = 32;
 
+/// What a robot decided on rayon's threads, for the step's one-robot-after-another part.
+#[derive(Debug, Default)]
+struct Steering {
+    /// Its brain's reaction to the sensor reading (and to the timer, if `timer_done`).
+    actions: Vec<Action>,
+    /// The frame its camera takes this step, looked at but not yet taken.
+    frame: Option<FrameTruth>,
+    /// Its brain has already had this step's timer event.
+    timer_done: bool,
+}
+
 /// Every robot's sensor reading and its brain's reaction to it, on all of rayon's threads.
 /// The same as doing them one robot after another: a reading depends only on the poses, which
 /// nothing changes before the physics step, and a brain's reaction only on its own state; the
 /// actions are carried out afterwards in robot order. With `as_read`, each scan casts only
-/// what the brain will read of it.
+/// what the brain will read of it. A robot whose camera takes a frame gets the frame looked at
+/// here; one whose camera does not gets its timer event here too (nothing but its own brain
+/// comes between the two when done one robot after another).
 fn sense_and_steer(
     world: &World,
+    camera: &CameraSchedule,
     brains: &mut [Brain],
-    steering: &mut [Vec<Action>],
+    steering: &mut [Steering],
     now: SimTime,
     as_read: bool,
 ) -> Result<(), WorldError> {
@@ -248,13 +269,19 @@ fn sense_and_steer(
         .zip(steering.par_iter_mut())
         .enumerate()
         .with_min_len(ROBOTS_PER_TASK)
-        .try_for_each(|(i, (brain, actions))| {
+        .try_for_each(|(i, (brain, steer))| {
             let id = RobotId(i as u32);
             let reading = match world.pose(id) {
                 Some(pose) if as_read => world.sensors_for(id, &brain.scan_need(&pose))?,
                 _ => world.sensors(id)?,
             };
-            brain.handle(Event::Sensors(reading), now, actions);
+            brain.handle(Event::Sensors(reading), now, &mut steer.actions);
+            if camera.is_due(i, now) {
+                steer.frame = Some(world.look(id)?);
+            } else {
+                brain.handle(Event::Timer, now, &mut steer.actions);
+                steer.timer_done = true;
+            }
             Ok(())
         })
 }
