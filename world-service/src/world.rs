@@ -596,4 +596,15 @@ mod tests {
             Err(WorldError::UnknownRobot(RobotId(12)))
         );
     }
+
+    /// A frame looked at is the frame the camera takes, once.
+    #[test]
+    fn a_frame_looked_at_is_taken_once() {
+        let (mut a, mut b) = (world(4), world(4));
+        let id = RobotId(5);
+        let look = b.look(id).unwrap();
+        assert_eq!(b.take_frame(look.clone()).unwrap(), a.camera(id).unwrap());
+        assert_eq!(b.take_frame(look), Err(WorldError::StaleFrame(id)));
+        assert_eq!(b.look(id).unwrap(), a.camera(id).unwrap(), "the next frame");
+    }
 }
