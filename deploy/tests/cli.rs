@@ -127,6 +127,7 @@ fn bench_reports_simulation_speed() {
         "--threads",
         "1,2",
         "--baseline",
+        "--full-scans",
         "--json",
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -152,6 +153,7 @@ fn bench_reports_simulation_speed() {
             base > 0.0 && (ratio - rate / base).abs() < 1e-9 * ratio,
             "{r}"
         );
+        assert!(r["full_scans_robot_steps_per_second"].as_f64().unwrap() > 0.0);
     }
 }
 
