@@ -90,7 +90,9 @@ struct FrontArc {
 }
 
 impl FrontArc {
-    fn beams(&mut self, scan: &LidarScan, half_angle: f64, within: f64) -> &[(usize, f64)] {
+    /// The beams of the arc for `scan`'s layout, worked out (with what a cruising robot reads
+    /// of such scans) when the layout is new.
+    fn beams_for(&mut self, scan: &LidarScan, half_angle: f64, within: f64) -> &[(usize, f64)] {
         let layout = (
             scan.angle_min.to_bits(),
             scan.angle_increment.to_bits(),
@@ -184,7 +186,10 @@ impl BallisticWalk {
         let (half_angle, within) = (self.cfg.front_half_angle, self.avoid_within());
         Self::nearest_of(
             scan,
-            self.front.beams(scan, half_angle, within).iter().copied(),
+            self.front
+                .beams_for(scan, half_angle, within)
+                .iter()
+                .copied(),
         )
     }
 
@@ -432,45 +437,55 @@ mod tests {
         }
     }
 
-    /// `scan` as a simulator casting only `need` reads it: NaN outside, infinity beyond a
-    /// shortened range (the f32 reading rounded from a hit at or beyond it).
-    fn as_cast(scan: &LidarScan, need: &ScanNeed) -> LidarScan {
-        let mut part = scan.clone();
-        for (k, r) in part.ranges.iter_mut().enumerate() {
+    /// The scans of beams that hit at `hits` (f64, as the lidar casts them): whole, and as a
+    /// simulator casting only `need` reads them (NaN outside it, infinity for a hit at or
+    /// beyond a shortened range, the rest rounded to f32 as the whole scan's).
+    fn scans(hits: &[f64], need: &ScanNeed) -> (LidarScan, LidarScan) {
+        let mut whole = scan_with(3.5);
+        whole.ranges = hits.iter().map(|&d| d as f32).collect();
+        let mut part = whole.clone();
+        for (k, (r, &d)) in part.ranges.iter_mut().zip(hits).enumerate() {
             *r = match need {
                 _ if !need.covers(k) => f32::NAN,
-                ScanNeed::Part { within, .. } if f64::from(*r) >= *within => f32::INFINITY,
+                ScanNeed::Part { within, .. } if d >= *within => f32::INFINITY,
                 _ => *r,
             };
         }
-        part
+        (whole, part)
     }
 
     /// A walk fed only what [`BallisticWalk::scan_need`] asks for does what a walk fed whole
-    /// scans does, step for step: through turns, spins, stalls and obstacles at the avoid
-    /// distance, for both turn models.
+    /// scans does, step for step: through turns, spins, stalls and hits at the avoid distance
+    /// give or take a little more than an f32 step, for both turn models and for a front arc of
+    /// a half turn (where a turn may be done at once and the walk reads its scan again).
     #[test]
     fn a_walk_fed_only_what_it_needs_walks_as_one_fed_whole_scans() {
         let mut rng = ChaCha8Rng::seed_from_u64(8);
         let mut needs = [0usize; 3];
-        for turn in [TurnModel::Away, TurnModel::AutoMoDe { rwm: 6 }] {
+        let configs = [
+            (TurnModel::Away, PI / 4.0),
+            (TurnModel::AutoMoDe { rwm: 6 }, PI / 4.0),
+            (TurnModel::Away, PI),
+        ];
+        for (turn, front_half_angle) in configs {
             let cfg = WalkConfig {
                 turn,
+                front_half_angle,
                 ..WalkConfig::default()
             };
             let (mut whole, mut part) = (BallisticWalk::new(cfg.clone()), BallisticWalk::new(cfg));
             let (mut rng_w, mut rng_p) =
                 (ChaCha8Rng::seed_from_u64(1), ChaCha8Rng::seed_from_u64(1));
             let (mut pose, mut held) = (Pose::new(0.0, 0.0, 0.0), 0);
+            let mut hits = vec![3.5; 36];
             for step in 0..20_000 {
-                let mut scan = scan_with(3.5);
                 // Half the scans show nothing near, the rest obstacles all round.
                 let clear = rng.gen_bool(0.5);
-                for r in scan.ranges.iter_mut() {
-                    *r = match rng.gen_range(0..8) {
+                for d in hits.iter_mut() {
+                    *d = match rng.gen_range(0..8) {
                         _ if clear => rng.gen_range(0.6..3.5),
-                        // At the avoid distance, give or take an f32 step.
-                        0 => 0.35f32 + [-1e-7, 0.0, 1e-7, 3e-8][rng.gen_range(0..4)],
+                        // At the avoid distance, give or take up to four f32 steps.
+                        0 => 0.35 + rng.gen_range(-1.2e-7..1.2e-7),
                         1 => rng.gen_range(0.1..0.6),
                         _ => rng.gen_range(0.6..3.5),
                     };
@@ -481,8 +496,9 @@ mod tests {
                     ScanNeed::Part { .. } => 1,
                     ScanNeed::All => 2,
                 }] += 1;
+                let (scan, cast) = scans(&hits, &need);
                 let v = whole.control(&pose, &scan, &mut rng_w);
-                let u = part.control(&pose, &as_cast(&scan, &need), &mut rng_p);
+                let u = part.control(&pose, &cast, &mut rng_p);
                 assert_eq!(v, u, "step {step} ({turn:?}, {need:?})");
                 // Now and then the robot is held where it is for a few steps, so it stalls.
                 if held == 0 && rng.gen_bool(0.05) {

@@ -100,13 +100,7 @@ impl Lidar {
     /// [`Lidar::start_part`] with beam 0's direction for the pose's heading already worked
     /// out (it is worked out again if `heading` is another heading's).
     pub fn start_turned(&self, pose: &Pose, heading: &Heading, need: &ScanNeed) -> Scan<'_> {
-        let fresh;
-        let heading = if heading.theta.to_bits() == pose.theta.to_bits() {
-            heading
-        } else {
-            fresh = Heading::of(pose.theta);
-            &fresh
-        };
+        let heading = heading.at(pose.theta);
         let n = self.offsets.len();
         let (runs, range) = match need {
             ScanNeed::Nothing => ([(0, 0), (0, 0)], self.range),
@@ -275,9 +269,7 @@ impl Scan<'_> {
         let e = w.b - w.a;
         let n = self.beams();
         if n <= EVERY_BEAM_UP_TO {
-            for (lo, hi) in self.runs {
-                self.cast_wall(lo, hi, &va, &e);
-            }
+            self.cast_wall_every_beam(&va, &e);
             return;
         }
         let (aa, ab) = (self.angle_of(&va), self.angle_of(&vb));
@@ -287,14 +279,19 @@ impl Scan<'_> {
             // The ends are (nearly) opposite: the robot is on the wall's line or a rounding off
             // it, where every beam not along the wall meets it at once, and the arc tangents'
             // error could pick the wrong half turn. Every beam, then.
-            for (lo, hi) in self.runs {
-                self.cast_wall(lo, hi, &va, &e);
-            }
+            self.cast_wall_every_beam(&va, &e);
             return;
         }
         let (from, len) = if d <= PI { (aa, d) } else { (ab, TAU - d) };
         for (lo, hi) in self.cast_in(self.spans(from, len)) {
             self.cast_wall(lo, hi, &va, &e);
+        }
+    }
+
+    /// Every beam cast against the wall from `origin + va` along `e`.
+    fn cast_wall_every_beam(&mut self, va: &Vector2<f64>, e: &Vector2<f64>) {
+        for (lo, hi) in self.runs {
+            self.cast_wall(lo, hi, va, e);
         }
     }
 
@@ -595,10 +592,16 @@ mod tests {
                 .collect();
             let a = rng.gen_range(0..beams);
             let b = rng.gen_range(0..beams);
-            let within = [0.35, 1.0, 3.5, 9.0][case % 4];
-            let need = match case % 5 {
+            let within = [0.35, 1.0, 3.5, 9.0, f64::NAN, -0.2][case % 6];
+            #[allow(clippy::reversed_empty_ranges)] // asked for, as bad input
+            let need = match case % 7 {
                 0 => ScanNeed::Nothing,
                 1 => ScanNeed::All,
+                // Runs backwards and past the last beam: clamped, never a panic.
+                2 => ScanNeed::Part {
+                    runs: [a.max(b)..a.min(b), beams - 3..beams + 40],
+                    within,
+                },
                 _ => ScanNeed::Part {
                     runs: [a.min(b)..a.max(b), 0..rng.gen_range(0..beams)],
                     within,

@@ -35,7 +35,7 @@ pub enum WorldError {
     StepTooLong { step: f64 },
     #[error("robot {0} does not exist")]
     UnknownRobot(RobotId),
-    #[error("the planned moves are not one per robot, in order, from this step")]
+    #[error("the planned moves are not one per robot, in order, from this step and its commands")]
     StalePlans,
     #[error("robot {0}'s frame is not the one its camera takes now")]
     StaleFrame(RobotId),
@@ -78,6 +78,8 @@ pub struct World {
     truth: Vec<MoveEvent>,
     /// Sense with the reference lidar and location lookup (`swarm bench sim --baseline`).
     baseline: bool,
+    /// Commands taken so far (plans made before the last are stale).
+    commands: u64,
 }
 
 /// A robot moves less than this in one step (m): [`World::new`] refuses longer steps.
@@ -88,6 +90,8 @@ const ROBOT_REACH: f64 = 0.1;
 pub struct PlannedMove {
     robot: usize,
     at: SimTime,
+    /// Commands the world had taken when this was planned: a later one makes it stale.
+    commands: u64,
     /// The command as the motors carry it out.
     v: Velocity,
     /// Where it goes unless blocked (its heading changes even then).
@@ -115,7 +119,8 @@ impl World {
         seed: u64,
     ) -> Result<World, WorldError> {
         let step = cfg.robot.max_linear * cfg.dt_ms as f64 / 1000.0;
-        if step >= ROBOT_REACH.min(cfg.robot.radius) {
+        // Written so that a NaN step is refused too.
+        if !(step >= 0.0 && step < ROBOT_REACH.min(cfg.robot.radius)) {
             // Collisions are checked at the end of each step; longer steps could jump a wall.
             return Err(WorldError::StepTooLong { step });
         }
@@ -144,8 +149,8 @@ impl World {
         }
         let touch_walls = WallIndex::new(lo, hi, 0.5, &plan.walls, r + PLACEMENT_MARGIN);
         // Walls a robot may touch after its next step are within its radius and a step of where
-        // it is now (a step is under 0.1 m, checked above).
-        let close_reach = CLOSE_REACH.max(r + 0.1);
+        // it is now (a step is under ROBOT_REACH, checked above).
+        let close_reach = CLOSE_REACH.max(r + ROBOT_REACH);
         let close_walls = WallIndex::new(lo, hi, 0.5, &plan.walls, close_reach);
         let hits_wall = |p: &P2, radius: f64| {
             touch_walls
@@ -213,6 +218,7 @@ impl World {
             close_reach,
             lidar: Lidar::new(cfg.robot.lidar_beams, range),
             baseline: false,
+            commands: 0,
             plan,
             cfg,
             bodies,
@@ -286,6 +292,7 @@ impl World {
     /// Latest command of a robot; it holds until replaced or until it is older than the timeout.
     pub fn set_command(&mut self, id: RobotId, v: Velocity) -> Result<(), WorldError> {
         let now = self.now;
+        self.commands += 1;
         let b = self
             .bodies
             .get_mut(id.0 as usize)
@@ -320,7 +327,7 @@ impl World {
             && plans
                 .iter()
                 .enumerate()
-                .all(|(i, m)| m.robot == i && m.at == self.now);
+                .all(|(i, m)| m.robot == i && m.at == self.now && m.commands == self.commands);
         if !fits {
             return Err(WorldError::StalePlans);
         }
@@ -354,20 +361,31 @@ impl World {
         };
         let mut crowded = false;
         if !wall {
-            let reach2 = (ROBOT_REACH + 2.0 * r + 1e-9).powi(2);
-            self.grid.for_each_near(&p, ROBOT_REACH + 2.0 * r, |j, q| {
-                crowded |= j != i && (q - p).norm_squared() <= reach2;
-            });
+            self.others_within_reach(i, &p, |_| crowded = true);
         }
         PlannedMove {
             robot: i,
             at: self.now,
+            commands: self.commands,
             v,
             next,
             heading: b.heading.at(next.theta),
             wall,
             crowded,
         }
+    }
+
+    /// Calls `f` with every robot but `i` that may be within 2 r of `p` now: grid positions
+    /// are from the start of the step and robots move less than ROBOT_REACH per step, so a
+    /// robot whose grid position is farther than 2 r + ROBOT_REACH cannot be.
+    fn others_within_reach(&self, i: usize, p: &P2, mut f: impl FnMut(usize)) {
+        let reach = ROBOT_REACH + 2.0 * self.cfg.robot.radius;
+        let reach2 = (reach + 1e-9).powi(2);
+        self.grid.for_each_near(p, reach, |j, q| {
+            if j != i && (q - p).norm_squared() <= reach2 {
+                f(j);
+            }
+        });
     }
 
     fn commit(&mut self, plans: &[PlannedMove]) -> Vec<MoveEvent> {
@@ -380,14 +398,8 @@ impl World {
             let mut blocked = m.wall;
             if !blocked && m.crowded {
                 let bodies = &self.bodies;
-                // Grid positions are from the start of the step, and robots move less than
-                // ROBOT_REACH per step: a robot whose grid position is farther than that
-                // cannot have come within 2 r since.
-                let reach2 = (ROBOT_REACH + 2.0 * r + 1e-9).powi(2);
-                self.grid.for_each_near(&p, ROBOT_REACH + 2.0 * r, |j, q| {
-                    blocked |= j != i
-                        && (q - p).norm_squared() <= reach2
-                        && (bodies[j].pose.position() - p).norm() < 2.0 * r;
+                self.others_within_reach(i, &p, |j| {
+                    blocked |= (bodies[j].pose.position() - p).norm() < 2.0 * r;
                 });
             }
             let b = &mut self.bodies[i];
@@ -407,6 +419,11 @@ impl World {
             self.near[i].follow(&self.close_walls, &self.plan.walls, &b.pose.position());
             b.accel = (b.applied.linear - prev_linear) / dt;
         }
+        self.finish_step()
+    }
+
+    /// The step after the robots moved: the grid, the clock, the people.
+    fn finish_step(&mut self) -> Vec<MoveEvent> {
         // Between steps the grid holds where the robots are.
         self.grid
             .rebuild(self.bodies.iter().map(|b| b.pose.position()));
@@ -416,6 +433,57 @@ impl World {
             .advance(&self.plan, &self.cfg.people, self.now, &mut self.rng);
         self.truth.extend(moves.iter().cloned());
         moves
+    }
+
+    /// The step as it was before it was planned on threads: each robot's walls from the touch
+    /// index, each other robot's body read; kept to test the two phases against.
+    #[cfg(test)]
+    fn step_reference(&mut self) -> Vec<MoveEvent> {
+        let dt = self.cfg.dt_ms as f64 / 1000.0;
+        let rc = &self.cfg.robot;
+        let r = rc.radius;
+        for i in 0..self.bodies.len() {
+            let b = &self.bodies[i];
+            let fresh = b
+                .cmd_at
+                .is_some_and(|t| self.now.saturating_sub(t).0 <= rc.command_timeout_ms);
+            let v = if fresh {
+                clamp_velocity(b.cmd, rc.max_linear, rc.max_angular)
+            } else {
+                Velocity::STOP
+            };
+            let next = integrate(&b.pose, v, dt);
+            let p = next.position();
+            let mut blocked = self
+                .touch_walls
+                .near(&p)
+                .iter()
+                .any(|&w| self.plan.walls[w as usize].distance_to(&p) < r);
+            if !blocked {
+                let bodies = &self.bodies;
+                self.grid.for_each_near(&p, 2.0 * r + 0.1, |j, _| {
+                    blocked |= j != i && (bodies[j].pose.position() - p).norm() < 2.0 * r;
+                });
+            }
+            let b = &mut self.bodies[i];
+            let prev_linear = b.applied.linear;
+            if blocked {
+                b.pose.theta = next.theta;
+                b.applied = Velocity {
+                    linear: 0.0,
+                    angular: v.angular,
+                };
+                b.bumps += u64::from(v.linear != 0.0);
+            } else {
+                b.pose = next;
+                b.applied = v;
+            }
+            b.accel = (b.applied.linear - prev_linear) / dt;
+            // Kept for the sensing, which this step does not test.
+            b.heading = b.heading.at(b.pose.theta);
+            self.near[i].follow(&self.close_walls, &self.plan.walls, &b.pose.position());
+        }
+        self.finish_step()
     }
 
     /// The robot's sensors now: exact pose, lidar and IMU.
@@ -553,20 +621,29 @@ mod tests {
         World::new(plan, WorldConfig::default(), 12, seed).unwrap()
     }
 
-    /// Planned moves carried out are the step, and plans that are not this step's, one per
-    /// robot in order, are refused with the world untouched.
+    /// Planned moves carried out are the step as it was before it was planned (on a crowded
+    /// floor, so robots block each other as well as meet walls), and plans that are not this
+    /// step's, one per robot in order, are refused with the world untouched.
     #[test]
     fn planned_moves_are_the_step_and_stale_ones_are_refused() {
-        let (mut stepped, mut planned) = (world(3), world(3));
-        for k in 0..300 {
-            for w in [&mut stepped, &mut planned] {
-                for id in w.robot_ids().collect::<Vec<_>>() {
-                    let v = Velocity {
-                        linear: 0.2,
-                        angular: if k % 40 < 5 { 1.5 } else { 0.0 },
-                    };
-                    w.set_command(id, v).unwrap();
-                }
+        let crowded = |seed| {
+            let plan = Arc::new(builtin_environment("A").unwrap());
+            World::new(plan, WorldConfig::default(), 60, seed).unwrap()
+        };
+        let (mut reference, mut planned) = (crowded(3), crowded(3));
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        for k in 0..600 {
+            for id in reference.robot_ids().collect::<Vec<_>>() {
+                let v = Velocity {
+                    linear: rng.gen_range(-0.05..0.25),
+                    angular: if rng.gen_bool(0.1) {
+                        rng.gen_range(-3.0..3.0)
+                    } else {
+                        0.0
+                    },
+                };
+                reference.set_command(id, v).unwrap();
+                planned.set_command(id, v).unwrap();
             }
             let plans: Vec<_> = planned
                 .robot_ids()
@@ -579,21 +656,60 @@ mod tests {
                 planned.step_planned(&plans[1..]),
                 Err(WorldError::StalePlans)
             );
-            assert_eq!(stepped.step(), planned.step_planned(&plans).unwrap());
-            assert_eq!(
-                planned.step_planned(&plans),
-                Err(WorldError::StalePlans),
-                "old"
-            );
-            for id in stepped.robot_ids() {
-                assert_eq!(stepped.pose(id), planned.pose(id), "step {k}");
+            if k == 7 {
+                // A command after planning makes the plans stale.
+                let late = planned.config().robot.max_linear;
+                planned
+                    .set_command(
+                        RobotId(0),
+                        Velocity {
+                            linear: late,
+                            angular: 0.0,
+                        },
+                    )
+                    .unwrap();
+                assert_eq!(planned.step_planned(&plans), Err(WorldError::StalePlans));
+                reference
+                    .set_command(
+                        RobotId(0),
+                        Velocity {
+                            linear: late,
+                            angular: 0.0,
+                        },
+                    )
+                    .unwrap();
+                let plans: Vec<_> = planned
+                    .robot_ids()
+                    .map(|id| planned.plan_move(id).unwrap())
+                    .collect();
+                assert_eq!(
+                    reference.step_reference(),
+                    planned.step_planned(&plans).unwrap()
+                );
+            } else {
+                assert_eq!(
+                    reference.step_reference(),
+                    planned.step_planned(&plans).unwrap()
+                );
+                assert_eq!(
+                    planned.step_planned(&plans),
+                    Err(WorldError::StalePlans),
+                    "old"
+                );
+            }
+            for id in reference.robot_ids() {
+                assert_eq!(reference.pose(id), planned.pose(id), "step {k}");
+                assert_eq!(reference.bumps(id), planned.bumps(id), "step {k}");
             }
         }
-        let bumps: u64 = stepped.robot_ids().map(|id| stepped.bumps(id)).sum();
-        assert!(bumps > 0, "robots met walls or each other");
+        let bumps: u64 = reference.robot_ids().map(|id| reference.bumps(id)).sum();
+        assert!(
+            bumps > 100,
+            "robots met walls and each other: {bumps} bumps"
+        );
         assert_eq!(
-            planned.plan_move(RobotId(12)),
-            Err(WorldError::UnknownRobot(RobotId(12)))
+            planned.plan_move(RobotId(60)),
+            Err(WorldError::UnknownRobot(RobotId(60)))
         );
     }
 

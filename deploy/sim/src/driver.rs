@@ -26,7 +26,9 @@ pub struct SimConfig {
     pub sensing: Sensing,
 }
 
-/// How much of each lidar scan the world casts. Every choice gives the same run.
+/// How the world senses. The physics is the same for all three, and so is the run, as far as
+/// tested (the 300-robot comparison and the paper experiment's `events.csv`): the baseline's
+/// readings may differ from the others' in the last f32 bit, which could flip a turn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Sensing {
     /// Only what each brain will read of its scan (nothing while it turns, the front arc's
@@ -115,6 +117,7 @@ pub fn run_observed(
     let mut last_location: Vec<_> = brains.iter().map(|_| None).collect();
     let mut hearers = Vec::new();
     let mut steering: Vec<Steering> = brains.iter().map(|_| Steering::default()).collect();
+    // Sized here, planned again before every step.
     let mut plans: Vec<PlannedMove> = world
         .robot_ids()
         .map(|id| world.plan_move(id))
