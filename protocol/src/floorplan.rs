@@ -314,42 +314,77 @@ fn covers(edge: &Segment, inner: &Segment) -> bool {
 /// Walls = polygon edges minus the door gaps on them, with exact duplicates (edges shared by two
 /// locations) removed.
 fn derive_walls(locations: &[Location], doors: &[Door]) -> Vec<Segment> {
+    let edges: Vec<Segment> = locations
+        .iter()
+        .flat_map(|l| polygon_edges(&l.polygon))
+        .collect();
+    let on_edge = doors_on_edges(&edges, doors);
+    walls_from(&edges, doors, &on_edge)
+}
+
+/// For each edge, the doors on it, ascending: each door looked up among the edges whose box
+/// holds its first end (a big floor has thousands of both).
+fn doors_on_edges(edges: &[Segment], doors: &[Door]) -> Vec<Vec<usize>> {
+    let mut on_edge = vec![Vec::new(); edges.len()];
+    if edges.is_empty() || doors.is_empty() {
+        return on_edge;
+    }
+    // Wider than `covers`' tolerance, so an end within it of an edge is inside the edge's box.
+    let boxes: Vec<_> = edges
+        .iter()
+        .map(|e| bounding_box([e.a, e.b], 1e-5))
+        .collect();
+    let (lo, hi) = bounding_box(boxes.iter().flat_map(|&(a, b)| [a, b]), 0.0);
+    let cell = ((hi.x - lo.x) * (hi.y - lo.y) / edges.len() as f64)
+        .sqrt()
+        .max(0.5);
+    let index = StaticBuckets::new(lo, hi, cell, &boxes);
+    for (d, door) in doors.iter().enumerate() {
+        for &e in index.at(&door.segment.a) {
+            if covers(&edges[e as usize], &door.segment) {
+                on_edge[e as usize].push(d);
+            }
+        }
+    }
+    on_edge
+}
+
+/// The walls of `edges` with the gaps of the doors `on_edge` lists for each.
+fn walls_from(edges: &[Segment], doors: &[Door], on_edge: &[Vec<usize>]) -> Vec<Segment> {
     let mut walls = Vec::new();
     let mut seen = HashSet::new();
-    for l in locations {
-        for edge in polygon_edges(&l.polygon) {
-            let len = edge.length();
-            if len < EPS {
-                continue;
+    for (edge, on) in edges.iter().zip(on_edge) {
+        let len = edge.length();
+        if len < EPS {
+            continue;
+        }
+        let dir = (edge.b - edge.a) / len;
+        // Door intervals along this edge, in edge coordinates.
+        let mut gaps: Vec<(f64, f64)> = on
+            .iter()
+            .map(|&d| {
+                let d = &doors[d].segment;
+                let t0 = (d.a - edge.a).dot(&dir);
+                let t1 = (d.b - edge.a).dot(&dir);
+                (t0.min(t1), t0.max(t1))
+            })
+            .collect();
+        gaps.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut start = 0.0;
+        let mut pieces = Vec::new();
+        for (g0, g1) in gaps {
+            if g0 > start + EPS {
+                pieces.push((start, g0));
             }
-            let dir = (edge.b - edge.a) / len;
-            // Door intervals along this edge, in edge coordinates.
-            let mut gaps: Vec<(f64, f64)> = doors
-                .iter()
-                .filter(|d| covers(&edge, &d.segment))
-                .map(|d| {
-                    let t0 = (d.segment.a - edge.a).dot(&dir);
-                    let t1 = (d.segment.b - edge.a).dot(&dir);
-                    (t0.min(t1), t0.max(t1))
-                })
-                .collect();
-            gaps.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let mut start = 0.0;
-            let mut pieces = Vec::new();
-            for (g0, g1) in gaps {
-                if g0 > start + EPS {
-                    pieces.push((start, g0));
-                }
-                start = start.max(g1);
-            }
-            if len > start + EPS {
-                pieces.push((start, len));
-            }
-            for (t0, t1) in pieces {
-                let s = Segment::new(edge.a + dir * t0, edge.a + dir * t1);
-                if seen.insert(canonical(&s)) {
-                    walls.push(s);
-                }
+            start = start.max(g1);
+        }
+        if len > start + EPS {
+            pieces.push((start, len));
+        }
+        for (t0, t1) in pieces {
+            let s = Segment::new(edge.a + dir * t0, edge.a + dir * t1);
+            if seen.insert(canonical(&s)) {
+                walls.push(s);
             }
         }
     }
@@ -367,6 +402,41 @@ fn canonical(s: &Segment) -> [i64; 4] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The doors found on each edge through the index are those found trying every door, and
+    /// so are the walls, on 7 copies of every built-in environment side by side.
+    #[test]
+    fn indexed_doors_give_the_walls_of_trying_every_door() {
+        for name in crate::plans::BUILTIN_ENVIRONMENTS {
+            let file =
+                crate::plans::parse_plan_file(crate::plans::builtin_source(name).unwrap()).unwrap();
+            let plan = FloorPlan::from_file(crate::plans::tiled(&file, 7).unwrap()).unwrap();
+            let edges: Vec<Segment> = plan
+                .locations
+                .iter()
+                .flat_map(|l| polygon_edges(&l.polygon))
+                .collect();
+            let every: Vec<Vec<usize>> = edges
+                .iter()
+                .map(|e| {
+                    (0..plan.doors.len())
+                        .filter(|&d| covers(e, &plan.doors[d].segment))
+                        .collect()
+                })
+                .collect();
+            let indexed = doors_on_edges(&edges, &plan.doors);
+            assert_eq!(indexed, every, "{name}");
+            assert!(
+                every.iter().filter(|d| !d.is_empty()).count() >= plan.doors.len(),
+                "{name}"
+            );
+            assert_eq!(
+                walls_from(&edges, &plan.doors, &indexed),
+                walls_from(&edges, &plan.doors, &every),
+                "{name}"
+            );
+        }
+    }
 
     fn two_rooms() -> FloorPlanFile {
         FloorPlanFile {
