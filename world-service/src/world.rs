@@ -334,19 +334,26 @@ impl World {
         Ok(self.commit(plans))
     }
 
+    /// What the wheels do with the robot's latest command: it as far as the motors go while it
+    /// is fresh, else stop.
+    fn wheels(&self, b: &Body) -> Velocity {
+        let rc = &self.cfg.robot;
+        let fresh = b
+            .cmd_at
+            .is_some_and(|t| self.now.saturating_sub(t).0 <= rc.command_timeout_ms);
+        if fresh {
+            clamp_velocity(b.cmd, rc.max_linear, rc.max_angular)
+        } else {
+            Velocity::STOP
+        }
+    }
+
     fn plan_of(&self, i: usize) -> PlannedMove {
         let dt = self.cfg.dt_ms as f64 / 1000.0;
         let rc = &self.cfg.robot;
         let r = rc.radius;
         let b = &self.bodies[i];
-        let fresh = b
-            .cmd_at
-            .is_some_and(|t| self.now.saturating_sub(t).0 <= rc.command_timeout_ms);
-        let v = if fresh {
-            clamp_velocity(b.cmd, rc.max_linear, rc.max_angular)
-        } else {
-            Velocity::STOP
-        };
+        let v = self.wheels(b);
         let next = integrate(&b.pose, v, dt);
         let p = next.position();
         let walls = &self.plan.walls;
@@ -444,14 +451,7 @@ impl World {
         let r = rc.radius;
         for i in 0..self.bodies.len() {
             let b = &self.bodies[i];
-            let fresh = b
-                .cmd_at
-                .is_some_and(|t| self.now.saturating_sub(t).0 <= rc.command_timeout_ms);
-            let v = if fresh {
-                clamp_velocity(b.cmd, rc.max_linear, rc.max_angular)
-            } else {
-                Velocity::STOP
-            };
+            let v = self.wheels(b);
             let next = integrate(&b.pose, v, dt);
             let p = next.position();
             let mut blocked = self
@@ -658,26 +658,13 @@ mod tests {
             );
             if k == 7 {
                 // A command after planning makes the plans stale.
-                let late = planned.config().robot.max_linear;
-                planned
-                    .set_command(
-                        RobotId(0),
-                        Velocity {
-                            linear: late,
-                            angular: 0.0,
-                        },
-                    )
-                    .unwrap();
+                let late = Velocity {
+                    linear: planned.config().robot.max_linear,
+                    angular: 0.0,
+                };
+                planned.set_command(RobotId(0), late).unwrap();
                 assert_eq!(planned.step_planned(&plans), Err(WorldError::StalePlans));
-                reference
-                    .set_command(
-                        RobotId(0),
-                        Velocity {
-                            linear: late,
-                            angular: 0.0,
-                        },
-                    )
-                    .unwrap();
+                reference.set_command(RobotId(0), late).unwrap();
                 let plans: Vec<_> = planned
                     .robot_ids()
                     .map(|id| planned.plan_move(id).unwrap())
