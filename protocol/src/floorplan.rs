@@ -6,7 +6,7 @@
 //! A plan is data (`FloorPlanFile`, e.g. TOML). Walls are derived: every polygon edge is a wall
 //! except where a door segment lies on it; extra walls (furniture, pillars) may be listed too.
 
-use crate::buckets::{bounding_box, StaticBuckets};
+use crate::buckets::{bounding_box, Aabb, StaticBuckets};
 use crate::geometry::{
     distance_to_polygon_boundary, point_in_polygon, polygon_area, polygon_edges, Segment, P2,
 };
@@ -267,12 +267,8 @@ impl FloorPlan {
                     .iter()
                     .map(|l| bounding_box(l.polygon.iter().copied(), NEAR_MARGIN))
                     .collect();
-                let (lo, hi) = bounding_box(boxes.iter().flat_map(|&(a, b)| [a, b]), 0.0);
                 // About one location per cell: a room's cells hold it and its neighbours.
-                let cell = ((hi.x - lo.x) * (hi.y - lo.y) / self.locations.len().max(1) as f64)
-                    .sqrt()
-                    .max(0.5);
-                StaticBuckets::new(lo, hi, cell, &boxes)
+                one_per_cell(&boxes)
             })
             .at(p)
     }
@@ -334,11 +330,7 @@ fn doors_on_edges(edges: &[Segment], doors: &[Door]) -> Vec<Vec<usize>> {
         .iter()
         .map(|e| bounding_box([e.a, e.b], 1e-5))
         .collect();
-    let (lo, hi) = bounding_box(boxes.iter().flat_map(|&(a, b)| [a, b]), 0.0);
-    let cell = ((hi.x - lo.x) * (hi.y - lo.y) / edges.len() as f64)
-        .sqrt()
-        .max(0.5);
-    let index = StaticBuckets::new(lo, hi, cell, &boxes);
+    let index = one_per_cell(&boxes);
     for (d, door) in doors.iter().enumerate() {
         for &e in index.at(&door.segment.a) {
             if covers(&edges[e as usize], &door.segment) {
@@ -347,6 +339,15 @@ fn doors_on_edges(edges: &[Segment], doors: &[Door]) -> Vec<Vec<usize>> {
         }
     }
     on_edge
+}
+
+/// A bucket grid over `boxes` with cells (at least 0.5 m) sized for about one box each.
+fn one_per_cell(boxes: &[Aabb]) -> StaticBuckets {
+    let (lo, hi) = bounding_box(boxes.iter().flat_map(|&(a, b)| [a, b]), 0.0);
+    let cell = ((hi.x - lo.x) * (hi.y - lo.y) / boxes.len().max(1) as f64)
+        .sqrt()
+        .max(0.5);
+    StaticBuckets::new(lo, hi, cell, boxes)
 }
 
 /// The walls of `edges` with the gaps of the doors `on_edge` lists for each.
