@@ -328,6 +328,14 @@ pub struct SweepArgs {
     /// array runs one slice per task: deploy/cluster/).
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
+    /// Base seeds every point runs on, comma-separated, their runs pooled (default: --seed;
+    /// `swarm calibrate`: 1,2,3).
+    #[arg(long, value_delimiter = ',')]
+    pub seeds: Option<Vec<u64>>,
+    /// Seeds the point closest to the paper runs on again, never seen by the choice, with its
+    /// claims and score beside the fit's (default: none; `swarm calibrate`: 4,5,6,7,8).
+    #[arg(long = "holdout-seeds", value_delimiter = ',')]
+    pub holdout_seeds: Option<Vec<u64>>,
     /// Join the shards in these folders (or files) into OUT's sweep.csv, sweep.md, sweep.json and
     /// plots, the same files the sweep on one machine writes; no grid is run.
     #[arg(long, num_args = 1.., value_name = "DIR")]

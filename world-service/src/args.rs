@@ -1,7 +1,7 @@
 //! The simulated world's command-line parameters (people, camera, parametric perception),
 //! shared by the `world-service` binary and every `swarm` command that simulates.
 
-use crate::config::WorldConfig;
+use crate::config::{PeopleConfig, PeopleRate, WorldConfig};
 use crate::perception::{ImagePool, ParametricPerception, PerceptionModel, RecordedPerception};
 use clap::Args;
 use std::path::PathBuf;
@@ -49,15 +49,29 @@ pub struct SimArgs {
     /// Parametric perception: probability that an identified face gets a wrong identity.
     #[arg(long = "p-wrong", default_value_t = 0.02)]
     pub p_wrong: f64,
-    /// People: probability of leaving a room at each 20 s step.
-    #[arg(long = "p-leave-room", default_value_t = 0.1)]
-    pub p_leave_room: f64,
+    /// People: how to read the paper's "average time for a person to move (200 s)": as the mean
+    /// stay in a room, or as the mean time between any two moves (rooms and corridor alike).
+    #[arg(long = "people-rate", value_enum, default_value_t = PeopleRate::RoomStay)]
+    pub people_rate: PeopleRate,
+    /// People: probability of leaving a room at each 20 s step (default: what --people-rate
+    /// gives: 0.1 for room-stay, 0.053 for any-move).
+    #[arg(long = "p-leave-room")]
+    pub p_leave_room: Option<f64>,
     /// People: probability of leaving the corridor at each 20 s step.
     #[arg(long = "p-leave-corridor", default_value_t = 0.8)]
     pub p_leave_corridor: f64,
 }
 
 impl SimArgs {
+    /// The probability of leaving a room per step: the flag's, else the people model's reading.
+    pub fn p_leave_room(&self) -> f64 {
+        self.p_leave_room.unwrap_or_else(|| {
+            let d = PeopleConfig::default();
+            self.people_rate
+                .p_leave_room(d.step_ms, self.p_leave_corridor)
+        })
+    }
+
     pub fn validate(&self) -> anyhow::Result<()> {
         anyhow::ensure!(
             self.camera_period.is_finite() && self.camera_period > 0.0,
@@ -68,7 +82,7 @@ impl SimArgs {
             ("p-detect", self.p_detect),
             ("p-wrong", self.p_wrong),
             ("p-visible", self.p_visible),
-            ("p-leave-room", self.p_leave_room),
+            ("p-leave-room", self.p_leave_room()),
             ("p-leave-corridor", self.p_leave_corridor),
         ] {
             anyhow::ensure!(
@@ -81,7 +95,7 @@ impl SimArgs {
 
     pub fn world(&self) -> WorldConfig {
         let mut w = WorldConfig::default();
-        w.people.p_leave_room = self.p_leave_room;
+        w.people.p_leave_room = self.p_leave_room();
         w.people.p_leave_corridor = self.p_leave_corridor;
         w
     }
@@ -132,7 +146,7 @@ impl SimArgs {
             ("--camera-period", self.camera_period),
             ("--p-detect", self.p_detect),
             ("--p-wrong", self.p_wrong),
-            ("--p-leave-room", self.p_leave_room),
+            ("--p-leave-room", self.p_leave_room()),
             ("--p-leave-corridor", self.p_leave_corridor),
         ]
         .iter()

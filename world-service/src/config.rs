@@ -48,6 +48,43 @@ pub struct PeopleConfig {
     pub p_leave_corridor: f64,
 }
 
+/// The paper's "average time for a person to move", s.
+pub const PAPER_MEAN_MOVE_S: f64 = 200.0;
+
+/// Two readings of the paper's 200 s: it gives no stay per location, only that automatons "stay
+/// longer in rooms than corridors" and "the average time for a person to move (200 s)".
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum PeopleRate {
+    /// 200 s is the mean stay in a room (p = step / 200 s = 0.1 per 20 s step).
+    #[default]
+    RoomStay,
+    /// 200 s is the mean time between any two moves: rooms open onto the corridor, so a room
+    /// stay and a corridor stay alternate and average 200 s (a room stay of 400 s less the
+    /// corridor's mean stay: 375 s with the default corridor).
+    AnyMove,
+}
+
+impl PeopleRate {
+    pub fn name(self) -> &'static str {
+        match self {
+            PeopleRate::RoomStay => "room-stay",
+            PeopleRate::AnyMove => "any-move",
+        }
+    }
+
+    /// The probability of leaving a room per step of `step_ms`, given that of leaving the
+    /// corridor (at most 1: a room stay is at least one step).
+    pub fn p_leave_room(self, step_ms: u64, p_leave_corridor: f64) -> f64 {
+        let step_s = step_ms as f64 / 1000.0;
+        let room_stay_s = match self {
+            PeopleRate::RoomStay => PAPER_MEAN_MOVE_S,
+            PeopleRate::AnyMove => 2.0 * PAPER_MEAN_MOVE_S - step_s / p_leave_corridor,
+        };
+        step_s / room_stay_s.max(step_s)
+    }
+}
+
 impl Default for PeopleConfig {
     fn default() -> Self {
         PeopleConfig {

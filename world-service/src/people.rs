@@ -118,15 +118,15 @@ impl People {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::PeopleRate;
     use protocol::builtin_environment;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
-    /// Stays are geometric in the number of steps: mean = step / p.
-    #[test]
-    fn stay_times_match_the_probabilities() {
+    /// Mean room stay, corridor stay and time between any two moves over a long walk.
+    fn mean_stays(cfg: &PeopleConfig) -> (f64, f64, f64) {
         let plan = builtin_environment("A").unwrap();
-        let cfg = PeopleConfig::default();
+        let cfg = cfg.clone();
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let mut people = People::new(&plan, &cfg, &mut rng);
         let mut entered: Vec<SimTime> = vec![SimTime::ZERO; people.states.len()];
@@ -151,19 +151,45 @@ mod tests {
                 entered[i] = e.at;
             }
         }
+        // People only move through doors.
+        assert!(people
+            .states
+            .iter()
+            .all(|s| (s.location.0 as usize) < plan.locations.len()));
         let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-        let (room, corridor) = (mean(&room_stays), mean(&corridor_stays));
+        let all: Vec<f64> = room_stays.iter().chain(&corridor_stays).copied().collect();
+        (mean(&room_stays), mean(&corridor_stays), mean(&all))
+    }
+
+    /// Stays are geometric in the number of steps: mean = step / p.
+    #[test]
+    fn stay_times_match_the_probabilities() {
+        let (room, corridor, _) = mean_stays(&PeopleConfig::default());
         // Standard error of the mean of ~80k geometric stays is under 1 s; allow 3%.
         assert!((room - 200.0).abs() < 6.0, "mean room stay {room}");
         assert!(
             (corridor - 25.0).abs() < 0.75,
             "mean corridor stay {corridor}"
         );
-        // People only move through doors.
-        assert!(people
-            .states
-            .iter()
-            .all(|s| (s.location.0 as usize) < plan.locations.len()));
+    }
+
+    /// The other reading of the paper's 200 s: the mean time between any two moves.
+    #[test]
+    fn any_move_reading_spaces_moves_200_s_apart() {
+        let mut cfg = PeopleConfig::default();
+        cfg.p_leave_room = PeopleRate::AnyMove.p_leave_room(cfg.step_ms, cfg.p_leave_corridor);
+        let (room, corridor, between) = mean_stays(&cfg);
+        assert!((room - 375.0).abs() < 12.0, "mean room stay {room}");
+        assert!(
+            (corridor - 25.0).abs() < 0.75,
+            "mean corridor stay {corridor}"
+        );
+        assert!(
+            (between - 200.0).abs() < 6.0,
+            "mean time between moves {between}"
+        );
+        let room_stay = PeopleRate::RoomStay.p_leave_room(cfg.step_ms, cfg.p_leave_corridor);
+        assert_eq!(room_stay, 0.1);
     }
 
     #[test]

@@ -5,9 +5,11 @@
 //! seconds after it:
 //! - `detect`: the first time a robot holds a record of it from its own camera;
 //! - `reach[i]`: the first time at least `LEVELS[i]` of the swarm *simultaneously* hold a record of
-//!   it (same person, that location, `seen_at` at or after the event).
+//!   it (same person, that location, `seen_at` at or after the event and before the person's next
+//!   move: a robot can only photograph who is there).
 //!
-//! An event superseded by the person's next move before a level is reached never reaches it.
+//! By default an event superseded by the person's next move before a level is reached never
+//! reaches it; under [`Cutoff::None`] the records taken during the stay may still spread after it.
 
 use crate::trace::Trace;
 use protocol::{LocationId, MoveEvent, PersonId, Record, RobotId, SimTime};
@@ -35,10 +37,14 @@ pub fn robots_needed(level: f64, robots: usize) -> usize {
     ((level * robots as f64) - 1e-9).ceil().max(1.0) as usize
 }
 
-/// Whether `record` tells of event `m`: the same person, in the room entered, seen at or after
-/// the entry.
-pub fn holds(record: &Record, m: &MoveEvent) -> bool {
-    record.person == m.person && record.location == m.to && record.seen_at >= m.at
+/// Whether `record` tells of event `m`: the same person, in the room entered, photographed
+/// during that stay (at or after the entry, before `left_at`, the person's next move). A later
+/// return to the same room is another event, and never completes this one.
+pub fn holds(record: &Record, m: &MoveEvent, left_at: SimTime) -> bool {
+    record.person == m.person
+        && record.location == m.to
+        && record.seen_at >= m.at
+        && record.seen_at < left_at
 }
 
 /// When an event stops counting: the paper does not say.
@@ -98,12 +104,13 @@ pub fn evaluate_with(
         if !is_room(m.to) || m.at > last_event {
             continue;
         }
+        let left_at = trace.moves[k + 1..]
+            .iter()
+            .find(|n| n.person == m.person)
+            .map_or(SimTime(u64::MAX), |n| n.at);
         let superseded = match cutoff {
             Cutoff::None => SimTime(u64::MAX),
-            Cutoff::NextMove => trace.moves[k + 1..]
-                .iter()
-                .find(|n| n.person == m.person)
-                .map_or(SimTime(u64::MAX), |n| n.at),
+            Cutoff::NextMove => left_at,
         };
         let start = beliefs.partition_point(|b| b.at < m.at);
         let mut holders: HashSet<RobotId> = HashSet::new();
@@ -112,7 +119,7 @@ pub fn evaluate_with(
         let delay = |t: SimTime| t.saturating_sub(m.at).as_secs_f64();
         for b in beliefs[start..].iter().take_while(|b| b.at < superseded) {
             let rec = b.records.iter().find(|r| r.person == m.person);
-            if rec.is_some_and(|r| holds(r, m)) {
+            if rec.is_some_and(|r| holds(r, m, left_at)) {
                 holders.insert(b.robot);
                 if detect.is_none() && rec.is_some_and(|r| r.seen_by == b.robot) {
                     detect = Some(delay(b.at));
@@ -205,6 +212,36 @@ mod tests {
         );
         assert_eq!(uncut[0].detect, Some(10.0));
         assert_eq!(uncut[0].reach, [Some(10.0), Some(70.0), None]);
+    }
+
+    #[test]
+    fn a_return_to_the_same_room_never_completes_the_earlier_event() {
+        // Bob is in room 1 from 160 to 200 s, unseen; he comes back at 240 s and is seen at 274 s.
+        let trace = Trace {
+            robots: 4,
+            duration: SimTime(600_000),
+            moves: vec![
+                mv(160, "bob", CORRIDOR, ROOM1),
+                mv(200, "bob", ROOM1, CORRIDOR),
+                mv(240, "bob", CORRIDOR, ROOM1),
+            ],
+            beliefs: vec![
+                bel(274, 1, &[("bob", ROOM1, 274, 1)]),
+                bel(290, 2, &[("bob", ROOM1, 274, 1)]),
+            ],
+        };
+        for cutoff in [Cutoff::NextMove, Cutoff::None] {
+            let out = evaluate_with(&trace, |l| l != CORRIDOR, DEFAULT_EXCLUDED_TAIL_MS, cutoff);
+            assert_eq!(out.len(), 2);
+            assert_eq!(out[0].detect, None, "{cutoff:?}: seen after he left");
+            assert_eq!(out[0].reach, [None; 3], "{cutoff:?}");
+            assert_eq!(
+                out[1].detect,
+                Some(34.0),
+                "{cutoff:?}: the re-entry is its own event"
+            );
+            assert_eq!(out[1].reach, [Some(34.0), Some(50.0), None], "{cutoff:?}");
+        }
     }
 
     #[test]

@@ -25,8 +25,14 @@ pub struct SizeSummary {
     /// Median delay over the events that got there (None if none did).
     pub median_detect_s: Option<f64>,
     pub median_reach_s: [Option<f64>; 3],
-    /// Of the detected events, the fraction detected within 50 s (the paper: "most").
+    /// Of the detected events, the fraction detected within 50 s.
     pub detected_within_50s: f64,
+    /// Of all events, the fraction detected within 50 s (the paper's "most events were detected
+    /// within 50 s").
+    pub detected_within_50s_of_all: f64,
+    /// Mean detection delay over the detected events (sizes are told apart by it: medians sit
+    /// below the camera period).
+    pub mean_detect_s: Option<f64>,
 }
 
 /// Per-run counts: events, detected, reached at each level.
@@ -120,6 +126,10 @@ pub fn summarize_by(
             let mut rng = ChaCha8Rng::seed_from_u64(seeds::derive(0xB007, &[robots as u64]));
             let outcomes = || runs.iter().flat_map(|r| select(r).iter());
             let events = total.0[0];
+            let within_50s = outcomes()
+                .filter(|o| o.detect.is_some_and(|d| d <= super::claims::WITHIN_S))
+                .count();
+            let detects: Vec<f64> = outcomes().filter_map(|o| o.detect).collect();
             SizeSummary {
                 robots,
                 runs: runs.len(),
@@ -128,15 +138,13 @@ pub fn summarize_by(
                 reach: [0, 1, 2].map(|i| fraction(total.0[2 + i], events)),
                 detected_ci: bootstrap(&per_run, 1, &mut rng),
                 reach_ci: [0, 1, 2].map(|i| bootstrap(&per_run, 2 + i, &mut rng)),
-                median_detect_s: median(outcomes().filter_map(|o| o.detect).collect()),
+                mean_detect_s: (!detects.is_empty())
+                    .then(|| detects.iter().sum::<f64>() / detects.len() as f64),
+                median_detect_s: median(detects),
                 median_reach_s: [0, 1, 2]
                     .map(|i| median(outcomes().filter_map(|o| o.reach[i]).collect())),
-                detected_within_50s: fraction(
-                    outcomes()
-                        .filter(|o| o.detect.is_some_and(|d| d <= 50.0))
-                        .count(),
-                    total.0[1],
-                ),
+                detected_within_50s: fraction(within_50s, total.0[1]),
+                detected_within_50s_of_all: fraction(within_50s, events),
             }
         })
         .collect()

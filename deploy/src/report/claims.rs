@@ -1,166 +1,467 @@
 //! The paper's stated results as checkable claims, and how far an experiment is from each.
 //!
-//! Each claim is read off the paper's text (Sec. II) with a tolerance fixed here, before any
-//! sweep: fractions it states as a figure ("90 %", "65 %") within 5 points, "approximately 70 %"
-//! within 10, lower bounds ("more than 65 %") strictly, and "typically 250 s" within a factor of
-//! 1.5 (167-375 s). A claim's distance is 0 when met exactly and 1 at its tolerance; the score of
-//! an experiment is the root mean square of its claims' distances (lower is closer).
+//! Every claim is one row of [`SPECS`]: the paper's words (Sec. II), the quantity measured, and
+//! the band that counts as agreeing, written once, before any sweep. A claim is *met* when its
+//! point estimate lies in the band, and is judged on its 95 % bootstrap interval too (runs
+//! resampled within each swarm size): `holds` (the interval inside the band), `consistent` (they
+//! overlap) or `rejected` (apart). A claim's distance is 0 at the band's centre and 1 at its
+//! edge; the score of an experiment is the root mean square of its claims' distances.
+//!
+//! Bands: a figure the paper states ("90 %", "65 %") +-5 points; "approximately 70 %" +-10; a
+//! bound on the smallest swarm that the paper rounds down ("more than 65 %" for all sizes, "more
+//! than 50 %" where the curve ends near 50 %) gets an upper band of 10 points; "typically 250 s"
+//! a factor of 1.5 either way; "larger swarms achieving shorter detection delays" needs the mean
+//! detection delays strictly ordered 4 > 8 > 12 (means: medians sit below the camera period).
 
-use super::aggregate::{median, SizeSummary};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::collections::BTreeMap;
 use swarm_sim::experiment::RunResult;
 use swarm_sim::metrics::EventOutcome;
 
-/// Tolerance for a fraction the paper states as a figure (it rounds to 5 %).
-const FIGURE_TOLERANCE: f64 = 0.05;
-/// Tolerance for "approximately".
-const APPROX_TOLERANCE: f64 = 0.10;
-/// "Typically 250 s": met within this factor either way.
-const TIME_FACTOR: f64 = 1.5;
-const PAPER_TYPICAL_S: f64 = 250.0;
+/// Resamples for each claim's interval.
+const BOOTSTRAP_RESAMPLES: usize = 1000;
+/// A detection "within 50 s" (the paper's "most events were detected within 50 s").
+pub const WITHIN_S: f64 = 50.0;
 
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct Claim {
-    /// The paper's words, shortened.
-    pub claim: String,
-    /// What we measured, as text.
-    pub measured: String,
-    pub met: bool,
-    /// 0 = exactly the paper, 1 = at the tolerance.
-    pub distance: f64,
+/// What a claim measures, on the events of each swarm size.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Quantity {
+    /// Fraction of all events detected.
+    Detected(usize),
+    /// Fraction of all events detected within [`WITHIN_S`].
+    DetectedWithin50s(usize),
+    /// Fraction of all events that reached `LEVELS[level]` of the swarm.
+    Reached(usize, usize),
+    /// The smaller of (mean detection delay of 4 robots - of 8) and (8 - 12), s: positive when
+    /// larger swarms detect sooner.
+    SizesOrdered,
+    /// Median delay to `LEVELS[level]` over the events of every size that got there, s.
+    TypicalDelay(usize),
 }
 
-fn pct(v: f64) -> String {
-    format!("{:.0} %", 100.0 * v)
+/// The values that agree with the paper.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Band {
+    /// `target +- tolerance`, both ends included.
+    Around { target: f64, tolerance: f64 },
+    /// Strictly above `bound`, at most `upper`.
+    Above { bound: f64, upper: f64 },
+    /// Strictly positive; `scale` is how far below 0 counts as one more unit of distance.
+    Positive { scale: f64 },
+    /// Within `target / factor ..= target * factor`.
+    Factor { target: f64, factor: f64 },
 }
 
-fn lower_bound(claim: String, v: f64, bound: f64) -> Claim {
-    Claim {
-        claim,
-        measured: pct(v),
-        met: v > bound,
-        distance: ((bound - v).max(0.0)) / FIGURE_TOLERANCE,
+/// One of the paper's claims.
+#[derive(Debug, Clone, Copy)]
+pub struct ClaimSpec {
+    /// A stable key (scripts read it).
+    pub id: &'static str,
+    /// The paper's words.
+    pub paper: &'static str,
+    /// What we check, shortened.
+    pub check: &'static str,
+    pub quantity: Quantity,
+    pub band: Band,
+}
+
+const FIGURE: f64 = 0.05;
+const APPROX: f64 = 0.10;
+const ROUNDED_DOWN: f64 = 0.10;
+
+/// The paper's claims, each with its band: the one place they are written.
+pub const SPECS: [ClaimSpec; 13] = [
+    ClaimSpec {
+        id: "detect_4",
+        paper: "swarms of all sizes can detect a person's change of location more than 65% of the time",
+        check: "4 robots detect more than 65 % of events (the smallest swarm: 65-75 %)",
+        quantity: Quantity::Detected(4),
+        band: Band::Above { bound: 0.65, upper: 0.65 + ROUNDED_DOWN },
+    },
+    ClaimSpec {
+        id: "detect_8",
+        paper: "swarms of all sizes can detect a person's change of location more than 65% of the time",
+        check: "8 robots detect more than 65 % of events (at most the 12-robot figure, 95 %)",
+        quantity: Quantity::Detected(8),
+        band: Band::Above { bound: 0.65, upper: 0.90 + FIGURE },
+    },
+    ClaimSpec {
+        id: "detect_12",
+        paper: "with the 12-robot swarm achieving a 90% detection rate",
+        check: "12 robots detect 90 % of events (+-5)",
+        quantity: Quantity::Detected(12),
+        band: Band::Around { target: 0.90, tolerance: FIGURE },
+    },
+    ClaimSpec {
+        id: "within50_4",
+        paper: "Most events were detected within 50 s after their occurrence",
+        check: "4 robots: most events (of all) detected within 50 s",
+        quantity: Quantity::DetectedWithin50s(4),
+        band: Band::Above { bound: 0.5, upper: 1.0 },
+    },
+    ClaimSpec {
+        id: "within50_8",
+        paper: "Most events were detected within 50 s after their occurrence",
+        check: "8 robots: most events (of all) detected within 50 s",
+        quantity: Quantity::DetectedWithin50s(8),
+        band: Band::Above { bound: 0.5, upper: 1.0 },
+    },
+    ClaimSpec {
+        id: "within50_12",
+        paper: "Most events were detected within 50 s after their occurrence",
+        check: "12 robots: most events (of all) detected within 50 s",
+        quantity: Quantity::DetectedWithin50s(12),
+        band: Band::Above { bound: 0.5, upper: 1.0 },
+    },
+    ClaimSpec {
+        id: "sizes_ordered",
+        paper: "with larger swarms achieving shorter detection delays",
+        check: "larger swarms detect sooner (mean delay, 4 > 8 > 12 robots)",
+        quantity: Quantity::SizesOrdered,
+        band: Band::Positive { scale: 10.0 },
+    },
+    ClaimSpec {
+        id: "reach25_8",
+        paper: "The first step of propagation (25% of the swarm) is reached approximately 70% of the time for both 8- and 12-robot swarms",
+        check: "8 robots: 25 % of the swarm reached ~70 % of the time (+-10)",
+        quantity: Quantity::Reached(8, 0),
+        band: Band::Around { target: 0.70, tolerance: APPROX },
+    },
+    ClaimSpec {
+        id: "reach25_12",
+        paper: "The first step of propagation (25% of the swarm) is reached approximately 70% of the time for both 8- and 12-robot swarms",
+        check: "12 robots: 25 % of the swarm reached ~70 % of the time (+-10)",
+        quantity: Quantity::Reached(12, 0),
+        band: Band::Around { target: 0.70, tolerance: APPROX },
+    },
+    ClaimSpec {
+        id: "reach50_12",
+        paper: "the 12-robot swarm can still propagate information to 50% of its members 65% of the time",
+        check: "12 robots: 50 % of the swarm reached 65 % of the time (+-5)",
+        quantity: Quantity::Reached(12, 1),
+        band: Band::Around { target: 0.65, tolerance: FIGURE },
+    },
+    ClaimSpec {
+        id: "reach75_12",
+        paper: "and to 75% of its members more than 50% of the time",
+        check: "12 robots: 75 % of the swarm reached more than 50 % of the time (50-60 %)",
+        quantity: Quantity::Reached(12, 2),
+        band: Band::Above { bound: 0.50, upper: 0.50 + ROUNDED_DOWN },
+    },
+    ClaimSpec {
+        id: "typical50",
+        paper: "Typically, it takes 250 s for an event to propagate to 50% and 75% of the swarm",
+        check: "typically 250 s to 50 % of the swarm (median, all sizes, x/1.5)",
+        quantity: Quantity::TypicalDelay(1),
+        band: Band::Factor { target: 250.0, factor: 1.5 },
+    },
+    ClaimSpec {
+        id: "typical75",
+        paper: "Typically, it takes 250 s for an event to propagate to 50% and 75% of the swarm",
+        check: "typically 250 s to 75 % of the swarm (median, all sizes, x/1.5)",
+        quantity: Quantity::TypicalDelay(2),
+        band: Band::Factor { target: 250.0, factor: 1.5 },
+    },
+];
+
+/// Distance of a quantity that could not be measured (no event got there): as far as a miss
+/// by an order of magnitude in time.
+fn unmeasured_distance() -> f64 {
+    10f64.ln() / 1.5f64.ln()
+}
+
+impl Band {
+    pub fn contains(self, v: f64) -> bool {
+        match self {
+            Band::Around { target, tolerance } => (v - target).abs() <= tolerance + 1e-9,
+            Band::Above { bound, upper } => v > bound && v <= upper + 1e-9,
+            Band::Positive { .. } => v > 0.0,
+            Band::Factor { target, factor } => {
+                v > 0.0 && (v / target).ln().abs() <= factor.ln() + 1e-9
+            }
+        }
+    }
+
+    /// 0 at the centre, 1 at the edge, growing outside (a one-sided band: 0 inside).
+    pub fn distance(self, v: f64) -> f64 {
+        match self {
+            Band::Around { target, tolerance } => (v - target).abs() / tolerance,
+            Band::Above { bound, upper } => {
+                let half = 0.5 * (upper - bound);
+                (v - (bound + half)).abs() / half
+            }
+            Band::Positive { scale } => {
+                if v > 0.0 {
+                    0.0
+                } else {
+                    1.0 - v / scale
+                }
+            }
+            Band::Factor { target, factor } if v > 0.0 => (v / target).ln().abs() / factor.ln(),
+            Band::Factor { .. } => unmeasured_distance(),
+        }
+    }
+
+    /// Whether some value of `[lo, hi]` is in the band, and whether all are.
+    fn overlap(self, lo: f64, hi: f64) -> (bool, bool) {
+        let (a, b) = match self {
+            Band::Around { target, tolerance } => (target - tolerance, target + tolerance),
+            Band::Above { bound, upper } => (bound, upper),
+            Band::Positive { .. } => (0.0, f64::INFINITY),
+            Band::Factor { target, factor } => (target / factor, target * factor),
+        };
+        let open_low = matches!(self, Band::Above { .. } | Band::Positive { .. });
+        let above_low = |v: f64| if open_low { v > a } else { v >= a - 1e-9 };
+        let any = above_low(hi) && lo <= b + 1e-9;
+        let all = above_low(lo) && hi <= b + 1e-9;
+        (any, all)
+    }
+
+    /// The band as text, in the quantity's unit.
+    pub fn describe(self, quantity: Quantity) -> String {
+        let unit = |v: f64| fmt_value(quantity, v);
+        match self {
+            Band::Around { target, tolerance } => {
+                format!(
+                    "{} - {}",
+                    unit(target - tolerance),
+                    unit(target + tolerance)
+                )
+            }
+            Band::Above { bound, upper } if upper >= 1.0 => format!("> {}", unit(bound)),
+            Band::Above { bound, upper } => format!("> {}, <= {}", unit(bound), unit(upper)),
+            Band::Positive { .. } => "> 0 s".into(),
+            Band::Factor { target, factor } => {
+                format!("{} - {}", unit(target / factor), unit(target * factor))
+            }
+        }
     }
 }
 
-fn about(claim: String, v: f64, target: f64, tolerance: f64) -> Claim {
-    let distance = (v - target).abs() / tolerance;
+fn fmt_value(q: Quantity, v: f64) -> String {
+    match q {
+        Quantity::SizesOrdered | Quantity::TypicalDelay(_) => format!("{v:.1} s"),
+        _ => format!("{:.1} %", 100.0 * v),
+    }
+}
+
+/// The events of each swarm size: one slice per run.
+type BySize<'a> = BTreeMap<usize, Vec<&'a [EventOutcome]>>;
+
+fn events<'a>(by: &'a BySize, n: usize) -> impl Iterator<Item = &'a EventOutcome> + 'a {
+    by.get(&n).into_iter().flatten().flat_map(|r| r.iter())
+}
+
+fn fraction<'a>(
+    it: impl Iterator<Item = &'a EventOutcome>,
+    hit: impl Fn(&EventOutcome) -> bool,
+) -> Option<f64> {
+    let (mut num, mut den) = (0usize, 0usize);
+    for o in it {
+        den += 1;
+        num += usize::from(hit(o));
+    }
+    (den > 0).then(|| num as f64 / den as f64)
+}
+
+fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
+    let (mut sum, mut n) = (0.0, 0usize);
+    for x in v {
+        sum += x;
+        n += 1;
+    }
+    (n > 0).then(|| sum / n as f64)
+}
+
+fn median(mut v: Vec<f64>) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    let mid = v.len() / 2;
+    let (_, hi, _) = v.select_nth_unstable_by(mid, f64::total_cmp);
+    let hi = *hi;
+    if v.len() % 2 == 1 {
+        return Some(hi);
+    }
+    let lo = v[..mid].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    Some(0.5 * (lo + hi))
+}
+
+impl Quantity {
+    /// The quantity on these events; None when it cannot be measured (no such size, no event).
+    pub fn measure(self, by: &BySize) -> Option<f64> {
+        match self {
+            Quantity::Detected(n) => fraction(events(by, n), |o| o.detect.is_some()),
+            Quantity::DetectedWithin50s(n) => {
+                fraction(events(by, n), |o| o.detect.is_some_and(|d| d <= WITHIN_S))
+            }
+            Quantity::Reached(n, level) => fraction(events(by, n), |o| o.reach[level].is_some()),
+            Quantity::SizesOrdered => {
+                let m = [4, 8, 12].map(|n| mean(events(by, n).filter_map(|o| o.detect)));
+                let [Some(a), Some(b), Some(c)] = m else {
+                    return None;
+                };
+                Some((a - b).min(b - c))
+            }
+            Quantity::TypicalDelay(level) => median(
+                [4, 8, 12]
+                    .iter()
+                    .flat_map(|n| events(by, *n).filter_map(|o| o.reach[level]))
+                    .collect(),
+            ),
+        }
+    }
+
+    /// The swarm size the quantity needs, if one.
+    fn size(self) -> Option<usize> {
+        match self {
+            Quantity::Detected(n) | Quantity::DetectedWithin50s(n) | Quantity::Reached(n, _) => {
+                Some(n)
+            }
+            Quantity::SizesOrdered | Quantity::TypicalDelay(_) => None,
+        }
+    }
+}
+
+/// How a claim's 95 % interval sits against its band.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Interval {
+    /// The whole interval is in the band.
+    Holds,
+    /// The interval and the band overlap: the runs cannot tell.
+    Consistent,
+    /// The interval misses the band.
+    Rejected,
+}
+
+impl Interval {
+    pub fn name(self) -> &'static str {
+        match self {
+            Interval::Holds => "holds",
+            Interval::Consistent => "consistent",
+            Interval::Rejected => "rejected",
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Claim {
+    /// [`ClaimSpec::id`].
+    pub id: String,
+    /// What we check, shortened.
+    pub claim: String,
+    /// The band that agrees with the paper, as text.
+    pub band: String,
+    /// What we measured, as text.
+    pub measured: String,
+    /// The point estimate, when measurable.
+    pub value: Option<f64>,
+    /// Its 95 % bootstrap interval over runs (within each size).
+    pub ci: Option<(f64, f64)>,
+    pub interval: Interval,
+    /// The point estimate is in the band.
+    pub met: bool,
+    /// 0 = the band's centre, 1 = its edge.
+    pub distance: f64,
+}
+
+fn group<'a>(
+    results: &'a [RunResult],
+    select: &impl Fn(&RunResult) -> &[EventOutcome],
+) -> BySize<'a> {
+    let mut by = BySize::new();
+    for r in results {
+        by.entry(r.robots).or_default().push(select(r));
+    }
+    by
+}
+
+/// The claims that apply to the swarm sizes of `results` (4, 8, 12), on the outcomes
+/// `select` picks from each run.
+pub fn check_by(
+    results: &[RunResult],
+    select: impl Fn(&RunResult) -> &[EventOutcome],
+) -> Vec<Claim> {
+    let by = group(results, &select);
+    let specs: Vec<&ClaimSpec> = SPECS
+        .iter()
+        .filter(|s| match s.quantity.size() {
+            Some(n) => by.contains_key(&n),
+            None => [4, 8, 12].iter().any(|n| by.contains_key(n)),
+        })
+        .collect();
+    let intervals = bootstrap(&by, &specs);
+    specs
+        .iter()
+        .zip(intervals)
+        .map(|(spec, ci)| judge(spec, spec.quantity.measure(&by), ci))
+        .collect()
+}
+
+/// Under the runs' own reading of when an event ends.
+pub fn check(results: &[RunResult]) -> Vec<Claim> {
+    check_by(results, |r| &r.outcomes)
+}
+
+fn judge(spec: &ClaimSpec, value: Option<f64>, ci: Option<(f64, f64)>) -> Claim {
+    let (met, distance, measured) = match value {
+        Some(v) => (
+            spec.band.contains(v),
+            spec.band.distance(v),
+            fmt_value(spec.quantity, v),
+        ),
+        None => (false, unmeasured_distance(), "never reached".into()),
+    };
+    let interval = match ci.map(|(lo, hi)| spec.band.overlap(lo, hi)) {
+        Some((_, true)) => Interval::Holds,
+        Some((true, false)) => Interval::Consistent,
+        _ => Interval::Rejected,
+    };
     Claim {
-        claim,
-        measured: pct(v),
-        met: distance <= 1.0 + 1e-9,
+        id: spec.id.into(),
+        claim: spec.check.into(),
+        band: spec.band.describe(spec.quantity),
+        measured,
+        value,
+        ci,
+        interval,
+        met,
         distance,
     }
 }
 
-fn typical_time(claim: String, v: Option<f64>) -> Claim {
-    match v {
-        Some(v) if v > 0.0 => {
-            let distance = (v / PAPER_TYPICAL_S).ln().abs() / TIME_FACTOR.ln();
-            Claim {
-                claim,
-                measured: format!("{v:.0} s"),
-                met: distance <= 1.0 + 1e-9,
-                distance,
+/// Each claim's 95 % percentile interval, resampling runs within each swarm size (runs are the
+/// independent units). A fixed seed: reports are reproducible.
+fn bootstrap(by: &BySize, specs: &[&ClaimSpec]) -> Vec<Option<(f64, f64)>> {
+    let mut rng = ChaCha8Rng::seed_from_u64(0xC1A1);
+    let mut draws: Vec<Vec<f64>> = vec![Vec::with_capacity(BOOTSTRAP_RESAMPLES); specs.len()];
+    for _ in 0..BOOTSTRAP_RESAMPLES {
+        let sample: BySize = by
+            .iter()
+            .map(|(n, runs)| {
+                let pick = (0..runs.len()).map(|_| runs[rng.gen_range(0..runs.len())]);
+                (*n, pick.collect())
+            })
+            .collect();
+        for (d, spec) in draws.iter_mut().zip(specs) {
+            if let Some(v) = spec.quantity.measure(&sample) {
+                d.push(v);
             }
         }
-        _ => Claim {
-            claim,
-            measured: "never reached".into(),
-            met: false,
-            // As far as the worst measurable miss we would call "an order of magnitude".
-            distance: 10f64.ln() / TIME_FACTOR.ln(),
-        },
     }
-}
-
-/// The paper's claims that apply to the swarm sizes of `summaries` (4, 8, 12).
-pub fn check(results: &[RunResult], summaries: &[SizeSummary]) -> Vec<Claim> {
-    check_by(results, summaries, |r| &r.outcomes)
-}
-
-/// [`check`] on the outcomes `select` picks from each run (the summaries must be of the same).
-pub fn check_by(
-    results: &[RunResult],
-    summaries: &[SizeSummary],
-    select: impl Fn(&RunResult) -> &[EventOutcome],
-) -> Vec<Claim> {
-    let size = |n: usize| summaries.iter().find(|s| s.robots == n);
-    let mut claims = Vec::new();
-    for s in summaries.iter().filter(|s| [4, 8, 12].contains(&s.robots)) {
-        claims.push(lower_bound(
-            format!("{} robots detect more than 65 % of events", s.robots),
-            s.detected,
-            0.65,
-        ));
-    }
-    if let Some(s) = size(12) {
-        claims.push(about(
-            "12 robots detect 90 %".into(),
-            s.detected,
-            0.90,
-            FIGURE_TOLERANCE,
-        ));
-    }
-    for s in summaries.iter().filter(|s| [4, 8, 12].contains(&s.robots)) {
-        claims.push(lower_bound(
-            format!(
-                "most events detected within 50 s ({} robots, of those detected)",
-                s.robots
-            ),
-            s.detected_within_50s,
-            0.5,
-        ));
-    }
-    if let (Some(a), Some(b), Some(c)) = (size(4), size(8), size(12)) {
-        let d = [a, b, c].map(|s| s.median_detect_s.unwrap_or(f64::INFINITY));
-        let met = d[0] > d[1] && d[1] > d[2];
-        claims.push(Claim {
-            claim: "larger swarms detect sooner (median, 4 > 8 > 12 robots)".into(),
-            measured: d
-                .iter()
-                .map(|v| format!("{v:.1}"))
-                .collect::<Vec<_>>()
-                .join(" / ")
-                + " s",
-            met,
-            distance: if met { 0.0 } else { 1.5 },
-        });
-    }
-    for n in [8, 12] {
-        if let Some(s) = size(n) {
-            claims.push(about(
-                format!("{n} robots: 25 % of the swarm reached ~70 % of the time"),
-                s.reach[0],
-                0.70,
-                APPROX_TOLERANCE,
-            ));
-        }
-    }
-    if let Some(s) = size(12) {
-        claims.push(about(
-            "12 robots: 50 % of the swarm reached 65 % of the time".into(),
-            s.reach[1],
-            0.65,
-            FIGURE_TOLERANCE,
-        ));
-        claims.push(lower_bound(
-            "12 robots: 75 % of the swarm reached more than 50 % of the time".into(),
-            s.reach[2],
-            0.50,
-        ));
-    }
-    for (level, name) in [(1, "50 %"), (2, "75 %")] {
-        let delays: Vec<f64> = results
-            .iter()
-            .filter(|r| [4, 8, 12].contains(&r.robots))
-            .flat_map(|r| select(r).iter().filter_map(|o| o.reach[level]))
-            .collect();
-        claims.push(typical_time(
-            format!("typically 250 s to {name} of the swarm (median, all sizes)"),
-            median(delays),
-        ));
-    }
-    claims
+    draws
+        .into_iter()
+        .map(|mut d| {
+            if d.len() < BOOTSTRAP_RESAMPLES / 2 {
+                return None; // mostly unmeasurable: no interval worth the name
+            }
+            d.sort_by(f64::total_cmp);
+            let at = |q: f64| d[((q * (d.len() - 1) as f64).round() as usize).min(d.len() - 1)];
+            Some((at(0.025), at(0.975)))
+        })
+        .collect()
 }
 
 /// Root mean square of the claims' distances: 0 is the paper exactly.
@@ -171,12 +472,31 @@ pub fn score(claims: &[Claim]) -> f64 {
     (claims.iter().map(|c| c.distance * c.distance).sum::<f64>() / claims.len() as f64).sqrt()
 }
 
-/// The claims as a markdown table: claim, measured, met.
+/// The claims as a markdown table: claim, band, measured with its interval, met, interval.
 pub fn markdown_table(claims: &[Claim]) -> String {
-    let mut s = String::from("| claim | measured | met |\n|---|---:|---|\n");
+    let mut s = String::from(
+        "| claim | paper's band | measured [95 %] | met | interval |\n|---|---|---:|---|---|\n",
+    );
     for c in claims {
         let met = if c.met { "yes" } else { "no" };
-        s += &format!("| {} | {} | {met} |\n", c.claim, c.measured);
+        let spec = SPECS.iter().find(|s| s.id == c.id);
+        let ci = match (c.ci, spec) {
+            (Some((lo, hi)), Some(spec)) => {
+                format!(
+                    " [{} - {}]",
+                    fmt_value(spec.quantity, lo),
+                    fmt_value(spec.quantity, hi)
+                )
+            }
+            _ => String::new(),
+        };
+        s += &format!(
+            "| {} | {} | {}{ci} | {met} | {} |\n",
+            c.claim,
+            c.band,
+            c.measured,
+            c.interval.name()
+        );
     }
     s
 }
@@ -190,15 +510,54 @@ mod tests {
     use super::*;
 
     #[test]
-    fn tolerances_decide_met() {
-        assert!(about("x".into(), 0.74, 0.70, APPROX_TOLERANCE).met);
-        assert!(!about("x".into(), 0.81, 0.70, APPROX_TOLERANCE).met);
-        assert!(!lower_bound("x".into(), 0.65, 0.65).met);
-        assert!(lower_bound("x".into(), 0.66, 0.65).met);
-        assert!(typical_time("x".into(), Some(300.0)).met);
-        assert!(!typical_time("x".into(), Some(30.0)).met);
-        assert!(!typical_time("x".into(), None).met);
-        let t = typical_time("x".into(), Some(375.0));
-        assert!((t.distance - 1.0).abs() < 1e-9);
+    fn bands_decide_met_and_distance() {
+        let about = Band::Around {
+            target: 0.70,
+            tolerance: APPROX,
+        };
+        assert!(about.contains(0.74) && about.contains(0.80) && !about.contains(0.81));
+        let near = Band::Above {
+            bound: 0.50,
+            upper: 0.60,
+        };
+        assert!(!near.contains(0.50), "strictly above");
+        assert!(near.contains(0.55) && !near.contains(0.80), "an upper band");
+        assert!((near.distance(0.60) - 1.0).abs() < 1e-9);
+        assert!(near.distance(0.55) < 1e-9);
+        let time = Band::Factor {
+            target: 250.0,
+            factor: 1.5,
+        };
+        assert!(time.contains(300.0) && !time.contains(30.0));
+        assert!((time.distance(375.0) - 1.0).abs() < 1e-9);
+        let ordered = Band::Positive { scale: 10.0 };
+        assert!(ordered.contains(0.1) && !ordered.contains(0.0));
+        assert!((ordered.distance(-10.0) - 2.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn intervals_hold_overlap_or_miss() {
+        let b = Band::Around {
+            target: 0.65,
+            tolerance: FIGURE,
+        };
+        let verdict = |lo, hi| {
+            let spec = ClaimSpec {
+                band: b,
+                ..SPECS[9]
+            };
+            judge(&spec, Some(0.5 * (lo + hi)), Some((lo, hi))).interval
+        };
+        assert_eq!(verdict(0.62, 0.68), Interval::Holds);
+        assert_eq!(verdict(0.55, 0.65), Interval::Consistent);
+        assert_eq!(verdict(0.40, 0.55), Interval::Rejected);
+    }
+
+    #[test]
+    fn every_claim_is_written_once() {
+        for (i, a) in SPECS.iter().enumerate() {
+            assert!(SPECS[..i].iter().all(|b| b.id != a.id), "{} twice", a.id);
+            assert!(!a.paper.is_empty() && !a.check.is_empty());
+        }
     }
 }

@@ -70,6 +70,8 @@ fn size_json(s: &SizeSummary) -> Value {
         "median_reach50_s": s.median_reach_s[1],
         "median_reach75_s": s.median_reach_s[2],
         "detected_within_50s": s.detected_within_50s,
+        "detected_within_50s_of_all": s.detected_within_50s_of_all,
+        "mean_detect_s": s.mean_detect_s,
         "detected_ci95": ci(s.detected_ci),
         "reach25_ci95": ci(s.reach_ci[0]),
         "reach50_ci95": ci(s.reach_ci[1]),
@@ -87,9 +89,9 @@ fn by_size(summaries: &[SizeSummary]) -> serde_json::Map<String, Value> {
 pub fn summary_json(
     results: &[RunResult],
     summaries: &[SizeSummary],
+    checked: &[claims::Claim],
     ctx: &ReportContext,
 ) -> Value {
-    let checked = claims::check(results, summaries);
     json!({
         "wall_seconds": ctx.wall_seconds,
         "sim_seconds": ctx.sim_seconds,
@@ -101,11 +103,13 @@ pub fn summary_json(
             "by_size": by_size(&summarize_other_reading(results)),
         },
         "paper_claims": {
-            "met": claims::met(&checked),
+            "met": claims::met(checked),
             "total": checked.len(),
-            "score": claims::score(&checked),
+            "score": claims::score(checked),
             "claims": checked.iter().map(|c| json!({
-                "claim": c.claim, "measured": c.measured, "met": c.met, "distance": c.distance,
+                "id": c.id, "claim": c.claim, "band": c.band, "measured": c.measured,
+                "value": c.value, "ci95": c.ci.map(|(lo, hi)| [lo, hi]), "met": c.met,
+                "interval": c.interval, "distance": c.distance,
             })).collect::<Vec<_>>(),
         },
         "mixing": mixing::to_json(&mixing::mixing(results)),
@@ -128,6 +132,7 @@ pub fn write_all(
 ) -> anyhow::Result<Vec<SizeSummary>> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let summaries = summarize(results);
+    let checked = claims::check(results);
     let write = |name: &str, text: String| {
         let path = dir.join(name);
         std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))
@@ -135,9 +140,12 @@ pub fn write_all(
     write("events.csv", events_csv(results))?;
     write(
         "summary.json",
-        serde_json::to_string_pretty(&summary_json(results, &summaries, ctx))? + "\n",
+        serde_json::to_string_pretty(&summary_json(results, &summaries, &checked, ctx))? + "\n",
     )?;
-    write("report.md", markdown::render(results, &summaries, ctx))?;
+    write(
+        "report.md",
+        markdown::render(results, &summaries, &checked, ctx),
+    )?;
     ecdf_plot::write(results, &dir.join("ecdf.svg"), &dir.join("ecdf.png"))
         .map_err(anyhow::Error::msg)?;
     Ok(summaries)

@@ -30,7 +30,12 @@ fn secs(v: Option<f64>) -> String {
     v.map(|s| format!("{s:.0} s")).unwrap_or_else(|| "-".into())
 }
 
-pub fn render(results: &[RunResult], summaries: &[SizeSummary], ctx: &ReportContext) -> String {
+pub fn render(
+    results: &[RunResult],
+    summaries: &[SizeSummary],
+    checked: &[claims::Claim],
+    ctx: &ReportContext,
+) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# {}\n", ctx.title);
     let _ = writeln!(
@@ -87,7 +92,7 @@ pub fn render(results: &[RunResult], summaries: &[SizeSummary], ctx: &ReportCont
         ctx.cutoff.describe()
     );
     other_reading(&mut s, results, ctx);
-    paper_claims(&mut s, results, summaries);
+    paper_claims(&mut s, checked);
     mixing_table(&mut s, results);
     let _ = writeln!(s, "\n![ECDF](ecdf.png)\n");
     let _ = writeln!(s, "## How these numbers were produced\n");
@@ -134,21 +139,24 @@ fn other_reading(s: &mut String, results: &[RunResult], ctx: &ReportContext) {
     let _ = writeln!(s);
 }
 
-/// Each of the paper's stated results, met or not (tolerances in `claims.rs`).
-fn paper_claims(s: &mut String, results: &[RunResult], summaries: &[SizeSummary]) {
-    let checked = claims::check(results, summaries);
+/// Each of the paper's stated results, met or not, on its point estimate and on its interval
+/// (bands in `claims.rs`).
+fn paper_claims(s: &mut String, checked: &[claims::Claim]) {
     if checked.is_empty() {
         return;
     }
     let _ = writeln!(
         s,
-        "The paper's claims ({} of {} met; score {:.2}, the root mean square of each claim's \
-         distance, 1 = at its tolerance):\n",
-        claims::met(&checked),
+        "The paper's claims ({} of {} met by the point estimate, {} rejected by the 95 % interval; \
+         score {:.2}, the root mean square of each claim's distance, 0 = the band's centre, 1 = its \
+         edge). `interval`: holds = the whole interval is in the band, consistent = they overlap, \
+         rejected = it misses the band:\n",
+        claims::met(checked),
         checked.len(),
-        claims::score(&checked)
+        checked.iter().filter(|c| c.interval == claims::Interval::Rejected).count(),
+        claims::score(checked)
     );
-    s.push_str(&claims::markdown_table(&checked));
+    s.push_str(&claims::markdown_table(checked));
     let _ = writeln!(s);
 }
 

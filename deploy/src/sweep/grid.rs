@@ -7,8 +7,9 @@ use clap::parser::ValueSource;
 use clap::{ArgAction, ArgMatches, Args, Command, FromArgMatches};
 
 /// Flags that are the sweep's to decide, not a grid point's.
-const NOT_AXES: [&str; 7] = [
+const NOT_AXES: [&str; 8] = [
     "out",
+    "seed",
     "jobs",
     "distributed",
     "speed",
@@ -45,7 +46,7 @@ pub fn parse_axis(text: &str) -> anyhow::Result<Axis> {
         })?;
     anyhow::ensure!(
         !NOT_AXES.contains(&flag.as_str()),
-        "--grid {flag}: a sweep runs in process into one folder; {flag} cannot vary"
+        "--grid {flag}: a sweep runs in process into one folder on --seeds; {flag} cannot vary"
     );
     let values: Vec<String> = if arg.get_action().takes_values() {
         values.split(',').map(|v| v.trim().to_string()).collect()

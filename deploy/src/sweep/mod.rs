@@ -19,20 +19,101 @@ use point::PointResult;
 use std::path::PathBuf;
 use std::time::Instant;
 
-/// `swarm calibrate`'s grid when none is given: the quantities the paper leaves out (floor scale,
-/// door width, speed, turn model), 100 points.
-pub const CALIBRATION_GRID: [&str; 4] = [
-    "floor-scale=1,1.5,2,2.5,3",
-    "door-width=1,1.25,1.5,1.75,2",
+/// `swarm calibrate`'s grid when none is given: only what the paper leaves out (floor scale, door
+/// width up to what offices have, speed, turn model, per-frame visibility, camera period, the
+/// people model's reading of its 200 s), 256 points.
+pub const CALIBRATION_GRID: [&str; 7] = [
+    "floor-scale=1,1.5,2,2.5",
+    "door-width=0.9,1.2",
     "speed-cruise=0.12,0.2",
     "turn=away,automode",
+    "p-visible=0.15,0.6",
+    "camera-period=1,4",
+    "people-rate=room-stay,any-move",
 ];
+
+/// Seeds `swarm calibrate` fits on, and the seeds it then checks the chosen point on.
+pub const CALIBRATION_SEEDS: [u64; 3] = [1, 2, 3];
+pub const HOLDOUT_SEEDS: [u64; 5] = [4, 5, 6, 7, 8];
+
+/// What a sweep is: the same on every shard of it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SweepPlan {
+    /// Flags every point starts from (the preset's, then the user's).
+    pub base: Vec<String>,
+    pub axes: Vec<Axis>,
+    pub against_paper: bool,
+    /// Base seeds every point runs on, pooled (runs of every seed together).
+    pub seeds: Vec<u64>,
+    /// Seeds the point closest to the paper is run on again afterwards, never seen by the fit.
+    pub holdout_seeds: Vec<u64>,
+}
 
 /// Which command: `sweep`, or `calibrate` (against the paper, with a default grid and folder).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Mode {
     Sweep,
     Calibrate,
+}
+
+/// Every run of one point: its experiment on each seed, pooled.
+fn run_point(
+    base: &[String],
+    point: &[(String, String)],
+    seeds: &[u64],
+    on_done: &(impl Fn() + Sync),
+) -> anyhow::Result<PointResult> {
+    let mut runs = Vec::new();
+    for spec in point_specs(base, point, seeds)? {
+        runs.extend(swarm_sim::experiment::run(&spec, on_done)?);
+    }
+    Ok(PointResult::new(point.to_vec(), &runs))
+}
+
+/// A point's experiment on each seed.
+fn point_specs(
+    base: &[String],
+    point: &[(String, String)],
+    seeds: &[u64],
+) -> anyhow::Result<Vec<swarm_sim::ExperimentSpec>> {
+    let mut args = grid::point_args(base, point)?;
+    seeds
+        .iter()
+        .map(|s| {
+            args.seed = *s;
+            args.spec()
+                .with_context(|| format!("grid point {}", grid::describe(point)))
+        })
+        .collect()
+}
+
+fn progress(total: usize, what: &str) -> ProgressBar {
+    ProgressBar::new(total as u64).with_style(
+        ProgressStyle::with_template(&format!(
+            "{{elapsed_precise}} [{{bar:40}}] {{pos}}/{{len}} runs, {what} {{msg}} ({{eta}} left)"
+        ))
+        .expect("valid template")
+        .progress_chars("=> "),
+    )
+}
+
+/// The point closest to the paper, run again on the held-out seeds.
+pub fn holdout(plan: &SweepPlan, results: &[PointResult]) -> anyhow::Result<Option<PointResult>> {
+    let Some(best) = point::best(results).filter(|_| plan.against_paper) else {
+        return Ok(None);
+    };
+    if plan.holdout_seeds.is_empty() {
+        return Ok(None);
+    }
+    let runs: usize = point_specs(&plan.base, &best.point, &plan.holdout_seeds)?
+        .iter()
+        .map(|s| s.jobs().len())
+        .sum();
+    let bar = progress(runs, "held-out seeds of");
+    bar.set_message(grid::describe(&best.point));
+    let r = run_point(&plan.base, &best.point, &plan.holdout_seeds, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    Ok(Some(r))
 }
 
 pub fn run(args: &SweepArgs, matches: &ArgMatches, mode: Mode) -> anyhow::Result<()> {
@@ -50,8 +131,9 @@ pub fn run(args: &SweepArgs, matches: &ArgMatches, mode: Mode) -> anyhow::Result
             args.grid.is_empty() && args.shard.is_none(),
             "--merge takes its grid from the shards: drop --grid and --shard"
         );
-        let (base, axes, against_paper, results, wall) = shard::merge(&args.merge)?;
-        write(&out, &base, &axes, &results, against_paper, wall)?;
+        let (plan, results, wall) = shard::merge(&args.merge)?;
+        let held = holdout(&plan, &results)?;
+        write(&out, &plan, &results, held.as_ref(), wall)?;
         println!(
             "{} points merged from {} folder(s)",
             results.len(),
@@ -85,6 +167,25 @@ pub fn run(args: &SweepArgs, matches: &ArgMatches, mode: Mode) -> anyhow::Result
             a.flag
         );
     }
+    let seeds = match (&args.seeds, mode) {
+        (Some(s), _) => s.clone(),
+        (None, Mode::Calibrate) => CALIBRATION_SEEDS.to_vec(),
+        (None, Mode::Sweep) => vec![experiment.seed],
+    };
+    let holdout_seeds = match (&args.holdout_seeds, mode) {
+        (Some(s), _) => s.clone(),
+        (None, Mode::Calibrate) => HOLDOUT_SEEDS.to_vec(),
+        (None, Mode::Sweep) => vec![],
+    };
+    anyhow::ensure!(!seeds.is_empty(), "--seeds needs at least one seed");
+    anyhow::ensure!(
+        !seeds.iter().any(|s| holdout_seeds.contains(s)),
+        "--holdout-seeds must be seeds the fit never sees: {seeds:?} and {holdout_seeds:?} share some"
+    );
+    anyhow::ensure!(
+        holdout_seeds.is_empty() || against_paper,
+        "--holdout-seeds checks the point closest to the paper: add --against paper"
+    );
     crate::commands::set_threads(experiment.jobs)?;
     // The preset's flags first: the user's own and then the point's win over them.
     let mut base: Vec<String> = experiment
@@ -94,7 +195,15 @@ pub fn run(args: &SweepArgs, matches: &ArgMatches, mode: Mode) -> anyhow::Result
         .map(|s| s.to_string())
         .collect();
     base.extend(grid::base_tokens(matches));
-    let all_points = grid::points(&axes);
+    base.retain(|t| !t.starts_with("--seed="));
+    let plan = SweepPlan {
+        base,
+        axes,
+        against_paper,
+        seeds,
+        holdout_seeds,
+    };
+    let all_points = grid::points(&plan.axes);
     let total_points = all_points.len();
     // This machine's slice: every point, or those of index I modulo N.
     let (indices, points): (Vec<usize>, Vec<_>) = all_points
@@ -102,32 +211,20 @@ pub fn run(args: &SweepArgs, matches: &ArgMatches, mode: Mode) -> anyhow::Result
         .enumerate()
         .filter(|(i, _)| slice.is_none_or(|(k, n)| i % n == k))
         .unzip();
-    // Every point's spec first: a bad value fails before hours of work.
+    // Every point's specs first: a bad value fails before hours of work.
     let specs = points
         .iter()
-        .map(|p| {
-            grid::point_args(&base, p).and_then(|a| {
-                a.spec()
-                    .with_context(|| format!("grid point {}", grid::describe(p)))
-            })
-        })
+        .map(|p| point_specs(&plan.base, p, &plan.seeds))
         .collect::<anyhow::Result<Vec<_>>>()?;
-    let total: usize = specs.iter().map(|s| s.jobs().len()).sum();
-    tracing::info!(points = points.len(), runs = total, out = %out.display(), "sweep starting");
-    let bar = ProgressBar::new(total as u64).with_style(
-        ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:40}] {pos}/{len} runs, point {msg} ({eta} left)",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
-    );
+    let total: usize = specs.iter().flatten().map(|s| s.jobs().len()).sum();
+    let sim_seconds: f64 = specs.iter().flatten().map(|s| s.sim_seconds()).sum();
+    tracing::info!(points = points.len(), runs = total, seeds = ?plan.seeds, out = %out.display(), "sweep starting");
+    let bar = progress(total, "point");
     let started = Instant::now();
     let mut results = Vec::with_capacity(points.len());
-    for (i, (p, spec)) in points.iter().zip(&specs).enumerate() {
+    for (i, p) in points.iter().enumerate() {
         bar.set_message(format!("{}/{}: {}", i + 1, points.len(), grid::describe(p)));
-        let runs = swarm_sim::experiment::run(spec, || bar.inc(1))
-            .with_context(|| format!("grid point {}", grid::describe(p)))?;
-        let r = PointResult::new(p.clone(), &runs);
+        let r = run_point(&plan.base, p, &plan.seeds, &|| bar.inc(1))?;
         tracing::info!(
             point = i + 1,
             of = points.len(),
@@ -138,16 +235,14 @@ pub fn run(args: &SweepArgs, matches: &ArgMatches, mode: Mode) -> anyhow::Result
         results.push(r);
     }
     bar.finish_and_clear();
-    let wall = started.elapsed().as_secs_f64();
     if let Some((k, n)) = slice {
+        let wall = started.elapsed().as_secs_f64();
         let path = shard::write(
             &out,
             &shard::ShardFile {
                 shard: k,
                 of: n,
-                base: base.clone(),
-                axes: axes.clone(),
-                against_paper,
+                plan,
                 total_points,
                 points: indices.into_iter().zip(results).collect(),
                 wall_seconds: wall,
@@ -160,22 +255,15 @@ pub fn run(args: &SweepArgs, matches: &ArgMatches, mode: Mode) -> anyhow::Result
         );
         return Ok(());
     }
-    write(&out, &base, &axes, &results, against_paper, wall)?;
+    let held = holdout(&plan, &results)?;
+    let wall = started.elapsed().as_secs_f64();
+    write(&out, &plan, &results, held.as_ref(), wall)?;
     println!(
-        "{} points, {total} runs, {:.0} simulated s in {wall:.1} s wall",
+        "{} points, {total} runs, {sim_seconds:.0} simulated s in {wall:.1} s wall",
         results.len(),
-        specs.iter().map(|s| s.sim_seconds()).sum::<f64>()
     );
-    if against_paper {
-        if let Some(b) = point::best(&results) {
-            println!(
-                "closest to the paper: {} (score {:.2}, {} of {} claims met)",
-                grid::describe(&b.point),
-                b.score(),
-                crate::report::claims::met(&b.claims),
-                b.claims.len()
-            );
-        }
+    if let Some(b) = point::best(&results).filter(|_| plan.against_paper) {
+        print!("{}", table::fit_and_holdout(&plan, b, held.as_ref()));
     }
     Ok(())
 }
@@ -183,10 +271,9 @@ pub fn run(args: &SweepArgs, matches: &ArgMatches, mode: Mode) -> anyhow::Result
 /// Write `sweep.csv`, `sweep.md`, `sweep.json` and the plots into `dir`.
 pub fn write(
     dir: &std::path::Path,
-    base: &[String],
-    axes: &[Axis],
+    plan: &SweepPlan,
     points: &[PointResult],
-    against_paper: bool,
+    held: Option<&PointResult>,
     wall_seconds: f64,
 ) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
@@ -194,22 +281,29 @@ pub fn write(
         let path = dir.join(name);
         std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))
     };
+    let (axes, against_paper) = (&plan.axes, plan.against_paper);
     put("sweep.csv", table::csv(axes, points, against_paper))?;
-    put(
-        "sweep.md",
-        table::markdown(base, axes, points, against_paper),
-    )?;
-    let best = if against_paper {
-        point::best(points).map(|b| grid::describe(&b.point))
-    } else {
-        None
+    put("sweep.md", table::markdown(plan, points, held))?;
+    let best = point::best(points).filter(|_| against_paper);
+    let side = |p: &PointResult| {
+        serde_json::json!({
+            "claims_met": crate::report::claims::met(&p.claims),
+            "claims_total": p.claims.len(),
+            "score": p.score(),
+            "claims_met_other_reading": crate::report::claims::met(&p.other_claims),
+            "score_other_reading": crate::report::claims::score(&p.other_claims),
+        })
     };
     let json = serde_json::json!({
         "wall_seconds": wall_seconds,
         "points": points.len(),
-        "base": base,
+        "base": plan.base,
         "axes": axes.iter().map(|a| serde_json::json!({"flag": a.flag, "values": a.values})).collect::<Vec<_>>(),
-        "closest_to_paper": best,
+        "seeds": plan.seeds,
+        "holdout_seeds": plan.holdout_seeds,
+        "closest_to_paper": best.map(|b| grid::describe(&b.point)),
+        "fit": best.map(side),
+        "holdout": held.map(side),
     });
     put("sweep.json", serde_json::to_string_pretty(&json)? + "\n")?;
     let figures = plots::write(dir, axes, points, against_paper).map_err(anyhow::Error::msg)?;

@@ -25,8 +25,8 @@ impl PointResult {
     pub fn new(point: Vec<(String, String)>, results: &[RunResult]) -> PointResult {
         let summaries = summarize(results);
         let other = summarize_other_reading(results);
-        let claims = claims::check(results, &summaries);
-        let other_claims = claims::check_by(results, &other, |r| &r.other_reading);
+        let claims = claims::check(results);
+        let other_claims = claims::check_by(results, |r| &r.other_reading);
         let mix = mixing::mixing(results);
         let least_occupied = if mix.is_empty() {
             0.0

@@ -5,8 +5,8 @@
 //! `shard-I-of-N.bin`; the merge reads every shard, checks they are slices of one sweep that cover
 //! it once, and writes what the sweep on one machine writes, byte for byte.
 
-use super::grid::Axis;
 use super::point::PointResult;
+use super::SweepPlan;
 use anyhow::Context;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -15,10 +15,8 @@ use std::path::{Path, PathBuf};
 pub struct ShardFile {
     pub shard: usize,
     pub of: usize,
-    /// The sweep it is a slice of: every shard must agree on these.
-    pub base: Vec<String>,
-    pub axes: Vec<Axis>,
-    pub against_paper: bool,
+    /// The sweep it is a slice of: every shard must agree on it.
+    pub plan: SweepPlan,
     pub total_points: usize,
     /// (index in the whole grid, result).
     pub points: Vec<(usize, PointResult)>,
@@ -87,8 +85,8 @@ fn read_all(dirs: &[PathBuf]) -> anyhow::Result<Vec<(PathBuf, ShardFile)>> {
         .collect()
 }
 
-/// The whole sweep from its shards: (base, axes, against_paper, results in grid order, wall s).
-pub type Merged = (Vec<String>, Vec<Axis>, bool, Vec<PointResult>, f64);
+/// The whole sweep from its shards: its plan, results in grid order, wall s.
+pub type Merged = (SweepPlan, Vec<PointResult>, f64);
 
 pub fn merge(dirs: &[PathBuf]) -> anyhow::Result<Merged> {
     let shards = read_all(dirs)?;
@@ -98,12 +96,8 @@ pub fn merge(dirs: &[PathBuf]) -> anyhow::Result<Merged> {
     let mut wall = 0.0;
     for (path, s) in &shards {
         anyhow::ensure!(
-            s.base == first.base
-                && s.axes == first.axes
-                && s.against_paper == first.against_paper
-                && s.of == first.of
-                && s.total_points == first.total_points,
-            "{} is a slice of another sweep than {} (flags, grid or shard count differ)",
+            s.plan == first.plan && s.of == first.of && s.total_points == first.total_points,
+            "{} is a slice of another sweep than {} (flags, grid, seeds or shard count differ)",
             path.display(),
             first_path.display()
         );
@@ -132,13 +126,7 @@ pub fn merge(dirs: &[PathBuf]) -> anyhow::Result<Merged> {
         .enumerate()
         .map(|(i, r)| r.with_context(|| format!("point {i} is in no shard")))
         .collect::<anyhow::Result<Vec<_>>>()?;
-    Ok((
-        first.base.clone(),
-        first.axes.clone(),
-        first.against_paper,
-        results,
-        wall,
-    ))
+    Ok((first.plan.clone(), results, wall))
 }
 
 #[cfg(test)]

@@ -2,6 +2,7 @@
 
 use super::grid::{describe, Axis};
 use super::point::{best, PointResult};
+use super::SweepPlan;
 use crate::report::aggregate::SizeSummary;
 use crate::report::claims::{self, Claim};
 use std::collections::BTreeSet;
@@ -41,6 +42,8 @@ pub fn csv(axes: &[Axis], points: &[PointResult], against_paper: bool) -> String
             head.push(format!("median_{m}_s_{n}"));
         }
         head.push(format!("detected_within_50s_{n}"));
+        head.push(format!("detected_within_50s_of_all_{n}"));
+        head.push(format!("mean_detect_s_{n}"));
     }
     head.push("location_changes_per_robot_hour".into());
     head.push("least_occupied".into());
@@ -66,7 +69,7 @@ pub fn csv(axes: &[Axis], points: &[PointResult], against_paper: bool) -> String
         for n in &sizes {
             match p.size(*n) {
                 Some(s) => row.extend(size_fields(s)),
-                None => row.extend(vec![String::new(); 18]),
+                None => row.extend(vec![String::new(); 20]),
             }
         }
         row.push(format!("{:.2}", p.location_changes_per_robot_hour));
@@ -97,6 +100,8 @@ fn size_fields(s: &SizeSummary) -> Vec<String> {
     f.push(opt(s.median_detect_s));
     f.extend(s.median_reach_s.iter().map(|m| opt(*m)));
     f.push(frac(s.detected_within_50s));
+    f.push(frac(s.detected_within_50s_of_all));
+    f.push(opt(s.mean_detect_s));
     f
 }
 
@@ -112,19 +117,51 @@ fn claims_table(s: &mut String, claims: &[Claim]) {
     s.push_str(&claims::markdown_table(claims));
 }
 
+fn seeds(s: &[u64]) -> String {
+    s.iter()
+        .map(|s| s.to_string())
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// The closest point on the seeds it was chosen on and on the held-out ones, side by side.
+pub fn fit_and_holdout(plan: &SweepPlan, best: &PointResult, held: Option<&PointResult>) -> String {
+    let mut s = format!("closest to the paper: {}\n\n", describe(&best.point));
+    s += "| seeds | runs | claims met | score | claims met, other reading | score, other reading |\n";
+    s += "|---|---:|---:|---:|---:|---:|\n";
+    let row = |s: &mut String, what: String, p: &PointResult| {
+        let _ = writeln!(
+            s,
+            "| {what} | {} | {} / {} | {:.2} | {} / {} | {:.2} |",
+            p.runs,
+            claims::met(&p.claims),
+            p.claims.len(),
+            p.score(),
+            claims::met(&p.other_claims),
+            p.other_claims.len(),
+            claims::score(&p.other_claims)
+        );
+    };
+    row(&mut s, format!("fitting: {}", seeds(&plan.seeds)), best);
+    if let Some(h) = held {
+        row(
+            &mut s,
+            format!("held out: {}", seeds(&plan.holdout_seeds)),
+            h,
+        );
+    }
+    s
+}
+
 /// `sweep.md`: every point's headline numbers, and the point closest to the paper.
-pub fn markdown(
-    base: &[String],
-    axes: &[Axis],
-    points: &[PointResult],
-    against_paper: bool,
-) -> String {
+pub fn markdown(plan: &SweepPlan, points: &[PointResult], held: Option<&PointResult>) -> String {
+    let (base, axes, against_paper) = (&plan.base, &plan.axes, plan.against_paper);
     let sizes = sizes(points);
     let largest = sizes.last().copied().unwrap_or(0);
     let mut s = String::from("# Sweep\n\n");
     let _ = writeln!(
         s,
-        "Base flags: `{}`. Axes: {}. {} points; every point runs the same seeds.\n",
+        "Base flags: `{}`. Axes: {}. {} points; every point runs the same seeds ({}, pooled).\n",
         if base.is_empty() {
             "(none)".to_string()
         } else {
@@ -134,7 +171,8 @@ pub fn markdown(
             .map(|a| format!("`{}` = {}", a.flag, a.values.join(", ")))
             .collect::<Vec<_>>()
             .join("; "),
-        points.len()
+        points.len(),
+        seeds(&plan.seeds)
     );
     let sizes_txt = sizes
         .iter()
@@ -192,8 +230,8 @@ pub fn markdown(
             let _ = writeln!(
                 s,
                 "\n## Closest to the paper: {}\n\nScore {:.2} (root mean square of the claims' \
-                 distances, 1 = at the tolerance; see `deploy/src/report/claims.rs`); {} of {} \
-                 claims met{}.\n",
+                 distances, 0 = each band's centre, 1 = its edge; see `deploy/src/report/claims.rs`); \
+                 {} of {} claims met{}.\n",
                 describe(&b.point),
                 b.score(),
                 claims::met(&b.claims),
@@ -204,7 +242,17 @@ pub fn markdown(
                     "; no point of this grid meets them all"
                 }
             );
+            s.push_str(&fit_and_holdout(plan, b, held));
+            let _ = writeln!(s, "\nIts claims on the fitting seeds:\n");
             claims_table(&mut s, &b.claims);
+            if let Some(h) = held {
+                let _ = writeln!(
+                    s,
+                    "\nIts claims on the held-out seeds {} (never seen by the choice):\n",
+                    seeds(&plan.holdout_seeds)
+                );
+                claims_table(&mut s, &h.claims);
+            }
             let _ = writeln!(
                 s,
                 "\nThe same point under the other reading of when an event ends (score {:.2}):\n",

@@ -184,12 +184,17 @@ impl LiveState {
                 let outcome: Option<&EventOutcome> = outcomes
                     .iter()
                     .find(|o| o.person == m.person && o.t_event == m.at && o.location == m.to);
+                // An open event: the person is still in the room.
                 let knowing = if closed {
                     0.0
                 } else {
                     self.robots
                         .values()
-                        .filter(|r| r.records.iter().any(|rec| metrics::holds(rec, m)))
+                        .filter(|r| {
+                            r.records
+                                .iter()
+                                .any(|rec| metrics::holds(rec, m, SimTime(u64::MAX)))
+                        })
                         .count() as f64
                         / n
                 };
