@@ -358,19 +358,23 @@ pub enum Preset {
     Paper,
     /// Environment A, 4 and 12 robots, 2 runs x 600 s: a smoke test in a second or two.
     Quick,
-    /// The paper's grid with what it leaves out set to the closest point of `swarm calibrate`
-    /// to its stated results (none meets them all; see the README).
+    /// The paper's grid with what it leaves out set to the point of `swarm calibrate` closest to
+    /// its stated results on the fitting seeds (none meets them all; see the README).
     Calibrated,
 }
 
-/// `--preset calibrated`: the closest point to the paper's claims of the two calibration sweeps
-/// in the README (196 points), read under the no-cut-off reading (the only one under which the
-/// claims are compatible).
-pub const CALIBRATED_FLAGS: [&str; 5] = [
+/// `--preset calibrated`: the point of `swarm calibrate --no-cutoff` (its built-in grid over what
+/// the paper leaves out, 256 points) closest to the paper's claims on the fitting seeds 1-3; the
+/// README quotes its score on the held-out seeds 4-8. The reading of the metric is not fitted: it
+/// is the paper's (its 250 s "is longer than the average time for a person to move").
+pub const CALIBRATED_FLAGS: [&str; 8] = [
     "--floor-scale=1.5",
-    "--door-width=2",
+    "--door-width=1.2",
     "--speed-cruise=0.12",
-    "--turn=automode",
+    "--turn=away",
+    "--p-visible=0.15",
+    "--camera-period=4",
+    "--people-rate=any-move",
     "--no-cutoff",
 ];
 
@@ -383,14 +387,23 @@ impl Preset {
         }
     }
 
+    /// As `--preset` spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Preset::Paper => "paper",
+            Preset::Quick => "quick",
+            Preset::Calibrated => "calibrated",
+        }
+    }
+
     /// For the report's parameter table.
     pub fn describe(self) -> String {
         match self {
             Preset::Paper => "paper: the paper's grid, the plans as drawn".into(),
             Preset::Quick => "quick".into(),
             Preset::Calibrated => format!(
-                "calibrated: {} (the closest of 196 points of `swarm calibrate` to the paper's \
-                 claims; none meets them all)",
+                "calibrated: {} (of 256 points of `swarm calibrate --no-cutoff`, the closest to \
+                 the paper's claims on seeds 1-3; none meets them all)",
                 CALIBRATED_FLAGS.join(" ")
             ),
         }
@@ -696,6 +709,20 @@ impl ExperimentArgs {
     }
 }
 
+/// Which reading of the paper's 200 s the people's room stay follows.
+fn people_reading(w: &WorldConfig) -> &'static str {
+    use world_service::config::PeopleRate;
+    let p = w.people.p_leave_room;
+    let of = |r: PeopleRate| r.p_leave_room(w.people.step_ms, w.people.p_leave_corridor);
+    if (p - of(PeopleRate::RoomStay)).abs() < 1e-12 {
+        "paper: 200 s read as the mean room stay (--people-rate room-stay)"
+    } else if (p - of(PeopleRate::AnyMove)).abs() < 1e-12 {
+        "paper: 200 s read as the mean time between any two moves (--people-rate any-move)"
+    } else {
+        "not the paper's 200 s: --p-leave-room"
+    }
+}
+
 /// Every parameter with its value and the reason for it, for the report.
 pub fn parameter_table(spec: &ExperimentSpec, preset: Preset) -> Vec<(String, String, String)> {
     let w = &spec.world;
@@ -737,8 +764,8 @@ pub fn parameter_table(spec: &ExperimentSpec, preset: Preset) -> Vec<(String, St
                     "not in the paper: an aware robot holds a record of the new room stamped after the move"
                 }
                 swarm_sim::metrics::Cutoff::None => {
-                    "not in the paper: the only reading under which its claims (12 robots reach 50 % \
-                     65 % of the time; typically 250 s) are compatible, see the README"
+                    "not in the paper: its reading (250 s \"is longer than the average time for a \
+                     person to move\"); a record still counts only if taken during the stay"
                 }
             },
         ),
@@ -772,8 +799,12 @@ pub fn parameter_table(spec: &ExperimentSpec, preset: Preset) -> Vec<(String, St
         ),
         row(
             "p(leave room) per step",
-            w.people.p_leave_room.to_string(),
-            "paper: mean stay 200 s = 20 s / 0.1",
+            format!(
+                "{:.4} (mean room stay {:.0} s)",
+                w.people.p_leave_room,
+                w.people.step_ms as f64 / 1000.0 / w.people.p_leave_room
+            ),
+            people_reading(w),
         ),
         row(
             "p(leave corridor) per step",

@@ -6,6 +6,7 @@ use super::run::{agent_flags, runtime, unique_run_name};
 use crate::cli::{parameter_table, ExperimentArgs};
 use crate::procs::distributed::{self, RunSpec};
 use crate::report;
+use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::time::Instant;
 use swarm_files::PlanSource;
@@ -36,8 +37,11 @@ pub fn in_process(args: &ExperimentArgs) -> anyhow::Result<()> {
     let results = experiment::run(&spec, || bar.inc(1))?;
     bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
+    write_environments(&spec, &args.out)?;
     let ctx = report::ReportContext {
         title: "Collective perception for tracking people: in-process reproduction".into(),
+        figure_label: figure_label(args, &spec),
+        figure_1: true,
         perception: spec.perception.describe(),
         parameters: parameter_table(&spec, args.preset),
         wall_seconds: wall,
@@ -45,7 +49,6 @@ pub fn in_process(args: &ExperimentArgs) -> anyhow::Result<()> {
         cutoff: spec.cutoff,
     };
     let summaries = report::write_all(&args.out, &results, &ctx)?;
-    write_environments(&spec, &args.out)?;
     println!(
         "{jobs} runs, {:.0} simulated s in {wall:.1} s wall",
         spec.sim_seconds()
@@ -67,7 +70,7 @@ pub fn in_process(args: &ExperimentArgs) -> anyhow::Result<()> {
         bumps as f64 / robot_hours
     );
     println!(
-        "wrote {}/{{events.csv,summary.json,report.md,ecdf.svg,ecdf.png,environments.svg,environments.png}}",
+        "wrote {}/{{events.csv,summary.json,report.md,report.html,ecdf.svg,ecdf.png,environments.svg,environments.png}}",
         args.out.display()
     );
     Ok(())
@@ -130,8 +133,11 @@ pub fn distributed(args: &ExperimentArgs) -> anyhow::Result<()> {
         bar.inc(1);
     }
     bar.finish_and_clear();
+    write_environments(&spec, &args.out)?;
     let ctx = report::ReportContext {
         title: "Collective perception for tracking people: distributed reproduction".into(),
+        figure_label: figure_label(args, &spec),
+        figure_1: true,
         perception: spec.perception.describe(),
         parameters: parameter_table(&spec, args.preset),
         wall_seconds: started.elapsed().as_secs_f64(),
@@ -139,9 +145,19 @@ pub fn distributed(args: &ExperimentArgs) -> anyhow::Result<()> {
         cutoff: spec.cutoff,
     };
     let summaries = report::write_all(&args.out, &results, &ctx)?;
-    write_environments(&spec, &args.out)?;
     print_summary(&summaries);
     Ok(())
+}
+
+/// What the figures' titles say produced them: preset, reading of the metric, people model, seed.
+fn figure_label(args: &ExperimentArgs, spec: &swarm_sim::ExperimentSpec) -> String {
+    format!(
+        "preset {}, {}, people: {}, base seed {}",
+        args.preset.name(),
+        spec.cutoff.describe(),
+        args.model.sim.people_rate.name(),
+        spec.base_seed
+    )
 }
 
 /// The paper's Figure 1 for this experiment: `environments.svg/png`.
@@ -149,6 +165,7 @@ fn write_environments(
     spec: &swarm_sim::ExperimentSpec,
     dir: &std::path::Path,
 ) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let scenes = report::floor_plot::experiment_scenes(spec).map_err(anyhow::Error::msg)?;
     report::floor_plot::write(
         &scenes,

@@ -133,9 +133,11 @@ pub fn run(args: &RunCommandArgs) -> anyhow::Result<()> {
         wall_seconds: out.wall_seconds,
         sim_seconds: args.duration,
         cutoff: swarm_sim::metrics::Cutoff::NextMove,
+        figure_label: format!("swarm run, environment {}, seed {}", plan.name, args.seed),
+        figure_1: false,
     };
     let summaries = report::write_all(&args.out, std::slice::from_ref(&out.result), &ctx)?;
     print_summary(&summaries);
-    println!("wrote {}/{{events.csv,summary.json,report.md,ecdf.svg,ecdf.png,beliefs.csv,processes.json}}", args.out.display());
+    println!("wrote {}/{{events.csv,summary.json,report.md,report.html,ecdf.svg,ecdf.png,beliefs.csv,processes.json}}", args.out.display());
     Ok(())
 }

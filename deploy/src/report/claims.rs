@@ -27,10 +27,10 @@ pub const WITHIN_S: f64 = 50.0;
 /// What a claim measures, on the events of each swarm size.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Quantity {
-    /// Fraction of all events detected.
-    Detected(usize),
-    /// Fraction of all events detected within [`WITHIN_S`].
-    DetectedWithin50s(usize),
+    /// Fraction of all events detected, the lowest over these sizes.
+    Detected(&'static [usize]),
+    /// Fraction of all events detected within [`WITHIN_S`], the lowest over these sizes.
+    DetectedWithin50s(&'static [usize]),
     /// Fraction of all events that reached `LEVELS[level]` of the swarm.
     Reached(usize, usize),
     /// The smaller of (mean detection delay of 4 robots - of 8) and (8 - 12), s: positive when
@@ -70,48 +70,32 @@ const FIGURE: f64 = 0.05;
 const APPROX: f64 = 0.10;
 const ROUNDED_DOWN: f64 = 0.10;
 
-/// The paper's claims, each with its band: the one place they are written.
-pub const SPECS: [ClaimSpec; 13] = [
+/// The paper's sizes: a sentence about "swarms of all sizes" is judged on the worst of them.
+const ALL_SIZES: &[usize] = &[4, 8, 12];
+
+/// The paper's claims, each with its band: the one place they are written. One claim per number
+/// the paper states: a sentence about every size is one claim on the worst size, not one per size
+/// (which would count it three times).
+pub const SPECS: [ClaimSpec; 10] = [
     ClaimSpec {
-        id: "detect_4",
+        id: "detect_all",
         paper: "swarms of all sizes can detect a person's change of location more than 65% of the time",
-        check: "4 robots detect more than 65 % of events (the smallest swarm: 65-75 %)",
-        quantity: Quantity::Detected(4),
+        check: "every size detects more than 65 % of events (the worst size; rounded down: 65-75 %)",
+        quantity: Quantity::Detected(ALL_SIZES),
         band: Band::Above { bound: 0.65, upper: 0.65 + ROUNDED_DOWN },
-    },
-    ClaimSpec {
-        id: "detect_8",
-        paper: "swarms of all sizes can detect a person's change of location more than 65% of the time",
-        check: "8 robots detect more than 65 % of events (at most the 12-robot figure, 95 %)",
-        quantity: Quantity::Detected(8),
-        band: Band::Above { bound: 0.65, upper: 0.90 + FIGURE },
     },
     ClaimSpec {
         id: "detect_12",
         paper: "with the 12-robot swarm achieving a 90% detection rate",
         check: "12 robots detect 90 % of events (+-5)",
-        quantity: Quantity::Detected(12),
+        quantity: Quantity::Detected(&[12]),
         band: Band::Around { target: 0.90, tolerance: FIGURE },
     },
     ClaimSpec {
-        id: "within50_4",
+        id: "within50",
         paper: "Most events were detected within 50 s after their occurrence",
-        check: "4 robots: most events (of all) detected within 50 s",
-        quantity: Quantity::DetectedWithin50s(4),
-        band: Band::Above { bound: 0.5, upper: 1.0 },
-    },
-    ClaimSpec {
-        id: "within50_8",
-        paper: "Most events were detected within 50 s after their occurrence",
-        check: "8 robots: most events (of all) detected within 50 s",
-        quantity: Quantity::DetectedWithin50s(8),
-        band: Band::Above { bound: 0.5, upper: 1.0 },
-    },
-    ClaimSpec {
-        id: "within50_12",
-        paper: "Most events were detected within 50 s after their occurrence",
-        check: "12 robots: most events (of all) detected within 50 s",
-        quantity: Quantity::DetectedWithin50s(12),
+        check: "most events (of all) detected within 50 s (the worst size)",
+        quantity: Quantity::DetectedWithin50s(ALL_SIZES),
         band: Band::Above { bound: 0.5, upper: 1.0 },
     },
     ClaimSpec {
@@ -145,7 +129,7 @@ pub const SPECS: [ClaimSpec; 13] = [
     ClaimSpec {
         id: "reach75_12",
         paper: "and to 75% of its members more than 50% of the time",
-        check: "12 robots: 75 % of the swarm reached more than 50 % of the time (50-60 %)",
+        check: "12 robots: 75 % of the swarm reached more than 50 % of the time (rounded down: 50-60 %)",
         quantity: Quantity::Reached(12, 2),
         band: Band::Above { bound: 0.50, upper: 0.50 + ROUNDED_DOWN },
     },
@@ -265,6 +249,14 @@ fn fraction<'a>(
     (den > 0).then(|| num as f64 / den as f64)
 }
 
+/// The lowest fraction of events `hit` over the sizes of `sizes` that ran.
+fn worst(by: &BySize, sizes: &[usize], hit: impl Fn(&EventOutcome) -> bool) -> Option<f64> {
+    sizes
+        .iter()
+        .filter_map(|n| fraction(events(by, *n), &hit))
+        .reduce(f64::min)
+}
+
 fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
     let (mut sum, mut n) = (0.0, 0usize);
     for x in v {
@@ -292,9 +284,9 @@ impl Quantity {
     /// The quantity on these events; None when it cannot be measured (no such size, no event).
     pub fn measure(self, by: &BySize) -> Option<f64> {
         match self {
-            Quantity::Detected(n) => fraction(events(by, n), |o| o.detect.is_some()),
-            Quantity::DetectedWithin50s(n) => {
-                fraction(events(by, n), |o| o.detect.is_some_and(|d| d <= WITHIN_S))
+            Quantity::Detected(sizes) => worst(by, sizes, |o| o.detect.is_some()),
+            Quantity::DetectedWithin50s(sizes) => {
+                worst(by, sizes, |o| o.detect.is_some_and(|d| d <= WITHIN_S))
             }
             Quantity::Reached(n, level) => fraction(events(by, n), |o| o.reach[level].is_some()),
             Quantity::SizesOrdered => {
@@ -313,13 +305,14 @@ impl Quantity {
         }
     }
 
-    /// The swarm size the quantity needs, if one.
-    fn size(self) -> Option<usize> {
+    /// Whether the sizes it reads ran: the ordering needs all three, the others any of theirs.
+    fn applies(self, by: &BySize) -> bool {
+        let ran = |n: &usize| by.contains_key(n);
         match self {
-            Quantity::Detected(n) | Quantity::DetectedWithin50s(n) | Quantity::Reached(n, _) => {
-                Some(n)
-            }
-            Quantity::SizesOrdered | Quantity::TypicalDelay(_) => None,
+            Quantity::Detected(sizes) | Quantity::DetectedWithin50s(sizes) => sizes.iter().any(ran),
+            Quantity::Reached(n, _) => ran(&n),
+            Quantity::SizesOrdered => ALL_SIZES.iter().all(ran),
+            Quantity::TypicalDelay(_) => ALL_SIZES.iter().any(ran),
         }
     }
 }
@@ -385,13 +378,7 @@ pub fn check_by(
     select: impl Fn(&RunResult) -> &[EventOutcome],
 ) -> Vec<Claim> {
     let by = group(results, &select);
-    let specs: Vec<&ClaimSpec> = SPECS
-        .iter()
-        .filter(|s| match s.quantity.size() {
-            Some(n) => by.contains_key(&n),
-            None => [4, 8, 12].iter().any(|n| by.contains_key(n)),
-        })
-        .collect();
+    let specs: Vec<&ClaimSpec> = SPECS.iter().filter(|s| s.quantity.applies(&by)).collect();
     let intervals = bootstrap(&by, &specs);
     specs
         .iter()

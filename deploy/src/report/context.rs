@@ -4,6 +4,10 @@
 #[derive(Debug, Clone)]
 pub struct ReportContext {
     pub title: String,
+    /// What produced the figures, for their titles (preset, reading of the metric, seeds).
+    pub figure_label: String,
+    /// Whether the folder holds Figure 1 (`environments.png`) for the report to show.
+    pub figure_1: bool,
     pub perception: String,
     /// `(name, value, why)` for every parameter.
     pub parameters: Vec<(String, String, String)>,

@@ -124,7 +124,9 @@ pub fn cutoff_name(c: Cutoff) -> &'static str {
     }
 }
 
-/// Write `events.csv`, `summary.json`, `report.md`, `ecdf.svg` and `ecdf.png` into `dir`.
+/// Write `events.csv`, `summary.json`, `report.md`, `ecdf.svg`, `ecdf.png` and `report.html`
+/// (the report with its figures embedded) into `dir`; Figure 1 must be there already if
+/// `ctx.figure_1`.
 pub fn write_all(
     dir: &Path,
     results: &[RunResult],
@@ -146,7 +148,13 @@ pub fn write_all(
         "report.md",
         markdown::render(results, &summaries, &checked, ctx),
     )?;
-    ecdf_plot::write(results, &dir.join("ecdf.svg"), &dir.join("ecdf.png"))
-        .map_err(anyhow::Error::msg)?;
+    ecdf_plot::write(
+        results,
+        &ctx.figure_label,
+        &dir.join("ecdf.svg"),
+        &dir.join("ecdf.png"),
+    )
+    .map_err(anyhow::Error::msg)?;
+    super::html::write(dir)?;
     Ok(summaries)
 }

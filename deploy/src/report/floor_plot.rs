@@ -5,6 +5,7 @@
 use super::ecdf_plot::{colour, register_font};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use protocol::{FloorPlan, LocationKind, Pose};
 use std::path::Path;
 use std::sync::Arc;
@@ -76,15 +77,20 @@ where
         chart
             .draw_series(std::iter::once(Polygon::new(pts.clone(), fill(l.kind, i))))
             .map_err(err)?;
-        let n = pts.len().max(1) as f64;
-        let (mx, my) = pts
+        // The name in the location's top-left corner, clear of the people and robots in it.
+        let (x0, y1) = pts
             .iter()
-            .fold((0.0, 0.0), |(a, b), p| (a + p.0 / n, b + p.1 / n));
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(x, y), p| {
+                (x.min(p.0), y.max(p.1))
+            });
         chart
             .draw_series(std::iter::once(Text::new(
                 l.name.clone(),
-                (mx - 0.4, my),
-                ("sans-serif", 16).into_font().color(&RGBColor(80, 80, 80)),
+                (x0 + 0.12, y1 - 0.08),
+                ("sans-serif", 15)
+                    .into_font()
+                    .color(&RGBColor(80, 80, 80))
+                    .pos(Pos::new(HPos::Left, VPos::Top)),
             )))
             .map_err(err)?;
     }
@@ -107,6 +113,35 @@ where
             )))
             .map_err(err)?;
     }
+    // A scale bar under the plan's left edge.
+    let bar = if hi.x - lo.x > 8.0 { 2.0 } else { 1.0 };
+    let y_bar = lo.y - 0.35;
+    chart
+        .draw_series([
+            PathElement::new(
+                vec![(lo.x, y_bar), (lo.x + bar, y_bar)],
+                BLACK.stroke_width(3),
+            ),
+            PathElement::new(
+                vec![(lo.x, y_bar - 0.1), (lo.x, y_bar + 0.1)],
+                BLACK.stroke_width(2),
+            ),
+            PathElement::new(
+                vec![(lo.x + bar, y_bar - 0.1), (lo.x + bar, y_bar + 0.1)],
+                BLACK.stroke_width(2),
+            ),
+        ])
+        .map_err(err)?;
+    chart
+        .draw_series(std::iter::once(Text::new(
+            format!("{bar} m"),
+            (lo.x + bar + 0.15, y_bar),
+            ("sans-serif", 14)
+                .into_font()
+                .color(&BLACK)
+                .pos(Pos::new(HPos::Left, VPos::Center)),
+        )))
+        .map_err(err)?;
     let px_per_m = f64::from(pw) / w;
     let r = ((s.robot_radius * px_per_m).round() as i32).max(3);
     for p in &s.robots {
@@ -141,12 +176,58 @@ where
 {
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("plotting: {e:?}");
     root.fill(&WHITE).map_err(err)?;
+    let (_, height) = root.dim_in_pixel();
+    let (plans, key) = root.split_vertically(height.saturating_sub(LEGEND_PX));
     let cols = (scenes.len() as f64).sqrt().ceil().max(1.0) as usize;
     let rows = scenes.len().div_ceil(cols).max(1);
-    for (area, s) in root.split_evenly((rows, cols)).iter().zip(scenes) {
+    for (area, s) in plans.split_evenly((rows, cols)).iter().zip(scenes) {
         draw_scene(area, s)?;
     }
+    legend(&key).map_err(err)?;
     root.present().map_err(err)
+}
+
+/// Height of the legend strip under the plans, px.
+const LEGEND_PX: u32 = 40;
+
+/// What the marks mean: robot (with its heading), person, door, wall.
+fn legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let font = ("sans-serif", 16)
+        .into_font()
+        .color(&BLACK)
+        .pos(Pos::new(HPos::Left, VPos::Center));
+    let y = (LEGEND_PX / 2) as i32;
+    let mut x = 30;
+    let label = |area: &DrawingArea<DB, Shift>, x: &mut i32, text: &str| {
+        let r = area.draw(&Text::new(text.to_string(), (*x + 28, y), font.clone()));
+        *x += 28 + 9 * text.len() as i32 + 40;
+        r
+    };
+    area.draw(&Circle::new((x + 8, y), 6, RGBColor(31, 119, 180).filled()))?;
+    area.draw(&PathElement::new(
+        vec![(x + 8, y), (x + 20, y)],
+        BLACK.stroke_width(2),
+    ))?;
+    label(area, &mut x, "robot (line: heading)")?;
+    area.draw(&Cross::new(
+        (x + 10, y),
+        7,
+        RGBColor(214, 39, 40).stroke_width(3),
+    ))?;
+    label(area, &mut x, "person")?;
+    area.draw(&PathElement::new(
+        vec![(x, y), (x + 20, y)],
+        RGBColor(44, 160, 44).stroke_width(3),
+    ))?;
+    label(area, &mut x, "door")?;
+    area.draw(&PathElement::new(
+        vec![(x, y), (x + 20, y)],
+        BLACK.stroke_width(3),
+    ))?;
+    label(area, &mut x, "wall")?;
+    Ok(())
 }
 
 /// Write the figure as SVG and PNG.

@@ -1,8 +1,10 @@
-//! `swarm report DIR`: a finished run's report as one HTML page (`DIR/report.html`): the tables
-//! and text of `report.md` and the ECDF plot beside it. Only the Markdown our reports use is
+//! A finished run's report as one self-contained HTML page (`DIR/report.html`, written by every
+//! report and again by `swarm report DIR`): the tables and text of `report.md` with its figures
+//! embedded, so the page can be mailed or attached alone. Only the Markdown our reports use is
 //! understood: headings, paragraphs, lists, tables, images, `code` and **bold**.
 
 use anyhow::Context;
+use base64::prelude::{Engine as _, BASE64_STANDARD};
 use std::path::{Path, PathBuf};
 
 fn escape(s: &str) -> String {
@@ -41,7 +43,8 @@ fn inline(s: &str) -> String {
     out
 }
 
-pub fn markdown_to_html(md: &str, title: &str) -> String {
+/// `src` as the page shows it: `image` may turn a file into a `data:` URI.
+pub fn markdown_to_html(md: &str, title: &str, image: &dyn Fn(&str) -> String) -> String {
     let mut body = String::new();
     let mut in_list = false;
     let mut table: Vec<Vec<String>> = Vec::new();
@@ -94,7 +97,7 @@ pub fn markdown_to_html(md: &str, title: &str) -> String {
                 let src = rest.trim_end_matches(')');
                 body.push_str(&format!(
                     "<p><img src=\"{}\" alt=\"{}\" style=\"max-width:100%\"></p>\n",
-                    escape(src),
+                    escape(&image(src)),
                     escape(alt)
                 ));
                 continue;
@@ -137,8 +140,18 @@ pub fn write(dir: &Path) -> anyhow::Result<PathBuf> {
         .find_map(|l| l.strip_prefix("# "))
         .unwrap_or("swarm report")
         .to_string();
+    // A PNG beside the report goes into the page itself.
+    let embed = |src: &str| {
+        let path = dir.join(src);
+        match std::fs::read(&path) {
+            Ok(bytes) if src.ends_with(".png") && !src.contains('/') => {
+                format!("data:image/png;base64,{}", BASE64_STANDARD.encode(bytes))
+            }
+            _ => src.to_string(),
+        }
+    };
     let out = dir.join("report.html");
-    std::fs::write(&out, markdown_to_html(&md, &title))
+    std::fs::write(&out, markdown_to_html(&md, &title, &embed))
         .with_context(|| format!("writing {}", out.display()))?;
     Ok(out)
 }
@@ -150,7 +163,7 @@ mod tests {
     #[test]
     fn tables_headings_images_and_escaping() {
         let md = "# Title <x>\n\n| a | b |\n|---:|---|\n| 1 | **2** |\n\n![ECDF](ecdf.png)\n\n- item `x`\n";
-        let h = markdown_to_html(md, "t");
+        let h = markdown_to_html(md, "t", &|s| s.to_string());
         assert!(h.contains("<h1>Title &lt;x&gt;</h1>"));
         assert!(h.contains("<tr><th>a</th><th>b</th></tr>"));
         assert!(h.contains("<td><b>2</b></td>"));

@@ -94,7 +94,16 @@ pub fn render(
     other_reading(&mut s, results, ctx);
     paper_claims(&mut s, checked);
     mixing_table(&mut s, results);
-    let _ = writeln!(s, "\n![ECDF](ecdf.png)\n");
+    let _ = writeln!(
+        s,
+        "\n![Figure 2: ECDFs of detection and propagation](ecdf.png)\n"
+    );
+    if ctx.figure_1 {
+        let _ = writeln!(
+            s,
+            "![Figure 1: the environments at the start of a run](environments.png)\n"
+        );
+    }
     let _ = writeln!(s, "## How these numbers were produced\n");
     let _ = writeln!(s, "- Perception: {}", ctx.perception);
     let _ = writeln!(s, "- Simulated time: {:.0} s in all\n", ctx.sim_seconds);

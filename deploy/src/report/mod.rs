@@ -2,6 +2,7 @@
 //! and `report.html` (`swarm report DIR`).
 
 pub mod aggregate;
+pub mod claim_probes;
 pub mod claims;
 pub mod context;
 pub mod ecdf_plot;

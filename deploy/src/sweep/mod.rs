@@ -263,6 +263,7 @@ pub fn run(args: &SweepArgs, matches: &ArgMatches, mode: Mode) -> anyhow::Result
         results.len(),
     );
     if let Some(b) = point::best(&results).filter(|_| plan.against_paper) {
+        println!("closest to the paper: {}\n", grid::describe(&b.point));
         print!("{}", table::fit_and_holdout(&plan, b, held.as_ref()));
     }
     Ok(())

@@ -126,8 +126,7 @@ fn seeds(s: &[u64]) -> String {
 
 /// The closest point on the seeds it was chosen on and on the held-out ones, side by side.
 pub fn fit_and_holdout(plan: &SweepPlan, best: &PointResult, held: Option<&PointResult>) -> String {
-    let mut s = format!("closest to the paper: {}\n\n", describe(&best.point));
-    s += "| seeds | runs | claims met | score | claims met, other reading | score, other reading |\n";
+    let mut s = String::from("| seeds | runs | claims met | score | claims met, other reading | score, other reading |\n");
     s += "|---|---:|---:|---:|---:|---:|\n";
     let row = |s: &mut String, what: String, p: &PointResult| {
         let _ = writeln!(
