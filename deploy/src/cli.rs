@@ -33,7 +33,8 @@ pub enum Command {
     /// sweep.json, sweep.svg/png and (two axes or more) heatmap.svg/png.
     Sweep(SweepArgs),
     /// `swarm sweep --against paper` over what the paper leaves out (floor scale, door width,
-    /// speed, turn model; 100 points unless --grid says), into out/calibrate.
+    /// speed, turn model, visibility, camera period, people reading; 432 points unless --grid
+    /// says), fitted on seeds 1,2,3 and the closest point checked on 4-8, into out/calibrate.
     Calibrate(SweepArgs),
     /// One distributed run: a Zenoh router, the world-service and one robot-agent process per
     /// robot; writes the same report files as `experiment`, plus beliefs.csv and processes.json.
@@ -364,7 +365,7 @@ pub enum Preset {
 }
 
 /// `--preset calibrated`: the point of `swarm calibrate --no-cutoff` (its built-in grid over what
-/// the paper leaves out, 256 points) closest to the paper's claims on the fitting seeds 1-3; the
+/// the paper leaves out, 432 points) closest to the paper's claims on the fitting seeds 1-3; the
 /// README quotes its score on the held-out seeds 4-8. The reading of the metric is not fitted: it
 /// is the paper's (its 250 s "is longer than the average time for a person to move").
 pub const CALIBRATED_FLAGS: [&str; 8] = [
@@ -372,8 +373,8 @@ pub const CALIBRATED_FLAGS: [&str; 8] = [
     "--door-width=1.2",
     "--speed-cruise=0.12",
     "--turn=away",
-    "--p-visible=0.15",
-    "--camera-period=4",
+    "--p-visible=0.08",
+    "--camera-period=2",
     "--people-rate=any-move",
     "--no-cutoff",
 ];
@@ -402,7 +403,7 @@ impl Preset {
             Preset::Paper => "paper: the paper's grid, the plans as drawn".into(),
             Preset::Quick => "quick".into(),
             Preset::Calibrated => format!(
-                "calibrated: {} (of 256 points of `swarm calibrate --no-cutoff`, the closest to \
+                "calibrated: {} (of 432 points of `swarm calibrate --no-cutoff`, the closest to \
                  the paper's claims on seeds 1-3; none meets them all)",
                 CALIBRATED_FLAGS.join(" ")
             ),

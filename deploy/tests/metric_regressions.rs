@@ -2,6 +2,8 @@
 //! `--no-cutoff`, with what was the `calibrated` preset, seed 1): a robot can only photograph who
 //! is there, so neither may count any more, while the return itself is its own event.
 
+use deploy::report::claim_probes::PROBES;
+
 mod common;
 use common::{swarm, TempDir};
 
@@ -18,19 +20,18 @@ fn event(csv: &str, key: &str, person: &str, location: &str, t_event: &str) -> (
 #[test]
 fn a_return_to_the_same_room_does_not_complete_the_earlier_event() {
     let d = TempDir::new("metric-return");
-    let o = swarm(&[
+    // What the `calibrated` preset was when the reviewer found them.
+    let (_, old_calibrated) = PROBES.iter().find(|(n, _)| *n == "wide-doors").unwrap();
+    let mut args = vec![
         "experiment",
-        "--floor-scale=1.5",
-        "--door-width=2",
-        "--speed-cruise=0.12",
-        "--turn=automode",
-        "--no-cutoff",
         "--robots=4,8",
         "--runs=3",
         "--seed=1",
         "--out",
         d.path(),
-    ]);
+    ];
+    args.extend_from_slice(old_calibrated);
+    let o = swarm(&args);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let csv = std::fs::read_to_string(d.0.join("events.csv")).unwrap();
     // Bob enters the open space at 160 s, leaves unseen, and comes back at 240 s; the sighting

@@ -198,6 +198,53 @@ fn bad_grids_are_clear_errors() {
             &["sweep", "--grid", "floor-scale=50"],
             "--floor-scale must be within",
         ),
+        (&["sweep", "--grid", "seed=1,2"], "cannot vary"),
+        (
+            &["sweep", "--grid", "floor-scale=1", "--seeds", "1,1"],
+            "repeats a seed",
+        ),
+        (
+            &[
+                "sweep",
+                "--grid",
+                "floor-scale=1",
+                "--seed",
+                "2",
+                "--seeds",
+                "1,3",
+            ],
+            "--seed and --seeds both given",
+        ),
+        (
+            &[
+                "sweep",
+                "--grid",
+                "floor-scale=1",
+                "--against",
+                "paper",
+                "--seeds",
+                "1,2",
+                "--holdout-seeds",
+                "2,3",
+            ],
+            "never sees",
+        ),
+        (
+            &["sweep", "--grid", "floor-scale=1", "--holdout-seeds", "4"],
+            "add --against paper",
+        ),
+        (
+            &[
+                "calibrate",
+                "--people-rate",
+                "any-move",
+                "--p-leave-corridor",
+                "0.04",
+                "--grid",
+                "floor-scale=1",
+            ],
+            "leaves no room stay",
+        ),
     ];
     for (args, expected) in cases {
         let o = swarm(args);

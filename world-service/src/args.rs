@@ -73,6 +73,17 @@ impl SimArgs {
     }
 
     pub fn validate(&self) -> anyhow::Result<()> {
+        if self.p_leave_room.is_none() && self.people_rate == PeopleRate::AnyMove {
+            let step_s = PeopleConfig::default().step_ms as f64 / 1000.0;
+            let corridor_s = step_s / self.p_leave_corridor;
+            anyhow::ensure!(
+                2.0 * crate::config::PAPER_MEAN_MOVE_S - corridor_s >= step_s,
+                "--people-rate any-move: a mean corridor stay of {corridor_s:.0} s \
+                 (--p-leave-corridor {}) leaves no room stay for a mean of {} s between moves",
+                self.p_leave_corridor,
+                crate::config::PAPER_MEAN_MOVE_S
+            );
+        }
         anyhow::ensure!(
             self.camera_period.is_finite() && self.camera_period > 0.0,
             "--camera-period must be a positive number, got {}",
@@ -163,5 +174,38 @@ impl SimArgs {
                 .flat_map(|p| ["--pool".to_string(), p.display().to_string()]),
         )
         .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Flags {
+        #[command(flatten)]
+        sim: SimArgs,
+    }
+
+    fn parse(args: &[&str]) -> SimArgs {
+        Flags::try_parse_from(std::iter::once("world-service").chain(args.iter().copied()))
+            .unwrap()
+            .sim
+    }
+
+    /// What a supervisor hands the world process gives the same model.
+    #[test]
+    fn flags_round_trip_and_the_people_reading_sets_the_room_stay() {
+        let any = parse(&["--people-rate", "any-move", "--p-visible", "0.15"]);
+        let again: Vec<String> = any.flags();
+        let again = parse(&again.iter().map(String::as_str).collect::<Vec<_>>());
+        assert_eq!(again.world(), any.world());
+        assert_eq!(again.p_visible, 0.15);
+        let stay = |a: &SimArgs| a.world().people.step_ms as f64 / 1000.0 / a.p_leave_room();
+        assert!((stay(&any) - 375.0).abs() < 1e-9, "{}", stay(&any));
+        assert!((stay(&parse(&[])) - 200.0).abs() < 1e-9);
+        let explicit = parse(&["--people-rate", "any-move", "--p-leave-room", "0.2"]);
+        assert_eq!(explicit.p_leave_room(), 0.2, "the explicit flag wins");
     }
 }

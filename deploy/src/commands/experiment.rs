@@ -155,7 +155,10 @@ fn figure_label(args: &ExperimentArgs, spec: &swarm_sim::ExperimentSpec) -> Stri
         "preset {}, {}, people: {}, base seed {}",
         args.preset.name(),
         spec.cutoff.describe(),
-        args.model.sim.people_rate.name(),
+        match args.model.sim.p_leave_room {
+            Some(p) => format!("--p-leave-room {p}"),
+            None => args.model.sim.people_rate.name().to_string(),
+        },
         spec.base_seed
     )
 }

@@ -8,8 +8,8 @@ use swarm_sim::experiment::RunResult;
 use swarm_sim::metrics::EventOutcome;
 use swarm_sim::seeds;
 
-/// Resamples for the bootstrap.
-const BOOTSTRAP_RESAMPLES: usize = 2000;
+/// Resamples for every bootstrap (these intervals and the claims').
+pub const BOOTSTRAP_RESAMPLES: usize = 2000;
 
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SizeSummary {
@@ -59,38 +59,69 @@ fn fraction(num: usize, den: usize) -> f64 {
     }
 }
 
+/// The median (the mean of the two middle values of an even count); None when empty.
 pub fn median(mut v: Vec<f64>) -> Option<f64> {
     if v.is_empty() {
         return None;
     }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    Some(if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    })
+    let (n, mid) = (v.len(), v.len() / 2);
+    let (low, hi, _) = v.select_nth_unstable_by(mid, f64::total_cmp);
+    let hi = *hi;
+    if n % 2 == 1 {
+        return Some(hi);
+    }
+    Some(0.5 * (low.iter().copied().fold(f64::NEG_INFINITY, f64::max) + hi))
 }
 
-/// Percentile bootstrap over runs (runs are the independent units, events within a run are not).
-fn bootstrap(runs: &[Counts], column: usize, rng: &mut ChaCha8Rng) -> (f64, f64) {
-    if runs.is_empty() {
+/// One bootstrap resample: from each stratum (the runs of one swarm size in one environment, as
+/// the paper balances its environments), as many runs as it holds, drawn with replacement. Runs
+/// are the independent units; events within a run are not.
+pub fn resample<'a, T>(strata: &'a [Vec<T>], rng: &mut ChaCha8Rng) -> Vec<&'a T> {
+    strata
+        .iter()
+        .flat_map(|s| {
+            (0..s.len())
+                .map(|_| &s[rng.gen_range(0..s.len())])
+                .collect::<Vec<_>>()
+        })
+        .collect()
+}
+
+/// The 95 % percentile interval of bootstrap statistics.
+pub fn percentile_interval(mut stats: Vec<f64>) -> (f64, f64) {
+    if stats.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    stats.sort_by(f64::total_cmp);
+    let at = |q: f64| stats[((q * (stats.len() - 1) as f64).round() as usize).min(stats.len() - 1)];
+    (at(0.025), at(0.975))
+}
+
+/// Percentile bootstrap of a fraction over the runs of each stratum.
+fn bootstrap(strata: &[Vec<Counts>], column: usize, rng: &mut ChaCha8Rng) -> (f64, f64) {
+    if strata.iter().all(|s| s.is_empty()) {
         return (0.0, 0.0);
     }
-    let mut stats: Vec<f64> = (0..BOOTSTRAP_RESAMPLES)
+    let stats: Vec<f64> = (0..BOOTSTRAP_RESAMPLES)
         .map(|_| {
             let (mut num, mut den) = (0, 0);
-            for _ in 0..runs.len() {
-                let c = runs[rng.gen_range(0..runs.len())];
+            for c in resample(strata, rng) {
                 num += c.0[column];
                 den += c.0[0];
             }
             fraction(num, den)
         })
         .collect();
-    stats.sort_by(f64::total_cmp);
-    let at = |q: f64| stats[((q * (stats.len() - 1) as f64).round() as usize).min(stats.len() - 1)];
-    (at(0.025), at(0.975))
+    percentile_interval(stats)
+}
+
+/// Runs grouped by environment, in name order: the bootstrap's strata.
+pub fn by_environment<'a>(runs: &[&'a RunResult]) -> BTreeMap<&'a str, Vec<&'a RunResult>> {
+    let mut by: BTreeMap<&str, Vec<&RunResult>> = BTreeMap::new();
+    for r in runs {
+        by.entry(r.environment.as_str()).or_default().push(r);
+    }
+    by
 }
 
 /// Summaries by swarm size, ascending, under the runs' reading of when an event ends.
@@ -116,6 +147,10 @@ pub fn summarize_by(
         .into_iter()
         .map(|(robots, runs)| {
             let per_run: Vec<Counts> = runs.iter().map(|r| counts(select(r))).collect();
+            let strata: Vec<Vec<Counts>> = by_environment(&runs)
+                .into_values()
+                .map(|rs| rs.iter().map(|r| counts(select(r))).collect())
+                .collect();
             let mut total = Counts::default();
             for c in &per_run {
                 for i in 0..5 {
@@ -136,8 +171,8 @@ pub fn summarize_by(
                 events,
                 detected: fraction(total.0[1], events),
                 reach: [0, 1, 2].map(|i| fraction(total.0[2 + i], events)),
-                detected_ci: bootstrap(&per_run, 1, &mut rng),
-                reach_ci: [0, 1, 2].map(|i| bootstrap(&per_run, 2 + i, &mut rng)),
+                detected_ci: bootstrap(&strata, 1, &mut rng),
+                reach_ci: [0, 1, 2].map(|i| bootstrap(&strata, 2 + i, &mut rng)),
                 mean_detect_s: (!detects.is_empty())
                     .then(|| detects.iter().sum::<f64>() / detects.len() as f64),
                 median_detect_s: median(detects),

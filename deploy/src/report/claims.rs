@@ -13,14 +13,17 @@
 //! a factor of 1.5 either way; "larger swarms achieving shorter detection delays" needs the mean
 //! detection delays strictly ordered 4 > 8 > 12 (means: medians sit below the camera period).
 
-use rand::{Rng, SeedableRng};
+use super::aggregate::{
+    by_environment, median, percentile_interval, resample, BOOTSTRAP_RESAMPLES,
+};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::collections::BTreeMap;
 use swarm_sim::experiment::RunResult;
 use swarm_sim::metrics::EventOutcome;
 
-/// Resamples for each claim's interval.
-const BOOTSTRAP_RESAMPLES: usize = 1000;
+/// Fewer runs than this in some (size, environment) and no claim gets an interval.
+pub const MIN_RUNS_FOR_INTERVAL: usize = 2;
 /// A detection "within 50 s" (the paper's "most events were detected within 50 s").
 pub const WITHIN_S: f64 = 50.0;
 
@@ -45,10 +48,11 @@ pub enum Quantity {
 pub enum Band {
     /// `target +- tolerance`, both ends included.
     Around { target: f64, tolerance: f64 },
-    /// Strictly above `bound`, at most `upper`.
+    /// Strictly above `bound`, at most `upper` (a bound the paper rounds down).
     Above { bound: f64, upper: f64 },
-    /// Strictly positive; `scale` is how far below 0 counts as one more unit of distance.
-    Positive { scale: f64 },
+    /// Strictly above `bound`, any height ("most", "shorter"); `scale` is how far below it
+    /// counts as one more unit of distance.
+    Over { bound: f64, scale: f64 },
     /// Within `target / factor ..= target * factor`.
     Factor { target: f64, factor: f64 },
 }
@@ -96,14 +100,14 @@ pub const SPECS: [ClaimSpec; 10] = [
         paper: "Most events were detected within 50 s after their occurrence",
         check: "most events (of all) detected within 50 s (the worst size)",
         quantity: Quantity::DetectedWithin50s(ALL_SIZES),
-        band: Band::Above { bound: 0.5, upper: 1.0 },
+        band: Band::Over { bound: 0.5, scale: FIGURE },
     },
     ClaimSpec {
         id: "sizes_ordered",
         paper: "with larger swarms achieving shorter detection delays",
         check: "larger swarms detect sooner (mean delay, 4 > 8 > 12 robots)",
         quantity: Quantity::SizesOrdered,
-        band: Band::Positive { scale: 10.0 },
+        band: Band::Over { bound: 0.0, scale: 10.0 },
     },
     ClaimSpec {
         id: "reach25_8",
@@ -160,14 +164,14 @@ impl Band {
         match self {
             Band::Around { target, tolerance } => (v - target).abs() <= tolerance + 1e-9,
             Band::Above { bound, upper } => v > bound && v <= upper + 1e-9,
-            Band::Positive { .. } => v > 0.0,
+            Band::Over { bound, .. } => v > bound,
             Band::Factor { target, factor } => {
                 v > 0.0 && (v / target).ln().abs() <= factor.ln() + 1e-9
             }
         }
     }
 
-    /// 0 at the centre, 1 at the edge, growing outside (a one-sided band: 0 inside).
+    /// 0 at the centre, 1 at the edge, growing outside; a one-sided band (`Over`): 0 inside.
     pub fn distance(self, v: f64) -> f64 {
         match self {
             Band::Around { target, tolerance } => (v - target).abs() / tolerance,
@@ -175,11 +179,11 @@ impl Band {
                 let half = 0.5 * (upper - bound);
                 (v - (bound + half)).abs() / half
             }
-            Band::Positive { scale } => {
-                if v > 0.0 {
+            Band::Over { bound, scale } => {
+                if v > bound {
                     0.0
                 } else {
-                    1.0 - v / scale
+                    1.0 + (bound - v) / scale
                 }
             }
             Band::Factor { target, factor } if v > 0.0 => (v / target).ln().abs() / factor.ln(),
@@ -192,10 +196,10 @@ impl Band {
         let (a, b) = match self {
             Band::Around { target, tolerance } => (target - tolerance, target + tolerance),
             Band::Above { bound, upper } => (bound, upper),
-            Band::Positive { .. } => (0.0, f64::INFINITY),
+            Band::Over { bound, .. } => (bound, f64::INFINITY),
             Band::Factor { target, factor } => (target / factor, target * factor),
         };
-        let open_low = matches!(self, Band::Above { .. } | Band::Positive { .. });
+        let open_low = matches!(self, Band::Above { .. } | Band::Over { .. });
         let above_low = |v: f64| if open_low { v > a } else { v >= a - 1e-9 };
         let any = above_low(hi) && lo <= b + 1e-9;
         let all = above_low(lo) && hi <= b + 1e-9;
@@ -213,9 +217,8 @@ impl Band {
                     unit(target + tolerance)
                 )
             }
-            Band::Above { bound, upper } if upper >= 1.0 => format!("> {}", unit(bound)),
             Band::Above { bound, upper } => format!("> {}, <= {}", unit(bound), unit(upper)),
-            Band::Positive { .. } => "> 0 s".into(),
+            Band::Over { bound, .. } => format!("> {}", unit(bound)),
             Band::Factor { target, factor } => {
                 format!("{} - {}", unit(target / factor), unit(target * factor))
             }
@@ -266,20 +269,6 @@ fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
     (n > 0).then(|| sum / n as f64)
 }
 
-fn median(mut v: Vec<f64>) -> Option<f64> {
-    if v.is_empty() {
-        return None;
-    }
-    let mid = v.len() / 2;
-    let (_, hi, _) = v.select_nth_unstable_by(mid, f64::total_cmp);
-    let hi = *hi;
-    if v.len() % 2 == 1 {
-        return Some(hi);
-    }
-    let lo = v[..mid].iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    Some(0.5 * (lo + hi))
-}
-
 impl Quantity {
     /// The quantity on these events; None when it cannot be measured (no such size, no event).
     pub fn measure(self, by: &BySize) -> Option<f64> {
@@ -327,6 +316,9 @@ pub enum Interval {
     Consistent,
     /// The interval misses the band.
     Rejected,
+    /// No interval: too few runs per environment and size to resample, or the quantity was
+    /// mostly unmeasurable in the resamples.
+    Unknown,
 }
 
 impl Interval {
@@ -335,6 +327,7 @@ impl Interval {
             Interval::Holds => "holds",
             Interval::Consistent => "consistent",
             Interval::Rejected => "rejected",
+            Interval::Unknown => "unknown",
         }
     }
 }
@@ -360,13 +353,33 @@ pub struct Claim {
     pub distance: f64,
 }
 
-fn group<'a>(
+/// Each (swarm size, environment)'s runs: the bootstrap's strata.
+type Strata<'a> = Vec<(usize, Vec<&'a [EventOutcome]>)>;
+
+fn strata<'a>(
     results: &'a [RunResult],
     select: &impl Fn(&RunResult) -> &[EventOutcome],
-) -> BySize<'a> {
-    let mut by = BySize::new();
+) -> Strata<'a> {
+    let mut by_size: BTreeMap<usize, Vec<&RunResult>> = BTreeMap::new();
     for r in results {
-        by.entry(r.robots).or_default().push(select(r));
+        by_size.entry(r.robots).or_default().push(r);
+    }
+    by_size
+        .into_iter()
+        .flat_map(|(n, runs)| {
+            by_environment(&runs)
+                .into_values()
+                .map(|rs| (n, rs.into_iter().map(select).collect()))
+                .collect::<Vec<_>>()
+        })
+        .collect()
+}
+
+/// The events of each size, from strata (or a resample of them).
+fn by_size<'a>(strata: impl IntoIterator<Item = (usize, &'a [EventOutcome])>) -> BySize<'a> {
+    let mut by = BySize::new();
+    for (n, run) in strata {
+        by.entry(n).or_default().push(run);
     }
     by
 }
@@ -377,9 +390,14 @@ pub fn check_by(
     results: &[RunResult],
     select: impl Fn(&RunResult) -> &[EventOutcome],
 ) -> Vec<Claim> {
-    let by = group(results, &select);
+    let strata = strata(results, &select);
+    let by = by_size(
+        strata
+            .iter()
+            .flat_map(|(n, runs)| runs.iter().map(|r| (*n, *r))),
+    );
     let specs: Vec<&ClaimSpec> = SPECS.iter().filter(|s| s.quantity.applies(&by)).collect();
-    let intervals = bootstrap(&by, &specs);
+    let intervals = bootstrap(&strata, &specs);
     specs
         .iter()
         .zip(intervals)
@@ -404,7 +422,8 @@ fn judge(spec: &ClaimSpec, value: Option<f64>, ci: Option<(f64, f64)>) -> Claim 
     let interval = match ci.map(|(lo, hi)| spec.band.overlap(lo, hi)) {
         Some((_, true)) => Interval::Holds,
         Some((true, false)) => Interval::Consistent,
-        _ => Interval::Rejected,
+        Some((false, _)) => Interval::Rejected,
+        None => Interval::Unknown,
     };
     Claim {
         id: spec.id.into(),
@@ -419,19 +438,24 @@ fn judge(spec: &ClaimSpec, value: Option<f64>, ci: Option<(f64, f64)>) -> Claim 
     }
 }
 
-/// Each claim's 95 % percentile interval, resampling runs within each swarm size (runs are the
-/// independent units). A fixed seed: reports are reproducible.
-fn bootstrap(by: &BySize, specs: &[&ClaimSpec]) -> Vec<Option<(f64, f64)>> {
+/// Each claim's 95 % percentile interval, resampling runs within each (size, environment). A
+/// fixed seed: reports are reproducible. None where a stratum has fewer than
+/// [`MIN_RUNS_FOR_INTERVAL`] runs (every resample would be the same few runs).
+fn bootstrap(strata: &Strata, specs: &[&ClaimSpec]) -> Vec<Option<(f64, f64)>> {
+    if strata
+        .iter()
+        .any(|(_, runs)| runs.len() < MIN_RUNS_FOR_INTERVAL)
+    {
+        return vec![None; specs.len()];
+    }
     let mut rng = ChaCha8Rng::seed_from_u64(0xC1A1);
+    let runs: Vec<Vec<(usize, &[EventOutcome])>> = strata
+        .iter()
+        .map(|(n, runs)| runs.iter().map(|r| (*n, *r)).collect())
+        .collect();
     let mut draws: Vec<Vec<f64>> = vec![Vec::with_capacity(BOOTSTRAP_RESAMPLES); specs.len()];
     for _ in 0..BOOTSTRAP_RESAMPLES {
-        let sample: BySize = by
-            .iter()
-            .map(|(n, runs)| {
-                let pick = (0..runs.len()).map(|_| runs[rng.gen_range(0..runs.len())]);
-                (*n, pick.collect())
-            })
-            .collect();
+        let sample = by_size(resample(&runs, &mut rng).into_iter().copied());
         for (d, spec) in draws.iter_mut().zip(specs) {
             if let Some(v) = spec.quantity.measure(&sample) {
                 d.push(v);
@@ -440,14 +464,8 @@ fn bootstrap(by: &BySize, specs: &[&ClaimSpec]) -> Vec<Option<(f64, f64)>> {
     }
     draws
         .into_iter()
-        .map(|mut d| {
-            if d.len() < BOOTSTRAP_RESAMPLES / 2 {
-                return None; // mostly unmeasurable: no interval worth the name
-            }
-            d.sort_by(f64::total_cmp);
-            let at = |q: f64| d[((q * (d.len() - 1) as f64).round() as usize).min(d.len() - 1)];
-            Some((at(0.025), at(0.975)))
-        })
+        // Mostly unmeasurable: no interval worth the name.
+        .map(|d| (d.len() >= BOOTSTRAP_RESAMPLES / 2).then(|| percentile_interval(d)))
         .collect()
 }
 
@@ -517,9 +535,22 @@ mod tests {
         };
         assert!(time.contains(300.0) && !time.contains(30.0));
         assert!((time.distance(375.0) - 1.0).abs() < 1e-9);
-        let ordered = Band::Positive { scale: 10.0 };
+        let ordered = Band::Over {
+            bound: 0.0,
+            scale: 10.0,
+        };
         assert!(ordered.contains(0.1) && !ordered.contains(0.0));
         assert!((ordered.distance(-10.0) - 2.0).abs() < 1e-9);
+        let most = Band::Over {
+            bound: 0.5,
+            scale: FIGURE,
+        };
+        assert_eq!(
+            most.distance(1.0),
+            0.0,
+            "all within 50 s is as good as most"
+        );
+        assert!((most.distance(0.45) - 2.0).abs() < 1e-9);
     }
 
     #[test]

@@ -21,14 +21,14 @@ use std::time::Instant;
 
 /// `swarm calibrate`'s grid when none is given: only what the paper leaves out (floor scale, door
 /// width up to what offices have, speed, turn model, per-frame visibility, camera period, the
-/// people model's reading of its 200 s), 256 points.
+/// people model's reading of its 200 s), 432 points.
 pub const CALIBRATION_GRID: [&str; 7] = [
-    "floor-scale=1,1.5,2,2.5",
+    "floor-scale=1.25,1.5,2",
     "door-width=0.9,1.2",
     "speed-cruise=0.12,0.2",
     "turn=away,automode",
-    "p-visible=0.15,0.6",
-    "camera-period=1,4",
+    "p-visible=0.08,0.15,0.4",
+    "camera-period=2,4,8",
     "people-rate=room-stay,any-move",
 ];
 
@@ -128,11 +128,18 @@ pub fn run(args: &SweepArgs, matches: &ArgMatches, mode: Mode) -> anyhow::Result
     };
     if !args.merge.is_empty() {
         anyhow::ensure!(
-            args.grid.is_empty() && args.shard.is_none(),
-            "--merge takes its grid from the shards: drop --grid and --shard"
+            args.grid.is_empty()
+                && args.shard.is_none()
+                && args.seeds.is_none()
+                && args.holdout_seeds.is_none(),
+            "--merge takes its grid and seeds from the shards: drop --grid, --shard, --seeds and \
+             --holdout-seeds"
         );
+        crate::commands::set_threads(experiment.jobs)?;
         let (plan, results, wall) = shard::merge(&args.merge)?;
+        let started = Instant::now();
         let held = holdout(&plan, &results)?;
+        let wall = wall + started.elapsed().as_secs_f64();
         write(&out, &plan, &results, held.as_ref(), wall)?;
         println!(
             "{} points merged from {} folder(s)",
@@ -167,17 +174,35 @@ pub fn run(args: &SweepArgs, matches: &ArgMatches, mode: Mode) -> anyhow::Result
             a.flag
         );
     }
+    let seed_given = matches.value_source("seed") == Some(ValueSource::CommandLine);
+    anyhow::ensure!(
+        !(seed_given && args.seeds.is_some()),
+        "--seed and --seeds both given: --seeds S1,S2,... alone"
+    );
     let seeds = match (&args.seeds, mode) {
         (Some(s), _) => s.clone(),
-        (None, Mode::Calibrate) => CALIBRATION_SEEDS.to_vec(),
-        (None, Mode::Sweep) => vec![experiment.seed],
+        (None, Mode::Calibrate) if !seed_given => CALIBRATION_SEEDS.to_vec(),
+        (None, _) => vec![experiment.seed],
     };
     let holdout_seeds = match (&args.holdout_seeds, mode) {
         (Some(s), _) => s.clone(),
-        (None, Mode::Calibrate) => HOLDOUT_SEEDS.to_vec(),
+        // The default held-out seeds, less any the user fits on.
+        (None, Mode::Calibrate) => HOLDOUT_SEEDS
+            .into_iter()
+            .filter(|s| !seeds.contains(s))
+            .collect(),
         (None, Mode::Sweep) => vec![],
     };
     anyhow::ensure!(!seeds.is_empty(), "--seeds needs at least one seed");
+    for (flag, list) in [("--seeds", &seeds), ("--holdout-seeds", &holdout_seeds)] {
+        let mut sorted = list.clone();
+        sorted.sort_unstable();
+        sorted.dedup();
+        anyhow::ensure!(
+            sorted.len() == list.len(),
+            "{flag} {list:?} repeats a seed: its runs would count twice"
+        );
+    }
     anyhow::ensure!(
         !seeds.iter().any(|s| holdout_seeds.contains(s)),
         "--holdout-seeds must be seeds the fit never sees: {seeds:?} and {holdout_seeds:?} share some"

@@ -78,8 +78,13 @@ fn read_all(dirs: &[PathBuf]) -> anyhow::Result<Vec<(PathBuf, ShardFile)>> {
         .map(|p| {
             let bytes =
                 std::fs::read(&p).with_context(|| format!("cannot read {}", p.display()))?;
-            let f: ShardFile = postcard::from_bytes(&bytes)
-                .with_context(|| format!("{} is not a shard of `swarm sweep`", p.display()))?;
+            let f: ShardFile = postcard::from_bytes(&bytes).with_context(|| {
+                format!(
+                    "{} is not a shard of this version's `swarm sweep` (shards are merged by \
+                         the version that wrote them)",
+                    p.display()
+                )
+            })?;
             Ok((p, f))
         })
         .collect()

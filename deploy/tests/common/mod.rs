@@ -7,6 +7,9 @@ pub fn swarm(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_swarm"))
         .args(args)
         .env("RUST_LOG", "warn")
+        // The user's perception and pool would change every result.
+        .env_remove("SWARM_PERCEPTION")
+        .env_remove("SWARM_POOL")
         .output()
         .expect("swarm binary runs")
 }
