@@ -98,7 +98,7 @@ fn compare_or_bless(path: &Path, expected: &[u8]) {
 #[test]
 fn the_readme_and_docs_results_are_what_the_commands_print() {
     let tmp = TempDir::new("readme-results");
-    let out = |n: &str| tmp.0.join(n);
+    let out = |n: &str| Path::new(tmp.path()).join(n);
     let o = |n: &str| out(n).to_str().unwrap().to_string();
     run(&["experiment", "--preset", "paper", "--out", &o("paper")]);
     run(&[
