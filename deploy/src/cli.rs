@@ -762,7 +762,7 @@ pub fn parameter_table(spec: &ExperimentSpec, preset: Preset) -> Vec<(String, St
             .into(),
             match spec.cutoff {
                 swarm_sim::metrics::Cutoff::NextMove => {
-                    "not in the paper: an aware robot holds a record of the new room stamped after the move"
+                    "not in the paper: an aware robot holds a record of the new room photographed during the stay"
                 }
                 swarm_sim::metrics::Cutoff::None => {
                     "not in the paper: its reading (250 s \"is longer than the average time for a \

@@ -87,7 +87,8 @@ pub fn render(
     let _ = writeln!(
         s,
         "\nReading of the metric: {}; a robot is aware of an event when it holds a record of the \
-         person in the new room stamped at or after the move; the fraction's denominator is the \
+         person in the new room photographed during that stay (at or after the move, before the \
+         person's next); the fraction's denominator is the \
          whole swarm, the detector included.\n",
         ctx.cutoff.describe()
     );
