@@ -185,7 +185,8 @@ fn report_writes_an_html_page() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(
-        html.contains("<table>") && html.contains("<img src=\"ecdf.png\""),
+        // The figure is in the page itself, so the page can travel alone.
+        html.contains("<table>") && html.contains("<img src=\"data:image/png;base64,iVBORw0KGgo"),
         "{html}"
     );
     let missing = Command::new(bin("swarm"))
