@@ -217,3 +217,48 @@ fn bench_net_secure_measures_both_side_by_side() {
         secure["bytes_per_record"].as_f64().unwrap() - plain["bytes_per_record"].as_f64().unwrap();
     assert!(extra >= 64.0, "{r}");
 }
+
+/// A run that cannot count an event says so, and a single run's report says its intervals are
+/// none; claims get no interval rather than a zero-width one.
+#[test]
+fn runs_that_cannot_give_what_is_asked_say_so() {
+    let d = TempDir::new("short");
+    let o = swarm(&[
+        "experiment",
+        "--env",
+        "A",
+        "--robots",
+        "4",
+        "--runs",
+        "1",
+        "--duration",
+        "100",
+        "--out",
+        d.path(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("no event can count"), "{err}");
+    let report = std::fs::read_to_string(d.0.join("report.md")).unwrap();
+    assert!(
+        report.contains("1 run per environment and swarm size"),
+        "{report}"
+    );
+    let o = swarm(&[
+        "experiment",
+        "--preset",
+        "quick",
+        "--runs",
+        "1",
+        "--out",
+        d.path(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("no event can count"));
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.0.join("summary.json")).unwrap()).unwrap();
+    for c in summary["paper_claims"]["claims"].as_array().unwrap() {
+        assert_eq!(c["interval"], "unknown", "{c}");
+        assert!(c["ci95"].is_null(), "{c}");
+    }
+}

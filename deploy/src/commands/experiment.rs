@@ -20,6 +20,7 @@ pub fn in_process(args: &ExperimentArgs) -> anyhow::Result<()> {
         "--body ros2 runs real processes: add --distributed"
     );
     let spec = args.spec()?;
+    super::warn_if_no_event_can_count(&spec);
     super::set_threads(args.jobs)?;
     let jobs = spec.jobs().len();
     tracing::info!(
@@ -79,6 +80,7 @@ pub fn in_process(args: &ExperimentArgs) -> anyhow::Result<()> {
 /// `swarm experiment --distributed`: every configuration of the preset as a distributed run.
 pub fn distributed(args: &ExperimentArgs) -> anyhow::Result<()> {
     let spec = args.spec()?;
+    super::warn_if_no_event_can_count(&spec);
     args.body.validate(&args.model, false)?;
     anyhow::ensure!(
         args.speed.is_finite() && args.speed > 0.0,

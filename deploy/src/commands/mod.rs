@@ -18,11 +18,12 @@ pub fn set_threads(jobs: Option<usize>) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The headline per size, with the decimals the report's claims turn on.
 pub fn print_summary(summaries: &[report::SizeSummary]) {
     println!("robots  events  detected  reach25  reach50  reach75  median_detect");
     for s in summaries {
         println!(
-            "{:>6}  {:>6}  {:>7.0}%  {:>6.0}%  {:>6.0}%  {:>6.0}%  {:>12}",
+            "{:>6}  {:>6}  {:>7.1}%  {:>6.1}%  {:>6.1}%  {:>6.1}%  {:>12}",
             s.robots,
             s.events,
             100.0 * s.detected,
@@ -30,8 +31,21 @@ pub fn print_summary(summaries: &[report::SizeSummary]) {
             100.0 * s.reach[1],
             100.0 * s.reach[2],
             s.median_detect_s
-                .map(|v| format!("{v:.0} s"))
+                .map(|v| format!("{v:.1} s"))
                 .unwrap_or("-".into())
+        );
+    }
+}
+
+/// A run that cannot produce an event says so before it starts.
+pub fn warn_if_no_event_can_count(spec: &swarm_sim::ExperimentSpec) {
+    if spec.duration_ms <= spec.excluded_tail_ms {
+        tracing::warn!(
+            duration_s = spec.duration_ms / 1000,
+            excluded_tail_s = spec.excluded_tail_ms / 1000,
+            "no event can count: the paper leaves out events in the last {} s of a run; give a \
+             --duration longer than that",
+            spec.excluded_tail_ms / 1000
         );
     }
 }

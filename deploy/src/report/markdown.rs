@@ -66,6 +66,15 @@ pub fn render(
             paper(m.robots, 3),
         );
     }
+    if let Some(n) = fewest_runs_per_stratum(results).filter(|n| *n < claims::MIN_RUNS_FOR_INTERVAL)
+    {
+        let _ = writeln!(
+            s,
+            "\n{n} run per environment and swarm size: the intervals above cannot spread (they \
+             collapse onto the point estimate) and the claims get none; run more (`--runs`) for \
+             an interval."
+        );
+    }
     let _ = writeln!(
         s,
         "\nMedian delays over the events that got there (paper: most detections within 50 s; \
@@ -114,6 +123,15 @@ pub fn render(
         let _ = writeln!(s, "| {name} | {value} | {why} |");
     }
     s
+}
+
+/// The fewest runs any (swarm size, environment) has.
+fn fewest_runs_per_stratum(results: &[RunResult]) -> Option<usize> {
+    let mut count: std::collections::BTreeMap<(usize, &str), usize> = Default::default();
+    for r in results {
+        *count.entry((r.robots, r.environment.as_str())).or_default() += 1;
+    }
+    count.into_values().min()
 }
 
 /// The same events under the other reading of when an event ends.
