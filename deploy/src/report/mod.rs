@@ -3,6 +3,7 @@
 
 pub mod aggregate;
 pub mod claim_probes;
+pub mod claim_specs;
 pub mod claims;
 pub mod context;
 pub mod ecdf_plot;
