@@ -17,7 +17,7 @@ x-image: &image
 services:
   router:
     <<: *image
-    command: ["swarm", "router", "--listen", "quic/0.0.0.0:7447", "--secure", "/certs", "--robots", "13"]
+    command: ["swarm", "router", "--listen=quic/0.0.0.0:7447", "--secure=/certs", "--robots=13"]
     ports:
       - "7447:7447/udp"
     volumes:
@@ -25,7 +25,7 @@ services:
 
   world:
     <<: *image
-    command: ["world-service", "--run", "default", "--connect", "quic/router:7447", "--env", "A", "--secure", "/certs", "--perception", "images", "--robots", "12", "--speed", "5", "--seed", "1", "--duration", "0"]
+    command: ["world-service", "--robots=12", "--speed=5.0", "--perception=images", "--connect=quic/router:7447", "--secure=/certs"]
     volumes:
       - ./certs:/certs:ro
     depends_on:
@@ -34,7 +34,7 @@ services:
   # Identifies the robots' camera frames; scale it up to share the load.
   face:
     <<: *image
-    command: ["face-service", "serve", "--run", "default", "--connect", "quic/router:7447", "--env", "A", "--secure", "/certs"]
+    command: ["face-service", "serve", "--connect=quic/router:7447", "--secure=/certs"]
     volumes:
       - ./certs:/certs:ro
     depends_on:
@@ -42,7 +42,7 @@ services:
 
   robot:
     <<: *image
-    command: ["robot-agent", "--run", "default", "--connect", "quic/router:7447", "--env", "A", "--secure", "/certs", "--future-tolerance-ms", "2500", "--state-dir", "/state"]
+    command: ["robot-agent", "--future-tolerance-ms=2500", "--state-dir=/state", "--connect=quic/router:7447", "--secure=/certs"]
     volumes:
       - ./certs:/certs:ro
       - robot-state:/state

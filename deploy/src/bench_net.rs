@@ -7,7 +7,8 @@ use anyhow::Context;
 use protocol::{Gossip, LocationId, Pose, Record, RobotId, SimTime};
 use serde::Serialize;
 use std::time::{Duration, Instant};
-use swarm_net::{Mode, ZenohArgs};
+use swarm_zenoh::ZenohSession;
+use swarm_zenoh::{Mode, ZenohArgs};
 
 #[derive(Debug, Serialize)]
 pub struct NetBench {
@@ -106,7 +107,7 @@ pub async fn secure_vs_plain(
             client("robot-0").open().await?,
             client("robot-1").open().await?,
         );
-        let certs = swarm_net::secure::CertDir(dir.clone());
+        let certs = swarm_zenoh::secure::CertDir(dir.clone());
         let (signer, keys) = certs.sighting(RobotId(0))?;
         let mut gossip = sample_gossip(people);
         let t = Instant::now();
@@ -270,6 +271,8 @@ pub async fn keepup(
 ) -> anyhow::Result<Vec<KeepUp>> {
     anyhow::ensure!(robots_per_copy > 0, "--robots-per-copy must be at least 1");
     let plans = tempdir_for_plans()?;
+    let mut parametric_world: world_service::cli::WorldArgs = swarm_args::defaults()?;
+    parametric_world.sim.perception = world_service::PerceptionKind::Parametric;
     let mut rows = Vec::new();
     for &robots in sizes {
         let copies = robots.div_ceil(robots_per_copy).max(1);
@@ -287,16 +290,17 @@ pub async fn keepup(
                 router_port: 0,
                 bin_dir: bin_dir.clone(),
                 // The network is measured, not perception: no model files needed.
-                world_flags: vec!["--perception".into(), "parametric".into()],
-                agent_flags: vec![],
+                world: parametric_world.clone(),
+                agent: swarm_args::defaults()?,
+                geometry: protocol::PlanGeometry::default(),
                 face_services: 0,
                 viewer: None,
                 range: 2.5,
                 secure: None,
             };
-            let cpu_before = swarm_net::own_cpu_seconds();
+            let cpu_before = swarm_zenoh::own_cpu_seconds();
             let out = distributed::run(&spec).await?;
-            let router_cpu_s = swarm_net::own_cpu_seconds() - cpu_before;
+            let router_cpu_s = swarm_zenoh::own_cpu_seconds() - cpu_before;
             let world = out
                 .process_stats
                 .iter()

@@ -256,24 +256,6 @@ impl BodyArgs {
         }
         Ok(())
     }
-
-    /// Flags for the world and for every agent.
-    pub fn world_flags(&self) -> Vec<String> {
-        let mut v = Vec::new();
-        if self.ros2() {
-            v.push("--ros2".to_string());
-            v.extend(self.graph.flags());
-        }
-        v
-    }
-    pub fn agent_flags(&self) -> Vec<String> {
-        let mut v = Vec::new();
-        if self.ros2() {
-            v.extend(["--body".to_string(), "ros2".into()]);
-            v.extend(self.graph.flags());
-        }
-        v
-    }
 }
 
 #[derive(Debug, Subcommand)]

@@ -6,7 +6,7 @@ use deploy::cli::{BenchCommand, Cli, Command};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    swarm_net::init_logging();
+    swarm_zenoh::init_logging();
     let matches = Cli::command().get_matches();
     let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     let sub = |name: &str| matches.subcommand_matches(name).expect("parsed subcommand");

@@ -119,10 +119,4 @@ impl Embedder {
     }
 }
 
-pub fn distance(a: &[f32], b: &[f32]) -> f32 {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y) * (x - y))
-        .sum::<f32>()
-        .sqrt()
-}
+pub use crate::gallery::distance;

@@ -1,10 +1,10 @@
 //! The enrolled people: descriptors per person, and nearest-neighbour matching with a threshold
 //! for "unknown".
 
-use crate::embedder::distance;
 use serde::{Deserialize, Serialize};
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum MatchMode {
     /// Distance to the nearest enrolled image of each person.
     Nearest,
@@ -116,6 +116,14 @@ impl Gallery {
             },
         }
     }
+}
+
+pub fn distance(a: &[f32], b: &[f32]) -> f32 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum::<f32>()
+        .sqrt()
 }
 
 #[cfg(test)]

@@ -73,18 +73,6 @@ impl PlanGeometry {
         Ok(file)
     }
 
-    /// The flags that give this geometry to a process (`--floor-scale`, `--door-width`).
-    pub fn flags(&self) -> Vec<String> {
-        let mut f = Vec::new();
-        if self.scale != 1.0 {
-            f.push(format!("--floor-scale={}", self.scale));
-        }
-        if let Some(w) = self.door_width {
-            f.push(format!("--door-width={w}"));
-        }
-        f
-    }
-
     /// For reports: `x2.0 floor, 1.5 m doors`.
     pub fn describe(&self) -> String {
         let doors = self

@@ -5,6 +5,7 @@ use protocol::*;
 use std::process::Command;
 use std::time::Duration;
 use swarm_tests::bin;
+use swarm_zenoh::ZenohSession;
 
 /// Every kind of malformed payload for a key whose valid message is `valid`.
 fn garbage<T: serde::Serialize>(valid: &T, seed: u64) -> Vec<Vec<u8>> {
@@ -51,7 +52,7 @@ fn garbage_on_every_key_is_counted_and_survived() {
 
     let rt = tokio::runtime::Runtime::new().unwrap();
     let injected = rt.block_on(async {
-        let args = swarm_net::ZenohArgs {
+        let args = swarm_zenoh::ZenohArgs {
             connect: vec![format!("tcp/127.0.0.1:{port}")],
             ..Default::default()
         };
@@ -180,7 +181,7 @@ fn garbage_on_every_key_is_counted_and_survived() {
             }
             tokio::time::sleep(Duration::from_millis(400)).await;
         }
-        swarm_net::close(s).await.unwrap();
+        swarm_zenoh::close(s).await.unwrap();
         n
     });
     let o = swarm.wait_with_output().unwrap();

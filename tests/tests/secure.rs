@@ -6,8 +6,9 @@
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Duration;
-use swarm_net::ZenohArgs;
 use swarm_tests::{bin, free_port, Reaper};
+use swarm_zenoh::ZenohArgs;
+use swarm_zenoh::ZenohSession;
 
 fn certs(dir: &Path) {
     let o = Command::new(bin("swarm"))

@@ -4,8 +4,9 @@
 
 use std::process::{Command, Stdio};
 use std::time::Duration;
-use swarm_net::ZenohArgs;
 use swarm_tests::{bin, free_port, open_retrying, zenoh_client, Reaper};
+use swarm_zenoh::ZenohArgs;
+use swarm_zenoh::ZenohSession;
 
 #[test]
 fn a_64_mib_message_is_refused_at_the_transport() {

@@ -53,7 +53,7 @@ pub const PAPER_MEAN_MOVE_S: f64 = 200.0;
 
 /// Two readings of the paper's 200 s: it gives no stay per location, only that automatons "stay
 /// longer in rooms than corridors" and "the average time for a person to move (200 s)".
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum PeopleRate {
     /// 200 s is the mean stay in a room (p = step / 200 s = 0.1 per 20 s step).

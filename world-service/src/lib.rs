@@ -3,11 +3,13 @@
 //!
 //! Sans-IO: [`World`] advances only when [`World::step`] is called; time is simulated. The Zenoh
 //! shell (the `world-service` binary, feature `shell`) and the in-process experiment both drive
-//! this same model; without default features this crate builds without Zenoh, tokio and clap.
+//! this same model; without default features this crate builds without Zenoh, tokio and clap
+//! (CI checks it: `tests/tests/sans_io.rs`). `cli` adds the process's flags as a typed value
+//! ([`cli::WorldArgs`]); `shell` adds the Zenoh binary.
 
-#[cfg(feature = "cli")]
-pub mod args;
 pub mod camera;
+#[cfg(feature = "cli")]
+pub mod cli;
 pub mod config;
 pub mod grid;
 pub mod kinematics;
@@ -17,9 +19,9 @@ pub mod people;
 pub mod perception;
 pub mod world;
 
-#[cfg(feature = "cli")]
-pub use args::{PerceptionKind, SimArgs};
 pub use camera::{CameraSchedule, FrameTruth};
+#[cfg(feature = "cli")]
+pub use cli::{PerceptionKind, SimArgs};
 pub use config::{PeopleConfig, RobotConfig, WorldConfig};
 pub use perception::{
     FrameContent, ImagePool, ParametricPerception, Perception, PerceptionModel, RecordedPerception,

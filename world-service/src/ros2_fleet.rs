@@ -8,11 +8,11 @@
 use protocol::{CameraFrame, Command, RobotId, SensorReading, SimTime, Velocity};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
-use swarm_net::ros2::RosPublisher;
 use swarm_ros2::cli::GraphArgs;
 use swarm_ros2::graph::{gid, EntityKind, Node, Qos};
 use swarm_ros2::msgs::{self, Message};
 use swarm_ros2::{data_key, Distro, KeyStyle};
+use swarm_zenoh::ros2::RosPublisher;
 use tokio::sync::mpsc;
 use zenoh::Session;
 
@@ -175,7 +175,7 @@ impl Fleet {
             Qos::DEFAULT,
         );
         let held = if style == KeyStyle::Rmw {
-            swarm_net::ros2::declare_tokens(session, &g.tokens).await?
+            swarm_zenoh::ros2::declare_tokens(session, &g.tokens).await?
         } else {
             Vec::new()
         };

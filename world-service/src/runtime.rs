@@ -9,7 +9,7 @@ use serde::Serialize;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
-use swarm_net::{put, put_reliable, shutdown_signal, subscribe, subscribe_keyed, InputStats};
+use swarm_zenoh::{put, put_reliable, shutdown_signal, subscribe, subscribe_keyed, InputStats};
 use tokio::sync::mpsc;
 use tokio::time::Instant;
 use world_service::{CameraSchedule, FrameContent, PerceptionModel, World};
@@ -231,7 +231,7 @@ pub async fn run(
     }
     stats.sim_seconds = world.now().as_secs_f64();
     stats.wall_seconds = started.elapsed().as_secs_f64();
-    stats.cpu_s = swarm_net::own_cpu_seconds();
+    stats.cpu_s = swarm_zenoh::own_cpu_seconds();
     stats.commands_rejected += input.rejected() + misaddressed.load(Ordering::Relaxed);
     if let Some(f) = &fleet {
         stats.commands_rejected += f.rejected.load(Ordering::Relaxed);

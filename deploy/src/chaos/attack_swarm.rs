@@ -11,7 +11,8 @@ use std::collections::{HashMap, HashSet};
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-use swarm_net::{subscribe, InputStats, ZenohArgs};
+use swarm_zenoh::ZenohSession;
+use swarm_zenoh::{subscribe, InputStats, ZenohArgs};
 
 /// The robot every attack is aimed at.
 pub(super) const VICTIM: RobotId = RobotId(0);
@@ -76,11 +77,9 @@ impl AttackSwarm {
             child::open_router(port, secure.then_some(certs.as_path()), robots).await?;
         let people = world_service::config::WorldConfig::default().people.names;
         let roster: Vec<String> = people.iter().map(|p| p.0.clone()).collect();
-        let recipe = Recipe {
+        let mut recipe = Recipe {
             stats_json: true,
             secure: secure.then(|| certs.clone()),
-            world_flags: vec!["--perception".into(), "parametric".into()],
-            agent_flags: vec!["--people".into(), roster.join(",")],
             ..Recipe::new(
                 &run,
                 &endpoint,
@@ -89,6 +88,8 @@ impl AttackSwarm {
                 speed,
             )
         };
+        recipe.world.sim.perception = world_service::PerceptionKind::Parametric;
+        recipe.agent.brain.people = roster;
         recipe.check_binaries(false)?;
         let keys = KeySpace::new(&run)?;
         let watch = Arc::new(Mutex::new(Watch::default()));

@@ -13,6 +13,7 @@ use protocol::*;
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
+use swarm_zenoh::ZenohSession;
 
 /// How long each attack lasts, and the pause after it before its effect is judged.
 const BURST: Duration = Duration::from_secs(2);
@@ -107,7 +108,7 @@ async fn attack_all(s: &mut AttackSwarm) -> anyhow::Result<Vec<AttackRow>> {
     // The stolen sighting key, read once.
     let signer = if s.secure {
         Some(
-            swarm_net::secure::CertDir(s.certs.clone())
+            swarm_zenoh::secure::CertDir(s.certs.clone())
                 .sighting(s.attacker())?
                 .0,
         )
@@ -143,11 +144,11 @@ async fn connect_attacks(s: &AttackSwarm) -> anyhow::Result<Vec<AttackRow>> {
         no_cert
             .insert_json5("transport/link/tls/root_ca_certificate", &format!("{ca:?}"))
             .map_err(zerr)?;
-        let mut foreign = swarm_net::ZenohArgs {
+        let mut foreign = swarm_zenoh::ZenohArgs {
             connect: vec![s.endpoint.clone()],
             secure: Some(s.foreign.clone()),
             identity: Some(format!("robot-{}", s.attacker().0)),
-            ..swarm_net::ZenohArgs::default()
+            ..swarm_zenoh::ZenohArgs::default()
         }
         .config()?;
         // Trusting the swarm's CA, presenting a stranger's certificate.
@@ -289,7 +290,7 @@ impl Attacker<'_> {
                 paused: false,
                 speed: Some(self.s.speed),
             };
-            swarm_net::put(&self.s.router, &self.s.keys.control(), &resume).await?;
+            swarm_zenoh::put(&self.s.router, &self.s.keys.control(), &resume).await?;
             tokio::time::sleep(SETTLE).await;
         }
         Ok(row(

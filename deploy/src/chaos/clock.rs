@@ -33,7 +33,7 @@ impl Harness {
             let _ = self.agents[id].stop(Duration::from_secs(5)).await;
             self.launcher
                 .extra_of
-                .insert(id, vec!["--clock-offset-ms".into(), offset.to_string()]);
+                .insert(id, super::harness::AgentFault::ClockOffset(offset));
             self.agents[id] = self.launcher.agent(id)?;
         }
         tokio::time::sleep(SKEWED_FOR).await;

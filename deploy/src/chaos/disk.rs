@@ -158,7 +158,7 @@ impl Harness {
             Self::kill9(&mut self.agents[victim]).await;
             self.launcher
                 .extra_of
-                .insert(victim, vec!["--chaos-power-cut".into(), op.to_string()]);
+                .insert(victim, super::harness::AgentFault::PowerCut(op));
             self.agents[victim] = self.launcher.agent(victim)?;
             let started = Instant::now();
             while self.agents[victim].try_status().is_none() {

@@ -7,11 +7,13 @@ use super::{netns, proxy, ChaosSpec};
 use crate::procs::child::{self, Proc};
 use crate::procs::recipe::{ProcSpec, Recipe, WorldRun};
 use protocol::*;
+use robot_agent::cli::ClockRuleArg;
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-use swarm_net::{subscribe, InputStats, ZenohArgs};
+use swarm_zenoh::{subscribe, InputStats, ZenohArgs, ZenohSession};
+use world_service::PerceptionKind;
 
 pub(super) const SETTLE: Duration = Duration::from_secs(3);
 pub(super) const RECONNECT_LIMIT: Duration = Duration::from_secs(30);
@@ -31,7 +33,7 @@ pub(super) const CONVERGE_LIMIT: Duration = Duration::from_secs(20);
 /// The chaos swarm's radio range, m: every robot in range of every other, so what the checker
 /// measures is the network's doing, not the floor's (robots in far rooms would otherwise meet
 /// only by chance).
-const CHAOS_RANGE_M: &str = "100";
+const CHAOS_RANGE_M: f64 = 100.0;
 
 /// What the observer session has seen.
 #[derive(Default)]
@@ -92,6 +94,15 @@ impl Radio {
     }
 }
 
+/// A fault a scenario puts into one robot's next start.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum AgentFault {
+    /// The state file's disk dies at this operation (`--chaos-power-cut`).
+    PowerCut(u64),
+    /// The robot's clock runs this many ms ahead (`--clock-offset-ms`).
+    ClockOffset(i64),
+}
+
 /// How the chaos swarm's processes are started: the recipe (with `--state-dir` for every agent),
 /// each robot's radio link, and what the world is told.
 pub(super) struct Launcher {
@@ -106,8 +117,8 @@ pub(super) struct Launcher {
     physical_clock: bool,
     /// Robots whose state lives elsewhere (the disk-full scenario's tmpfs).
     pub(super) state_dir_of: HashMap<usize, PathBuf>,
-    /// Flags a scenario adds to one robot's next start (a power cut, a clock offset).
-    pub(super) extra_of: HashMap<usize, Vec<String>>,
+    /// What a scenario does to one robot's next start (a power cut, a clock offset).
+    pub(super) extra_of: HashMap<usize, AgentFault>,
 }
 
 impl Launcher {
@@ -116,21 +127,24 @@ impl Launcher {
     }
 
     fn agent_spec(&self, id: usize, body: &str, radio: &str) -> ProcSpec {
-        let state = self.state_dir_of.get(&id).unwrap_or(&self.state_dir);
-        let mut extra = vec![
-            "--radio-connect".to_string(),
-            radio.to_string(),
-            "--state-dir".into(),
-            state.display().to_string(),
-        ];
-        if self.sabotaged == Some(id) {
-            extra.push("--chaos-drop-gossip".into());
-        }
+        let mut a = self.recipe.agent_args(id, body);
+        a.radio_connect = vec![radio.to_string()];
+        a.state_dir = Some(
+            self.state_dir_of
+                .get(&id)
+                .unwrap_or(&self.state_dir)
+                .clone(),
+        );
+        a.chaos_drop_gossip = self.sabotaged == Some(id);
         if self.physical_clock {
-            extra.extend(["--clock-rule".into(), "physical".into()]);
+            a.clock_rule = ClockRuleArg::Physical;
         }
-        extra.extend(self.extra_of.get(&id).into_iter().flatten().cloned());
-        self.recipe.agent_via(id, body, &extra)
+        match self.extra_of.get(&id) {
+            Some(AgentFault::PowerCut(op)) => a.chaos_power_cut = Some(*op),
+            Some(AgentFault::ClockOffset(ms)) => a.clock_offset_ms = *ms,
+            None => {}
+        }
+        self.recipe.agent_proc(a)
     }
 
     /// Where the agents append their histories.
@@ -209,26 +223,8 @@ impl Harness {
         let run = format!("chaos-{}", std::process::id());
         let state_dir = std::env::temp_dir().join(format!("swarm-{run}-state"));
         let _ = std::fs::remove_dir_all(&state_dir);
-        let recipe = Recipe {
+        let mut recipe = Recipe {
             stats_json: true,
-            agent_flags: vec![
-                "--history-dir".into(),
-                state_dir.join("history").display().to_string(),
-                "--range".into(),
-                CHAOS_RANGE_M.into(),
-            ],
-            // One queue for all robots, first come first served: the face-flood sabotage.
-            face_flags: if spec.sabotage_fifo_face {
-                vec!["--queue-per-robot".into(), "256".into()]
-            } else {
-                Vec::new()
-            },
-            // Faults are the subject here; perception is real only where a scenario needs the
-            // face service.
-            world_flags: vec![
-                "--perception".into(),
-                if images { "images" } else { "parametric" }.into(),
-            ],
             ..Recipe::new(
                 &run,
                 &endpoint,
@@ -236,6 +232,19 @@ impl Harness {
                 child::bin_dir(spec.bin_dir.as_deref())?,
                 spec.speed,
             )
+        };
+        recipe.agent.history_dir = Some(state_dir.join("history"));
+        recipe.agent.brain.range = CHAOS_RANGE_M;
+        // One queue for all robots, first come first served: the face-flood sabotage.
+        if spec.sabotage_fifo_face {
+            recipe.face.batch.queue_per_robot = 256;
+        }
+        // Faults are the subject here; perception is real only where a scenario needs the face
+        // service.
+        recipe.world.sim.perception = if images {
+            PerceptionKind::Images
+        } else {
+            PerceptionKind::Parametric
         };
         recipe.check_binaries(images)?;
         child::binary(&recipe.bins, "swarm")?;

@@ -14,13 +14,14 @@ use super::lan::Lan;
 use super::report::FaultRow;
 use super::ChaosSpec;
 use crate::procs::child;
-use crate::procs::recipe::ProcSpec;
+use crate::procs::recipe::{ProcArgs, ProcSpec};
 use protocol::{Belief, Clock, KeySpace, RobotId, SimTime};
 use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-use swarm_net::{subscribe, InputStats, ZenohArgs};
+use swarm_zenoh::ZenohSession;
+use swarm_zenoh::{subscribe, InputStats, ZenohArgs};
 
 const HOSTS: usize = 3;
 const ROBOTS_PER_HOST: usize = 2;
@@ -35,28 +36,45 @@ fn robots_of(k: usize) -> Vec<usize> {
 }
 
 /// Host `k`'s compose file: what the user of host `k` would write.
-fn host_file(k: usize, lan: &Lan, run: &str, speed: f64, seed: u64, dir: &Path) -> String {
+fn host_file(
+    k: usize,
+    lan: &Lan,
+    run: &str,
+    speed: f64,
+    seed: u64,
+    dir: &Path,
+) -> anyhow::Result<String> {
+    let mut world_flags: world_service::cli::WorldArgs = swarm_args::defaults()?;
+    world_flags.sim.perception = world_service::PerceptionKind::Parametric;
+    let mut robot_flags: robot_agent::cli::AgentArgs = swarm_args::defaults()?;
+    robot_flags.history_dir = Some(dir.join("history"));
+    robot_flags.brain.range = 100.0;
+    let toml_list = |words: Vec<String>| -> String {
+        let quoted: Vec<String> = words.iter().map(|w| format!("{w:?}")).collect();
+        format!("[{}]", quoted.join(", "))
+    };
     // Each host connects to the hosts before it: the links are two-way, so that is a full mesh.
     let peers: Vec<String> = (0..k)
         .map(|j| format!("\"{}:{PORT}\"", lan.hosts[j].1))
         .collect();
     let ids: Vec<String> = robots_of(k).iter().map(usize::to_string).collect();
-    format!(
+    Ok(format!(
         "run = \"{run}\"\nenv = \"A\"\nrobots = {robots}\nspeed = {speed}\nseed = {seed}\n\
          router_port = {PORT}\nrestart = \"on-failure\"\nmax_restarts = 3\n\
          state_dir = \"{state}\"\n\n\
-         [world]\nargs = [\"--perception\", \"parametric\"]\n\n\
-         [robot]\nargs = [\"--history-dir\", \"{history}\", \"--range\", \"100\"]\n\n\
+         [world]\nargs = {world_args}\n\n\
+         [robot]\nargs = {robot_args}\n\n\
          [host]\naddress = \"{address}\"\npeers = [{peers}]\nrobot_ids = [{ids}]\nworld = {world}\n\
          # The LAN exists only between this test's namespaces.\ninsecure = true\n",
         robots = HOSTS * ROBOTS_PER_HOST,
         state = dir.join("state").display(),
-        history = dir.join("history").display(),
+        world_args = toml_list(world_flags.to_args()?),
+        robot_args = toml_list(robot_flags.to_args()?),
         address = lan.hosts[k].1,
         peers = peers.join(", "),
         ids = ids.join(", "),
         world = k == 0,
-    )
+    ))
 }
 
 pub(super) async fn run(spec: &ChaosSpec) -> anyhow::Result<FaultRow> {
@@ -70,20 +88,23 @@ pub(super) async fn run(spec: &ChaosSpec) -> anyhow::Result<FaultRow> {
     let mut ups = Vec::new();
     for k in 0..HOSTS {
         let file = dir.join(format!("host-{k}.toml"));
-        std::fs::write(&file, host_file(k, &lan, &run, spec.speed, spec.seed, &dir))?;
-        let up = ProcSpec {
-            name: format!("host-{k}"),
-            colour: 20 + k,
-            program: swarm.clone(),
-            args: vec![
+        std::fs::write(
+            &file,
+            host_file(k, &lan, &run, spec.speed, spec.seed, &dir)?,
+        )?;
+        let up = ProcSpec::new(
+            format!("host-{k}"),
+            20 + k,
+            swarm.clone(),
+            ProcArgs::Swarm(vec![
                 "up".into(),
                 "--file".into(),
                 file.display().to_string(),
                 "--no-viewer".into(),
                 "--bin-dir".into(),
                 bins.display().to_string(),
-            ],
-        };
+            ]),
+        );
         ups.push(up.wrapped(&lan.exec(k)).spawn()?);
     }
     let outcome = partition_and_check(&lan, &run, &dir).await;

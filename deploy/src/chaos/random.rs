@@ -2,7 +2,7 @@
 //! and heal at their drawn times, overlapping, and the history checker scores the epoch once the
 //! last has healed (one report row per epoch, fault `random`).
 
-use super::harness::Harness;
+use super::harness::{AgentFault, Harness};
 use super::report::FaultRow;
 use super::schedule::Planned;
 use super::stall::signal;
@@ -106,14 +106,14 @@ impl Harness {
             "world-crash" => Self::kill9(&mut self.world).await,
             "power-loss" | "clock-skew" => {
                 let v = self.victim(p)?;
-                let param = p.param.unwrap_or(0).to_string();
-                let flag = if p.fault == "power-loss" {
-                    "--chaos-power-cut"
+                let param = p.param.unwrap_or(0);
+                let fault = if p.fault == "power-loss" {
+                    AgentFault::PowerCut(param.unsigned_abs())
                 } else {
-                    "--clock-offset-ms"
+                    AgentFault::ClockOffset(param)
                 };
                 let _ = self.agents[v].stop(Duration::from_secs(5)).await;
-                self.launcher.extra_of.insert(v, vec![flag.into(), param]);
+                self.launcher.extra_of.insert(v, fault);
                 self.agents[v] = self.launcher.agent(v)?;
             }
             other => anyhow::bail!("the random schedule has no fault {other:?}"),

@@ -2,7 +2,7 @@
 //! processes over Zenoh one configuration after another (`--distributed`).
 
 use super::print_summary;
-use super::run::{agent_flags, runtime, unique_run_name};
+use super::run::{runtime, templates, unique_run_name};
 use crate::cli::{parameter_table, ExperimentArgs};
 use crate::procs::distributed::{self, RunSpec};
 use crate::report;
@@ -95,6 +95,7 @@ pub fn distributed(args: &ExperimentArgs) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
     let bar = indicatif::ProgressBar::new(jobs.len() as u64);
     let mut results: Vec<RunResult> = Vec::new();
+    let (world, agent) = templates(&args.model, &args.body, None)?;
     for (e, robots, run, seed) in jobs {
         let plan = spec.environments[e].clone();
         let run_spec = RunSpec {
@@ -107,18 +108,9 @@ pub fn distributed(args: &ExperimentArgs) -> anyhow::Result<()> {
             run_name: format!("{}-{}-{robots}-{run}", unique_run_name(), plan.name),
             router_port: 0,
             bin_dir: args.bin_dir.clone(),
-            world_flags: [
-                args.model.sim.flags(),
-                args.body.world_flags(),
-                spec.geometry.flags(),
-            ]
-            .concat(),
-            agent_flags: [
-                agent_flags(&args.model, None),
-                args.body.agent_flags(),
-                spec.geometry.flags(),
-            ]
-            .concat(),
+            world: world.clone(),
+            agent: agent.clone(),
+            geometry: spec.geometry,
             face_services: args.model.face_services(),
             // A batch of runs: watch one with `swarm run`.
             viewer: None,

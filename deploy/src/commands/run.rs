@@ -2,11 +2,13 @@
 //! and `processes.json`.
 
 use super::print_summary;
-use crate::cli::{ModelArgs, RunCommandArgs};
+use crate::cli::{BodyArgs, ModelArgs, RunCommandArgs};
 use crate::procs::distributed::{self, RunSpec};
 use crate::report;
 use anyhow::Context;
+use robot_agent::cli::AgentArgs;
 use swarm_files::PlanSource;
+use world_service::cli::WorldArgs;
 
 pub(super) fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
     tokio::runtime::Builder::new_multi_thread()
@@ -15,12 +17,24 @@ pub(super) fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
         .context("starting the async runtime")
 }
 
-pub(super) fn agent_flags(model: &ModelArgs, cell_size: Option<f64>) -> Vec<String> {
-    let mut v = model.brain_args().flags();
-    if let Some(c) = cell_size {
-        v.extend(["--cell-size".to_string(), c.to_string()]);
+/// The world's and the agents' flags for a run of this model and body.
+pub(super) fn templates(
+    model: &ModelArgs,
+    body: &BodyArgs,
+    cell_size: Option<f64>,
+) -> anyhow::Result<(WorldArgs, AgentArgs)> {
+    let mut world: WorldArgs = swarm_args::defaults()?;
+    world.sim = model.sim.clone();
+    let mut agent: AgentArgs = swarm_args::defaults()?;
+    agent.brain = model.brain_args();
+    agent.cell_size = cell_size;
+    if body.ros2() {
+        world.ros2 = true;
+        world.ros_graph = body.graph.clone();
+        agent.body = robot_agent::cli::BodyKind::Ros2;
+        agent.ros2.graph = body.graph.clone();
     }
-    v
+    Ok((world, agent))
 }
 
 pub(super) fn unique_run_name() -> String {
@@ -53,6 +67,8 @@ pub fn run(args: &RunCommandArgs) -> anyhow::Result<()> {
     let state = args.out.join("state");
     std::fs::create_dir_all(&state).with_context(|| format!("creating {}", state.display()))?;
     let state = std::fs::canonicalize(&state)?;
+    let (world, mut agent) = templates(&args.model, &args.body, args.cell_size)?;
+    agent.state_dir = Some(state);
     let spec = RunSpec {
         plan: plan.clone(),
         plan_arg,
@@ -63,19 +79,9 @@ pub fn run(args: &RunCommandArgs) -> anyhow::Result<()> {
         run_name: args.run_name.clone().unwrap_or_else(unique_run_name),
         router_port: args.router_port,
         bin_dir: args.bin_dir.clone(),
-        world_flags: [
-            args.model.sim.flags(),
-            args.body.world_flags(),
-            geometry.flags(),
-        ]
-        .concat(),
-        agent_flags: [
-            agent_flags(&args.model, args.cell_size),
-            args.body.agent_flags(),
-            geometry.flags(),
-            vec!["--state-dir".into(), state.display().to_string()],
-        ]
-        .concat(),
+        world,
+        agent,
+        geometry,
         face_services: args.model.face_services(),
         viewer: args.viewer.addr(),
         range: args.model.brain.range,

@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use std::process::Stdio;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
+use swarm_zenoh::ZenohSession;
 use tokio::io::{AsyncBufReadExt, BufReader};
 use tokio::process::{Child, Command};
 
@@ -53,9 +54,19 @@ fn colour(i: usize) -> &'static str {
     C[i % C.len()]
 }
 
-/// Start `program args..` as `name`; `index` picks its log colour.
-pub fn spawn(name: &str, index: usize, program: &Path, args: &[String]) -> anyhow::Result<Proc> {
+/// Start `program args..` as `name`, without the environment variables `env_remove`; `index`
+/// picks its log colour.
+pub fn spawn(
+    name: &str,
+    index: usize,
+    program: &Path,
+    args: &[String],
+    env_remove: &[String],
+) -> anyhow::Result<Proc> {
     let mut cmd = Command::new(program);
+    for var in env_remove {
+        cmd.env_remove(var);
+    }
     cmd.args(args)
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
@@ -262,7 +273,7 @@ pub async fn open_router(
     robots: usize,
 ) -> anyhow::Result<(zenoh::Session, String)> {
     let proto = if secure.is_some() {
-        swarm_net::secure::SECURE_PROTOCOL
+        swarm_zenoh::secure::SECURE_PROTOCOL
     } else {
         "tcp"
     };

@@ -5,7 +5,7 @@
 //! with the certificates of a `./certs` volume (`swarm certs --out deploy/certs --host router`) and
 //! the router's access control; `--insecure` writes the plain-TCP variant.
 
-use super::recipe::{ProcSpec, Recipe, WorldRun};
+use super::recipe::{ProcArgs, ProcSpec, Recipe, WorldRun};
 use std::path::PathBuf;
 use swarm_files::PlanSource;
 
@@ -20,24 +20,9 @@ pub fn docker_compose(robots: usize, speed: f64, env: &str, insecure: bool, ros2
     let proto = if insecure {
         "tcp"
     } else {
-        swarm_net::secure::SECURE_PROTOCOL
+        swarm_zenoh::secure::SECURE_PROTOCOL
     };
-    let recipe = Recipe {
-        // Images to the face service: the whole system, as deployed.
-        world_flags: [
-            vec!["--perception".to_string(), "images".into()],
-            if ros2 {
-                vec!["--ros2".to_string()]
-            } else {
-                vec![]
-            },
-        ]
-        .concat(),
-        agent_flags: if ros2 {
-            vec!["--body".into(), "ros2".into()]
-        } else {
-            vec![]
-        },
+    let mut recipe = Recipe {
         secure: (!insecure).then(|| PathBuf::from(CERTS)),
         ..Recipe::new(
             "default",
@@ -48,18 +33,22 @@ pub fn docker_compose(robots: usize, speed: f64, env: &str, insecure: bool, ros2
             speed,
         )
     };
+    // Images to the face service: the whole system, as deployed.
+    recipe.world.sim.perception = world_service::PerceptionKind::Images;
+    recipe.world.ros2 = ros2;
+    if ros2 {
+        recipe.agent.body = robot_agent::cli::BodyKind::Ros2;
+    }
     let mut router = recipe.router("router", 0, &format!("{proto}/0.0.0.0:7447"), &[]);
-    if insecure {
-        // Asked for: plain TCP on the compose network.
-        router.args.push("--insecure".into());
-    } else {
-        // Docker numbers replicas from 1: ids 1..=robots get their access rules.
-        router.args.extend([
-            "--secure".into(),
-            CERTS.into(),
-            "--robots".into(),
-            (robots + 1).to_string(),
-        ]);
+    if let ProcArgs::Router(r) = &mut router.args {
+        if insecure {
+            // Asked for: plain TCP on the compose network.
+            r.insecure = true;
+        } else {
+            // Docker numbers replicas from 1: ids 1..=robots get their access rules.
+            r.secure = Some(PathBuf::from(CERTS));
+            r.robots = robots + 1;
+        }
     }
     let volume = (!insecure).then(|| format!("volumes:\n      - ./certs:{CERTS}:ro"));
     let volumes: Vec<String> = volume.into_iter().collect();
@@ -69,12 +58,12 @@ pub fn docker_compose(robots: usize, speed: f64, env: &str, insecure: bool, ros2
         duration_s: 0.0,
     });
     let face = recipe.face(0);
-    let mut robot = recipe.agent(0);
-    if let Some(i) = robot.args.iter().position(|a| a == "--id") {
-        robot.args.drain(i..i + 2);
-    }
-    // Records survive a robot container's restart: one named volume, a file per robot id.
-    robot.args.extend(["--state-dir".into(), STATE.into()]);
+    let mut agent = recipe.agent_args(0, &recipe.endpoint);
+    // Each container finds its own id; records survive its restart: one named volume, a file
+    // per robot id.
+    agent.id = None;
+    agent.state_dir = Some(PathBuf::from(STATE));
+    let robot = recipe.agent_proc(agent);
     let mut robot_volumes = vec![format!("./certs:{CERTS}:ro")];
     if insecure {
         robot_volumes.clear();
@@ -132,8 +121,9 @@ pub fn docker_compose(robots: usize, speed: f64, env: &str, insecure: bool, ros2
 }
 
 fn service(name: &str, p: &ProcSpec, extra: &[String], depends_on: Option<&str>) -> String {
-    let words: Vec<String> = std::iter::once(p.program.display().to_string())
-        .chain(p.args.iter().cloned())
+    let (program, args) = p.argv().expect("the recipe's flags are plain data");
+    let words: Vec<String> = std::iter::once(program.display().to_string())
+        .chain(args)
         .map(|w| format!("{w:?}"))
         .collect();
     let mut s = format!(
@@ -152,6 +142,8 @@ fn service(name: &str, p: &ProcSpec, extra: &[String], depends_on: Option<&str>)
 #[cfg(test)]
 mod tests {
     use super::*;
+    use robot_agent::cli::AgentArgs;
+    use world_service::cli::WorldArgs;
 
     #[test]
     fn the_checked_in_compose_file_is_the_recipes() {
@@ -161,17 +153,41 @@ mod tests {
             file, generated,
             "deploy/docker-compose.yml is stale: run `swarm compose --robots 12 --speed 5 --env A > deploy/docker-compose.yml`"
         );
-        assert!(generated.contains("\"robot-agent\", \"--run\", \"default\""));
-        assert!(!generated.contains("--id"));
-        assert!(
-            generated.contains("\"--state-dir\", \"/state\"")
-                && generated.contains("robot-state:/state")
+        // Each service's command is its binary's flags, parsed back to what the recipe meant.
+        let command = |name: &str, text: &str| -> Vec<String> {
+            let line = text
+                .lines()
+                .skip_while(|l| l.trim() != format!("{name}:"))
+                .find(|l| l.trim_start().starts_with("command:"))
+                .unwrap_or_else(|| panic!("no {name} command"));
+            let list = line.split_once('[').unwrap().1.trim_end_matches(']');
+            list.split(", ")
+                .skip(1)
+                .map(|w| w.trim_matches('"').to_string())
+                .collect()
+        };
+        let robot: AgentArgs = swarm_args::parse_bare(&command("robot", &generated)).unwrap();
+        assert_eq!(robot.id, None, "each container finds its own id");
+        assert_eq!(robot.swarm.run, "default");
+        assert_eq!(
+            robot.state_dir.as_deref(),
+            Some(std::path::Path::new(STATE))
         );
-        assert!(generated.contains("\"--secure\", \"/certs\""));
+        assert!(generated.contains("robot-state:/state"));
+        assert_eq!(
+            robot.zenoh.secure.as_deref(),
+            Some(std::path::Path::new(CERTS))
+        );
+        assert_eq!(robot.zenoh.connect, ["quic/router:7447"]);
+        let world: WorldArgs = swarm_args::parse_bare(&command("world", &generated)).unwrap();
+        assert_eq!((world.robots, world.speed), (12, 5.0));
+        assert_eq!(world.sim.perception, world_service::PerceptionKind::Images);
         assert!(!generated.contains("--insecure") && !generated.contains("tcp/"));
         let plain = docker_compose(12, 5.0, "A", true, false);
         assert!(plain.contains("--insecure") && !plain.contains("/certs"));
         let ros2 = docker_compose(12, 5.0, "A", true, true);
-        assert!(ros2.contains("\"--ros2\"") && ros2.contains("\"--body\", \"ros2\""));
+        let world: WorldArgs = swarm_args::parse_bare(&command("world", &ros2)).unwrap();
+        let robot: AgentArgs = swarm_args::parse_bare(&command("robot", &ros2)).unwrap();
+        assert!(world.ros2 && robot.body == robot_agent::cli::BodyKind::Ros2);
     }
 }

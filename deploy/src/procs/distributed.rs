@@ -5,13 +5,15 @@
 use super::child::{self, Proc};
 use super::recipe::{Recipe, WorldRun};
 use protocol::{Belief, FloorPlan, KeySpace, MoveEvent, SimTime};
+use robot_agent::cli::AgentArgs;
 use std::path::PathBuf;
 use std::sync::{mpsc, Arc};
 use std::time::Duration;
-use swarm_net::{subscribe, InputStats};
 use swarm_sim::experiment::RunResult;
 use swarm_sim::metrics;
 use swarm_sim::trace::{BeliefUpdate, Trace};
+use swarm_zenoh::{subscribe, InputStats};
+use world_service::cli::WorldArgs;
 
 /// Everything one distributed run needs.
 #[derive(Debug, Clone)]
@@ -26,9 +28,12 @@ pub struct RunSpec {
     pub run_name: String,
     pub router_port: u16,
     pub bin_dir: Option<PathBuf>,
-    /// Extra flags for the world-service and for every robot-agent.
-    pub world_flags: Vec<String>,
-    pub agent_flags: Vec<String>,
+    /// The world-service's and every robot-agent's flags (model, body); the recipe sets the
+    /// run's own (name, router, plan, ids, clock) on them.
+    pub world: WorldArgs,
+    pub agent: AgentArgs,
+    /// Scale and door width every process applies to the plan.
+    pub geometry: protocol::PlanGeometry,
     /// face-service processes to start (0: the frames carry identities already).
     pub face_services: usize,
     /// Serve the live viewer here, drawing radio ranges of `range` m.
@@ -68,8 +73,9 @@ pub async fn run(spec: &RunSpec) -> anyhow::Result<RunOutput> {
     let recipe = Recipe {
         stats_json: true,
         secure: secure.clone(),
-        world_flags: spec.world_flags.clone(),
-        agent_flags: spec.agent_flags.clone(),
+        world: spec.world.clone(),
+        agent: spec.agent.clone(),
+        geometry: spec.geometry,
         ..Recipe::new(
             &spec.run_name,
             &endpoint,
@@ -138,7 +144,7 @@ pub async fn run(spec: &RunSpec) -> anyhow::Result<RunOutput> {
     let outcome = tokio::select! {
         s = world.wait() => s.map(Some),
         _ = tokio::time::sleep(limit) => Ok(None),
-        _ = swarm_net::shutdown_signal() => Err(anyhow::anyhow!("interrupted")),
+        _ = swarm_zenoh::shutdown_signal() => Err(anyhow::anyhow!("interrupted")),
     };
     let mut process_stats = Vec::new();
     let status = match outcome {

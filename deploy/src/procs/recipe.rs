@@ -1,11 +1,53 @@
 //! The process recipe: the one place that knows how each process of a swarm is started: its
-//! program, its name and log colour, and its flags (run name, router, floor plan, model flags,
-//! ids, clock). `swarm run`, `swarm up`, `swarm chaos` and the benches start processes only
-//! through it, so a flag every agent needs is one line here.
+//! program, its name and log colour, and its flags as a typed value (run name, router, floor
+//! plan, model flags, ids, clock) of the binary's own flags struct. `swarm run`, `swarm up`,
+//! `swarm chaos`, compose generation and the benches start processes only through it; no flag
+//! of another binary is written here as a string.
 
 use super::child::{self, Proc};
+use super::router::RouterArgs;
+use face_service::cli::ServeArgs;
+use robot_agent::cli::AgentArgs;
 use std::path::{Path, PathBuf};
+use swarm_args::SwarmArgs;
 use swarm_files::PlanSource;
+use world_service::cli::WorldArgs;
+
+/// A process's command line as a typed value: the flags struct its binary parses.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ProcArgs {
+    World(Box<WorldArgs>),
+    Agent(Box<AgentArgs>),
+    Face(Box<ServeArgs>),
+    Router(Box<RouterArgs>),
+    /// A command of `swarm` itself (e.g. `up --file F`), as its words.
+    Swarm(Vec<String>),
+}
+
+impl ProcArgs {
+    /// The words after the program's name.
+    pub fn words(&self) -> anyhow::Result<Vec<String>> {
+        match self {
+            ProcArgs::World(w) => w.to_args(),
+            ProcArgs::Agent(a) => a.to_args(),
+            ProcArgs::Face(f) => f.to_args(),
+            ProcArgs::Router(r) => r.to_args(),
+            ProcArgs::Swarm(words) => Ok(words.clone()),
+        }
+    }
+
+    /// The environment variables the binary would read for flags the command line leaves at
+    /// their defaults: removed from the child's environment, so its command line decides.
+    fn env_names(&self) -> Vec<String> {
+        match self {
+            ProcArgs::World(_) => swarm_args::env_names::<WorldArgs>(),
+            ProcArgs::Agent(_) => swarm_args::env_names::<AgentArgs>(),
+            ProcArgs::Face(_) => swarm_args::env_names::<ServeArgs>(),
+            ProcArgs::Router(_) => swarm_args::env_names::<RouterArgs>(),
+            ProcArgs::Swarm(_) => swarm_args::env_names::<swarm_args::ZenohArgs>(),
+        }
+    }
+}
 
 /// One process to start: what `docker-compose` calls a service's command.
 #[derive(Debug, Clone, PartialEq)]
@@ -14,36 +56,58 @@ pub struct ProcSpec {
     /// Picks its log colour.
     pub colour: usize,
     pub program: PathBuf,
-    pub args: Vec<String>,
+    pub args: ProcArgs,
+    /// Started through this (e.g. `ip netns exec NAME`), if not empty.
+    pub launcher: Vec<String>,
 }
 
 impl ProcSpec {
+    pub fn new(name: impl Into<String>, colour: usize, program: PathBuf, args: ProcArgs) -> Self {
+        ProcSpec {
+            name: name.into(),
+            colour,
+            program,
+            args,
+            launcher: Vec::new(),
+        }
+    }
+
+    /// What is executed: the launcher's program (or ours), and every word after it.
+    pub fn argv(&self) -> anyhow::Result<(PathBuf, Vec<String>)> {
+        let mut words = self.args.words()?;
+        let Some((launcher, first)) = self.launcher.split_first() else {
+            return Ok((self.program.clone(), words));
+        };
+        let mut all = first.to_vec();
+        all.push(self.program.display().to_string());
+        all.append(&mut words);
+        Ok((PathBuf::from(launcher), all))
+    }
+
     pub fn spawn(&self) -> anyhow::Result<Proc> {
-        child::spawn(&self.name, self.colour, &self.program, &self.args)
+        let (program, args) = self.argv()?;
+        child::spawn(
+            &self.name,
+            self.colour,
+            &program,
+            &args,
+            &self.args.env_names(),
+        )
     }
 
     /// The same process, started through `launcher` (e.g. `ip netns exec NAME`).
     pub fn wrapped(self, launcher: &[String]) -> ProcSpec {
-        let Some((program, first)) = launcher.split_first() else {
-            return self;
-        };
-        let mut args = first.to_vec();
-        args.push(self.program.display().to_string());
-        args.extend(self.args);
         ProcSpec {
-            program: PathBuf::from(program),
-            args,
+            launcher: launcher.to_vec(),
             ..self
         }
     }
 
     /// Start the world's clock at `t` simulated seconds (a restarted world resumes the run).
     pub fn resume_at(&mut self, t: f64) {
-        if let Some(i) = self.args.iter().position(|a| a == "--start-at") {
-            self.args.drain(i..(i + 2).min(self.args.len()));
+        if let ProcArgs::World(w) = &mut self.args {
+            w.start_at = (t * 1000.0).round() / 1000.0;
         }
-        self.args
-            .extend(["--start-at".to_string(), format!("{t:.3}")]);
     }
 }
 
@@ -55,17 +119,19 @@ pub struct Recipe {
     /// The router the processes' main sessions connect to.
     pub endpoint: String,
     pub plan: PlanSource,
+    /// Scale and door width every process applies to the plan.
+    pub geometry: protocol::PlanGeometry,
     /// Where `swarm`, `world-service`, `robot-agent` and `face-service` are.
     pub bins: PathBuf,
     /// Simulated seconds per real second.
     pub speed: f64,
     /// Each process prints its statistics as one JSON line on stdout when it stops.
     pub stats_json: bool,
-    /// Flags passed on to every world, agent and face service (model parameters, a compose
-    /// file's `args`).
-    pub world_flags: Vec<String>,
-    pub agent_flags: Vec<String>,
-    pub face_flags: Vec<String>,
+    /// Every world, agent and face service starts from these (model parameters, a compose
+    /// file's `args`); the recipe sets run, router, plan, ids and clock on them.
+    pub world: WorldArgs,
+    pub agent: AgentArgs,
+    pub face: ServeArgs,
     /// Mutual TLS with the certificates in this directory: each process connects as its role
     /// (`robot-<id>`, `world`, `face`).
     pub secure: Option<PathBuf>,
@@ -81,18 +147,19 @@ pub struct WorldRun {
 }
 
 impl Recipe {
-    /// A recipe with no extra flags.
+    /// A recipe whose processes run with their default flags.
     pub fn new(run: &str, endpoint: &str, plan: PlanSource, bins: PathBuf, speed: f64) -> Recipe {
         Recipe {
             run: run.to_string(),
             endpoint: endpoint.to_string(),
             plan,
+            geometry: protocol::PlanGeometry::default(),
             bins,
             speed,
             stats_json: false,
-            world_flags: Vec::new(),
-            agent_flags: Vec::new(),
-            face_flags: Vec::new(),
+            world: swarm_args::defaults().expect("every world flag has a default"),
+            agent: swarm_args::defaults().expect("every agent flag has a default"),
+            face: swarm_args::defaults().expect("every face flag has a default"),
             secure: None,
         }
     }
@@ -112,98 +179,101 @@ impl Recipe {
         self.bins.join(name)
     }
 
-    /// Flags of every swarm process: run, router, floor plan, then `extra`.
-    fn common(&self, endpoint: &str, extra: &[String]) -> Vec<String> {
-        let mut v = vec![
-            "--run".to_string(),
-            self.run.clone(),
-            "--connect".into(),
-            endpoint.to_string(),
-        ];
-        v.extend(self.plan.flags());
-        if let Some(dir) = &self.secure {
-            v.extend(["--secure".into(), dir.display().to_string()]);
+    /// Run, plan and geometry: what every process of the swarm must agree on.
+    fn swarm(&self) -> SwarmArgs {
+        SwarmArgs {
+            run: self.run.clone(),
+            floor_scale: self.geometry.scale,
+            door_width: self.geometry.door_width,
+            ..SwarmArgs::default()
         }
-        v.extend(extra.iter().cloned());
-        if self.stats_json {
-            v.push("--stats-json".into());
-        }
-        v
+        .with_plan(&self.plan)
     }
 
-    /// Agent flags that depend on the speed: at `speed` x real time the robots' clocks (their
-    /// last sensor readings) differ by their lag times the speed, so the future-record tolerance
-    /// allows half a wall second of it.
-    fn agent_speed_args(&self) -> Vec<String> {
-        let tolerance = (500.0 * self.speed).max(2000.0).round() as u64;
-        vec!["--future-tolerance-ms".into(), tolerance.to_string()]
+    /// The session flags of a process reaching its router at `endpoint`.
+    fn zenoh(&self, template: &swarm_args::ZenohArgs, endpoint: &str) -> swarm_args::ZenohArgs {
+        swarm_args::ZenohArgs {
+            connect: vec![endpoint.to_string()],
+            secure: self.secure.clone().or_else(|| template.secure.clone()),
+            ..template.clone()
+        }
     }
 
     /// The world-service of a run.
     pub fn world(&self, run: WorldRun) -> ProcSpec {
-        let mut args = self.common(&self.endpoint, &self.world_flags);
-        args.extend([
-            "--robots".into(),
-            run.robots.to_string(),
-            "--speed".into(),
-            self.speed.to_string(),
-            "--seed".into(),
-            run.seed.to_string(),
-            "--duration".into(),
-            run.duration_s.to_string(),
-        ]);
-        ProcSpec {
-            name: "world".into(),
-            colour: 0,
-            program: self.program("world-service"),
-            args,
-        }
+        let mut w = self.world.clone();
+        w.swarm = self.swarm();
+        w.zenoh = self.zenoh(&w.zenoh, &self.endpoint);
+        w.stats_json |= self.stats_json;
+        w.robots = run.robots;
+        w.speed = self.speed;
+        w.seed = run.seed;
+        w.duration = run.duration_s;
+        ProcSpec::new(
+            "world",
+            0,
+            self.program("world-service"),
+            ProcArgs::World(Box::new(w)),
+        )
     }
 
     /// Robot `id`'s agent.
     pub fn agent(&self, id: usize) -> ProcSpec {
-        self.agent_via(id, &self.endpoint, &[])
+        self.agent_proc(self.agent_args(id, &self.endpoint))
     }
 
-    /// Robot `id`'s agent reaching its router at `endpoint` (a proxy, another host), with
-    /// `extra` flags of its own (its radio link, say).
-    pub fn agent_via(&self, id: usize, endpoint: &str, extra: &[String]) -> ProcSpec {
-        let mut args = self.common(endpoint, &self.agent_flags);
-        args.extend(self.agent_speed_args());
-        args.extend(["--id".into(), id.to_string()]);
-        args.extend(extra.iter().cloned());
-        ProcSpec {
-            name: format!("robot-{id}"),
-            colour: id + 1,
-            program: self.program("robot-agent"),
-            args,
-        }
+    /// Robot `id`'s flags, reaching its router at `endpoint` (a proxy, another host): change
+    /// what a scenario needs, then start it with [`Recipe::agent_proc`].
+    pub fn agent_args(&self, id: usize, endpoint: &str) -> AgentArgs {
+        let mut a = self.agent.clone();
+        a.id = Some(id as u32);
+        a.swarm = self.swarm();
+        a.zenoh = self.zenoh(&a.zenoh, endpoint);
+        a.stats_json |= self.stats_json;
+        // At `speed` x real time the robots' clocks (their last sensor readings) differ by
+        // their lag times the speed: the future-record tolerance allows half a wall second.
+        a.future_tolerance_ms = (500.0 * self.speed).max(2000.0).round() as u64;
+        a
+    }
+
+    /// The agent these flags describe.
+    pub fn agent_proc(&self, a: AgentArgs) -> ProcSpec {
+        let id = a.id.unwrap_or(0) as usize;
+        ProcSpec::new(
+            format!("robot-{id}"),
+            id + 1,
+            self.program("robot-agent"),
+            ProcArgs::Agent(Box::new(a)),
+        )
     }
 
     /// Face service number `i`.
     pub fn face(&self, i: usize) -> ProcSpec {
-        let mut args = vec!["serve".to_string()];
-        args.extend(self.common(&self.endpoint, &self.face_flags));
-        ProcSpec {
-            name: format!("face-{i}"),
-            colour: 100 + i,
-            program: self.program("face-service"),
-            args,
-        }
+        let mut f = self.face.clone();
+        f.run = self.swarm();
+        f.zenoh = self.zenoh(&f.zenoh, &self.endpoint);
+        f.stats_json |= self.stats_json;
+        ProcSpec::new(
+            format!("face-{i}"),
+            100 + i,
+            self.program("face-service"),
+            ProcArgs::Face(Box::new(f)),
+        )
     }
 
     /// A bare Zenoh router (`swarm router`) listening on `listen`, joined to `connect`.
     pub fn router(&self, name: &str, colour: usize, listen: &str, connect: &[String]) -> ProcSpec {
-        let mut args = vec!["router".to_string(), "--listen".into(), listen.to_string()];
-        if !connect.is_empty() {
-            args.extend(["--connect".into(), connect.join(",")]);
-        }
-        ProcSpec {
-            name: name.to_string(),
+        let r = RouterArgs {
+            listen: vec![listen.to_string()],
+            connect: connect.to_vec(),
+            ..RouterArgs::default()
+        };
+        ProcSpec::new(
+            name,
             colour,
-            program: self.program("swarm"),
-            args,
-        }
+            self.program("swarm"),
+            ProcArgs::Router(Box::new(r)),
+        )
     }
 }
 
@@ -225,12 +295,16 @@ mod tests {
             20.0,
         );
         r.stats_json = true;
-        r.agent_flags = vec!["--range".into(), "3".into()];
+        r.agent.brain.range = 3.0;
         r
     }
 
-    fn flag<'a>(p: &'a ProcSpec, f: &str) -> Option<&'a str> {
-        p.args.windows(2).find(|w| w[0] == f).map(|w| w[1].as_str())
+    fn flag(p: &ProcSpec, f: &str) -> Option<String> {
+        let words = p.argv().unwrap().1;
+        let f = format!("{f}=");
+        words
+            .iter()
+            .find_map(|w| w.strip_prefix(&f).map(str::to_string))
     }
 
     #[test]
@@ -244,19 +318,49 @@ mod tests {
         let agent = r.agent(2);
         let face = r.face(0);
         for p in [&world, &agent, &face] {
-            assert_eq!(flag(p, "--run"), Some("r1"), "{p:?}");
-            assert_eq!(flag(p, "--connect"), Some("tcp/127.0.0.1:7447"), "{p:?}");
-            assert_eq!(flag(p, "--env"), Some("B"), "{p:?}");
-            assert!(p.args.contains(&"--stats-json".to_string()), "{p:?}");
+            assert_eq!(flag(p, "--run").as_deref(), Some("r1"), "{p:?}");
+            assert_eq!(
+                flag(p, "--connect").as_deref(),
+                Some("tcp/127.0.0.1:7447"),
+                "{p:?}"
+            );
+            assert_eq!(flag(p, "--env").as_deref(), Some("B"), "{p:?}");
+            assert!(p.argv().unwrap().1.contains(&"--stats-json".to_string()));
         }
         assert_eq!(agent.program, PathBuf::from("/bin-dir/robot-agent"));
-        assert_eq!(flag(&agent, "--id"), Some("2"));
-        assert_eq!(flag(&agent, "--range"), Some("3"));
+        assert_eq!(flag(&agent, "--id").as_deref(), Some("2"));
+        assert_eq!(flag(&agent, "--range").as_deref(), Some("3.0"));
         // 20 x real time: half a wall second of clock skew is 10 simulated seconds.
-        assert_eq!(flag(&agent, "--future-tolerance-ms"), Some("10000"));
-        assert_eq!(flag(&world, "--robots"), Some("3"));
-        assert_eq!(flag(&world, "--speed"), Some("20"));
-        assert_eq!(face.args[0], "serve");
+        assert_eq!(
+            flag(&agent, "--future-tolerance-ms").as_deref(),
+            Some("10000")
+        );
+        assert_eq!(flag(&world, "--robots").as_deref(), Some("3"));
+        assert_eq!(flag(&world, "--speed").as_deref(), Some("20.0"));
+        assert_eq!(face.argv().unwrap().1[0], "serve");
+    }
+
+    /// What a process is started with parses, in its own binary's flags, to the value the
+    /// recipe built.
+    #[test]
+    fn every_command_line_parses_back_to_its_value() {
+        let r = recipe();
+        let world = r.world(WorldRun {
+            robots: 3,
+            seed: 9,
+            duration_s: 60.0,
+        });
+        let ProcArgs::World(w) = &world.args else {
+            panic!("a world")
+        };
+        let back: WorldArgs = swarm_args::parse_bare(&world.argv().unwrap().1).unwrap();
+        assert_eq!(&back, w.as_ref());
+        let agent = r.agent(1);
+        let ProcArgs::Agent(a) = &agent.args else {
+            panic!("an agent")
+        };
+        let back: AgentArgs = swarm_args::parse_bare(&agent.argv().unwrap().1).unwrap();
+        assert_eq!(&back, a.as_ref());
     }
 
     #[test]
@@ -268,13 +372,13 @@ mod tests {
         });
         w.resume_at(12.5);
         w.resume_at(30.0);
-        assert_eq!(flag(&w, "--start-at"), Some("30.000"));
-        assert_eq!(w.args.iter().filter(|a| *a == "--start-at").count(), 1);
+        assert_eq!(flag(&w, "--start-at").as_deref(), Some("30.0"));
         let a = recipe().agent(0);
-        let n = a.args.len();
+        let n = a.argv().unwrap().1.len();
         let wrapped = a.wrapped(&["ip".into(), "netns".into(), "exec".into(), "h1".into()]);
-        assert_eq!(wrapped.program, PathBuf::from("ip"));
-        assert_eq!(wrapped.args[3], "/bin-dir/robot-agent");
-        assert_eq!(wrapped.args.len(), n + 4);
+        let (program, words) = wrapped.argv().unwrap();
+        assert_eq!(program, PathBuf::from("ip"));
+        assert_eq!(words[3], "/bin-dir/robot-agent");
+        assert_eq!(words.len(), n + 4);
     }
 }

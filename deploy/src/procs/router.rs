@@ -3,10 +3,11 @@
 //! with the swarm's access control) unless told `--insecure`.
 
 use clap::Args;
+use serde::Serialize;
 use std::path::PathBuf;
-use swarm_net::{Mode, ZenohArgs};
+use swarm_zenoh::{Mode, ZenohArgs, ZenohSession};
 
-#[derive(Debug, Args)]
+#[derive(Debug, Clone, PartialEq, Args, Serialize)]
 pub struct RouterArgs {
     /// Endpoints to listen on (quic/... with --secure).
     #[arg(long, value_delimiter = ',', default_value = "tcp/0.0.0.0:7447")]
@@ -28,6 +29,21 @@ pub struct RouterArgs {
     /// Allow listening beyond loopback without TLS.
     #[arg(long)]
     pub insecure: bool,
+}
+
+impl Default for RouterArgs {
+    fn default() -> Self {
+        swarm_args::defaults().expect("every router flag has a default")
+    }
+}
+
+impl RouterArgs {
+    /// The command line that starts this router: `router` and its flags.
+    pub fn to_args(&self) -> anyhow::Result<Vec<String>> {
+        let mut v = vec!["router".to_string()];
+        v.extend(swarm_args::to_args(self)?);
+        Ok(v)
+    }
 }
 
 /// The router's session flags: secure ones carry the access control for `robots` robots.
@@ -67,9 +83,17 @@ pub async fn run(args: &RouterArgs) -> anyhow::Result<()> {
     };
     let session = zenoh.open().await?;
     tracing::info!(listen = ?args.listen, secure = args.secure.is_some(), "router up; Ctrl-C stops it");
-    swarm_net::shutdown_signal().await;
+    swarm_zenoh::shutdown_signal().await;
     session
         .close()
         .await
         .map_err(|e| anyhow::anyhow!("closing the router: {e}"))
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn flags_round_trip() {
+        swarm_args::round_trip::check::<super::RouterArgs>(300, 17).unwrap();
+    }
 }

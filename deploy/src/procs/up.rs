@@ -6,12 +6,15 @@ use super::child::{self, Proc};
 use super::recipe::{ProcSpec, Recipe, WorldRun};
 use anyhow::Context;
 use clap::{Args, ValueEnum};
+use face_service::cli::ServeArgs;
 use protocol::{Clock, KeySpace};
+use robot_agent::cli::AgentArgs;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-use swarm_net::{subscribe, InputStats};
+use swarm_zenoh::{subscribe, InputStats, ZenohSession};
+use world_service::cli::WorldArgs;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, ValueEnum)]
 #[serde(rename_all = "kebab-case")]
@@ -157,6 +160,27 @@ pub struct UpArgs {
     pub viewer: crate::viewer::ViewerArgs,
 }
 
+impl ComposeFile {
+    /// The `[world]`, `[robot]` and `[face]` args as the processes' flags, parsed as each binary
+    /// parses them: a typo fails here, before anything starts.
+    pub fn templates(&self) -> anyhow::Result<(WorldArgs, AgentArgs, ServeArgs)> {
+        fn section<T: clap::Args + clap::FromArgMatches>(
+            name: &str,
+            args: &[String],
+        ) -> anyhow::Result<T> {
+            swarm_args::parse(args).map_err(|e| {
+                let e = e.render().to_string();
+                anyhow::anyhow!("[{name}] args {args:?}: {}", e.trim())
+            })
+        }
+        Ok((
+            section("world", &self.world.args)?,
+            section("robot", &self.robot.args)?,
+            section("face", &self.face.args)?,
+        ))
+    }
+}
+
 impl UpArgs {
     pub fn compose(&self) -> anyhow::Result<ComposeFile> {
         let local = Path::new("deploy/swarm.toml");
@@ -205,6 +229,7 @@ impl UpArgs {
             );
         }
         KeySpace::new(&c.run)?;
+        c.templates()?;
         Ok(c)
     }
 }
@@ -242,21 +267,21 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
         None => None,
     };
     let proto = if secure.is_some() {
-        swarm_net::secure::SECURE_PROTOCOL
+        swarm_zenoh::secure::SECURE_PROTOCOL
     } else {
         "tcp"
     };
     let endpoint = format!("{proto}/{}:{}", c.host.address, c.router_port);
-    let mut agent_flags = c.robot.args.clone();
+    let (world, mut agent, face) = c.templates()?;
     if let Some(dir) = &c.state_dir {
         fresh_state(dir, &c.run)?;
-        agent_flags.extend(["--state-dir".into(), dir.display().to_string()]);
+        agent.state_dir = Some(dir.clone());
     }
     let recipe = Recipe {
         secure,
-        world_flags: c.world.args.clone(),
-        agent_flags,
-        face_flags: c.face.args.clone(),
+        world,
+        agent,
+        face,
         ..Recipe::new(
             &c.run,
             &endpoint,
@@ -273,7 +298,7 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
         .iter()
         .map(|p| format!("{proto}/{p}"))
         .collect();
-    let router = swarm_net::ZenohArgs {
+    let router = swarm_zenoh::ZenohArgs {
         insecure: c.host.insecure,
         ..crate::procs::router::router_zenoh(
             vec![endpoint.clone()],
@@ -295,14 +320,7 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
     let _viewer = match args.viewer.addr() {
         Some(addr) => {
             let floor = plan.load()?;
-            // The robots' radio range, if their flags change it.
-            let range = c
-                .robot
-                .args
-                .windows(2)
-                .find(|w| w[0] == "--range")
-                .and_then(|w| w[1].parse().ok())
-                .unwrap_or(2.5);
+            let range = recipe.agent.brain.range;
             let v =
                 crate::viewer::start(addr, router.clone(), keys.clone(), floor, c.robots, range)
                     .await?;
@@ -312,14 +330,14 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
         None => None,
     };
     let mut services = Vec::new();
-    let perception = world_perception(&c.world.args);
+    let images = recipe.world.sim.perception == world_service::PerceptionKind::Images;
     anyhow::ensure!(
-        perception != "images" || c.face.instances > 0,
+        !images || c.face.instances > 0,
         "[world] args send images (--perception images) but [face] instances is 0: nobody would identify them"
     );
     // Real images come from the pool; a face service needs its gallery and models. The recorded
     // perception's outcomes of the default pool are embedded.
-    if perception == "images" || c.face.instances > 0 {
+    if images || c.face.instances > 0 {
         crate::provisioning::ensure_default_pool()?;
     }
     for i in 0..c.face.instances {
@@ -345,7 +363,7 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
     }
     tracing::info!(robots = c.robots, router = %endpoint, run = %c.run, "swarm up; Ctrl-C stops it");
 
-    let shutdown = swarm_net::shutdown_signal();
+    let shutdown = swarm_zenoh::shutdown_signal();
     tokio::pin!(shutdown);
     let mut tick = tokio::time::interval(Duration::from_millis(200));
     let status_every = Duration::from_secs_f64(args.status_every.clamp(0.5, 86_400.0));
@@ -449,19 +467,6 @@ fn fresh_state(dir: &Path, run: &str) -> anyhow::Result<()> {
 
 /// The perception the world will run with: its `--perception` flag (either form), else
 /// `SWARM_PERCEPTION` (which it inherits), else the default.
-fn world_perception(args: &[String]) -> String {
-    let flag = args
-        .iter()
-        .enumerate()
-        .find_map(|(i, a)| match a.strip_prefix("--perception") {
-            Some("") => args.get(i + 1).cloned(),
-            Some(v) => v.strip_prefix('=').map(str::to_string),
-            None => None,
-        });
-    flag.or_else(|| std::env::var("SWARM_PERCEPTION").ok())
-        .unwrap_or_else(|| "recorded".into())
-}
-
 fn new_service(spec: ProcSpec) -> Service {
     Service {
         name: spec.name.clone(),
@@ -479,10 +484,16 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_world_perception_is_read_in_either_flag_form() {
-        let v = |a: &[&str]| world_perception(&a.iter().map(|s| s.to_string()).collect::<Vec<_>>());
-        assert_eq!(v(&["--perception", "images"]), "images");
-        assert_eq!(v(&["--seed", "1", "--perception=parametric"]), "parametric");
+    fn the_sections_args_are_the_processes_flags_checked_before_anything_starts() {
+        let mut c: ComposeFile = toml::from_str(DEFAULT_FILE).unwrap();
+        c.world.args = vec!["--perception".into(), "images".into()];
+        c.robot.args = vec!["--range=3".into()];
+        let (world, agent, _) = c.templates().unwrap();
+        assert_eq!(world.sim.perception, world_service::PerceptionKind::Images);
+        assert_eq!(agent.brain.range, 3.0);
+        c.robot.args = vec!["--rnage".into(), "3".into()];
+        let e = c.templates().unwrap_err().to_string();
+        assert!(e.contains("[robot] args") && e.contains("--rnage"), "{e}");
     }
 
     #[test]

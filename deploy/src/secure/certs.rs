@@ -8,7 +8,7 @@ use anyhow::Context;
 use protocol::{sighting, RobotId, SightingKeys, SightingSigner};
 use rcgen::{BasicConstraints, CertificateParams, DnType, IsCa, Issuer, KeyPair, SanType};
 use std::path::Path;
-use swarm_net::secure::CertDir;
+use swarm_zenoh::secure::CertDir;
 
 /// Every identity of a swarm of `robots` robots (ids 0..robots).
 pub fn identities(robots: usize) -> Vec<String> {

@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 use std::net::SocketAddr;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-use swarm_net::{subscribe, InputStats};
+use swarm_zenoh::{subscribe, InputStats};
 use tokio::sync::watch;
 use tokio_stream::wrappers::WatchStream;
 use tokio_stream::StreamExt;
@@ -211,7 +211,7 @@ async fn control_route(State(app): State<App>, Json(c): Json<ControlRequest>) ->
         paused: c.paused,
         speed: c.speed,
     };
-    match swarm_net::put_reliable(&app.session, &app.keys.control(), &msg).await {
+    match swarm_zenoh::put_reliable(&app.session, &app.keys.control(), &msg).await {
         Ok(()) => (axum::http::StatusCode::OK, "ok").into_response(),
         Err(e) => (axum::http::StatusCode::BAD_GATEWAY, format!("{e}")).into_response(),
     }

@@ -61,14 +61,6 @@ impl PlanSource {
             .map_err(|e| anyhow::anyhow!("{}: floor plan: {e}", self.describe()))
     }
 
-    /// The same choice as flags of a swarm process (`--env NAME` or `--floor-plan FILE`).
-    pub fn flags(&self) -> Vec<String> {
-        match self {
-            PlanSource::Builtin(n) => vec!["--env".into(), n.clone()],
-            PlanSource::File(p) => vec!["--floor-plan".into(), p.display().to_string()],
-        }
-    }
-
     pub fn describe(&self) -> String {
         match self {
             PlanSource::Builtin(n) => format!("built-in environment {n}"),

@@ -2,9 +2,10 @@
 
 use crate::names::{Distro, KeyStyle};
 use clap::{Args, ValueEnum};
+use serde::Serialize;
 
 /// What an agent drives.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize)]
 pub enum BodyKind {
     /// The swarm's own keys (`swarm/<run>/robot/<id>/{sensors,camera,cmd}`): the world-service.
     Native,
@@ -12,14 +13,14 @@ pub enum BodyKind {
     Ros2,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize)]
 pub enum DistroArg {
     Humble,
     Jazzy,
     Kilted,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize)]
 pub enum KeysArg {
     /// rmw_zenoh's keys, attachments and liveliness tokens (`RMW_IMPLEMENTATION=rmw_zenoh_cpp`).
     Rmw,
@@ -27,7 +28,7 @@ pub enum KeysArg {
     Bridge,
 }
 
-#[derive(Debug, Clone, Args)]
+#[derive(Debug, Clone, PartialEq, Args, Serialize)]
 pub struct GraphArgs {
     /// The ROS_DOMAIN_ID of the robots' graph.
     #[arg(long = "ros-domain", default_value_t = 0)]
@@ -53,21 +54,6 @@ impl GraphArgs {
             KeysArg::Rmw => KeyStyle::Rmw,
             KeysArg::Bridge => KeyStyle::Bridge,
         }
-    }
-    /// The same flags, to pass on to another process.
-    pub fn flags(&self) -> Vec<String> {
-        vec![
-            "--ros-domain".into(),
-            self.domain.to_string(),
-            "--ros-distro".into(),
-            self.distro().as_str().into(),
-            "--ros-keys".into(),
-            match self.keys {
-                KeysArg::Rmw => "rmw",
-                KeysArg::Bridge => "bridge",
-            }
-            .into(),
-        ]
     }
 }
 

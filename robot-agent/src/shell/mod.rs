@@ -26,7 +26,7 @@ use std::collections::HashMap;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
-use swarm_net::{put, put_reliable, shutdown_signal, subscribe, InputStats};
+use swarm_zenoh::{put, put_reliable, shutdown_signal, subscribe, InputStats};
 use tokio::sync::{mpsc, watch};
 use zenoh::pubsub::Subscriber;
 use zenoh::Session;

@@ -1,5 +1,5 @@
 //! The agent in the ROS graph: a node token and one token per publisher and subscription, as
-//! rmw_zenoh declares them (`swarm_ros2::graph`; declared with `swarm_net::ros2`), held for as
+//! rmw_zenoh declares them (`swarm_ros2::graph`; declared with `swarm_zenoh::ros2`), held for as
 //! long as the body lives.
 
 use super::Ros2Body;

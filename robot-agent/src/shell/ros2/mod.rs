@@ -3,8 +3,7 @@
 //! `cmd_vel`, over Zenoh as rmw_zenoh or zenoh-bridge-ros2dds lay it out. The agent also
 //! announces itself in the ROS graph (liveliness tokens), so `ros2 node list` shows it.
 
-pub mod args;
-mod convert;
+pub mod convert;
 mod graph;
 
 use convert::Refused;
@@ -12,14 +11,13 @@ use protocol::{CameraFrame, Command, Imu, Pose, RobotId, SensorReading, SimTime}
 use serde::Serialize;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
-use swarm_net::ros2::{system_time_ns, RosPublisher};
 use swarm_ros2::msgs::{self, Message};
 use swarm_ros2::{data_key, qualify, Attachment, Distro, KeyStyle};
+use swarm_zenoh::ros2::{system_time_ns, RosPublisher};
 use tokio::sync::watch;
 use zenoh::Session;
 
-pub use args::Ros2Args;
-pub use swarm_ros2::cli::BodyKind;
+pub use robot_agent::cli::Ros2Args;
 
 /// What the ROS 2 body counts (in the agent's statistics as `ros2`).
 #[derive(Debug, Default, Serialize)]
@@ -186,7 +184,7 @@ impl Ros2Body {
         .await?;
         if body.style == KeyStyle::Rmw {
             let (tokens, cmd_gid) = graph::tokens(&body, &session.zid().to_string());
-            body._tokens = swarm_net::ros2::declare_tokens(session, &tokens).await?;
+            body._tokens = swarm_zenoh::ros2::declare_tokens(session, &tokens).await?;
             body.cmd_gid = cmd_gid;
         }
         tracing::info!(

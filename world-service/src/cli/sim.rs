@@ -1,13 +1,14 @@
-//! The simulated world's command-line parameters (people, camera, parametric perception),
-//! shared by the `world-service` binary and every `swarm` command that simulates.
+//! The simulated world's model flags (people, camera, perception), shared by the
+//! `world-service` binary and every `swarm` command that simulates in process.
 
 use crate::config::{PeopleConfig, PeopleRate, WorldConfig};
 use crate::perception::{ImagePool, ParametricPerception, PerceptionModel, RecordedPerception};
 use clap::Args;
+use serde::Serialize;
 use std::path::PathBuf;
 
 /// How a robot's camera frame becomes identities.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
 pub enum PerceptionKind {
     /// Each present person identified with --p-detect, mistaken with --p-wrong.
     Parametric,
@@ -28,7 +29,7 @@ impl PerceptionKind {
     }
 }
 
-#[derive(Debug, Clone, Args)]
+#[derive(Debug, Clone, PartialEq, Args, Serialize)]
 pub struct SimArgs {
     /// Perception model (see --help of each value).
     #[arg(long, value_enum, default_value_t = PerceptionKind::Recorded, env = "SWARM_PERCEPTION")]
@@ -150,31 +151,6 @@ impl SimArgs {
     pub fn camera_period_ms(&self) -> u64 {
         (self.camera_period * 1000.0).round() as u64
     }
-
-    /// The same parameters as `world-service` flags.
-    pub fn flags(&self) -> Vec<String> {
-        [
-            ("--camera-period", self.camera_period),
-            ("--p-detect", self.p_detect),
-            ("--p-wrong", self.p_wrong),
-            ("--p-leave-room", self.p_leave_room()),
-            ("--p-leave-corridor", self.p_leave_corridor),
-        ]
-        .iter()
-        .flat_map(|(k, v)| [k.to_string(), v.to_string()])
-        .chain([
-            "--perception".to_string(),
-            self.perception.name().to_string(),
-            "--p-visible".to_string(),
-            self.p_visible.to_string(),
-        ])
-        .chain(
-            self.pool
-                .iter()
-                .flat_map(|p| ["--pool".to_string(), p.display().to_string()]),
-        )
-        .collect()
-    }
 }
 
 #[cfg(test)]
@@ -198,8 +174,9 @@ mod tests {
     #[test]
     fn flags_round_trip_and_the_people_reading_sets_the_room_stay() {
         let any = parse(&["--people-rate", "any-move", "--p-visible", "0.15"]);
-        let again: Vec<String> = any.flags();
+        let again: Vec<String> = swarm_args::to_args(&any).unwrap();
         let again = parse(&again.iter().map(String::as_str).collect::<Vec<_>>());
+        assert_eq!(again, any);
         assert_eq!(again.world(), any.world());
         assert_eq!(again.p_visible, 0.15);
         let stay = |a: &SimArgs| a.world().people.step_ms as f64 / 1000.0 / a.p_leave_room();

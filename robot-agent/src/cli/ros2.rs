@@ -1,11 +1,13 @@
 //! `robot-agent --body ros2` flags: which ROS 2 graph, and which topics the robot speaks on.
 
 use clap::Args;
+use serde::Serialize;
 use swarm_ros2::cli::GraphArgs;
 
-#[derive(Debug, Clone, Args)]
+#[derive(Debug, Clone, PartialEq, Args, Serialize)]
 pub struct Ros2Args {
     #[command(flatten)]
+    #[serde(flatten)]
     pub graph: GraphArgs,
     /// The robot's namespace (default: robot<id>); relative topic names live under it.
     #[arg(long = "ros-namespace")]

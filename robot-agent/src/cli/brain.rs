@@ -1,17 +1,18 @@
-//! The brain's command-line parameters, shared by the `robot-agent` binary and every `swarm`
-//! command that simulates, so each flag is defined, checked and passed on in one place.
+//! The brain's flags (walk, radio, roster), shared by the `robot-agent` binary and every `swarm`
+//! command that simulates in process, so each is defined and checked in one place.
 
 use crate::brain::BrainConfig;
 use crate::walk::TurnModel;
 use clap::{Args, ValueEnum};
+use serde::Serialize;
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize)]
 pub enum TurnArg {
     Away,
     Automode,
 }
 
-#[derive(Debug, Clone, Args)]
+#[derive(Debug, Clone, PartialEq, Args, Serialize)]
 pub struct BrainArgs {
     /// Radio range, m: gossip from farther senders is dropped.
     #[arg(long, default_value_t = 2.5)]
@@ -91,35 +92,5 @@ impl BrainArgs {
             TurnArg::Automode => TurnModel::AutoMoDe { rwm: self.rwm },
         };
         Ok(b)
-    }
-
-    /// The same parameters as `robot-agent` flags.
-    pub fn flags(&self) -> Vec<String> {
-        [
-            ("--range", self.range),
-            ("--speed-cruise", self.speed_cruise),
-            ("--avoid-distance", self.avoid_distance),
-            ("--front-angle", self.front_angle),
-            ("--gossip-period", self.gossip_period),
-        ]
-        .iter()
-        .flat_map(|(k, v)| [k.to_string(), v.to_string()])
-        .chain([
-            "--turn".to_string(),
-            match self.turn {
-                TurnArg::Away => "away",
-                TurnArg::Automode => "automode",
-            }
-            .to_string(),
-            "--rwm".to_string(),
-            self.rwm.to_string(),
-        ])
-        .chain(
-            (!self.people.is_empty())
-                .then(|| ["--people".to_string(), self.people.join(",")])
-                .into_iter()
-                .flatten(),
-        )
-        .collect()
     }
 }

@@ -1,17 +1,18 @@
-//! The Zenoh side of the protocol, shared by every process of the swarm.
+//! The Zenoh binding of the protocol, shared by every process of the swarm: the one crate of
+//! `protocol/` that does I/O.
 //!
-//! `protocol` stays pure; this crate holds what every shell needs on top of Zenoh: the same
-//! configuration flags everywhere (`--connect`, `--listen`, `--mode`, `--zenoh-config`), typed
-//! publishing through the versioned envelope, and decoding that counts and logs bad input instead
-//! of panicking.
+//! `protocol` and `swarm-args` stay pure; this crate turns the shared flags into a Zenoh
+//! session ([`ZenohSession`]), publishes typed messages through the versioned envelope, and
+//! decodes what arrives counting and logging bad input instead of panicking. It may touch the
+//! network, the signal handlers and the process's clock; nothing pure may depend on it.
 
 pub mod ros2;
 pub mod secure;
 
+pub use swarm_args::{Mode, SwarmArgs, ZenohArgs};
+
 use anyhow::Context;
-use clap::{Args, ValueEnum};
 use serde::{de::DeserializeOwned, Serialize};
-use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
 use zenoh::sample::Sample;
 use zenoh::Session;
@@ -21,68 +22,21 @@ use zenoh::Session;
 /// transport, before they are reassembled.
 pub const MAX_MESSAGE_BYTES: usize = protocol::MAX_PAYLOAD_BYTES + 64 * 1024;
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Mode {
-    /// Connect to a router and route through it (the default: works without multicast).
-    Client,
-    /// Talk to other peers directly as well.
-    Peer,
-    /// Route for others (one per host is the usual layout).
-    Router,
-}
-
-impl Mode {
-    fn as_str(self) -> &'static str {
-        match self {
-            Mode::Client => "client",
-            Mode::Peer => "peer",
-            Mode::Router => "router",
-        }
-    }
-}
-
-/// Zenoh flags shared by every binary.
-#[derive(Debug, Clone, Default, Args)]
-pub struct ZenohArgs {
-    /// A Zenoh JSON5 configuration file; the flags below override it.
-    #[arg(long = "zenoh-config", env = "SWARM_ZENOH_CONFIG")]
-    pub config: Option<PathBuf>,
-    /// Session mode (default: client, or what the --zenoh-config file says).
-    #[arg(long, value_enum, env = "SWARM_ZENOH_MODE")]
-    pub mode: Option<Mode>,
-    /// Endpoints to connect to, e.g. tcp/127.0.0.1:7447 (repeatable or comma-separated).
-    #[arg(long, value_delimiter = ',', env = "SWARM_ZENOH_CONNECT")]
-    pub connect: Vec<String>,
-    /// Endpoints to listen on, e.g. tcp/0.0.0.0:7447.
-    #[arg(long, value_delimiter = ',', env = "SWARM_ZENOH_LISTEN")]
-    pub listen: Vec<String>,
-    /// Enable multicast scouting (off by default: containers and CI rarely have multicast; a
-    /// --zenoh-config file decides for itself).
-    #[arg(long)]
-    pub multicast: bool,
-    /// Mutual TLS with the certificates in this directory (made by `swarm certs`).
-    #[arg(long, env = "SWARM_SECURE")]
-    pub secure: Option<PathBuf>,
-    /// With --secure: this process's certificate, by name (default: the binary's role, e.g.
-    /// robot-<id>, world, face).
-    #[arg(long, env = "SWARM_IDENTITY")]
-    pub identity: Option<String>,
-    /// Allow listening beyond loopback without TLS.
-    #[arg(long)]
-    pub insecure: bool,
-    /// Zenoh access control (JSON5), for routers of a secure swarm.
-    #[arg(skip)]
-    pub access_control: Option<String>,
-}
-
 fn json_list(items: &[String]) -> String {
     let quoted: Vec<String> = items.iter().map(|s| format!("{s:?}")).collect();
     format!("[{}]", quoted.join(","))
 }
 
-impl ZenohArgs {
+/// What the shared flags mean to Zenoh: a configuration, and a session opened with it.
+pub trait ZenohSession {
     /// The Zenoh configuration these flags describe.
-    pub fn config(&self) -> anyhow::Result<zenoh::Config> {
+    fn config(&self) -> anyhow::Result<zenoh::Config>;
+    /// Open a session with these flags.
+    fn open(&self) -> impl std::future::Future<Output = anyhow::Result<Session>> + Send;
+}
+
+impl ZenohSession for ZenohArgs {
+    fn config(&self) -> anyhow::Result<zenoh::Config> {
         let mut c = match &self.config {
             Some(path) => zenoh::Config::from_file(path)
                 .map_err(|e| anyhow::anyhow!("zenoh config {}: {e}", path.display()))?,
@@ -146,74 +100,20 @@ impl ZenohArgs {
         Ok(c)
     }
 
-    /// These flags, with `name` as the certificate identity unless --identity says otherwise.
-    pub fn identified_as(&self, name: &str) -> ZenohArgs {
-        ZenohArgs {
-            identity: self.identity.clone().or_else(|| Some(name.to_string())),
-            ..self.clone()
-        }
-    }
-
-    /// Open a session with these flags.
-    pub async fn open(&self) -> anyhow::Result<Session> {
-        let config = self.config()?;
-        if !self.connect.is_empty() {
-            tracing::info!(connect = ?self.connect, "opening a zenoh session (waits for the router)");
-        }
-        zenoh::open(config).await.map_err(|e| {
-            anyhow::anyhow!(
-                "cannot open a zenoh session (mode {}, connect {:?}, listen {:?}): {e}",
-                self.mode.map_or("from config", Mode::as_str),
-                self.connect,
-                self.listen
-            )
-        })
-    }
-}
-
-/// Which run and which floor plan: the flags every process of a swarm shares.
-#[derive(Debug, Clone, Args)]
-pub struct SwarmArgs {
-    /// Run name: all keys live under swarm/<run>/.
-    #[arg(long, default_value = "default", env = "SWARM_RUN")]
-    pub run: String,
-    /// Built-in environment (A, B, C, D).
-    #[arg(long, default_value = "A", env = "SWARM_ENV")]
-    pub env: String,
-    /// A floor plan file instead of a built-in environment.
-    #[arg(long = "floor-plan")]
-    pub floor_plan: Option<PathBuf>,
-    /// Scale the floor plan about its origin (every process of a swarm must agree).
-    #[arg(long = "floor-scale", default_value_t = 1.0)]
-    pub floor_scale: f64,
-    /// Make every door this wide, m, about its centre (after scaling).
-    #[arg(long = "door-width")]
-    pub door_width: Option<f64>,
-}
-
-impl SwarmArgs {
-    pub fn keys(&self) -> anyhow::Result<protocol::KeySpace> {
-        Ok(protocol::KeySpace::new(&self.run)?)
-    }
-
-    /// The floor plan: the file if given, else the built-in environment, with the geometry
-    /// flags applied.
-    pub fn plan(&self) -> anyhow::Result<std::sync::Arc<protocol::FloorPlan>> {
-        let source = swarm_files::PlanSource::from_flags(&self.env, self.floor_plan.as_deref());
-        let geometry = self.geometry();
-        if geometry.is_identity() {
-            return source.load();
-        }
-        let file = geometry.apply(source.read()?).map_err(anyhow::Error::msg)?;
-        protocol::FloorPlan::from_file(file)
-            .map(std::sync::Arc::new)
-            .map_err(|e| anyhow::anyhow!("{} with {}: {e}", source.describe(), geometry.describe()))
-    }
-
-    pub fn geometry(&self) -> protocol::PlanGeometry {
-        protocol::PlanGeometry {
-            scale: self.floor_scale,
-            door_width: self.door_width,
+    fn open(&self) -> impl std::future::Future<Output = anyhow::Result<Session>> + Send {
+        let config = self.config();
+        let (mode, connect, listen) = (self.mode, self.connect.clone(), self.listen.clone());
+        async move {
+            let config = config?;
+            if !connect.is_empty() {
+                tracing::info!(?connect, "opening a zenoh session (waits for the router)");
+            }
+            zenoh::open(config).await.map_err(|e| {
+                anyhow::anyhow!(
+                    "cannot open a zenoh session (mode {}, connect {connect:?}, listen {listen:?}): {e}",
+                    mode.map_or("from config", Mode::as_str),
+                )
+            })
         }
     }
 }

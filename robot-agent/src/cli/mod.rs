@@ -1,0 +1,125 @@
+//! The `robot-agent` process's command line as a typed value: what the binary parses, and
+//! what `swarm` builds to start one (`swarm_args::to_args`). Pure: clap and serde only.
+
+mod brain;
+mod ros2;
+
+pub use brain::{BrainArgs, TurnArg};
+pub use ros2::Ros2Args;
+
+use clap::Parser;
+use serde::Serialize;
+use std::path::PathBuf;
+pub use swarm_args::{SwarmArgs, ZenohArgs};
+pub use swarm_ros2::cli::BodyKind;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
+pub enum ClockRuleArg {
+    Hybrid,
+    Physical,
+}
+
+#[derive(Debug, Clone, PartialEq, Parser, Serialize)]
+#[command(
+    name = "robot-agent",
+    version,
+    about = "One robot of the swarm: random walk, face-based sightings, gossip of records",
+    long_about = "One robot of the swarm: random walk, face-based sightings, gossip of records.\n\n\
+Subscribes to swarm/<run>/robot/<id>/{sensors,camera} and to the 3x3 gossip cells around it; \
+publishes robot/<id>/{cmd,pose,belief} and gossip to its own cell. Logs: RUST_LOG."
+)]
+pub struct AgentArgs {
+    /// This robot's id. Defaults to the trailing number of $SWARM_ROBOT_ID or of the host name
+    /// (so `docker compose --scale robot=12` works).
+    #[arg(long)]
+    pub id: Option<u32>,
+    /// Run and floor plan (the robot localises in the plan).
+    #[command(flatten)]
+    #[serde(flatten)]
+    pub swarm: SwarmArgs,
+    #[command(flatten)]
+    #[serde(flatten)]
+    pub brain: BrainArgs,
+    /// Side of a gossip cell, m (at least the range; the whole floor on a real radio).
+    #[arg(long = "cell-size")]
+    pub cell_size: Option<f64>,
+    /// Records stamped more than this after the robot's clock are refused, simulated ms. Clocks
+    /// of simulated robots differ by their lag times the speed: raise it with --speed.
+    #[arg(long = "future-tolerance-ms", default_value_t = 2000)]
+    pub future_tolerance_ms: u64,
+    /// How long to wait for the face service, ms (wall).
+    #[arg(long = "face-timeout-ms", default_value_t = 2000)]
+    pub face_timeout_ms: u64,
+    /// Remember records across restarts in this directory (one small file per robot).
+    #[arg(long = "state-dir", env = "SWARM_STATE_DIR")]
+    pub state_dir: Option<PathBuf>,
+    /// Append every change of the records table to DIR/robot-<id>.history.jsonl (what `swarm
+    /// chaos` audits).
+    #[arg(long = "history-dir")]
+    pub history_dir: Option<PathBuf>,
+    /// Sabotage, for the chaos checker's own failure test: ignore all incoming gossip.
+    #[arg(long = "chaos-drop-gossip", hide = true)]
+    pub chaos_drop_gossip: bool,
+    /// Fault injection: the power goes at the N-th operation on the state file's disk (a save
+    /// is 4: write, fsync, rename, fsync of the folder); what survives is left on disk, then abort.
+    #[arg(long = "chaos-power-cut", hide = true, value_name = "N")]
+    pub chaos_power_cut: Option<u64>,
+    /// This robot's clock runs this many ms ahead (negative: behind) of the one it reads, the
+    /// world's or the ROS 2 robot's: a skewed clock, for testing what the merge does with one.
+    #[arg(
+        long = "clock-offset-ms",
+        default_value_t = 0,
+        allow_hyphen_values = true
+    )]
+    pub clock_offset_ms: i64,
+    /// How own sightings are stamped: `hybrid` (a hybrid logical clock: after every record held
+    /// when the photo was taken) or `physical` (the photo's time alone).
+    #[arg(long = "clock-rule", value_enum, default_value = "hybrid")]
+    pub clock_rule: ClockRuleArg,
+    /// Measure what the state file's durability costs: N saves of a 4-person table in
+    /// --state-dir (default: the temp dir) with and without fsync, printed as JSON; then exit.
+    #[arg(long = "bench-state-file", value_name = "N")]
+    pub bench_state_file: Option<u32>,
+    /// Print the agent's counters as one JSON line on stdout when stopping.
+    #[arg(long = "stats-json")]
+    pub stats_json: bool,
+    /// Endpoints of a separate peer network for gossip (default: gossip goes over the same
+    /// session as everything else).
+    #[arg(long = "radio-connect", value_delimiter = ',')]
+    pub radio_connect: Vec<String>,
+    /// What the agent drives: the swarm's own keys (the world-service), or a ROS 2 robot over
+    /// Zenoh (rmw_zenoh or zenoh-bridge-ros2dds; see the --ros-* flags).
+    #[arg(long, value_enum, default_value = "native")]
+    pub body: BodyKind,
+    #[command(flatten)]
+    #[serde(flatten)]
+    pub ros2: Ros2Args,
+    #[command(flatten)]
+    #[serde(flatten)]
+    pub zenoh: ZenohArgs,
+}
+
+impl AgentArgs {
+    /// Robot `id`'s agent of run `run`, connecting to `endpoint`, every other flag at its
+    /// default: what a recipe starts from.
+    pub fn for_robot(id: u32, swarm: SwarmArgs, endpoint: &str) -> AgentArgs {
+        let mut a: AgentArgs = swarm_args::defaults().expect("every agent flag has a default");
+        a.id = Some(id);
+        a.swarm = swarm;
+        a.zenoh.connect = vec![endpoint.to_string()];
+        a
+    }
+
+    /// The flags that start this agent.
+    pub fn to_args(&self) -> anyhow::Result<Vec<String>> {
+        swarm_args::to_args(self)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn flags_round_trip() {
+        swarm_args::round_trip::check::<super::AgentArgs>(500, 7).unwrap();
+    }
+}
