@@ -375,3 +375,31 @@ pub async fn keepup(
     }
     Ok(rows)
 }
+
+/// `swarm bench keepup`'s rows as a Markdown table.
+pub fn keepup_table(rows: &[KeepUp]) -> String {
+    let mut s = String::from(
+        "| robots | floor copies | target speed | achieved | late ticks | max lag ms | commands / tick / robot | gossip heard / agent / sim s | agent RSS MB | agent CPU ms / sim s | agents' cores | router cores | world cores | keeps up |\n\
+         |---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n",
+    );
+    for r in rows {
+        s += &format!(
+            "| {} | {} | {} | {:.1} | {} | {:.0} | {:.2} | {:.1} | {:.1} | {:.1} | {:.2} | {:.2} | {:.2} | {} |\n",
+            r.robots,
+            r.floor_copies,
+            r.target_speed,
+            r.achieved_speed,
+            r.late_ticks,
+            r.max_lag_ms,
+            r.command_ratio,
+            r.gossip_heard_per_sim_s,
+            r.agent_rss_mb,
+            r.agent_cpu_ms_per_sim_s,
+            r.agents_cores,
+            r.router_cores,
+            r.world_cores,
+            r.limit.as_deref().map_or("yes".to_string(), |l| format!("no: {l}"))
+        );
+    }
+    s
+}

@@ -126,141 +126,166 @@ fn main() {
 fn run(cli: Cli) -> Result<()> {
     let paths = ModelPaths::new(cli.models_dir);
     match cli.command {
-        Cmd::Models { action } => match action {
-            ModelsCmd::Fetch => {
-                let p = face_service::provision::provision(&paths)?;
-                println!(
-                    "models and image pool ready in {}\n{p}",
-                    paths.dir.display()
-                );
-            }
-            ModelsCmd::Path => {
-                println!("{}", paths.dir.display());
-                paths.check()?;
-            }
-        },
-        Cmd::Serve(ServeArgs {
-            zenoh,
-            run,
-            gallery,
-            matching,
-            batch,
-            stats_json,
-        }) => {
-            let gallery_dir = gallery.unwrap_or_else(|| paths.pool_gallery());
-            let mut pipeline = Pipeline::load(&paths, options(&matching)?)?;
-            let mut g = Gallery::new(matching.threshold, matching.match_mode);
-            let people = list_people(&gallery_dir).map_err(|e| {
-                anyhow::anyhow!("{e:#} (give --gallery DIR, or run `swarm models fetch` to generate the default pool)")
-            })?;
-            let n = face_service::eval::enrol(&mut pipeline, &people, &mut g)?;
-            tracing::info!(people = g.people.len(), photos = n, gallery = %gallery_dir.display(), "gallery enrolled");
-            drop(pipeline);
-            let batcher = Batcher::spawn(
-                worker_pipelines(&paths, &matching, &batch)?,
-                g,
-                batch.config(),
-            );
-            let keys = run.keys()?;
-            let rt = tokio::runtime::Runtime::new()?;
-            rt.block_on(async {
-                let session = zenoh.identified_as("face").open().await?;
-                let stats = Arc::new(service::ServiceStats::default());
-                service::serve(
-                    &session,
-                    &keys,
-                    batcher.clone(),
-                    stats.clone(),
-                    swarm_zenoh::shutdown_signal(),
-                )
-                .await?;
-                if stats_json {
-                    println!("{}", service::stats_json(&stats, &batcher));
-                }
-                swarm_zenoh::close(session).await
-            })?;
-        }
+        Cmd::Models { action } => models(&paths, action),
+        Cmd::Serve(a) => serve(&paths, a),
         Cmd::Bench {
             clients,
             seconds,
             matching,
             batch,
-        } => {
-            let o = options(&matching)?;
-            let threads = o.threads;
-            let pipeline = Pipeline::load(&paths, o)?;
-            let workers = worker_pipelines(&paths, &matching, &batch)?;
-            let report = face_service::bench::run(
-                &paths,
-                pipeline,
-                workers,
-                &face_service::bench::BenchOptions {
-                    clients: clients.max(1),
-                    duration: Duration::from_secs_f64(if seconds.is_finite() {
-                        seconds.clamp(0.5, 3600.0)
-                    } else {
-                        8.0
-                    }),
-                    batch: batch.config(),
-                    threads,
-                },
-            )?;
-            println!("{}", serde_json::to_string(&report)?);
-        }
+        } => bench(&paths, clients, seconds, matching, batch),
         Cmd::Record {
             pool,
             gallery,
             matching,
-        } => {
-            let mut pipeline = Pipeline::load(&paths, options(&matching)?)?;
-            let gallery_dir = gallery.unwrap_or_else(|| pool.join("gallery"));
-            let people = list_people(&gallery_dir)?;
-            let mut g = Gallery::new(matching.threshold, matching.match_mode);
-            face_service::eval::enrol(&mut pipeline, &people, &mut g)?;
-            let (file, acc) = face_service::recorded::record(
-                &paths,
-                &mut pipeline,
-                &g,
-                &pool,
-                &|done, total| tracing::info!(done, total, "recording"),
-            )?;
-            println!(
-                "{}: {} frames, {:.1} % of visible faces named right, {:.1} % of names wrong",
-                file.display(),
-                acc.frames,
-                100.0 * acc.recall(),
-                100.0 * acc.false_rate()
-            );
-        }
+        } => record(&paths, pool, gallery, matching),
         Cmd::Eval {
             gallery,
             probes,
             enrol_count,
             enrol_people,
             matching,
-        } => {
-            let mut pipeline = Pipeline::load(&paths, options(&matching)?)?;
-            let same = match (gallery.canonicalize(), probes.canonicalize()) {
-                (Ok(a), Ok(b)) => a == b,
-                _ => gallery == probes,
-            };
-            let (mut g, p) = if same {
-                split(list_people(&gallery)?, enrol_count)
-            } else {
-                (list_people(&gallery)?, list_people(&probes)?)
-            };
-            if let Some(n) = enrol_people {
-                g.truncate(n.max(1));
-            }
-            let report = face_service::eval::evaluate(
-                &mut pipeline,
-                &g,
-                &p,
-                Gallery::new(matching.threshold, matching.match_mode),
-                &|_| {},
-            )?;
-            println!("{}", serde_json::to_string(&report)?);
+        } => eval(&paths, gallery, probes, enrol_count, enrol_people, matching),
+    }
+}
+
+/// `face-service models fetch|path`.
+fn models(paths: &ModelPaths, action: ModelsCmd) -> Result<()> {
+    match action {
+        ModelsCmd::Fetch => {
+            let p = face_service::provision::provision(paths)?;
+            println!(
+                "models and image pool ready in {}\n{p}",
+                paths.dir.display()
+            );
+        }
+        ModelsCmd::Path => {
+            println!("{}", paths.dir.display());
+            paths.check()?;
         }
     }
+    Ok(())
+}
+
+fn serve(paths: &ModelPaths, a: ServeArgs) -> Result<()> {
+    let ServeArgs {
+        zenoh,
+        run,
+        gallery,
+        matching,
+        batch,
+        stats_json,
+    } = a;
+    let gallery_dir = gallery.unwrap_or_else(|| paths.pool_gallery());
+    let mut pipeline = Pipeline::load(paths, options(&matching)?)?;
+    let mut g = Gallery::new(matching.threshold, matching.match_mode);
+    let people = list_people(&gallery_dir).map_err(|e| {
+        anyhow::anyhow!("{e:#} (give --gallery DIR, or run `swarm models fetch` to generate the default pool)")
+    })?;
+    let n = face_service::eval::enrol(&mut pipeline, &people, &mut g)?;
+    tracing::info!(people = g.people.len(), photos = n, gallery = %gallery_dir.display(), "gallery enrolled");
+    drop(pipeline);
+    let batcher = Batcher::spawn(
+        worker_pipelines(paths, &matching, &batch)?,
+        g,
+        batch.config(),
+    );
+    let keys = run.keys()?;
+    let rt = tokio::runtime::Runtime::new()?;
+    rt.block_on(async {
+        let session = zenoh.identified_as("face").open().await?;
+        let stats = Arc::new(service::ServiceStats::default());
+        service::serve(
+            &session,
+            &keys,
+            batcher.clone(),
+            stats.clone(),
+            swarm_zenoh::shutdown_signal(),
+        )
+        .await?;
+        if stats_json {
+            println!("{}", service::stats_json(&stats, &batcher));
+        }
+        swarm_zenoh::close(session).await
+    })?;
+    Ok(())
+}
+
+fn bench(paths: &ModelPaths, clients: usize, seconds: f64, matching: MatchArgs, batch: BatchArgs) -> Result<()> {
+    let o = options(&matching)?;
+    let threads = o.threads;
+    let pipeline = Pipeline::load(paths, o)?;
+    let workers = worker_pipelines(paths, &matching, &batch)?;
+    let report = face_service::bench::run(
+        paths,
+        pipeline,
+        workers,
+        &face_service::bench::BenchOptions {
+            clients: clients.max(1),
+            duration: Duration::from_secs_f64(if seconds.is_finite() {
+                seconds.clamp(0.5, 3600.0)
+            } else {
+                8.0
+            }),
+            batch: batch.config(),
+            threads,
+        },
+    )?;
+    println!("{}", serde_json::to_string(&report)?);
+    Ok(())
+}
+
+fn record(paths: &ModelPaths, pool: PathBuf, gallery: Option<PathBuf>, matching: MatchArgs) -> Result<()> {
+    let mut pipeline = Pipeline::load(paths, options(&matching)?)?;
+    let gallery_dir = gallery.unwrap_or_else(|| pool.join("gallery"));
+    let people = list_people(&gallery_dir)?;
+    let mut g = Gallery::new(matching.threshold, matching.match_mode);
+    face_service::eval::enrol(&mut pipeline, &people, &mut g)?;
+    let (file, acc) = face_service::recorded::record(
+        paths,
+        &mut pipeline,
+        &g,
+        &pool,
+        &|done, total| tracing::info!(done, total, "recording"),
+    )?;
+    println!(
+        "{}: {} frames, {:.1} % of visible faces named right, {:.1} % of names wrong",
+        file.display(),
+        acc.frames,
+        100.0 * acc.recall(),
+        100.0 * acc.false_rate()
+    );
+    Ok(())
+}
+
+fn eval(
+    paths: &ModelPaths,
+    gallery: PathBuf,
+    probes: PathBuf,
+    enrol_count: usize,
+    enrol_people: Option<usize>,
+    matching: MatchArgs,
+) -> Result<()> {
+    let mut pipeline = Pipeline::load(paths, options(&matching)?)?;
+    let same = match (gallery.canonicalize(), probes.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => gallery == probes,
+    };
+    let (mut g, p) = if same {
+        split(list_people(&gallery)?, enrol_count)
+    } else {
+        (list_people(&gallery)?, list_people(&probes)?)
+    };
+    if let Some(n) = enrol_people {
+        g.truncate(n.max(1));
+    }
+    let report = face_service::eval::evaluate(
+        &mut pipeline,
+        &g,
+        &p,
+        Gallery::new(matching.threshold, matching.match_mode),
+        &|_| {},
+    )?;
+    println!("{}", serde_json::to_string(&report)?);
     Ok(())
 }

@@ -33,4 +33,5 @@ pub use plans::{
 };
 pub use records::{MergeOutcome, Record, RecordTable, RejectReason};
 pub use scan_need::ScanNeed;
-pub use sighting::{SightingKeys, SightingSigner, Signature};
+pub use records::Signature;
+pub use sighting::{SightingKeys, SightingSigner};

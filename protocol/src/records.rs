@@ -7,10 +7,20 @@
 //! whatever the order or duplication of the messages.
 
 use crate::ids::{LocationId, PersonId, RobotId, SimTime};
-use crate::sighting::Signature;
 use serde::{Deserialize, Serialize};
 use std::cmp::Ordering;
 use std::collections::BTreeMap;
+
+/// An ed25519 signature (64 bytes) over a record's content.
+#[derive(Clone, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct Signature(pub Vec<u8>);
+
+impl std::fmt::Debug for Signature {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let head: String = self.0.iter().take(4).map(|b| format!("{b:02x}")).collect();
+        write!(f, "Signature({head}..)")
+    }
+}
 
 /// "`person` was seen in `location` at `seen_at` by `seen_by`."
 #[derive(Debug, Clone, PartialEq, Eq, Hash, Serialize, Deserialize)]

@@ -5,21 +5,10 @@
 //! robot can lie only about what it itself saw (and only within the future tolerance).
 
 use crate::ids::RobotId;
-use crate::records::Record;
+use crate::records::{Record, Signature};
 use ring::signature::{Ed25519KeyPair, KeyPair, UnparsedPublicKey, ED25519};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
-
-/// An ed25519 signature (64 bytes) over a record's content.
-#[derive(Clone, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub struct Signature(pub Vec<u8>);
-
-impl std::fmt::Debug for Signature {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let head: String = self.0.iter().take(4).map(|b| format!("{b:02x}")).collect();
-        write!(f, "Signature({head}..)")
-    }
-}
 
 /// What is signed: a domain tag and the record without its signature.
 fn content(r: &Record) -> Vec<u8> {

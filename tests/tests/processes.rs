@@ -215,7 +215,7 @@ fn up_restarts_killed_processes_and_stops_everything_on_sigterm() {
     // If an assertion fails, the guard still stops `swarm up` (and so its children).
     let mut up = KillOnDrop(Some(up));
     let limit = std::time::Duration::from_secs(20);
-    let agent1 = [run_name.as_str(), "robot-agent", "--id 1"];
+    let agent1 = [run_name.as_str(), "robot-agent", "--id=1"];
     wait_for("all processes to start", limit, || {
         pids_matching(&[&run_name, "robot-agent"]).len() == 2
             && pids_matching(&[&run_name, "world-service"]).len() == 1

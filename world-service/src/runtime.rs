@@ -56,187 +56,282 @@ pub async fn run(
     pace: Pace,
     ros2: Option<swarm_ros2::cli::GraphArgs>,
 ) -> anyhow::Result<WorldStats> {
-    let input = Arc::new(InputStats::default());
-    // Commands arrive on Zenoh's threads; the loop drains them at each tick. Bounded: a flood
-    // of commands is shed here, and only the latest per robot matters anyway.
-    let (cmd_tx, mut cmd_rx) = mpsc::channel::<Command>(4096);
-    // A command obeys the robot its key names: one robot's session may not steer another by
-    // naming it in the payload (access control then decides who may use which key).
-    let misaddressed = Arc::new(AtomicU64::new(0));
-    let (m, k) = (misaddressed.clone(), keys.clone());
-    let mut fleet = match &ros2 {
-        Some(graph) => {
-            Some(Fleet::start(session, world.robot_count(), graph, cmd_tx.clone()).await?)
-        }
-        None => None,
-    };
-    let _commands = subscribe_keyed(session, keys.all_cmds(), &input, move |key, c: Command| {
-        if k.robot_of(key) == Some(c.robot) {
-            let _ = cmd_tx.try_send(c);
-        } else {
-            m.fetch_add(1, Ordering::Relaxed);
-        }
-    })
-    .await?;
-
-    // Operator control (pause, speed): the latest request wins.
-    let (control_tx, control_rx) = tokio::sync::watch::channel(protocol::WorldControl {
-        paused: false,
-        speed: None,
-    });
-    let _control = subscribe(
+    let mut inputs = Inputs::subscribe(session, &keys, world.robot_count(), ros2.as_ref()).await?;
+    let mut out = Outputs {
         session,
-        keys.control(),
-        &input,
-        move |c: protocol::WorldControl| {
-            let _ = control_tx.send(c);
-        },
-    )
-    .await?;
+        keys: &keys,
+        fleet: inputs.fleet.take(),
+    };
     let mut speed = pace.speed;
-
-    let robots = world.robot_count();
     let dt_s = world.config().dt_ms as f64 / 1000.0;
-    let mut tick = Duration::from_secs_f64(dt_s / speed);
-    let mut camera = CameraSchedule::new(robots, pace.camera_period_ms);
+    let mut schedule = Schedule::new(dt_s / speed);
+    let mut camera = CameraSchedule::new(world.robot_count(), pace.camera_period_ms);
     let mut rng = ChaCha8Rng::seed_from_u64(pace.seed ^ 0x5EED_CA3E_u64);
     let mut stats = WorldStats::default();
     let mut next_truth = SimTime::ZERO;
     let started = Instant::now();
-    let mut deadline = started;
-    let mut last_warning: Option<Instant> = None;
     let shutdown = shutdown_signal();
     tokio::pin!(shutdown);
-    tracing::info!(
-        robots,
-        speed = pace.speed,
-        run = keys.prefix(),
-        "world running"
-    );
-
+    tracing::info!(robots = world.robot_count(), speed = pace.speed, run = keys.prefix(), "world running");
     loop {
-        let control = *control_rx.borrow();
+        let control = *inputs.control.borrow();
         if let Some(s) = control.speed {
             if s.is_finite() && (0.01..=10_000.0).contains(&s) && s != speed {
                 tracing::info!(from = speed, to = s, "speed changed by the operator");
                 speed = s;
-                tick = Duration::from_secs_f64(dt_s / speed);
+                schedule.tick = Duration::from_secs_f64(dt_s / speed);
             }
         }
         if control.paused {
             // Simulated time stands still: nothing is stepped or sensed; the clock is still
             // published so everyone sees the pause.
-            put(
-                session,
-                &keys.clock(),
-                &Clock {
-                    now: world.now(),
-                    speed: 0.0,
-                },
-            )
-            .await?;
+            let clock = Clock { now: world.now(), speed: 0.0 };
+            put(session, &keys.clock(), &clock).await?;
             tokio::select! {
                 _ = tokio::time::sleep(Duration::from_millis(100)) => {}
                 _ = &mut shutdown => break,
             }
-            deadline = Instant::now();
+            schedule.deadline = Instant::now();
             continue;
         }
-        while let Ok(c) = cmd_rx.try_recv() {
-            stats.commands_received += 1;
-            if world.set_command(c.robot, c.velocity).is_err() {
-                stats.commands_rejected += 1;
-            }
-        }
+        inputs.apply_commands(&mut world, &mut stats);
         let now = world.now();
-        if let Some(f) = fleet.as_mut() {
-            // Before the sensors: an agent reads unstamped messages against the latest clock.
-            f.clock(session, now).await?;
-        }
-        for id in world.robot_ids() {
-            let reading = world.sensors(id)?;
-            match fleet.as_mut() {
-                Some(f) => f.sensors(session, &reading).await?,
-                None => put(session, &keys.sensors(id), &reading).await?,
-            }
-            if camera.due(id.0 as usize, now) {
-                let truth = world.camera(id)?;
-                let (jpeg, identities) = match perception.frame(&truth, &mut rng) {
-                    Ok(FrameContent::Identities(ids)) => (Vec::new(), Some(ids)),
-                    Ok(FrameContent::Jpeg(jpeg)) => (jpeg.as_ref().clone(), None),
-                    Ok(FrameContent::Nothing) => continue,
-                    // One unreadable pool file costs its frame, not the run.
-                    Err(e) => {
-                        tracing::warn!(error = %e, "skipping a camera frame");
-                        continue;
-                    }
-                };
-                let frame = protocol::CameraFrame {
-                    robot: id,
-                    frame_id: truth.frame_id,
-                    taken_at: truth.taken_at,
-                    jpeg,
-                    identities,
-                };
-                match fleet.as_mut() {
-                    Some(f) => f.camera(session, &frame).await?,
-                    None => put(session, &keys.camera(id), &frame).await?,
-                }
-                stats.frames += 1;
-            }
-        }
+        sense(&mut world, &mut perception, &mut camera, &mut rng, &mut out, &mut stats).await?;
         put(session, &keys.clock(), &Clock { now, speed }).await?;
         if now >= next_truth {
-            let people = TruthPeople {
-                at: now,
-                people: world.people().to_vec(),
-            };
+            let people = TruthPeople { at: now, people: world.people().to_vec() };
             put(session, &keys.truth_people(), &people).await?;
             next_truth = now.plus_ms(TRUTH_PERIOD_MS);
         }
         if pace.duration_ms > 0 && now.0 >= pace.duration_ms {
             break;
         }
-        for m in world.step() {
-            stats.moves += 1;
-            put_reliable(session, &keys.truth_events(), &m).await?;
-        }
-        stats.ticks += 1;
-
-        deadline += tick;
-        let wall = Instant::now();
-        if wall > deadline + tick {
-            let lag = wall - deadline;
-            stats.late_ticks += 1;
-            stats.max_lag_ms = stats.max_lag_ms.max(lag.as_secs_f64() * 1000.0);
-            if lag > MAX_LAG {
-                if last_warning.is_none_or(|t| wall - t > Duration::from_secs(5)) {
-                    tracing::warn!(
-                        lag_ms = lag.as_millis() as u64,
-                        speed,
-                        "world is falling behind its speed target; re-basing the schedule"
-                    );
-                    last_warning = Some(wall);
-                }
-                deadline = wall;
-            }
-        }
+        step(&mut world, session, &keys, &mut stats).await?;
+        schedule.advance(&mut stats, speed);
         tokio::select! {
-            _ = tokio::time::sleep_until(deadline) => {}
+            _ = tokio::time::sleep_until(schedule.deadline) => {}
             _ = &mut shutdown => {
                 tracing::info!("stopping on signal");
                 break;
             }
         }
     }
-    stats.sim_seconds = world.now().as_secs_f64();
-    stats.wall_seconds = started.elapsed().as_secs_f64();
-    stats.cpu_s = swarm_zenoh::own_cpu_seconds();
-    stats.commands_rejected += input.rejected() + misaddressed.load(Ordering::Relaxed);
-    if let Some(f) = &fleet {
-        stats.commands_rejected += f.rejected.load(Ordering::Relaxed);
-        stats.ros2_bytes_sent = Some(f.bytes_sent());
+    finish(&mut stats, &world, started, &inputs, out.fleet.as_ref());
+    if stats.late_ticks * 100 > stats.ticks {
+        tracing::warn!(
+            late_ticks = stats.late_ticks,
+            ticks = stats.ticks,
+            max_lag_ms = stats.max_lag_ms as u64,
+            "more than 1 % of ticks ran late: the machine did not keep up with --speed {}",
+            pace.speed
+        );
     }
     tracing::info!(?stats, "world stopped");
     Ok(stats)
+}
+
+/// One step of the model; the people's moves are the ground truth, published reliably.
+async fn step(
+    world: &mut World,
+    session: &Session,
+    keys: &KeySpace,
+    stats: &mut WorldStats,
+) -> anyhow::Result<()> {
+    for m in world.step() {
+        stats.moves += 1;
+        put_reliable(session, &keys.truth_events(), &m).await?;
+    }
+    stats.ticks += 1;
+    Ok(())
+}
+
+/// The run's totals into `stats`.
+fn finish(
+    stats: &mut WorldStats,
+    world: &World,
+    started: Instant,
+    inputs: &Inputs,
+    fleet: Option<&Fleet>,
+) {
+    stats.sim_seconds = world.now().as_secs_f64();
+    stats.wall_seconds = started.elapsed().as_secs_f64();
+    stats.cpu_s = swarm_zenoh::own_cpu_seconds();
+    stats.commands_rejected += inputs.rejected();
+    if let Some(f) = fleet {
+        stats.commands_rejected += f.rejected.load(Ordering::Relaxed);
+        stats.ros2_bytes_sent = Some(f.bytes_sent());
+    }
+}
+
+/// What the world listens to: the robots' commands (through the ROS 2 fleet too) and the
+/// operator's control.
+struct Inputs {
+    input: Arc<InputStats>,
+    commands: mpsc::Receiver<Command>,
+    /// Commands whose payload names another robot than their key (refused).
+    misaddressed: Arc<AtomicU64>,
+    control: tokio::sync::watch::Receiver<protocol::WorldControl>,
+    fleet: Option<Fleet>,
+    _subscribers: Vec<zenoh::pubsub::Subscriber<()>>,
+}
+
+impl Inputs {
+    async fn subscribe(
+        session: &Session,
+        keys: &KeySpace,
+        robots: usize,
+        ros2: Option<&swarm_ros2::cli::GraphArgs>,
+    ) -> anyhow::Result<Inputs> {
+        let input = Arc::new(InputStats::default());
+        // Commands arrive on Zenoh's threads; the loop drains them at each tick. Bounded: a
+        // flood of commands is shed here, and only the latest per robot matters anyway.
+        let (cmd_tx, commands) = mpsc::channel::<Command>(4096);
+        // A command obeys the robot its key names: one robot's session may not steer another
+        // by naming it in the payload (access control then decides who may use which key).
+        let misaddressed = Arc::new(AtomicU64::new(0));
+        let (m, k) = (misaddressed.clone(), keys.clone());
+        let fleet = match ros2 {
+            Some(graph) => Some(Fleet::start(session, robots, graph, cmd_tx.clone()).await?),
+            None => None,
+        };
+        let cmds = subscribe_keyed(session, keys.all_cmds(), &input, move |key, c: Command| {
+            if k.robot_of(key) == Some(c.robot) {
+                let _ = cmd_tx.try_send(c);
+            } else {
+                m.fetch_add(1, Ordering::Relaxed);
+            }
+        })
+        .await?;
+        // Operator control (pause, speed): the latest request wins.
+        let (control_tx, control) = tokio::sync::watch::channel(protocol::WorldControl {
+            paused: false,
+            speed: None,
+        });
+        let ctl = subscribe(session, keys.control(), &input, move |c: protocol::WorldControl| {
+            let _ = control_tx.send(c);
+        })
+        .await?;
+        Ok(Inputs {
+            input,
+            commands,
+            misaddressed,
+            control,
+            fleet,
+            _subscribers: vec![cmds, ctl],
+        })
+    }
+
+    /// Every command that arrived since the last tick, in order (the latest per robot wins).
+    fn apply_commands(&mut self, world: &mut World, stats: &mut WorldStats) {
+        while let Ok(c) = self.commands.try_recv() {
+            stats.commands_received += 1;
+            if world.set_command(c.robot, c.velocity).is_err() {
+                stats.commands_rejected += 1;
+            }
+        }
+    }
+
+    /// Inputs refused: undecodable, or misaddressed.
+    fn rejected(&self) -> u64 {
+        self.input.rejected() + self.misaddressed.load(Ordering::Relaxed)
+    }
+}
+
+/// Where sensor readings and camera frames go: the swarm's keys, or the ROS 2 fleet's topics.
+struct Outputs<'a> {
+    session: &'a Session,
+    keys: &'a KeySpace,
+    fleet: Option<Fleet>,
+}
+
+/// Every robot's sensors this tick, and the camera frames that are due.
+async fn sense(
+    world: &mut World,
+    perception: &mut PerceptionModel,
+    camera: &mut CameraSchedule,
+    rng: &mut ChaCha8Rng,
+    out: &mut Outputs<'_>,
+    stats: &mut WorldStats,
+) -> anyhow::Result<()> {
+    let (session, keys) = (out.session, out.keys);
+    let now = world.now();
+    if let Some(f) = out.fleet.as_mut() {
+        // Before the sensors: an agent reads unstamped messages against the latest clock.
+        f.clock(session, now).await?;
+    }
+    for id in world.robot_ids() {
+        let reading = world.sensors(id)?;
+        match out.fleet.as_mut() {
+            Some(f) => f.sensors(session, &reading).await?,
+            None => put(session, &keys.sensors(id), &reading).await?,
+        }
+        if !camera.due(id.0 as usize, now) {
+            continue;
+        }
+        let truth = world.camera(id)?;
+        let (jpeg, identities) = match perception.frame(&truth, rng) {
+            Ok(FrameContent::Identities(ids)) => (Vec::new(), Some(ids)),
+            Ok(FrameContent::Jpeg(jpeg)) => (jpeg.as_ref().clone(), None),
+            Ok(FrameContent::Nothing) => continue,
+            // One unreadable pool file costs its frame, not the run.
+            Err(e) => {
+                tracing::warn!(error = %e, "skipping a camera frame");
+                continue;
+            }
+        };
+        let frame = protocol::CameraFrame {
+            robot: id,
+            frame_id: truth.frame_id,
+            taken_at: truth.taken_at,
+            jpeg,
+            identities,
+        };
+        match out.fleet.as_mut() {
+            Some(f) => f.camera(session, &frame).await?,
+            None => put(session, &keys.camera(id), &frame).await?,
+        }
+        stats.frames += 1;
+    }
+    Ok(())
+}
+
+/// The wall-clock schedule of ticks: each tick's deadline, and what lateness is counted.
+struct Schedule {
+    tick: Duration,
+    deadline: Instant,
+    last_warning: Option<Instant>,
+}
+
+impl Schedule {
+    fn new(tick_s: f64) -> Schedule {
+        Schedule {
+            tick: Duration::from_secs_f64(tick_s),
+            deadline: Instant::now(),
+            last_warning: None,
+        }
+    }
+
+    /// The next tick's deadline; a tick later than one tick behind is counted, and beyond
+    /// [`MAX_LAG`] the schedule is re-based (and the operator told, every 5 s at most).
+    fn advance(&mut self, stats: &mut WorldStats, speed: f64) {
+        self.deadline += self.tick;
+        let wall = Instant::now();
+        if wall <= self.deadline + self.tick {
+            return;
+        }
+        let lag = wall - self.deadline;
+        stats.late_ticks += 1;
+        stats.max_lag_ms = stats.max_lag_ms.max(lag.as_secs_f64() * 1000.0);
+        if lag > MAX_LAG {
+            if self.last_warning.is_none_or(|t| wall - t > Duration::from_secs(5)) {
+                tracing::warn!(
+                    lag_ms = lag.as_millis() as u64,
+                    speed,
+                    "world is falling behind its speed target; re-basing the schedule"
+                );
+                self.last_warning = Some(wall);
+            }
+            self.deadline = wall;
+        }
+    }
 }

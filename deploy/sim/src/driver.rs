@@ -99,23 +99,26 @@ pub fn run_observed(
             Brain::new(id, cfg.plan.clone(), cfg.brain.clone(), seed)
         })
         .collect();
-    let mut perception_rng = ChaCha8Rng::seed_from_u64(seeds::derive(cfg.seed, &[2]));
-    let mut trace = Trace {
-        robots: cfg.robots,
-        duration: SimTime(cfg.duration_ms),
-        moves: Vec::new(),
-        beliefs: Vec::new(),
-    };
-    let mut camera = CameraSchedule::new(brains.len(), cfg.camera_period_ms);
-    let mut driver = Driver::new();
-    let mut outbox: Vec<Gossip> = Vec::new();
-    let mut stats = SimStats {
-        occupied_s: vec![0; cfg.plan.locations.len()],
-        ..SimStats::default()
+    let mut run = Run {
+        camera: CameraSchedule::new(brains.len(), cfg.camera_period_ms),
+        driver: Driver::new(),
+        outbox: Vec::new(),
+        trace: Trace {
+            robots: cfg.robots,
+            duration: SimTime(cfg.duration_ms),
+            moves: Vec::new(),
+            beliefs: Vec::new(),
+        },
+        stats: SimStats {
+            occupied_s: vec![0; cfg.plan.locations.len()],
+            ..SimStats::default()
+        },
+        last_location: brains.iter().map(|_| None).collect(),
+        hearers: Vec::new(),
+        perception,
+        rng: ChaCha8Rng::seed_from_u64(seeds::derive(cfg.seed, &[2])),
     };
     let mut occupied = vec![false; cfg.plan.locations.len()];
-    let mut last_location: Vec<_> = brains.iter().map(|_| None).collect();
-    let mut hearers = Vec::new();
     let mut steering: Vec<Steering> = brains.iter().map(|_| Steering::default()).collect();
     // Sized here, planned again before every step.
     let mut plans: Vec<PlannedMove> = world
@@ -136,21 +139,75 @@ pub fn run_observed(
             }
         } else {
             let as_read = cfg.sensing == Sensing::AsRead;
-            sense_and_steer(&world, &camera, &mut brains, &mut steering, now, as_read)?;
+            sense_and_steer(&world, &run.camera, &mut brains, &mut steering, now, as_read)?;
         }
+        run.act(&mut world, &mut brains, &mut steering, now)?;
+        run.radio(&mut world, &mut brains, cfg.brain.range, now)?;
+        if now.0 % 1000 == 0 {
+            sample_occupancy(&run.last_location, &mut occupied, &mut run.stats);
+        }
+        if now.0 >= cfg.duration_ms {
+            break;
+        }
+        if baseline {
+            run.trace.moves.extend(world.step());
+        } else {
+            plan_moves(&world, &mut plans)?;
+            run.trace.moves.extend(world.step_planned(&plans)?);
+        }
+        observe(&world);
+    }
+    let mut stats = run.stats;
+    for (i, b) in brains.iter().enumerate() {
+        let s = b.stats();
+        stats.frames += s.frames;
+        stats.sightings += s.sightings;
+        stats.records_merged += s.records_merged;
+        stats.turns += b.walk().turns();
+        stats.stalls += b.walk().stalls();
+        stats.bumps += world.bumps(RobotId(i as u32));
+    }
+    Ok((run.trace, stats))
+}
+
+/// What one simulated run carries from step to step, beside the world and the brains.
+struct Run<'p> {
+    camera: CameraSchedule,
+    driver: Driver,
+    /// This step's broadcasts, delivered at its end.
+    outbox: Vec<Gossip>,
+    trace: Trace,
+    stats: SimStats,
+    /// Each robot's location at its last frame (how often robots change location).
+    last_location: Vec<Option<protocol::LocationId>>,
+    hearers: Vec<RobotId>,
+    perception: &'p mut dyn Perception,
+    rng: ChaCha8Rng,
+}
+
+impl Run<'_> {
+    /// Every robot, in turn, carries out what it decided on its sensors, takes its frame if
+    /// one is due, and handles its timer.
+    fn act(
+        &mut self,
+        world: &mut World,
+        brains: &mut [Brain],
+        steering: &mut [Steering],
+        now: SimTime,
+    ) -> Result<(), WorldError> {
         for (i, brain) in brains.iter_mut().enumerate() {
             let id = RobotId(i as u32);
             let steer = &mut steering[i];
             let looked = steer.frame.take();
-            let frame = if camera.due(i, now) {
+            let frame = if self.camera.due(i, now) {
                 let frame = match looked {
                     Some(look) => world.take_frame(look)?,
                     None => world.camera(id)?,
                 };
                 // Mixing, sampled at the camera rate: how often robots change location.
-                if frame.location.is_some() && frame.location != last_location[i] {
-                    stats.location_changes += u64::from(last_location[i].is_some());
-                    last_location[i] = frame.location;
+                if frame.location.is_some() && frame.location != self.last_location[i] {
+                    self.stats.location_changes += u64::from(self.last_location[i].is_some());
+                    self.last_location[i] = frame.location;
                 }
                 Some(frame)
             } else {
@@ -158,49 +215,59 @@ pub fn run_observed(
             };
             let mut body = SimBody {
                 id,
-                world: &mut world,
-                outbox: &mut outbox,
-                beliefs: &mut trace.beliefs,
+                world: &mut *world,
+                outbox: &mut self.outbox,
+                beliefs: &mut self.trace.beliefs,
                 frame: frame.as_ref(),
-                perception: &mut *perception,
-                rng: &mut perception_rng,
+                perception: &mut *self.perception,
+                rng: &mut self.rng,
                 error: None,
             };
-            driver.carry_out(brain, now, &mut steer.actions, &mut body);
+            self.driver.carry_out(brain, now, &mut steer.actions, &mut body);
             if let Some(f) = &frame {
                 let event = Event::CameraFrame {
                     frame_id: f.frame_id,
                     taken_at: f.taken_at,
                 };
-                driver.handle(brain, event, now, &mut body);
+                self.driver.handle(brain, event, now, &mut body);
             }
             if !std::mem::take(&mut steer.timer_done) {
-                driver.handle(brain, Event::Timer, now, &mut body);
+                self.driver.handle(brain, Event::Timer, now, &mut body);
             }
             if let Some(e) = body.error {
                 return Err(e);
             }
         }
-        // The radio: every broadcast of this step reaches every robot within range now.
-        for g in std::mem::take(&mut outbox) {
-            stats.gossip_sent += 1;
-            world.robots_within(&g.sender_pose.position(), cfg.brain.range, &mut hearers);
-            for &j in &hearers {
+        Ok(())
+    }
+
+    /// The radio: every broadcast of this step reaches every robot within range now.
+    fn radio(
+        &mut self,
+        world: &mut World,
+        brains: &mut [Brain],
+        range: f64,
+        now: SimTime,
+    ) -> Result<(), WorldError> {
+        for g in std::mem::take(&mut self.outbox) {
+            self.stats.gossip_sent += 1;
+            world.robots_within(&g.sender_pose.position(), range, &mut self.hearers);
+            for &j in &self.hearers {
                 if j == g.sender {
                     continue;
                 }
-                stats.gossip_delivered += 1;
+                self.stats.gossip_delivered += 1;
                 let mut body = SimBody {
                     id: j,
-                    world: &mut world,
-                    outbox: &mut outbox,
-                    beliefs: &mut trace.beliefs,
+                    world: &mut *world,
+                    outbox: &mut self.outbox,
+                    beliefs: &mut self.trace.beliefs,
                     frame: None,
-                    perception: &mut *perception,
-                    rng: &mut perception_rng,
+                    perception: &mut *self.perception,
+                    rng: &mut self.rng,
                     error: None,
                 };
-                driver.handle(
+                self.driver.handle(
                     &mut brains[j.0 as usize],
                     Event::Gossip(g.clone()),
                     now,
@@ -211,30 +278,8 @@ pub fn run_observed(
                 }
             }
         }
-        if now.0 % 1000 == 0 {
-            sample_occupancy(&last_location, &mut occupied, &mut stats);
-        }
-        if now.0 >= cfg.duration_ms {
-            break;
-        }
-        if baseline {
-            trace.moves.extend(world.step());
-        } else {
-            plan_moves(&world, &mut plans)?;
-            trace.moves.extend(world.step_planned(&plans)?);
-        }
-        observe(&world);
+        Ok(())
     }
-    for (i, b) in brains.iter().enumerate() {
-        let s = b.stats();
-        stats.frames += s.frames;
-        stats.sightings += s.sightings;
-        stats.records_merged += s.records_merged;
-        stats.turns += b.walk().turns();
-        stats.stalls += b.walk().stalls();
-        stats.bumps += world.bumps(RobotId(i as u32));
-    }
-    Ok((trace, stats))
 }
 
 /// Robots per task when sensing on several threads: a scan costs a few microseconds, so

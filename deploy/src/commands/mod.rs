@@ -2,6 +2,7 @@
 
 pub mod experiment;
 pub mod models;
+pub mod ops;
 pub mod run;
 
 use crate::report;

@@ -42,6 +42,29 @@ pub(super) fn unique_run_name() -> String {
 }
 
 pub fn run(args: &RunCommandArgs) -> anyhow::Result<()> {
+    check(args)?;
+    let spec = run_spec(args)?;
+    let out = runtime()?.block_on(distributed::run(&spec))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    std::fs::write(
+        args.out.join("beliefs.csv"),
+        distributed::beliefs_csv(&out.trace, &spec.plan),
+    )?;
+    let stats: serde_json::Map<String, serde_json::Value> = out.process_stats.into_iter().collect();
+    std::fs::write(
+        args.out.join("processes.json"),
+        serde_json::to_string_pretty(&stats)? + "\n",
+    )?;
+    let ctx = report_context(args, &spec, out.wall_seconds)?;
+    let summaries = report::write_all(&args.out, std::slice::from_ref(&out.result), &ctx)?;
+    print_summary(&summaries);
+    println!("wrote {}/{{events.csv,summary.json,report.md,report.html,ecdf.svg,ecdf.png,beliefs.csv,processes.json}}", args.out.display());
+    Ok(())
+}
+
+/// Refuse what cannot run before anything starts.
+fn check(args: &RunCommandArgs) -> anyhow::Result<()> {
     args.model.validate()?;
     args.body.validate(&args.model, args.secure.is_some())?;
     args.model.ensure_provisioned()?;
@@ -54,6 +77,11 @@ pub fn run(args: &RunCommandArgs) -> anyhow::Result<()> {
         args.speed.is_finite() && args.speed > 0.0,
         "--speed must be positive"
     );
+    Ok(())
+}
+
+/// The run these flags describe: its plan, and its processes' flags.
+fn run_spec(args: &RunCommandArgs) -> anyhow::Result<RunSpec> {
     let plan_arg = PlanSource::from_name_or_path(&args.env)?;
     let geometry = args.geometry.over(protocol::PlanGeometry::default())?;
     let plan = protocol::FloorPlan::from_file(
@@ -69,8 +97,8 @@ pub fn run(args: &RunCommandArgs) -> anyhow::Result<()> {
     let state = std::fs::canonicalize(&state)?;
     let (world, mut agent) = templates(&args.model, &args.body, args.cell_size)?;
     agent.state_dir = Some(state);
-    let spec = RunSpec {
-        plan: plan.clone(),
+    Ok(RunSpec {
+        plan,
         plan_arg,
         robots: args.robots,
         duration_s: args.duration,
@@ -86,64 +114,46 @@ pub fn run(args: &RunCommandArgs) -> anyhow::Result<()> {
         viewer: args.viewer.addr(),
         range: args.model.brain.range,
         secure: args.secure.clone(),
+    })
+}
+
+/// What the report says about this run.
+fn report_context(
+    args: &RunCommandArgs,
+    spec: &RunSpec,
+    wall_seconds: f64,
+) -> anyhow::Result<report::ReportContext> {
+    let plan = &spec.plan;
+    let body = if args.body.ros2() {
+        format!(
+            "ROS 2 ({:?}, {:?} keys)",
+            args.body.graph.distro, args.body.graph.keys
+        )
+    } else {
+        "native".into()
     };
-    let out = runtime()?.block_on(distributed::run(&spec))?;
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
-    std::fs::write(
-        args.out.join("beliefs.csv"),
-        distributed::beliefs_csv(&out.trace, &plan),
-    )?;
-    let stats: serde_json::Map<String, serde_json::Value> = out.process_stats.into_iter().collect();
-    std::fs::write(
-        args.out.join("processes.json"),
-        serde_json::to_string_pretty(&stats)? + "\n",
-    )?;
-    let world = args.model.world();
-    let ctx = report::ReportContext {
+    let row = |n: &str, v: String, why: &str| (n.to_string(), v, why.to_string());
+    Ok(report::ReportContext {
         title: format!(
             "Distributed run: environment {}, {} robots",
             plan.name, args.robots
         ),
-        perception: args.model.describe_perception(&world)?,
+        perception: args.model.describe_perception(&args.model.world())?,
         parameters: vec![
-            (
-                "speed".into(),
-                format!("{} x real time", args.speed),
-                "world-service --speed".into(),
+            row("speed", format!("{} x real time", args.speed), "world-service --speed"),
+            row("run length", format!("{} s", args.duration), ""),
+            row("seed", args.seed.to_string(), "world seed"),
+            row(
+                "floor geometry",
+                spec.geometry.describe(),
+                "--floor-scale / --door-width, given to the world and every agent",
             ),
-            (
-                "run length".into(),
-                format!("{} s", args.duration),
-                "".into(),
-            ),
-            ("seed".into(), args.seed.to_string(), "world seed".into()),
-            (
-                "floor geometry".into(),
-                geometry.describe(),
-                "--floor-scale / --door-width, given to the world and every agent".into(),
-            ),
-            (
-                "body".into(),
-                if args.body.ros2() {
-                    format!(
-                        "ROS 2 ({:?}, {:?} keys)",
-                        args.body.graph.distro, args.body.graph.keys
-                    )
-                } else {
-                    "native".into()
-                },
-                "robot-agent --body".into(),
-            ),
+            row("body", body, "robot-agent --body"),
         ],
-        wall_seconds: out.wall_seconds,
+        wall_seconds,
         sim_seconds: args.duration,
         cutoff: swarm_sim::metrics::Cutoff::NextMove,
         figure_label: format!("swarm run, environment {}, seed {}", plan.name, args.seed),
         figure_1: false,
-    };
-    let summaries = report::write_all(&args.out, std::slice::from_ref(&out.result), &ctx)?;
-    print_summary(&summaries);
-    println!("wrote {}/{{events.csv,summary.json,report.md,report.html,ecdf.svg,ecdf.png,beliefs.csv,processes.json}}", args.out.display());
-    Ok(())
+    })
 }

@@ -163,6 +163,17 @@ pub fn describe(point: &[(String, String)]) -> String {
         .join(" ")
 }
 
+/// The experiment's arguments with its preset's flags under the user's: parsed again by the same
+/// definition, so a preset is nothing but flags.
+pub fn with_preset(
+    args: &ExperimentArgs,
+    matches: &clap::ArgMatches,
+) -> anyhow::Result<ExperimentArgs> {
+    let mut tokens: Vec<String> = args.preset.flags().iter().map(|s| s.to_string()).collect();
+    tokens.extend(tokens(matches, &[]));
+    point_args(&tokens, &[])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

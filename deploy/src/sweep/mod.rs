@@ -127,32 +127,44 @@ pub fn run(args: &SweepArgs, matches: &ArgMatches, mode: Mode) -> anyhow::Result
         }
     };
     if !args.merge.is_empty() {
-        anyhow::ensure!(
-            args.grid.is_empty()
-                && args.shard.is_none()
-                && args.seeds.is_none()
-                && args.holdout_seeds.is_none(),
-            "--merge takes its grid and seeds from the shards: drop --grid, --shard, --seeds and \
-             --holdout-seeds"
-        );
-        crate::commands::set_threads(experiment.jobs)?;
-        let (plan, results, wall) = shard::merge(&args.merge)?;
-        let started = Instant::now();
-        let held = holdout(&plan, &results)?;
-        let wall = wall + started.elapsed().as_secs_f64();
-        write(&out, &plan, &results, held.as_ref(), wall)?;
-        println!(
-            "{} points merged from {} folder(s)",
-            results.len(),
-            args.merge.len()
-        );
-        return Ok(());
+        return merge(args, &out);
     }
     let slice = args.shard.as_deref().map(shard::parse).transpose()?;
     anyhow::ensure!(
         !experiment.distributed,
         "a sweep runs in process: --distributed is for `swarm experiment`"
     );
+    let plan = plan_of(args, matches, mode)?;
+    crate::commands::set_threads(experiment.jobs)?;
+    run_plan(plan, slice, &out)
+}
+
+/// `--merge DIR...`: the shards' points as one sweep.
+fn merge(args: &SweepArgs, out: &std::path::Path) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        args.grid.is_empty()
+            && args.shard.is_none()
+            && args.seeds.is_none()
+            && args.holdout_seeds.is_none(),
+        "--merge takes its grid and seeds from the shards: drop --grid, --shard, --seeds and \
+         --holdout-seeds"
+    );
+    crate::commands::set_threads(args.experiment.jobs)?;
+    let (plan, results, wall) = shard::merge(&args.merge)?;
+    let started = Instant::now();
+    let held = holdout(&plan, &results)?;
+    let wall = wall + started.elapsed().as_secs_f64();
+    write(out, &plan, &results, held.as_ref(), wall)?;
+    println!(
+        "{} points merged from {} folder(s)",
+        results.len(),
+        args.merge.len()
+    );
+    Ok(())
+}
+
+/// The sweep these flags ask for: its axes, seeds and base flags, checked.
+fn plan_of(args: &SweepArgs, matches: &ArgMatches, mode: Mode) -> anyhow::Result<SweepPlan> {
     let against_paper = mode == Mode::Calibrate || args.against == Some(Against::Paper);
     let grid: Vec<String> = if args.grid.is_empty() && mode == Mode::Calibrate {
         CALIBRATION_GRID.iter().map(|s| s.to_string()).collect()
@@ -174,6 +186,36 @@ pub fn run(args: &SweepArgs, matches: &ArgMatches, mode: Mode) -> anyhow::Result
             a.flag
         );
     }
+    let (seeds, holdout_seeds) = seeds_of(args, matches, mode)?;
+    anyhow::ensure!(
+        holdout_seeds.is_empty() || against_paper,
+        "--holdout-seeds checks the point closest to the paper: add --against paper"
+    );
+    // The preset's flags first: the user's own and then the point's win over them.
+    let mut base: Vec<String> = args
+        .experiment
+        .preset
+        .flags()
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    base.extend(grid::base_tokens(matches));
+    base.retain(|t| !t.starts_with("--seed="));
+    Ok(SweepPlan {
+        base,
+        axes,
+        against_paper,
+        seeds,
+        holdout_seeds,
+    })
+}
+
+/// The fitting seeds and the held-out ones: distinct, and no seed in both.
+fn seeds_of(
+    args: &SweepArgs,
+    matches: &ArgMatches,
+    mode: Mode,
+) -> anyhow::Result<(Vec<u64>, Vec<u64>)> {
     let seed_given = matches.value_source("seed") == Some(ValueSource::CommandLine);
     anyhow::ensure!(
         !(seed_given && args.seeds.is_some()),
@@ -182,7 +224,7 @@ pub fn run(args: &SweepArgs, matches: &ArgMatches, mode: Mode) -> anyhow::Result
     let seeds = match (&args.seeds, mode) {
         (Some(s), _) => s.clone(),
         (None, Mode::Calibrate) if !seed_given => CALIBRATION_SEEDS.to_vec(),
-        (None, _) => vec![experiment.seed],
+        (None, _) => vec![args.experiment.seed],
     };
     let holdout_seeds = match (&args.holdout_seeds, mode) {
         (Some(s), _) => s.clone(),
@@ -207,27 +249,12 @@ pub fn run(args: &SweepArgs, matches: &ArgMatches, mode: Mode) -> anyhow::Result
         !seeds.iter().any(|s| holdout_seeds.contains(s)),
         "--holdout-seeds must be seeds the fit never sees: {seeds:?} and {holdout_seeds:?} share some"
     );
-    anyhow::ensure!(
-        holdout_seeds.is_empty() || against_paper,
-        "--holdout-seeds checks the point closest to the paper: add --against paper"
-    );
-    crate::commands::set_threads(experiment.jobs)?;
-    // The preset's flags first: the user's own and then the point's win over them.
-    let mut base: Vec<String> = experiment
-        .preset
-        .flags()
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    base.extend(grid::base_tokens(matches));
-    base.retain(|t| !t.starts_with("--seed="));
-    let plan = SweepPlan {
-        base,
-        axes,
-        against_paper,
-        seeds,
-        holdout_seeds,
-    };
+    Ok((seeds, holdout_seeds))
+}
+
+/// Run this machine's points of the plan (all, or the shard's), then write the sweep or the
+/// shard file.
+fn run_plan(plan: SweepPlan, slice: Option<(usize, usize)>, out: &std::path::Path) -> anyhow::Result<()> {
     let all_points = grid::points(&plan.axes);
     let total_points = all_points.len();
     // This machine's slice: every point, or those of index I modulo N.
@@ -250,39 +277,31 @@ pub fn run(args: &SweepArgs, matches: &ArgMatches, mode: Mode) -> anyhow::Result
     for (i, p) in points.iter().enumerate() {
         bar.set_message(format!("{}/{}: {}", i + 1, points.len(), grid::describe(p)));
         let r = run_point(&plan.base, p, &plan.seeds, &|| bar.inc(1))?;
-        tracing::info!(
-            point = i + 1,
-            of = points.len(),
-            values = %grid::describe(p),
-            score = r.score(),
-            "grid point done"
-        );
+        tracing::info!(point = i + 1, of = points.len(), values = %grid::describe(p), score = r.score(), "grid point done");
         results.push(r);
     }
     bar.finish_and_clear();
+    let wall = started.elapsed().as_secs_f64();
     if let Some((k, n)) = slice {
-        let wall = started.elapsed().as_secs_f64();
-        let path = shard::write(
-            &out,
-            &shard::ShardFile {
-                shard: k,
-                of: n,
-                plan,
-                total_points,
-                points: indices.into_iter().zip(results).collect(),
-                wall_seconds: wall,
-            },
-        )?;
+        let count = points.len();
+        let file = shard::ShardFile {
+            shard: k,
+            of: n,
+            plan,
+            total_points,
+            points: indices.into_iter().zip(results).collect(),
+            wall_seconds: wall,
+        };
+        let path = shard::write(out, &file)?;
         println!(
-            "shard {k} of {n}: {} of {total_points} points, {total} runs in {wall:.1} s wall -> {} (join with --merge)",
-            points.len(),
+            "shard {k} of {n}: {count} of {total_points} points, {total} runs in {wall:.1} s wall -> {} (join with --merge)",
             path.display()
         );
         return Ok(());
     }
     let held = holdout(&plan, &results)?;
     let wall = started.elapsed().as_secs_f64();
-    write(&out, &plan, &results, held.as_ref(), wall)?;
+    write(out, &plan, &results, held.as_ref(), wall)?;
     println!(
         "{} points, {total} runs, {sim_seconds:.0} simulated s in {wall:.1} s wall",
         results.len(),

@@ -1,0 +1,588 @@
+//! The chaos swarm: a separate router, a radio network of two routers with a proxy per robot
+//! link, the world, N agents (and a face service), and an observer that records what they publish.
+//! The scenarios (`crash`, `link`, `input`) inject faults into it; [`Harness::finish`] scores each.
+
+use super::report::{p50_max, FaultRow};
+use super::{netns, proxy, ChaosSpec};
+use swarm_supervise::child::{self, Proc};
+use swarm_supervise::recipe::{ProcSpec, Recipe, WorldRun};
+use protocol::*;
+use robot_agent::cli::ClockRuleArg;
+use std::collections::HashMap;
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+use swarm_zenoh::{subscribe, InputStats, ZenohArgs, ZenohSession};
+use world_service::PerceptionKind;
+
+pub(super) const SETTLE: Duration = Duration::from_secs(3);
+pub(super) const RECONNECT_LIMIT: Duration = Duration::from_secs(30);
+/// Gossip periods after a fault has healed within which every live agent must hold every
+/// earlier sighting (K of the checker; measured K is at most 2 in every scenario). An agent that
+/// does not merge can only catch up by seeing everyone itself, which takes far longer.
+pub(super) const CONVERGE_PERIODS: u64 = 20;
+/// The chaos agents' gossip period (their default), simulated ms.
+const GOSSIP_PERIOD_MS: u64 = 1000;
+
+/// The simulated time by which every live agent must hold every sighting made up to `healed`.
+pub(super) fn converge_deadline(healed: SimTime) -> SimTime {
+    healed.plus_ms(CONVERGE_PERIODS * GOSSIP_PERIOD_MS)
+}
+/// A wall-clock bound on the wait, should the world's clock stall.
+pub(super) const CONVERGE_LIMIT: Duration = Duration::from_secs(20);
+/// The chaos swarm's radio range, m: every robot in range of every other, so what the checker
+/// measures is the network's doing, not the floor's (robots in far rooms would otherwise meet
+/// only by chance).
+const CHAOS_RANGE_M: f64 = 100.0;
+
+/// What the observer session has seen.
+#[derive(Default)]
+pub(super) struct Seen {
+    /// Last message from each process ("robot-3": pose or belief; "world": clock).
+    pub(super) last: HashMap<String, Instant>,
+    pub(super) clock: SimTime,
+    /// The freshest record of each person in any belief ever published.
+    pub(super) best_ever: HashMap<PersonId, Record>,
+    /// Each robot's latest belief.
+    pub(super) latest: HashMap<RobotId, Vec<Record>>,
+    /// Last gossip heard from each robot on each radio router (index 0: A, 1: B).
+    pub(super) gossip: [HashMap<RobotId, Instant>; 2],
+    /// Poses received per robot (the body link), to show cut-off robots keep moving.
+    pub(super) poses: HashMap<RobotId, u64>,
+    /// Every sighting time in any belief: new sightings show identification works.
+    pub(super) sightings: std::collections::BTreeSet<(SimTime, RobotId)>,
+}
+
+/// The radio network: two routers, A and B, joined through a proxy (cut it: a partition), and
+/// each robot's radio link through its own proxy to router A (even ids) or B (odd ids).
+pub(super) struct Radio {
+    pub(super) routers: [Proc; 2],
+    pub(super) endpoints: [String; 2],
+    pub(super) between: proxy::Proxy,
+    pub(super) links: Vec<proxy::Proxy>,
+}
+
+pub(super) fn socket_of(endpoint: &str) -> anyhow::Result<std::net::SocketAddr> {
+    Ok(endpoint.trim_start_matches("tcp/").parse()?)
+}
+
+/// Radio group of a robot: 0 (router A) or 1 (router B).
+pub(super) fn group(id: usize) -> usize {
+    id % 2
+}
+
+impl Radio {
+    async fn start(recipe: &Recipe, robots: usize) -> anyhow::Result<Radio> {
+        let a = format!("tcp/127.0.0.1:{}", child::free_port()?);
+        let b = format!("tcp/127.0.0.1:{}", child::free_port()?);
+        let ra = recipe.router("radio-a", 8, &a, &[]).spawn()?;
+        let between = proxy::Proxy::start(socket_of(&a)?).await?;
+        let rb = recipe
+            .router("radio-b", 9, &b, &[between.endpoint()])
+            .spawn()?;
+        let mut links = Vec::new();
+        for id in 0..robots {
+            let target = if group(id) == 0 { &a } else { &b };
+            links.push(proxy::Proxy::start(socket_of(target)?).await?);
+        }
+        Ok(Radio {
+            routers: [ra, rb],
+            endpoints: [a, b],
+            between,
+            links,
+        })
+    }
+}
+
+/// A fault a scenario puts into one robot's next start.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum AgentFault {
+    /// The state file's disk dies at this operation (`--chaos-power-cut`).
+    PowerCut(u64),
+    /// The robot's clock runs this many ms ahead (`--clock-offset-ms`).
+    ClockOffset(i64),
+}
+
+/// How the chaos swarm's processes are started: the recipe (with `--state-dir` for every agent),
+/// each robot's radio link, and what the world is told.
+pub(super) struct Launcher {
+    pub(super) recipe: Recipe,
+    /// Each robot's radio endpoint (its proxy).
+    pub(super) radio: Vec<String>,
+    pub(super) state_dir: PathBuf,
+    world: WorldRun,
+    /// Robot whose agent ignores all gossip (the checker's own failure test).
+    sabotaged: Option<usize>,
+    /// Every agent stamps by its own clock alone (the clock-skew scenario's sabotage).
+    physical_clock: bool,
+    /// Robots whose state lives elsewhere (the disk-full scenario's tmpfs).
+    pub(super) state_dir_of: HashMap<usize, PathBuf>,
+    /// What a scenario does to one robot's next start (a power cut, a clock offset).
+    pub(super) extra_of: HashMap<usize, AgentFault>,
+}
+
+impl Launcher {
+    pub(super) fn face(&self) -> anyhow::Result<Proc> {
+        self.recipe.face(0).spawn()
+    }
+
+    fn agent_spec(&self, id: usize, body: &str, radio: &str) -> ProcSpec {
+        let mut a = self.recipe.agent_args(id, body);
+        a.radio_connect = vec![radio.to_string()];
+        a.state_dir = Some(
+            self.state_dir_of
+                .get(&id)
+                .unwrap_or(&self.state_dir)
+                .clone(),
+        );
+        a.chaos_drop_gossip = self.sabotaged == Some(id);
+        if self.physical_clock {
+            a.clock_rule = ClockRuleArg::Physical;
+        }
+        match self.extra_of.get(&id) {
+            Some(AgentFault::PowerCut(op)) => a.chaos_power_cut = Some(*op),
+            Some(AgentFault::ClockOffset(ms)) => a.clock_offset_ms = *ms,
+            None => {}
+        }
+        self.recipe.agent_proc(a)
+    }
+
+    /// Where the agents append their histories.
+    pub(super) fn history_dir(&self) -> PathBuf {
+        self.state_dir.join("history")
+    }
+
+    pub(super) fn agent(&self, id: usize) -> anyhow::Result<Proc> {
+        self.agent_spec(id, &self.recipe.endpoint, &self.radio[id])
+            .spawn()
+    }
+
+    /// The agent on a host of its own (a network namespace), reaching the swarm at `body` and
+    /// `radio` (forwarders on this side of the veth pair).
+    pub(super) fn agent_in(
+        &self,
+        id: usize,
+        host: &netns::LossyHost,
+        body: &str,
+        radio: &str,
+    ) -> anyhow::Result<Proc> {
+        self.agent_spec(id, body, radio)
+            .wrapped(&host.exec())
+            .spawn()
+    }
+
+    pub(super) fn world(&self, start_at: f64) -> anyhow::Result<Proc> {
+        let mut w = self.recipe.world(self.world);
+        w.resume_at(start_at);
+        w.spawn()
+    }
+
+    pub(super) fn router(&self) -> anyhow::Result<Proc> {
+        self.recipe
+            .router("router", 7, &self.recipe.endpoint, &[])
+            .spawn()
+    }
+}
+
+pub(super) struct Harness {
+    pub(super) spec: ChaosSpec,
+    pub(super) launcher: Launcher,
+    pub(super) radio: Radio,
+    /// Sessions on the two radio routers: they watch gossip and inject bad or flooding gossip.
+    pub(super) radio_observers: Vec<zenoh::Session>,
+    pub(super) router: Proc,
+    pub(super) world: Proc,
+    pub(super) agents: Vec<Proc>,
+    pub(super) face: Option<Proc>,
+    pub(super) keys: KeySpace,
+    pub(super) observer: zenoh::Session,
+    pub(super) seen: Arc<Mutex<Seen>>,
+    /// The agents' histories, read as they grow.
+    pub(super) history: super::history::History,
+    /// Invented records already reported (each is reported once).
+    invented_reported: usize,
+    _subscribers: Vec<zenoh::pubsub::Subscriber<()>>,
+}
+
+/// What the agents said when the harness stopped them, over the whole run.
+pub(super) struct Stopped {
+    pub rejected: u64,
+    /// The worst agent's gossip merge wait, ms.
+    pub wait_ms_p99: f64,
+    pub wait_ms_max: f64,
+    /// Frames the agents handed to the face client, and queries that failed (refused, timed out).
+    pub face_queries: u64,
+    pub face_failed: u64,
+    pub processes: Vec<super::report::ProcessRss>,
+}
+
+impl Harness {
+    pub(super) async fn start(spec: ChaosSpec, images: bool) -> anyhow::Result<Harness> {
+        let port = child::free_port()?;
+        let endpoint = format!("tcp/127.0.0.1:{port}");
+        let run = format!("chaos-{}", std::process::id());
+        let state_dir = std::env::temp_dir().join(format!("swarm-{run}-state"));
+        let _ = std::fs::remove_dir_all(&state_dir);
+        let recipe = chaos_recipe(&spec, &run, &endpoint, &state_dir, images)?;
+        let router = recipe.router("router", 7, &endpoint, &[]).spawn()?;
+        let observer = ZenohArgs::client(&[endpoint]).open().await?;
+        let seen = Arc::new(Mutex::new(Seen::default()));
+        let input = Arc::new(InputStats::default());
+        let keys = KeySpace::new(&run)?;
+        let mut subscribers = watch_swarm(&observer, &keys, &seen, &input).await?;
+        let radio = Radio::start(&recipe, spec.robots).await?;
+        let mut radio_observers = Vec::new();
+        for (g, ep) in radio.endpoints.iter().enumerate() {
+            let o = ZenohArgs::client(std::slice::from_ref(ep)).open().await?;
+            let sg = seen.clone();
+            subscribers.push(
+                subscribe(&o, keys.all_gossip(), &input, move |m: Gossip| {
+                    sg.lock().expect("seen").gossip[g].insert(m.sender, Instant::now());
+                })
+                .await?,
+            );
+            radio_observers.push(o);
+        }
+        let launcher = Launcher {
+            radio: radio.links.iter().map(|p| p.endpoint()).collect(),
+            recipe,
+            state_dir,
+            world: WorldRun {
+                robots: spec.robots,
+                seed: spec.seed,
+                duration_s: 0.0,
+            },
+            sabotaged: spec.sabotage_no_merge.then_some(1 % spec.robots),
+            physical_clock: spec.sabotage_physical_clock,
+            state_dir_of: HashMap::new(),
+            extra_of: HashMap::new(),
+        };
+        let history = super::history::History::new(&launcher.history_dir());
+        let face = if images {
+            let mut f = launcher.face()?;
+            swarm_supervise::distributed::wait_for_face_service(
+                &observer,
+                &keys,
+                std::slice::from_mut(&mut f),
+            )
+            .await?;
+            Some(f)
+        } else {
+            None
+        };
+        let mut agents = Vec::new();
+        for id in 0..spec.robots {
+            agents.push(launcher.agent(id)?);
+        }
+        tokio::time::sleep(Duration::from_millis(500)).await;
+        let world = launcher.world(0.0)?;
+        tokio::time::sleep(SETTLE).await;
+        Ok(Harness {
+            spec,
+            launcher,
+            radio,
+            radio_observers,
+            router,
+            world,
+            agents,
+            face,
+            keys,
+            observer,
+            seen,
+            history,
+            invented_reported: 0,
+            _subscribers: subscribers,
+        })
+    }
+
+    pub(super) fn last_seen(&self, name: &str) -> Option<Instant> {
+        self.seen.lock().expect("seen").last.get(name).copied()
+    }
+
+    /// Wait until `name` is heard from after `since`; the time it took, in ms.
+    pub(super) async fn heard_after(&self, name: &str, since: Instant) -> Option<f64> {
+        while since.elapsed() < RECONNECT_LIMIT {
+            if self.last_seen(name).is_some_and(|t| t > since) {
+                return Some(since.elapsed().as_secs_f64() * 1000.0);
+            }
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+        None
+    }
+
+    /// When robot `id` is next heard gossiping on radio router `g` after `since`, in ms.
+    pub(super) async fn gossip_after(&self, g: usize, id: usize, since: Instant) -> Option<f64> {
+        while since.elapsed() < RECONNECT_LIMIT {
+            let t = self.seen.lock().expect("seen").gossip[g]
+                .get(&RobotId(id as u32))
+                .copied();
+            if t.is_some_and(|t| t > since) {
+                return Some(since.elapsed().as_secs_f64() * 1000.0);
+            }
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+        None
+    }
+
+    /// Processes of the swarm: the three routers, the world, the agents (and the face service).
+    pub(super) fn processes(&self) -> usize {
+        self.agents.len() + 4 + usize::from(self.face.is_some())
+    }
+
+    pub(super) fn alive(&mut self) -> usize {
+        let mut n = usize::from(self.world.try_status().is_none())
+            + usize::from(self.router.try_status().is_none());
+        if let Some(f) = self.face.as_mut() {
+            n += usize::from(f.try_status().is_none());
+        }
+        n += self
+            .radio
+            .routers
+            .iter_mut()
+            .map(|r| r.try_status().is_none())
+            .filter(|up| *up)
+            .count();
+        n += self
+            .agents
+            .iter_mut()
+            .map(|a| a.try_status().is_none())
+            .filter(|up| *up)
+            .count();
+        n
+    }
+
+    /// Ids of the agents whose process is running.
+    pub(super) fn live_agents(&mut self) -> Vec<RobotId> {
+        let mut live = Vec::new();
+        for (i, a) in self.agents.iter_mut().enumerate() {
+            if a.try_status().is_none() {
+                live.push(RobotId(i as u32));
+            }
+        }
+        live
+    }
+
+    /// The history check from the moment a fault has healed: wait until every live agent holds
+    /// every sighting made up to then (or something fresher), at most [`CONVERGE_PERIODS`]
+    /// gossip periods of simulated time. What is
+    /// still missing, and the wall ms it took (None: it never converged).
+    pub(super) async fn converge(
+        &mut self,
+    ) -> anyhow::Result<(Vec<super::history::Violation>, Option<f64>)> {
+        let healed = Instant::now();
+        let cut = self.seen.lock().expect("seen").clock;
+        loop {
+            self.history.refresh()?;
+            let live = self.live_agents();
+            let lost = self.history.lost(&live, cut);
+            if lost.is_empty() {
+                return Ok((lost, Some(healed.elapsed().as_secs_f64() * 1000.0)));
+            }
+            let now = self.seen.lock().expect("seen").clock;
+            if now > converge_deadline(cut) || healed.elapsed() > CONVERGE_LIMIT {
+                return Ok((lost, None));
+            }
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+    }
+
+    /// Records held that their robot never sighted, not reported before (run once the logs have
+    /// caught up).
+    pub(super) fn new_invented(&mut self) -> anyhow::Result<Vec<super::history::Violation>> {
+        self.history.refresh()?;
+        let invented = self.history.invented();
+        let fresh = invented.len().saturating_sub(self.invented_reported);
+        self.invented_reported = invented.len();
+        Ok(invented.into_iter().rev().take(fresh).collect())
+    }
+
+    /// Start robot `id`'s agent again; the wall ms until it was heard (none: not within the limit).
+    pub(super) async fn respawn_agent(&mut self, id: usize) -> anyhow::Result<Vec<f64>> {
+        let t = Instant::now();
+        self.agents[id] = self.launcher.agent(id)?;
+        Ok(self
+            .heard_after(&format!("robot-{id}"), t)
+            .await
+            .into_iter()
+            .collect())
+    }
+
+    pub(super) async fn kill9(p: &mut Proc) {
+        if let Some(pid) = p.pid() {
+            // SAFETY: signalling our own child.
+            unsafe {
+                libc::kill(pid as i32, libc::SIGKILL);
+            }
+        }
+        let _ = p.wait().await;
+    }
+
+    pub(super) async fn finish(
+        &mut self,
+        fault: &str,
+        injected: u64,
+        processes: usize,
+        reconnect: Vec<f64>,
+    ) -> anyhow::Result<FaultRow> {
+        let started = Instant::now();
+        let (mut violations, converged_ms) = self.converge().await?;
+        tokio::time::sleep(SETTLE.saturating_sub(started.elapsed())).await;
+        violations.extend(self.new_invented()?);
+        tracing::info!(
+            fault,
+            sightings = self.history.sightings(),
+            violations = violations.len(),
+            converged_ms,
+            "history checked"
+        );
+        let (p50, max) = p50_max(&reconnect);
+        let survived = self.alive();
+        Ok(FaultRow {
+            fault: fault.into(),
+            injected,
+            processes,
+            survived,
+            reconnect_ms_p50: p50,
+            reconnect_ms_max: max,
+            records_lost: violations.iter().filter(|v| v.kind == "lost").count() as u64,
+            violations,
+            converged_ms,
+            counters: Default::default(),
+        })
+    }
+
+    /// Stop everything, the agents first (a face query cut off by the face service stopping
+    /// would count as the agent's failure); what the agents that stopped gracefully counted.
+    pub(super) async fn stop(mut self) -> Stopped {
+        let rss = self.peak_rss();
+        child::stop_all(self.agents.iter_mut(), Duration::from_secs(5)).await;
+        let mut procs: Vec<&mut Proc> = vec![&mut self.world];
+        if let Some(f) = self.face.as_mut() {
+            procs.push(f);
+        }
+        child::stop_all(procs, Duration::from_secs(5)).await;
+        let _ = self.router.stop(Duration::from_secs(2)).await;
+        for r in self.radio.routers.iter_mut() {
+            let _ = r.stop(Duration::from_secs(2)).await;
+        }
+        let (mut rejected, mut p99, mut max) = (0u64, 0u64, 0u64);
+        let (mut face_queries, mut face_failed) = (0u64, 0u64);
+        for p in self.agents.iter().chain(std::iter::once(&self.world)) {
+            if let Some(v) = p.stats_json() {
+                rejected += v["messages_rejected"].as_u64().unwrap_or(0)
+                    + v["commands_rejected"].as_u64().unwrap_or(0);
+                p99 = p99.max(v["gossip_wait_us_p99"].as_u64().unwrap_or(0));
+                max = max.max(v["gossip_wait_us_max"].as_u64().unwrap_or(0));
+                face_queries += v["identify_requests"].as_u64().unwrap_or(0);
+                face_failed += v["identify_failures"].as_u64().unwrap_or(0);
+            }
+        }
+        let _ = std::fs::remove_dir_all(&self.launcher.state_dir);
+        Stopped {
+            rejected,
+            wait_ms_p99: p99 as f64 / 1000.0,
+            wait_ms_max: max as f64 / 1000.0,
+            face_queries,
+            face_failed,
+            processes: rss,
+        }
+    }
+
+    /// Every process's peak resident memory (`VmHWM`), MB.
+    pub(super) fn peak_rss(&self) -> Vec<super::report::ProcessRss> {
+        let mut procs: Vec<&Proc> = vec![&self.router, &self.world];
+        procs.extend(self.radio.routers.iter());
+        procs.extend(self.face.iter());
+        procs.extend(self.agents.iter());
+        procs
+            .into_iter()
+            .filter_map(|p| {
+                Some(super::report::ProcessRss {
+                    name: p.name.clone(),
+                    peak_rss_mb: p.usage()?.peak_rss_mb,
+                })
+            })
+            .collect()
+    }
+}
+
+/// The chaos swarm's recipe: agents with histories and a long radio range (faults are the
+/// subject, not the walk), perception real only where a scenario needs the face service.
+fn chaos_recipe(
+    spec: &ChaosSpec,
+    run: &str,
+    endpoint: &str,
+    state_dir: &std::path::Path,
+    images: bool,
+) -> anyhow::Result<Recipe> {
+    let mut recipe = Recipe {
+        stats_json: true,
+        ..Recipe::new(
+            run,
+            endpoint,
+            swarm_files::PlanSource::Builtin("A".into()),
+            child::bin_dir(spec.bin_dir.as_deref())?,
+            spec.speed,
+        )
+    };
+    recipe.agent.history_dir = Some(state_dir.join("history"));
+    recipe.agent.brain.range = CHAOS_RANGE_M;
+    // One queue for all robots, first come first served: the face-flood sabotage.
+    if spec.sabotage_fifo_face {
+        recipe.face.batch.queue_per_robot = 256;
+    }
+    recipe.world.sim.perception = if images {
+        PerceptionKind::Images
+    } else {
+        PerceptionKind::Parametric
+    };
+    recipe.check_binaries(images)?;
+    child::binary(&recipe.bins, "swarm")?;
+    Ok(recipe)
+}
+
+/// The observer's view of the swarm: every belief (the best record ever seen per person, every
+/// sighting), every pose, the clock, and when each process was last heard.
+async fn watch_swarm(
+    observer: &zenoh::Session,
+    keys: &KeySpace,
+    seen: &Arc<Mutex<Seen>>,
+    input: &Arc<InputStats>,
+) -> anyhow::Result<Vec<zenoh::pubsub::Subscriber<()>>> {
+    let s1 = seen.clone();
+    let beliefs = subscribe(observer, keys.all_beliefs(), input, move |b: Belief| {
+        let mut seen = s1.lock().expect("seen");
+        seen.last
+            .insert(format!("robot-{}", b.robot.0), Instant::now());
+        for r in &b.records {
+            let fresher = seen
+                .best_ever
+                .get(&r.person)
+                .is_none_or(|held| r.freshness_cmp(held).is_gt());
+            if fresher {
+                seen.best_ever.insert(r.person.clone(), r.clone());
+            }
+        }
+        for r in &b.records {
+            seen.sightings.insert((r.seen_at, r.seen_by));
+        }
+        seen.latest.insert(b.robot, b.records);
+    })
+    .await?;
+    let s2 = seen.clone();
+    let poses = subscribe(observer, keys.all_poses(), input, move |p: PoseReport| {
+        let mut seen = s2.lock().expect("seen");
+        *seen.poses.entry(p.robot).or_default() += 1;
+        seen.last
+            .insert(format!("robot-{}", p.robot.0), Instant::now());
+    })
+    .await?;
+    let s3 = seen.clone();
+    let clock = subscribe(observer, keys.clock(), input, move |c: Clock| {
+        let mut seen = s3.lock().expect("seen");
+        seen.last.insert("world".into(), Instant::now());
+        seen.clock = c.now;
+    })
+    .await?;
+    Ok(vec![beliefs, poses, clock])
+}

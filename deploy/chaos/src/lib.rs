@@ -1,0 +1,218 @@
+//! `swarm chaos`: the real processes (a separate router, the world, N agents) with faults
+//! injected one scenario after another, and what came of it: processes that survived, how long
+//! reconnecting took, what the history checker found (must be nothing), bad inputs tried and
+//! rejected, every process's peak memory.
+//!
+//! After each scenario and a healing pause the history checker ([`history`]) reads every agent's
+//! history (`--history-dir`): every sighting made up to the heal must be held by every live agent
+//! (or superseded there), within [`harness::CONVERGE_PERIODS`] gossip periods, and no agent may hold a record its
+//! robot never sighted; `records_lost` counts the first kind. Agents run with `--state-dir`, so
+//! a robot killed before gossiping its newest sighting still has it when it comes back.
+//!
+//! The `attacks` scenario runs on a swarm of its own, secure (mutual TLS, access control, signed
+//! sightings), and reports each attack's effect on it ([`attacks`], [`attack_swarm`]).
+//!
+//! `host-partition` runs a swarm of its own over three hosts (network namespaces, [`hosts`]);
+//! `--random` draws a schedule of overlapping faults from the seed ([`schedule`], run by
+//! [`random`]) and checks after each epoch.
+//!
+//! The pieces: [`harness`] (the swarm and its observer), the faults ([`crash`], [`link`],
+//! [`input`], [`stall`], [`replay`], [`blackhole`], [`disk`], [`clock`], [`flood`], with
+//! [`garbage`], [`netns`], [`lan`], [`tmpfs`] and [`proxy`] as their tools) and [`report`].
+
+mod attack_swarm;
+mod attacks;
+mod blackhole;
+mod clock;
+mod crash;
+mod disk;
+mod flood;
+pub mod garbage;
+mod harness;
+pub mod history;
+mod hosts;
+mod input;
+mod lan;
+mod link;
+pub mod netns;
+pub mod proxy;
+mod random;
+mod replay;
+pub mod report;
+pub mod scenario;
+pub mod schedule;
+mod stall;
+mod tmpfs;
+
+pub use report::{table, AttackRow, ChaosReport, FaultRow};
+pub use scenario::Scenario;
+
+use harness::Harness;
+use std::path::PathBuf;
+
+
+/// Simulated seconds the face service stays down in the face-outage scenario.
+const FACE_OUTAGE_SIM_S: f64 = 30.0;
+
+#[derive(Debug, Clone)]
+pub struct ChaosSpec {
+    pub robots: usize,
+    pub speed: f64,
+    pub seed: u64,
+    pub only: Vec<String>,
+    pub bin_dir: Option<PathBuf>,
+    /// The attacks scenario's target: the secure swarm (false), or a plain one as the baseline.
+    pub attack_insecure: bool,
+    /// Robot 1's agent ignores all gossip: the history checker must report it (its own test).
+    pub sabotage_no_merge: bool,
+    /// Agents stamp sightings by their own clock alone: clock-skew must report the damage.
+    pub sabotage_physical_clock: bool,
+    /// The face service serves all robots from one first-come queue: face-flood must show it.
+    pub sabotage_fifo_face: bool,
+    /// `--random --minutes M`: a schedule drawn from `seed` instead of the scenarios.
+    pub random_minutes: Option<f64>,
+}
+
+pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
+    let only = spec
+        .only
+        .iter()
+        .map(|s| Scenario::parse(s))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    if let Some(minutes) = spec.random_minutes {
+        anyhow::ensure!(
+            spec.only.is_empty(),
+            "--random draws its own faults: drop --only"
+        );
+        anyhow::ensure!(
+            minutes.is_finite() && minutes > 0.0,
+            "--minutes must be positive, got {minutes}"
+        );
+        return random_schedule(&spec, minutes).await;
+    }
+    let wanted: Vec<Scenario> = Scenario::ALL
+        .into_iter()
+        .filter(|s| only.is_empty() || only.contains(s))
+        .collect();
+    let mut report = if wanted.iter().any(|s| !s.own_swarm()) {
+        faults(&spec, &wanted).await?
+    } else {
+        ChaosReport::default()
+    };
+    if wanted.contains(&Scenario::HostPartition) && root_available(Scenario::HostPartition, &spec)? {
+        report.faults.push(hosts::run(&spec).await?);
+    }
+    if wanted.contains(&Scenario::Attacks) {
+        report.attacks = attacks::run(
+            spec.robots,
+            spec.speed,
+            spec.seed,
+            !spec.attack_insecure,
+            swarm_supervise::child::bin_dir(spec.bin_dir.as_deref())?,
+        )
+        .await?;
+    }
+    Ok(report)
+}
+
+/// Whether a scenario that needs root (network namespaces, iptables, mounts) can run: when it
+/// cannot, skipped with a warning in a full run, an error when asked for by name.
+fn root_available(scenario: Scenario, spec: &ChaosSpec) -> anyhow::Result<bool> {
+    match netns::unavailable() {
+        None => Ok(true),
+        Some(why) if spec.only.is_empty() => {
+            tracing::warn!("skipping {scenario}: {why}");
+            Ok(false)
+        }
+        Some(why) => anyhow::bail!("{scenario}: {why}"),
+    }
+}
+
+/// A schedule drawn from the seed, run on one harness, checked after every epoch.
+async fn random_schedule(spec: &ChaosSpec, minutes: f64) -> anyhow::Result<ChaosReport> {
+    let plan = schedule::draw(spec.seed, minutes, spec.robots);
+    let mut h = Harness::start(spec.clone(), false).await?;
+    let outcome = h.random(&plan).await;
+    let stopped = h.stop().await;
+    Ok(ChaosReport {
+        faults: outcome?,
+        bad_inputs_rejected: stopped.rejected,
+        gossip_merge_wait_ms_p99: stopped.wait_ms_p99,
+        gossip_merge_wait_ms_max: stopped.wait_ms_max,
+        processes: stopped.processes,
+        seed: Some(spec.seed),
+        schedule: Some(plan),
+        ..ChaosReport::default()
+    })
+}
+
+/// The fault scenarios, one after another on one harness.
+async fn faults(spec: &ChaosSpec, wanted: &[Scenario]) -> anyhow::Result<ChaosReport> {
+    let images = wanted.iter().any(|s| s.needs_faces());
+    if images {
+        swarm_supervise::provisioning::ensure_default_pool()?;
+    }
+    let mut h = Harness::start(spec.clone(), images).await?;
+    let mut during_outage = None;
+    let mut face_refused = 0;
+    let mut faults = Vec::new();
+    let mut tried = 0;
+    let outcome: anyhow::Result<()> = async {
+        for &s in wanted.iter().filter(|s| !s.own_swarm()) {
+            if s.needs_root() && !root_available(s, spec)? {
+                continue;
+            }
+            let row = match s {
+                Scenario::AgentCrash => h.agent_crash().await?,
+                Scenario::WorldCrash => h.world_crash().await?,
+                Scenario::RouterCrash => h.router_crash().await?,
+                Scenario::RadioRouterCrash => h.radio_router_crash().await?,
+                Scenario::RouterCrashUnderLoad => h.router_crash_under_load().await?,
+                Scenario::StateCorrupt => h.state_corrupt().await?,
+                Scenario::DiskFull => h.disk_full().await?,
+                Scenario::PowerLoss => h.power_loss().await?,
+                Scenario::ClockSkew => h.clock_skew().await?,
+                Scenario::ReorderDuplicate => h.reorder_duplicate().await?,
+                Scenario::SlowConsumer => h.slow_consumer().await?,
+                Scenario::LinkCut => h.link_cut().await?,
+                Scenario::RandomLoss => h.random_loss().await?,
+                Scenario::Blackhole => h.blackhole().await?,
+                Scenario::SlowLink => h.slow_link().await?,
+                Scenario::Partition => h.partition().await?,
+                Scenario::BadInput => {
+                    let (row, t, refused) = h.bad_input().await?;
+                    (tried, face_refused) = (t, refused);
+                    row
+                }
+                Scenario::Overload => h.overload().await?,
+                Scenario::Payload64Mib => h.payload_64mib().await?,
+                Scenario::FaceFlood => h.face_flood().await?,
+                Scenario::FaceOutage => {
+                    let (row, during) = h.face_outage().await?;
+                    during_outage = Some(during);
+                    row
+                }
+                Scenario::HostPartition | Scenario::Attacks => unreachable!("own swarm"),
+            };
+            faults.push(row);
+        }
+        Ok(())
+    }
+    .await;
+    let stopped = h.stop().await;
+    outcome?;
+    Ok(ChaosReport {
+        faults,
+        bad_inputs_tried: tried,
+        bad_inputs_rejected: stopped.rejected + face_refused,
+        gossip_merge_wait_ms_p99: stopped.wait_ms_p99,
+        gossip_merge_wait_ms_max: stopped.wait_ms_max,
+        face_queries: images.then_some(stopped.face_queries),
+        face_queries_failed: images.then_some(stopped.face_failed),
+        sightings_during_face_outage: during_outage,
+        attacks: Vec::new(),
+        processes: stopped.processes,
+        seed: None,
+        schedule: None,
+    })
+}

@@ -1,0 +1,90 @@
+//! The flags of `swarm`'s smaller commands: certificates, the compose file, the cluster files,
+//! reports and the network benchmarks.
+
+use super::BodyKindArg;
+use clap::Args;
+use std::path::PathBuf;
+
+#[derive(Debug, Args)]
+pub struct CertsArgs {
+    /// Directory to write ca.pem, ca.key and <name>.pem / <name>.key into.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Robots (ids 0..N-1).
+    #[arg(long)]
+    pub robots: usize,
+    /// Host names or addresses the router is reached at beyond loopback (repeatable).
+    #[arg(long = "host", value_delimiter = ',')]
+    pub hosts: Vec<String>,
+}
+
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    /// The output folder of `swarm experiment` or `swarm run`.
+    pub dir: PathBuf,
+}
+
+#[derive(Debug, Args)]
+pub struct ClusterArgs {
+    #[arg(long, default_value_t = 10)]
+    pub shards: usize,
+    #[arg(long, default_value = "swarm:latest")]
+    pub image: String,
+    #[arg(long, default_value = "out/cluster")]
+    pub out: PathBuf,
+    /// The sweep every shard runs, after `--` (default: calibrate), e.g. `-- sweep --grid
+    /// door-width=1,2`.
+    #[arg(last = true)]
+    pub sweep: Vec<String>,
+}
+
+#[derive(Debug, Args)]
+pub struct ComposeArgs {
+    #[arg(long, default_value_t = 12)]
+    pub robots: usize,
+    #[arg(long, default_value_t = 5.0)]
+    pub speed: f64,
+    /// Built-in environment.
+    #[arg(long, default_value = "A")]
+    pub env: String,
+    /// Plain TCP on the compose network instead of mutual TLS with a certificate volume.
+    #[arg(long)]
+    pub insecure: bool,
+    /// `ros2`: the world poses as ROS 2 TurtleBots and the robots speak only ROS 2 to it
+    /// (needs --insecure: the access control covers the swarm's keys, not ROS 2's).
+    #[arg(long = "body", value_enum, default_value = "native")]
+    pub body: BodyKindArg,
+}
+
+#[derive(Debug, Args)]
+pub struct NetArgs {
+    #[arg(long = "round-trips", default_value_t = 2000)]
+    pub round_trips: usize,
+    /// Records per gossip message (one per person).
+    #[arg(long, default_value_t = 4)]
+    pub people: usize,
+    #[arg(long = "gossip-period", default_value_t = 1.0)]
+    pub gossip_period: f64,
+    /// Also measure the secure swarm (mutual TLS over QUIC through a router with the access
+    /// control, records signed) in the same run, and print both side by side.
+    #[arg(long)]
+    pub secure: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct KeepupArgs {
+    #[arg(long, value_delimiter = ',', default_value = "4,12,24")]
+    pub robots: Vec<usize>,
+    #[arg(long, value_delimiter = ',', default_value = "10,20,40,80,160")]
+    pub speeds: Vec<f64>,
+    /// Wall seconds per point.
+    #[arg(long = "wall-seconds", default_value_t = 5.0)]
+    pub wall_seconds: f64,
+    /// Robots per copy of environment A, copies side by side as in `swarm bench sim`: 12 keeps
+    /// the density of the paper's largest swarm; as many as the swarm crowds it all into one
+    /// copy, where a gossip message reaches dozens of agents.
+    #[arg(long = "robots-per-copy", default_value_t = 12)]
+    pub robots_per_copy: usize,
+    #[arg(long = "bin-dir")]
+    pub bin_dir: Option<PathBuf>,
+}

@@ -1,0 +1,162 @@
+//! The operator's smaller commands: benchmarks, chaos, certificates, the compose and cluster
+//! files, reports, the model cache. Each checks its flags, does its work and prints one result.
+
+#[cfg(feature = "chaos")]
+use crate::cli::ChaosArgs;
+use crate::cli::{
+    BenchSimArgs, BodyKindArg, CertsArgs, ClusterArgs, ComposeArgs, KeepupArgs, NetArgs,
+    ReportArgs,
+};
+
+/// Run `f` on a multi-threaded runtime of its own.
+pub fn block_on<F: std::future::Future<Output = anyhow::Result<()>>>(f: F) -> anyhow::Result<()> {
+    super::run::runtime()?.block_on(f)
+}
+
+/// `swarm bench net`.
+pub fn bench_net(a: &NetArgs) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        a.round_trips > 0 && a.gossip_period > 0.0,
+        "--round-trips and --gossip-period must be positive"
+    );
+    block_on(async {
+        let plain = crate::bench_net::net(a.round_trips, a.people, a.gossip_period).await?;
+        let json = if a.secure {
+            let r = crate::bench_net::secure_vs_plain(plain, a.round_trips, a.people, a.gossip_period)
+                .await?;
+            serde_json::to_string_pretty(&r)?
+        } else {
+            serde_json::to_string_pretty(&plain)?
+        };
+        println!("{json}");
+        Ok(())
+    })
+}
+
+/// `swarm bench keepup`: the table of what each swarm size kept up with.
+pub fn keepup(a: &KeepupArgs) -> anyhow::Result<()> {
+    block_on(async {
+        let rows = crate::bench_net::keepup(
+            &a.robots,
+            &a.speeds,
+            a.wall_seconds,
+            a.robots_per_copy,
+            a.bin_dir.clone(),
+        )
+        .await?;
+        print!("{}", crate::bench_net::keepup_table(&rows));
+        Ok(())
+    })
+}
+
+/// `swarm bench sim`.
+pub fn bench_sim(a: &BenchSimArgs) -> anyhow::Result<()> {
+    let rows = crate::bench::run(a)?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&rows)?);
+    } else {
+        print!("{}", crate::bench::table(&rows));
+    }
+    Ok(())
+}
+
+/// `swarm chaos`.
+#[cfg(feature = "chaos")]
+pub fn chaos(a: &ChaosArgs) -> anyhow::Result<()> {
+    use crate::cli::{AttackTarget, Sabotage};
+    anyhow::ensure!(a.robots >= 2, "--robots must be at least 2");
+    anyhow::ensure!(
+        a.speed.is_finite() && (0.1..=100.0).contains(&a.speed),
+        "--speed must be within [0.1, 100]"
+    );
+    let spec = crate::chaos::ChaosSpec {
+        robots: a.robots,
+        speed: a.speed,
+        seed: a.seed,
+        only: a.only.clone(),
+        bin_dir: a.bin_dir.clone(),
+        attack_insecure: a.attack_target == AttackTarget::Insecure,
+        sabotage_no_merge: a.sabotage == Some(Sabotage::NoMerge),
+        sabotage_physical_clock: a.sabotage == Some(Sabotage::PhysicalClock),
+        sabotage_fifo_face: a.sabotage == Some(Sabotage::FifoFace),
+        random_minutes: a.random.then_some(a.minutes),
+    };
+    block_on(async {
+        let report = crate::chaos::run(spec).await?;
+        if a.json {
+            println!("{}", serde_json::to_string_pretty(&report)?);
+        } else {
+            print!("{}", crate::chaos::table(&report));
+        }
+        Ok(())
+    })
+}
+
+/// `swarm cluster`: the Kubernetes and Slurm files of a sharded sweep.
+pub fn cluster(a: &ClusterArgs) -> anyhow::Result<()> {
+    anyhow::ensure!(a.shards >= 1, "--shards must be at least 1");
+    let sweep = if a.sweep.is_empty() {
+        vec!["calibrate".to_string()]
+    } else {
+        a.sweep.clone()
+    };
+    anyhow::ensure!(
+        ["sweep", "calibrate"].contains(&sweep[0].as_str()),
+        "the shards run `swarm sweep` or `swarm calibrate`, not {:?}",
+        sweep[0]
+    );
+    std::fs::create_dir_all(&a.out)?;
+    for (name, text) in crate::sweep::cluster::files(a.shards, &a.image, &sweep) {
+        std::fs::write(a.out.join(name), text)?;
+    }
+    println!(
+        "wrote {}/{{sweep-job.yaml,sweep-merge.yaml,sweep-array.sh}}",
+        a.out.display()
+    );
+    Ok(())
+}
+
+/// `swarm compose`: the docker-compose file on stdout.
+pub fn compose(a: &ComposeArgs) -> anyhow::Result<()> {
+    anyhow::ensure!(a.robots > 0, "--robots must be at least 1");
+    let ros2 = a.body == BodyKindArg::Ros2;
+    anyhow::ensure!(
+        !ros2 || a.insecure,
+        "--body ros2 needs --insecure: the router's access control covers the swarm's keys, not ROS 2's"
+    );
+    anyhow::ensure!(
+        a.speed.is_finite() && a.speed > 0.0,
+        "--speed must be positive"
+    );
+    swarm_files::PlanSource::Builtin(a.env.clone()).load()?;
+    print!(
+        "{}",
+        crate::procs::compose::docker_compose(a.robots, a.speed, &a.env, a.insecure, ros2)
+    );
+    Ok(())
+}
+
+/// `swarm certs`.
+pub fn certs(a: &CertsArgs) -> anyhow::Result<()> {
+    crate::secure::make_certs(&a.out, &crate::secure::identities(a.robots), &a.hosts)?;
+    println!(
+        "wrote {}/{{ca.pem,ca.key}} and a certificate + key for router, world, face, observer \
+         and robot-0..robot-{}",
+        a.out.display(),
+        a.robots.saturating_sub(1)
+    );
+    Ok(())
+}
+
+/// `swarm report DIR`.
+pub fn report(a: &ReportArgs) -> anyhow::Result<()> {
+    let p = crate::report::html::write(&a.dir)?;
+    println!("wrote {}", p.display());
+    Ok(())
+}
+
+/// `swarm models path`.
+pub fn models_path() -> anyhow::Result<()> {
+    println!("{}", face_service::ModelPaths::new(None).dir.display());
+    Ok(())
+}

@@ -1,0 +1,575 @@
+//! `swarm up`: start the router, the world-service and N robot-agents from a compose-like file
+//! (`deploy/swarm.toml`) or flags, supervise them (restart per policy, with backoff), show status,
+//! and stop everything cleanly on Ctrl-C or SIGTERM.
+
+use super::child::{self, Proc};
+use super::recipe::{ProcSpec, Recipe, WorldRun};
+use anyhow::Context;
+use clap::{Args, ValueEnum};
+use face_service::cli::ServeArgs;
+use protocol::{Clock, KeySpace};
+use robot_agent::cli::AgentArgs;
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+use swarm_zenoh::{subscribe, InputStats, ZenohSession};
+use world_service::cli::WorldArgs;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Restart {
+    Never,
+    OnFailure,
+    Always,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ComposeFile {
+    pub run: String,
+    pub env: String,
+    pub robots: usize,
+    pub speed: f64,
+    pub seed: u64,
+    pub router_port: u16,
+    #[serde(default)]
+    pub duration: f64,
+    pub restart: Restart,
+    pub max_restarts: u32,
+    #[serde(default)]
+    pub world: Extra,
+    #[serde(default)]
+    pub robot: Extra,
+    #[serde(default)]
+    pub face: Face,
+    /// Mutual TLS and access control with the certificates in this directory (made if empty).
+    #[serde(default)]
+    pub secure: Option<PathBuf>,
+    /// Where the robots keep their records across restarts (`<state_dir>/<run>/robot-N.records`);
+    /// absent: memory only.
+    #[serde(default)]
+    pub state_dir: Option<PathBuf>,
+    /// This host's part of a swarm spread over several hosts (absent: all of it, here).
+    #[serde(default)]
+    pub host: Host,
+}
+
+/// One host of a multi-host swarm: its router listens on `address`, meshes with the other
+/// hosts' routers, and runs the robots named here (and the world, on exactly one host).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Host {
+    /// The address this host's router listens on and its processes connect to.
+    #[serde(default = "loopback")]
+    pub address: String,
+    /// The other hosts' routers, `address:port` (the protocol is this swarm's: TLS when secure).
+    #[serde(default)]
+    pub peers: Vec<String>,
+    /// The robots this host runs (default: all of `robots`).
+    #[serde(default)]
+    pub robot_ids: Option<Vec<usize>>,
+    /// Whether the world-service runs here.
+    #[serde(default = "yes")]
+    pub world: bool,
+    /// Listen beyond loopback without TLS (a network you trust, or a test's namespaces).
+    #[serde(default)]
+    pub insecure: bool,
+}
+
+impl Default for Host {
+    fn default() -> Self {
+        Host {
+            address: loopback(),
+            peers: Vec::new(),
+            robot_ids: None,
+            world: true,
+            insecure: false,
+        }
+    }
+}
+
+fn loopback() -> String {
+    "127.0.0.1".into()
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// Face services to supervise: needed when the world sends images (`--perception images` in
+/// `[world] args`), harmless otherwise.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Face {
+    #[serde(default)]
+    pub instances: usize,
+    #[serde(default)]
+    pub args: Vec<String>,
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Extra {
+    #[serde(default)]
+    pub args: Vec<String>,
+}
+
+/// The compose file compiled in, used when `--file` is not given and `deploy/swarm.toml` is not
+/// in the current directory.
+const DEFAULT_FILE: &str = include_str!("../../swarm.toml");
+
+#[derive(Debug, Args)]
+pub struct UpArgs {
+    /// Compose file (default: deploy/swarm.toml if present, else the built-in copy of it).
+    #[arg(long)]
+    pub file: Option<PathBuf>,
+    #[arg(long)]
+    pub run: Option<String>,
+    #[arg(long)]
+    pub env: Option<String>,
+    #[arg(long)]
+    pub robots: Option<usize>,
+    #[arg(long)]
+    pub speed: Option<f64>,
+    #[arg(long)]
+    pub seed: Option<u64>,
+    #[arg(long = "router-port")]
+    pub router_port: Option<u16>,
+    /// Stop after this many simulated seconds (0: until Ctrl-C).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    #[arg(long, value_enum)]
+    pub restart: Option<Restart>,
+    #[arg(long = "max-restarts")]
+    pub max_restarts: Option<u32>,
+    /// Seconds between status lines.
+    #[arg(long = "status-every", default_value_t = 10.0)]
+    pub status_every: f64,
+    /// Directory holding world-service and robot-agent (default: beside swarm).
+    #[arg(long = "bin-dir")]
+    pub bin_dir: Option<PathBuf>,
+    /// Mutual TLS and access control per role with the certificates in DIR (made by `swarm
+    /// certs`, or here if DIR is empty).
+    #[arg(long)]
+    pub secure: Option<PathBuf>,
+    /// Where the robots keep their records (overrides the file's `state_dir`).
+    #[arg(long = "state-dir")]
+    pub state_dir: Option<PathBuf>,
+    #[command(flatten)]
+    pub viewer: swarm_viewer::ViewerArgs,
+}
+
+impl ComposeFile {
+    /// The `[world]`, `[robot]` and `[face]` args as the processes' flags, parsed as each binary
+    /// parses them: a typo fails here, before anything starts.
+    pub fn templates(&self) -> anyhow::Result<(WorldArgs, AgentArgs, ServeArgs)> {
+        fn section<T: clap::Args + clap::FromArgMatches>(
+            name: &str,
+            args: &[String],
+        ) -> anyhow::Result<T> {
+            swarm_args::parse(args).map_err(|e| {
+                let e = e.render().to_string();
+                anyhow::anyhow!("[{name}] args {args:?}: {}", e.trim())
+            })
+        }
+        Ok((
+            section("world", &self.world.args)?,
+            section("robot", &self.robot.args)?,
+            section("face", &self.face.args)?,
+        ))
+    }
+}
+
+impl UpArgs {
+    pub fn compose(&self) -> anyhow::Result<ComposeFile> {
+        let local = Path::new("deploy/swarm.toml");
+        let text = match &self.file {
+            Some(p) => {
+                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?
+            }
+            None if local.is_file() => std::fs::read_to_string(local)?,
+            None => DEFAULT_FILE.to_string(),
+        };
+        let mut c: ComposeFile = toml::from_str(&text).context("compose file")?;
+        macro_rules! over {
+            ($($f:ident),*) => { $( if let Some(v) = &self.$f { c.$f = v.clone(); } )* };
+        }
+        over!(
+            run,
+            env,
+            robots,
+            speed,
+            seed,
+            router_port,
+            duration,
+            restart,
+            max_restarts
+        );
+        if let Some(dir) = &self.secure {
+            c.secure = Some(dir.clone());
+        }
+        if let Some(dir) = &self.state_dir {
+            c.state_dir = Some(dir.clone());
+        }
+        anyhow::ensure!(c.robots > 0, "robots must be at least 1");
+        anyhow::ensure!(
+            c.speed.is_finite() && c.speed > 0.0,
+            "speed must be positive"
+        );
+        anyhow::ensure!(
+            c.duration.is_finite() && c.duration >= 0.0,
+            "duration must be >= 0"
+        );
+        if let Some(ids) = &c.host.robot_ids {
+            anyhow::ensure!(
+                ids.iter().all(|id| *id < c.robots),
+                "[host] robot_ids must be below robots ({}), got {ids:?}",
+                c.robots
+            );
+        }
+        KeySpace::new(&c.run)?;
+        c.templates()?;
+        Ok(c)
+    }
+}
+
+/// One supervised process: how to start it, and its restart bookkeeping.
+struct Service {
+    name: String,
+    spec: ProcSpec,
+    proc: Option<Proc>,
+    restarts: u32,
+    retry_at: Option<Instant>,
+    backoff: Duration,
+    gave_up: bool,
+}
+
+impl Service {
+    fn start(&mut self) -> anyhow::Result<()> {
+        self.proc = Some(self.spec.spawn()?);
+        Ok(())
+    }
+
+    /// One look at the process: note an exit and schedule its restart as the policy says, or
+    /// restart it when its backoff is over. True when the world finished its run.
+    fn tend(&mut self, c: &ComposeFile, sim_now: &Mutex<Option<Clock>>) -> bool {
+        if let Some(status) = self.proc.as_mut().and_then(|p| p.try_status()) {
+            self.proc = None;
+            if self.name == "world" && status.success() && c.duration > 0.0 {
+                return true;
+            }
+            let again = match c.restart {
+                Restart::Never => false,
+                Restart::OnFailure => !status.success(),
+                Restart::Always => true,
+            };
+            if again && self.restarts < c.max_restarts {
+                tracing::warn!(process = %self.name, %status, "exited; restarting in {:?}", self.backoff);
+                self.retry_at = Some(Instant::now() + self.backoff);
+            } else {
+                tracing::warn!(process = %self.name, %status, "exited; not restarting");
+                self.gave_up = true;
+            }
+        }
+        if self.proc.is_none() && self.retry_at.is_some_and(|t| Instant::now() >= t) {
+            self.retry_at = None;
+            if self.name == "world" {
+                // Resume the run's clock where the dead world left it.
+                let t = sim_now
+                    .lock()
+                    .expect("clock slot")
+                    .map_or(0.0, |c| c.now.as_secs_f64());
+                self.spec.resume_at(t);
+            }
+            self.restarts += 1;
+            self.backoff = (self.backoff * 2).min(Duration::from_secs(30));
+            if let Err(e) = self.start() {
+                tracing::error!(process = %self.name, error = %e, "restart failed");
+                self.gave_up = true;
+            }
+        }
+        false
+    }
+}
+
+pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
+    let c = args.compose()?;
+    anyhow::ensure!(
+        c.router_port != 0,
+        "router_port must be a fixed port (other hosts connect to it)"
+    );
+    let recipe = recipe_of(&c, args)?;
+    recipe.check_binaries(c.face.instances > 0)?;
+    child::check_port_free(c.router_port)?;
+    let router = open_host_router(&c, &recipe).await?;
+    let keys = KeySpace::new(&c.run)?;
+    let sim_now = Arc::new(Mutex::new(None::<Clock>));
+    let (now2, input) = (sim_now.clone(), Arc::new(InputStats::default()));
+    let _clock = subscribe(&router, keys.clock(), &input, move |clock: Clock| {
+        *now2.lock().expect("clock slot") = Some(clock);
+    })
+    .await?;
+    let _viewer = match args.viewer.addr() {
+        Some(addr) => {
+            let floor = recipe.plan.load()?;
+            let range = recipe.agent.brain.range;
+            let v =
+                swarm_viewer::start(addr, router.clone(), keys.clone(), floor, c.robots, range)
+                    .await?;
+            eprintln!("viewer: http://{}", v.addr);
+            Some(v)
+        }
+        None => None,
+    };
+    let mut services = services_of(&c, &recipe)?;
+    for s in &mut services {
+        s.start()?;
+    }
+    tracing::info!(robots = c.robots, router = %recipe.endpoint, run = %c.run, "swarm up; Ctrl-C stops it");
+    let outcome = supervise(&c, &mut services, &sim_now, args.status_every).await;
+    tracing::info!("stopping");
+    child::stop_all(
+        services.iter_mut().filter_map(|s| s.proc.as_mut()),
+        Duration::from_secs(5),
+    )
+    .await;
+    eprintln!("stopped: {}", status_line(&services, &sim_now));
+    drop(router);
+    outcome
+}
+
+/// The process recipe of this host: the compose file's sections as typed flags, its state
+/// folder, certificates and router endpoint.
+fn recipe_of(c: &ComposeFile, args: &UpArgs) -> anyhow::Result<Recipe> {
+    let plan = swarm_files::PlanSource::from_name_or_path(&c.env)?;
+    // A plan the processes cannot load fails here, not in a restart loop.
+    plan.load()?;
+    let secure = match &c.secure {
+        Some(dir) => {
+            crate::secure::ensure_certs(dir, c.robots)?;
+            Some(std::fs::canonicalize(dir)?)
+        }
+        None => None,
+    };
+    let proto = if secure.is_some() {
+        swarm_zenoh::secure::SECURE_PROTOCOL
+    } else {
+        "tcp"
+    };
+    let endpoint = format!("{proto}/{}:{}", c.host.address, c.router_port);
+    let (world, mut agent, face) = c.templates()?;
+    if let Some(dir) = &c.state_dir {
+        fresh_state(dir, &c.run)?;
+        agent.state_dir = Some(dir.clone());
+    }
+    Ok(Recipe {
+        secure,
+        world,
+        agent,
+        face,
+        ..Recipe::new(
+            &c.run,
+            &endpoint,
+            plan,
+            child::bin_dir(args.bin_dir.as_deref())?,
+            c.speed,
+        )
+    })
+}
+
+/// This host's router, meshed with the other hosts' (`[host] peers`).
+async fn open_host_router(c: &ComposeFile, recipe: &Recipe) -> anyhow::Result<zenoh::Session> {
+    let proto = recipe.endpoint.split('/').next().unwrap_or("tcp");
+    let peers: Vec<String> = c
+        .host
+        .peers
+        .iter()
+        .map(|p| format!("{proto}/{p}"))
+        .collect();
+    swarm_zenoh::ZenohArgs {
+        insecure: c.host.insecure,
+        ..crate::router::router_zenoh(
+            vec![recipe.endpoint.clone()],
+            peers,
+            recipe.secure.clone(),
+            c.robots,
+        )
+    }
+    .open()
+    .await
+}
+
+/// The face services, this host's agents and (on one host) the world, not yet started.
+fn services_of(c: &ComposeFile, recipe: &Recipe) -> anyhow::Result<Vec<Service>> {
+    let images = recipe.world.sim.perception == world_service::PerceptionKind::Images;
+    anyhow::ensure!(
+        !images || c.face.instances > 0,
+        "[world] args send images (--perception images) but [face] instances is 0: nobody would identify them"
+    );
+    // Real images come from the pool; a face service needs its gallery and models. The recorded
+    // perception's outcomes of the default pool are embedded.
+    if images || c.face.instances > 0 {
+        crate::provisioning::ensure_default_pool()?;
+    }
+    let mut services: Vec<Service> = (0..c.face.instances)
+        .map(|i| new_service(recipe.face(i)))
+        .collect();
+    let robot_ids = c
+        .host
+        .robot_ids
+        .clone()
+        .unwrap_or_else(|| (0..c.robots).collect());
+    services.extend(robot_ids.into_iter().map(|id| new_service(recipe.agent(id))));
+    if c.host.world {
+        services.push(new_service(recipe.world(WorldRun {
+            robots: c.robots,
+            seed: c.seed,
+            duration_s: c.duration,
+        })));
+    }
+    Ok(services)
+}
+
+/// Watch the services until Ctrl-C, the world's end of the run, or a world that will not come
+/// back; restart what exits as the policy says.
+async fn supervise(
+    c: &ComposeFile,
+    services: &mut [Service],
+    sim_now: &Mutex<Option<Clock>>,
+    status_every_s: f64,
+) -> anyhow::Result<()> {
+    let shutdown = swarm_zenoh::shutdown_signal();
+    tokio::pin!(shutdown);
+    let mut tick = tokio::time::interval(Duration::from_millis(200));
+    let status_every = Duration::from_secs_f64(status_every_s.clamp(0.5, 86_400.0));
+    let mut last_status = Instant::now();
+    loop {
+        tokio::select! {
+            _ = &mut shutdown => return Ok(()),
+            _ = tick.tick() => {}
+        }
+        let mut finished = false;
+        for s in services.iter_mut() {
+            finished |= s.tend(c, sim_now);
+        }
+        if finished {
+            tracing::info!("the world finished its run");
+            return Ok(());
+        }
+        if services.iter().any(|s| s.name == "world" && s.gave_up) {
+            anyhow::bail!(
+                "the world-service exited and will not be restarted (restart policy {:?})",
+                c.restart
+            );
+        }
+        if last_status.elapsed() >= status_every {
+            last_status = Instant::now();
+            eprintln!("status: {}", status_line(services, sim_now));
+        }
+    }
+}
+
+/// `3/6 processes up, 1 restarts, sim time 12.3 s`.
+fn status_line(services: &[Service], sim_now: &Mutex<Option<Clock>>) -> String {
+    let up = services.iter().filter(|s| s.proc.is_some()).count();
+    let restarts: u32 = services.iter().map(|s| s.restarts).sum();
+    let clock = *sim_now.lock().expect("clock slot");
+    format!(
+        "{up}/{} processes up, {restarts} restarts, sim time {}",
+        services.len(),
+        clock.map_or("-".into(), |c| c.now.to_string())
+    )
+}
+
+/// A fresh `swarm up` is a fresh run: the world's clock starts again at 0, so records an earlier
+/// run left would come back with stamps from another timeline. They are moved to
+/// `<run>.previous` (replacing the one before); restarts within this `swarm up` keep theirs.
+fn fresh_state(dir: &Path, run: &str) -> anyhow::Result<()> {
+    let here = dir.join(run);
+    if here.exists() {
+        let previous = dir.join(format!("{run}.previous"));
+        let _ = std::fs::remove_dir_all(&previous);
+        std::fs::rename(&here, &previous).with_context(|| {
+            format!("cannot move the last run's state {} aside", here.display())
+        })?;
+        tracing::info!(moved_to = %previous.display(), "the last run's state is set aside");
+    }
+    Ok(())
+}
+
+/// The perception the world will run with: its `--perception` flag (either form), else
+/// `SWARM_PERCEPTION` (which it inherits), else the default.
+fn new_service(spec: ProcSpec) -> Service {
+    Service {
+        name: spec.name.clone(),
+        spec,
+        proc: None,
+        restarts: 0,
+        retry_at: None,
+        backoff: Duration::from_millis(500),
+        gave_up: false,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_sections_args_are_the_processes_flags_checked_before_anything_starts() {
+        let mut c: ComposeFile = toml::from_str(DEFAULT_FILE).unwrap();
+        c.world.args = vec!["--perception".into(), "images".into()];
+        c.robot.args = vec!["--range=3".into()];
+        let (world, agent, _) = c.templates().unwrap();
+        assert_eq!(world.sim.perception, world_service::PerceptionKind::Images);
+        assert_eq!(agent.brain.range, 3.0);
+        c.robot.args = vec!["--rnage".into(), "3".into()];
+        let e = c.templates().unwrap_err().to_string();
+        assert!(e.contains("[robot] args") && e.contains("--rnage"), "{e}");
+    }
+
+    #[test]
+    fn the_checked_in_compose_file_parses_and_flags_override_it() {
+        let args = UpArgs {
+            file: None,
+            run: None,
+            env: Some("B".into()),
+            robots: Some(3),
+            speed: None,
+            seed: None,
+            router_port: None,
+            duration: None,
+            restart: Some(Restart::Never),
+            max_restarts: None,
+            status_every: 10.0,
+            bin_dir: None,
+            secure: None,
+            state_dir: None,
+            viewer: swarm_viewer::ViewerArgs {
+                viewer: "127.0.0.1:0".parse().unwrap(),
+                no_viewer: true,
+            },
+        };
+        let c = args.compose().unwrap();
+        assert_eq!(
+            (c.env.as_str(), c.robots, c.restart),
+            ("B", 3, Restart::Never)
+        );
+        assert_eq!(c.router_port, 7447);
+        assert_eq!(
+            c.state_dir.as_deref(),
+            Some(Path::new("swarm-state")),
+            "state kept by default"
+        );
+        assert_eq!((c.host.address.as_str(), c.host.world), ("127.0.0.1", true));
+        let bad: Result<ComposeFile, _> = toml::from_str("robots = 1\nbogus = 2");
+        assert!(bad.is_err());
+        let host: Host = toml::from_str(
+            "address = \"10.0.0.2\"\npeers = [\"10.0.0.1:7447\"]\nrobot_ids = [4, 5]\nworld = false",
+        )
+        .unwrap();
+        assert_eq!(host.robot_ids, Some(vec![4, 5]));
+        assert!(!host.world && !host.insecure);
+    }
+}

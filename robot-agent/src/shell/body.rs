@@ -1,0 +1,75 @@
+//! The brain's body over Zenoh: every action becomes a message on a bounded queue, never a wait.
+
+use super::tasks::{Logged, Outbound};
+use protocol::{Belief, CameraFrame, Cell, Command, Gossip, PersonId, RobotId, SimTime};
+use robot_agent::Body;
+use tokio::sync::mpsc;
+
+/// What the shell counts while carrying out the brain's actions.
+#[derive(Debug, Default)]
+pub(super) struct ShellCounts {
+    pub outbox_shed: u64,
+    pub gossip_shed: u64,
+    pub beliefs_shed: u64,
+    pub identify_requests: u64,
+}
+
+/// The agent's body over Zenoh: every action becomes a message on a bounded queue, never a wait.
+/// Beliefs go to the beliefs task, which also writes the records file: the brain never waits on
+/// the disk.
+pub(super) struct ShellBody {
+    pub id: RobotId,
+    /// The robot's clock: the time of its last sensor reading.
+    pub now: SimTime,
+    pub cell_size: f64,
+    /// The camera frame being handled (its JPEG goes to the face service on `identify`).
+    pub frame: Option<CameraFrame>,
+    pub commands: mpsc::Sender<Outbound>,
+    pub radio: mpsc::Sender<(Cell, Gossip, Logged)>,
+    pub beliefs: mpsc::Sender<Belief>,
+    pub beliefs_queued: u64,
+    pub face: mpsc::Sender<CameraFrame>,
+    pub counts: ShellCounts,
+}
+
+impl Body for ShellBody {
+    fn drive(&mut self, velocity: protocol::Velocity) {
+        let cmd = Command {
+            robot: self.id,
+            at: self.now,
+            velocity,
+        };
+        if self.commands.try_send(Outbound::Cmd(cmd)).is_err() {
+            self.counts.outbox_shed += 1;
+        }
+    }
+
+    fn broadcast(&mut self, g: Gossip) {
+        let c = Cell::of(g.sender_pose.x, g.sender_pose.y, self.cell_size);
+        let logged = Logged {
+            beliefs_before: self.beliefs_queued,
+            queued: tokio::time::Instant::now(),
+        };
+        if self.radio.try_send((c, g, logged)).is_err() {
+            self.counts.gossip_shed += 1;
+        }
+    }
+
+    fn belief(&mut self, b: Belief) {
+        if self.beliefs.try_send(b).is_err() {
+            self.counts.beliefs_shed += 1;
+        } else {
+            self.beliefs_queued += 1;
+        }
+    }
+
+    fn identify(&mut self, frame_id: u64) -> Option<Vec<PersonId>> {
+        let frame = self.frame.take().filter(|f| f.frame_id == frame_id)?;
+        self.counts.identify_requests += 1;
+        // A full queue means the face service is slow: this frame is skipped. The answer, if
+        // any, comes back through the inbox.
+        let _ = self.face.try_send(frame);
+        None
+    }
+}
+
