@@ -180,7 +180,9 @@ fn serve(paths: &ModelPaths, a: ServeArgs) -> Result<()> {
     let mut pipeline = Pipeline::load(paths, options(&matching)?)?;
     let mut g = Gallery::new(matching.threshold, matching.match_mode);
     let people = list_people(&gallery_dir).map_err(|e| {
-        anyhow::anyhow!("{e:#} (give --gallery DIR, or run `swarm models fetch` to generate the default pool)")
+        anyhow::anyhow!(
+            "{e:#} (give --gallery DIR, or run `swarm models fetch` to generate the default pool)"
+        )
     })?;
     let n = face_service::eval::enrol(&mut pipeline, &people, &mut g)?;
     tracing::info!(people = g.people.len(), photos = n, gallery = %gallery_dir.display(), "gallery enrolled");
@@ -211,7 +213,13 @@ fn serve(paths: &ModelPaths, a: ServeArgs) -> Result<()> {
     Ok(())
 }
 
-fn bench(paths: &ModelPaths, clients: usize, seconds: f64, matching: MatchArgs, batch: BatchArgs) -> Result<()> {
+fn bench(
+    paths: &ModelPaths,
+    clients: usize,
+    seconds: f64,
+    matching: MatchArgs,
+    batch: BatchArgs,
+) -> Result<()> {
     let o = options(&matching)?;
     let threads = o.threads;
     let pipeline = Pipeline::load(paths, o)?;
@@ -235,19 +243,21 @@ fn bench(paths: &ModelPaths, clients: usize, seconds: f64, matching: MatchArgs, 
     Ok(())
 }
 
-fn record(paths: &ModelPaths, pool: PathBuf, gallery: Option<PathBuf>, matching: MatchArgs) -> Result<()> {
+fn record(
+    paths: &ModelPaths,
+    pool: PathBuf,
+    gallery: Option<PathBuf>,
+    matching: MatchArgs,
+) -> Result<()> {
     let mut pipeline = Pipeline::load(paths, options(&matching)?)?;
     let gallery_dir = gallery.unwrap_or_else(|| pool.join("gallery"));
     let people = list_people(&gallery_dir)?;
     let mut g = Gallery::new(matching.threshold, matching.match_mode);
     face_service::eval::enrol(&mut pipeline, &people, &mut g)?;
-    let (file, acc) = face_service::recorded::record(
-        paths,
-        &mut pipeline,
-        &g,
-        &pool,
-        &|done, total| tracing::info!(done, total, "recording"),
-    )?;
+    let (file, acc) =
+        face_service::recorded::record(paths, &mut pipeline, &g, &pool, &|done, total| {
+            tracing::info!(done, total, "recording")
+        })?;
     println!(
         "{}: {} frames, {:.1} % of visible faces named right, {:.1} % of names wrong",
         file.display(),

@@ -31,7 +31,7 @@ pub use plan_geometry::PlanGeometry;
 pub use plans::{
     builtin_environment, builtin_source, parse_plan, parse_plan_file, tiled, BUILTIN_ENVIRONMENTS,
 };
+pub use records::Signature;
 pub use records::{MergeOutcome, Record, RecordTable, RejectReason};
 pub use scan_need::ScanNeed;
-pub use records::Signature;
 pub use sighting::{SightingKeys, SightingSigner};

@@ -7,7 +7,6 @@
 use crate::ids::RobotId;
 use crate::records::{Record, Signature};
 use ring::signature::{Ed25519KeyPair, KeyPair, UnparsedPublicKey, ED25519};
-use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
 /// What is signed: a domain tag and the record without its signature.

@@ -72,7 +72,12 @@ pub async fn run(
     let started = Instant::now();
     let shutdown = shutdown_signal();
     tokio::pin!(shutdown);
-    tracing::info!(robots = world.robot_count(), speed = pace.speed, run = keys.prefix(), "world running");
+    tracing::info!(
+        robots = world.robot_count(),
+        speed = pace.speed,
+        run = keys.prefix(),
+        "world running"
+    );
     loop {
         let control = *inputs.control.borrow();
         if let Some(s) = control.speed {
@@ -85,7 +90,10 @@ pub async fn run(
         if control.paused {
             // Simulated time stands still: nothing is stepped or sensed; the clock is still
             // published so everyone sees the pause.
-            let clock = Clock { now: world.now(), speed: 0.0 };
+            let clock = Clock {
+                now: world.now(),
+                speed: 0.0,
+            };
             put(session, &keys.clock(), &clock).await?;
             tokio::select! {
                 _ = tokio::time::sleep(Duration::from_millis(100)) => {}
@@ -96,10 +104,21 @@ pub async fn run(
         }
         inputs.apply_commands(&mut world, &mut stats);
         let now = world.now();
-        sense(&mut world, &mut perception, &mut camera, &mut rng, &mut out, &mut stats).await?;
+        sense(
+            &mut world,
+            &mut perception,
+            &mut camera,
+            &mut rng,
+            &mut out,
+            &mut stats,
+        )
+        .await?;
         put(session, &keys.clock(), &Clock { now, speed }).await?;
         if now >= next_truth {
-            let people = TruthPeople { at: now, people: world.people().to_vec() };
+            let people = TruthPeople {
+                at: now,
+                people: world.people().to_vec(),
+            };
             put(session, &keys.truth_people(), &people).await?;
             next_truth = now.plus_ms(TRUTH_PERIOD_MS);
         }
@@ -207,9 +226,14 @@ impl Inputs {
             paused: false,
             speed: None,
         });
-        let ctl = subscribe(session, keys.control(), &input, move |c: protocol::WorldControl| {
-            let _ = control_tx.send(c);
-        })
+        let ctl = subscribe(
+            session,
+            keys.control(),
+            &input,
+            move |c: protocol::WorldControl| {
+                let _ = control_tx.send(c);
+            },
+        )
         .await?;
         Ok(Inputs {
             input,
@@ -323,7 +347,10 @@ impl Schedule {
         stats.late_ticks += 1;
         stats.max_lag_ms = stats.max_lag_ms.max(lag.as_secs_f64() * 1000.0);
         if lag > MAX_LAG {
-            if self.last_warning.is_none_or(|t| wall - t > Duration::from_secs(5)) {
+            if self
+                .last_warning
+                .is_none_or(|t| wall - t > Duration::from_secs(5))
+            {
                 tracing::warn!(
                     lag_ms = lag.as_millis() as u64,
                     speed,

@@ -4,13 +4,13 @@
 //! swarm does: the world's clock, the victim's poses, every record any agent ever held, and what
 //! reached the keys under attack.
 
-use swarm_supervise::child::{self, Proc};
-use swarm_supervise::recipe::{Recipe, WorldRun};
 use protocol::*;
 use std::collections::{HashMap, HashSet};
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
+use swarm_supervise::child::{self, Proc};
+use swarm_supervise::recipe::{Recipe, WorldRun};
 use swarm_zenoh::ZenohSession;
 use swarm_zenoh::{subscribe, InputStats, ZenohArgs};
 

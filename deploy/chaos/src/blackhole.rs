@@ -4,9 +4,9 @@
 //! rules go, the agent must find the swarm again by itself, and the history checker must find
 //! every sighting made on either side of the hole in every live agent.
 
-use super::Scenario;
 use super::harness::{group, Harness};
 use super::report::FaultRow;
+use super::Scenario;
 use protocol::RobotId;
 use std::time::{Duration, Instant};
 
@@ -42,7 +42,12 @@ impl Harness {
         // Check convergence while it is still on its own host (the records it made there must
         // reach everyone), then bring it home.
         let row = self
-            .finish(Scenario::Blackhole.name(), dropped, self.processes(), reconnect)
+            .finish(
+                Scenario::Blackhole.name(),
+                dropped,
+                self.processes(),
+                reconnect,
+            )
             .await;
         self.bring_home(victim, away).await?;
         row

@@ -5,9 +5,9 @@
 //! from losing to stale records it already held (`own_sightings_outranked` must be 0; with
 //! `--sabotage physical-clock` it is not).
 
-use super::Scenario;
 use super::harness::Harness;
 use super::report::FaultRow;
+use super::Scenario;
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 

@@ -1,9 +1,9 @@
 //! Crash faults: agents, the world and the router killed with SIGKILL and restarted, and the face
 //! service down for a while.
 
-use super::Scenario;
 use super::harness::{Harness, RECONNECT_LIMIT};
 use super::report::FaultRow;
+use super::Scenario;
 use super::FACE_OUTAGE_SIM_S;
 use protocol::RobotId;
 use std::time::{Duration, Instant};

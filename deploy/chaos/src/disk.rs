@@ -3,10 +3,10 @@
 //! (it must keep running, keep the old file, and save once there is room again); and power lost
 //! in the middle of a save (what comes back must be a table it saved, never a torn one).
 
-use super::Scenario;
 use super::harness::Harness;
 use super::report::FaultRow;
 use super::tmpfs::Tmpfs;
+use super::Scenario;
 use protocol::Record;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -67,8 +67,13 @@ impl Harness {
             set_aside == 1,
             "robot {victim}'s damaged state file was not set aside ({set_aside} found)"
         );
-        self.finish(Scenario::StateCorrupt.name(), 1, self.processes(), reconnect)
-            .await
+        self.finish(
+            Scenario::StateCorrupt.name(),
+            1,
+            self.processes(),
+            reconnect,
+        )
+        .await
     }
 
     fn state_file(&self, root: &Path, victim: usize) -> PathBuf {

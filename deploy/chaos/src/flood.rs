@@ -12,9 +12,9 @@
 //!   identify query of 64 MiB, from a session whose own transport would carry them. Every
 //!   process must survive and none may grow by the payload: the peak RSS growth is reported.
 
-use super::Scenario;
 use super::harness::Harness;
 use super::report::FaultRow;
+use super::Scenario;
 use protocol::{encode, Cell, IdentifyRequest, RobotId};
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -131,7 +131,12 @@ impl Harness {
         ]);
         tracing::info!(?counters, "face flood over");
         let mut row = self
-            .finish(Scenario::FaceFlood.name(), l(&counts.sent), self.processes(), Vec::new())
+            .finish(
+                Scenario::FaceFlood.name(),
+                l(&counts.sent),
+                self.processes(),
+                Vec::new(),
+            )
             .await?;
         row.counters = counters;
         Ok(row)
@@ -187,7 +192,12 @@ impl Harness {
         counters.insert("payload_mib".to_string(), (PAYLOAD >> 20) as u64);
         tracing::info!(worst_growth_mb = worst, "64 MiB payloads over");
         let mut row = self
-            .finish(Scenario::Payload64Mib.name(), sent, self.processes(), Vec::new())
+            .finish(
+                Scenario::Payload64Mib.name(),
+                sent,
+                self.processes(),
+                Vec::new(),
+            )
             .await?;
         row.counters = counters;
         Ok(row)

@@ -4,14 +4,14 @@
 
 use super::report::{p50_max, FaultRow};
 use super::{netns, proxy, ChaosSpec};
-use swarm_supervise::child::{self, Proc};
-use swarm_supervise::recipe::{ProcSpec, Recipe, WorldRun};
 use protocol::*;
 use robot_agent::cli::ClockRuleArg;
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
+use swarm_supervise::child::{self, Proc};
+use swarm_supervise::recipe::{ProcSpec, Recipe, WorldRun};
 use swarm_zenoh::{subscribe, InputStats, ZenohArgs, ZenohSession};
 use world_service::PerceptionKind;
 

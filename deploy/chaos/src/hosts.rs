@@ -9,18 +9,18 @@
 //! them): what the partition tests is the routers' mesh losing a host and finding it again, and
 //! the records made on the other side reaching it afterwards.
 
-use super::Scenario;
 use super::history::History;
 use super::lan::Lan;
 use super::report::FaultRow;
 use super::ChaosSpec;
-use swarm_supervise::child;
-use swarm_supervise::recipe::{ProcArgs, ProcSpec};
+use super::Scenario;
 use protocol::{Belief, Clock, KeySpace, RobotId, SimTime};
 use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
+use swarm_supervise::child;
+use swarm_supervise::recipe::{ProcArgs, ProcSpec};
 use swarm_zenoh::ZenohSession;
 use swarm_zenoh::{subscribe, InputStats, ZenohArgs};
 

@@ -1,10 +1,10 @@
 //! Input faults: malformed messages on every key, hostile well-formed gossip, requests the face
 //! service must refuse, and a flood of gossip and frames.
 
-use super::Scenario;
 use super::garbage::{self, Noise};
 use super::harness::Harness;
 use super::report::FaultRow;
+use super::Scenario;
 use protocol::*;
 use std::time::{Duration, Instant};
 
@@ -106,7 +106,12 @@ impl Harness {
         }
         tokio::time::sleep(Duration::from_millis(500)).await;
         let row = self
-            .finish(Scenario::BadInput.name(), tried + hostile, self.processes(), vec![])
+            .finish(
+                Scenario::BadInput.name(),
+                tried + hostile,
+                self.processes(),
+                vec![],
+            )
             .await?;
         Ok((row, tried, face_refused))
     }

@@ -50,7 +50,6 @@ pub use scenario::Scenario;
 use harness::Harness;
 use std::path::PathBuf;
 
-
 /// Simulated seconds the face service stays down in the face-outage scenario.
 const FACE_OUTAGE_SIM_S: f64 = 30.0;
 
@@ -99,7 +98,8 @@ pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
     } else {
         ChaosReport::default()
     };
-    if wanted.contains(&Scenario::HostPartition) && root_available(Scenario::HostPartition, &spec)? {
+    if wanted.contains(&Scenario::HostPartition) && root_available(Scenario::HostPartition, &spec)?
+    {
         report.faults.push(hosts::run(&spec).await?);
     }
     if wanted.contains(&Scenario::Attacks) {

@@ -1,9 +1,9 @@
 //! Link faults on the radio network: cut links, 30 % random loss on a host of its own, slow
 //! links, and a partition.
 
-use super::Scenario;
 use super::harness::{group, socket_of, Harness};
 use super::report::FaultRow;
+use super::Scenario;
 use super::{netns, proxy};
 use protocol::RobotId;
 use std::time::{Duration, Instant};
@@ -50,8 +50,13 @@ impl Harness {
                 reconnect.push(ms);
             }
         }
-        self.finish(Scenario::LinkCut.name(), cut.len() as u64, self.processes(), reconnect)
-            .await
+        self.finish(
+            Scenario::LinkCut.name(),
+            cut.len() as u64,
+            self.processes(),
+            reconnect,
+        )
+        .await
     }
 
     /// One agent moved onto a host of its own whose links drop 30 % of packets each way
@@ -103,8 +108,13 @@ impl Harness {
             "robot {victim} fell silent under 30 % loss (poses {poses_before} then {poses_after})"
         );
         self.bring_home(victim, away).await?;
-        self.finish(Scenario::RandomLoss.name(), dropped, self.processes(), reconnect)
-            .await
+        self.finish(
+            Scenario::RandomLoss.name(),
+            dropped,
+            self.processes(),
+            reconnect,
+        )
+        .await
     }
 
     /// Move agent `victim` onto a host of its own (network namespace `tag`), reaching the swarm
@@ -163,8 +173,13 @@ impl Harness {
             self.radio.links[i].restore();
         }
         // "Reconnect" here: how long until a slowed robot's gossip was heard at all.
-        self.finish(Scenario::SlowLink.name(), slow.len() as u64, self.processes(), heard)
-            .await
+        self.finish(
+            Scenario::SlowLink.name(),
+            slow.len() as u64,
+            self.processes(),
+            heard,
+        )
+        .await
     }
 
     /// Split the radio network in two (even and odd robots) for a while, then heal it.

@@ -5,8 +5,8 @@
 use super::harness::{AgentFault, Harness};
 use super::report::FaultRow;
 use super::schedule::Planned;
-use super::Scenario;
 use super::stall::signal;
+use super::Scenario;
 use std::time::{Duration, Instant};
 
 impl Harness {
@@ -32,7 +32,7 @@ impl Harness {
                 tokio::time::sleep_until(due.into()).await;
                 tracing::info!(
                     epoch = e,
-                    fault = p.fault,
+                    fault = %p.fault,
                     victim = p.victim,
                     start,
                     "random fault"

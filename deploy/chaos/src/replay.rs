@@ -2,9 +2,9 @@
 //! again out of order (shuffled with the run's seed) and twice each. The merge rule makes stale
 //! and repeated records harmless; the history checker confirms no agent went back.
 
-use super::Scenario;
 use super::harness::Harness;
 use super::report::FaultRow;
+use super::Scenario;
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use std::sync::{Arc, Mutex};
@@ -47,7 +47,12 @@ impl Harness {
             }
         }
         tracing::info!(captured = messages.len() / 2, replayed, "gossip replayed");
-        self.finish(Scenario::ReorderDuplicate.name(), replayed, self.processes(), vec![])
-            .await
+        self.finish(
+            Scenario::ReorderDuplicate.name(),
+            replayed,
+            self.processes(),
+            vec![],
+        )
+        .await
     }
 }

@@ -156,13 +156,21 @@ mod tests {
     fn names_are_unique_parse_back_and_match_the_json() {
         for s in Scenario::ALL {
             assert_eq!(Scenario::parse(s.name()).unwrap(), s);
-            assert_eq!(serde_json::to_string(&s).unwrap(), format!("{:?}", s.name()));
+            assert_eq!(
+                serde_json::to_string(&s).unwrap(),
+                format!("{:?}", s.name())
+            );
         }
         let mut names: Vec<&str> = Scenario::ALL.iter().map(|s| s.name()).collect();
         names.sort();
         names.dedup();
         assert_eq!(names.len(), Scenario::ALL.len());
-        assert!(Scenario::RANDOM.iter().all(|s| !s.needs_root() && !s.needs_faces()));
-        assert!(Scenario::parse("agent-crahs").unwrap_err().to_string().contains("agent-crash"));
+        assert!(Scenario::RANDOM
+            .iter()
+            .all(|s| !s.needs_root() && !s.needs_faces()));
+        assert!(Scenario::parse("agent-crahs")
+            .unwrap_err()
+            .to_string()
+            .contains("agent-crash"));
     }
 }

@@ -6,9 +6,9 @@
 //! start within its first seconds and overlap, each lasting its own drawn time; the epoch ends
 //! when the last has healed, the history checker then runs, and a quiet gap follows.
 
+use crate::Scenario;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use crate::Scenario;
 use serde::Serialize;
 
 /// One fault of the schedule.
@@ -117,6 +117,10 @@ mod tests {
         }
         let kinds: std::collections::HashSet<_> =
             draw(1, 10.0, 4).into_iter().map(|p| p.fault).collect();
-        assert_eq!(kinds.len(), Scenario::RANDOM.len(), "ten minutes draw every kind");
+        assert_eq!(
+            kinds.len(),
+            Scenario::RANDOM.len(),
+            "ten minutes draw every kind"
+        );
     }
 }

@@ -2,9 +2,9 @@
 //! gossip flood), and a slow consumer (an agent frozen with SIGSTOP for 30 s, far past Zenoh's
 //! 10 s lease, then SIGCONT).
 
-use super::Scenario;
 use super::harness::{group, Harness};
 use super::report::FaultRow;
+use super::Scenario;
 use protocol::{encode, Cell, RobotId};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
@@ -18,8 +18,13 @@ impl Harness {
     pub(super) async fn radio_router_crash(&mut self) -> anyhow::Result<FaultRow> {
         let t = self.restart_radio_router_a().await?;
         let reconnect = self.even_robots_heard(t).await;
-        self.finish(Scenario::RadioRouterCrash.name(), 1, self.processes(), reconnect)
-            .await
+        self.finish(
+            Scenario::RadioRouterCrash.name(),
+            1,
+            self.processes(),
+            reconnect,
+        )
+        .await
     }
 
     /// The same while phantom robots flood both radio routers at 10x the swarm's gossip rate
@@ -56,8 +61,13 @@ impl Harness {
         let _ = flood.await;
         let sent = sent.load(Ordering::Relaxed);
         tracing::info!(sent, "flood over");
-        self.finish(Scenario::RouterCrashUnderLoad.name(), sent, self.processes(), reconnect)
-            .await
+        self.finish(
+            Scenario::RouterCrashUnderLoad.name(),
+            sent,
+            self.processes(),
+            reconnect,
+        )
+        .await
     }
 
     async fn restart_radio_router_a(&mut self) -> anyhow::Result<Instant> {
@@ -127,8 +137,13 @@ impl Harness {
             .into_iter()
             .collect();
         tracing::info!(victim, poses_of_others = during, "slow consumer thawed");
-        self.finish(Scenario::SlowConsumer.name(), 1, self.processes(), reconnect)
-            .await
+        self.finish(
+            Scenario::SlowConsumer.name(),
+            1,
+            self.processes(),
+            reconnect,
+        )
+        .await
     }
 }
 

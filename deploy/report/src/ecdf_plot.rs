@@ -70,7 +70,7 @@ pub fn step_points(c: &Curve, x_max: f64) -> Vec<(f64, f64)> {
     pts
 }
 
-pub(crate) fn register_font() {
+pub fn register_font() {
     static FONT: Once = Once::new();
     FONT.call_once(|| {
         // The bitmap backend rasterises text itself; give it a font compiled into the binary so
@@ -83,7 +83,7 @@ pub(crate) fn register_font() {
     });
 }
 
-pub(crate) fn colour(i: usize) -> RGBColor {
+pub fn colour(i: usize) -> RGBColor {
     const C: [RGBColor; 6] = [
         RGBColor(31, 119, 180),
         RGBColor(255, 127, 14),

@@ -139,7 +139,14 @@ pub fn run_observed(
             }
         } else {
             let as_read = cfg.sensing == Sensing::AsRead;
-            sense_and_steer(&world, &run.camera, &mut brains, &mut steering, now, as_read)?;
+            sense_and_steer(
+                &world,
+                &run.camera,
+                &mut brains,
+                &mut steering,
+                now,
+                as_read,
+            )?;
         }
         run.act(&mut world, &mut brains, &mut steering, now)?;
         run.radio(&mut world, &mut brains, cfg.brain.range, now)?;
@@ -223,7 +230,8 @@ impl Run<'_> {
                 rng: &mut self.rng,
                 error: None,
             };
-            self.driver.carry_out(brain, now, &mut steer.actions, &mut body);
+            self.driver
+                .carry_out(brain, now, &mut steer.actions, &mut body);
             if let Some(f) = &frame {
                 let event = Event::CameraFrame {
                     frame_id: f.frame_id,

@@ -1,14 +1,12 @@
 //! `swarm experiment`'s flags and the experiment they describe.
 
-use crate::viewer::ViewerArgs;
-use clap::{Args, Parser, Subcommand, ValueEnum};
-use robot_agent::{BrainArgs, BrainConfig};
+use super::model::check_positive;
+use super::{BodyArgs, GeometryArgs, ModelArgs, Preset};
+use clap::Args;
 use std::path::PathBuf;
 use swarm_files::PlanSource;
 use swarm_sim::metrics::DEFAULT_EXCLUDED_TAIL_MS;
 use swarm_sim::ExperimentSpec;
-use world_service::perception::{Perception, PerceptionModel};
-use world_service::{SimArgs, WorldConfig};
 
 #[derive(Debug, Args)]
 pub struct ExperimentArgs {

@@ -12,15 +12,14 @@ mod run;
 
 #[cfg(feature = "chaos")]
 pub use chaos::ChaosArgs;
-pub use ops::{CertsArgs, ClusterArgs, ComposeArgs, KeepupArgs, NetArgs, ReportArgs};
 pub use experiment::ExperimentArgs;
 pub use model::{GeometryArgs, ModelArgs, Threads};
+pub use ops::{CertsArgs, ClusterArgs, ComposeArgs, KeepupArgs, NetArgs, ReportArgs};
 pub use parameters::parameter_table;
 pub use presets::{Against, Preset, SweepArgs, CALIBRATED_FLAGS};
 pub use run::{BodyArgs, BodyKindArg, RunCommandArgs};
 
-use clap::{Args, Parser, Subcommand, ValueEnum};
-use std::path::PathBuf;
+use clap::{Args, Parser, Subcommand};
 
 #[derive(Debug, Parser)]
 #[command(

@@ -1,13 +1,8 @@
 //! The model's flags every simulating command shares: the brain's, the world's, the floor
 //! plan's geometry, thread counts.
 
-use crate::viewer::ViewerArgs;
-use clap::{Args, Parser, Subcommand, ValueEnum};
+use clap::Args;
 use robot_agent::{BrainArgs, BrainConfig};
-use std::path::PathBuf;
-use swarm_files::PlanSource;
-use swarm_sim::metrics::DEFAULT_EXCLUDED_TAIL_MS;
-use swarm_sim::ExperimentSpec;
 use world_service::perception::{Perception, PerceptionModel};
 use world_service::{SimArgs, WorldConfig};
 
@@ -79,7 +74,7 @@ impl std::str::FromStr for Threads {
     }
 }
 
-fn check_positive(name: &str, v: f64) -> anyhow::Result<()> {
+pub(super) fn check_positive(name: &str, v: f64) -> anyhow::Result<()> {
     anyhow::ensure!(
         v.is_finite() && v > 0.0,
         "--{name} must be a positive number, got {v}"

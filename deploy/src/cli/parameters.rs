@@ -194,4 +194,3 @@ fn robot_rows(spec: &ExperimentSpec) -> Vec<Row> {
         ),
     ]
 }
-

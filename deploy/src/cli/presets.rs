@@ -1,14 +1,8 @@
 //! `swarm sweep`'s flags and the experiment's presets (a preset is nothing but flags).
 
-use crate::viewer::ViewerArgs;
-use clap::{Args, Parser, Subcommand, ValueEnum};
-use robot_agent::{BrainArgs, BrainConfig};
+use super::ExperimentArgs;
+use clap::{Args, ValueEnum};
 use std::path::PathBuf;
-use swarm_files::PlanSource;
-use swarm_sim::metrics::DEFAULT_EXCLUDED_TAIL_MS;
-use swarm_sim::ExperimentSpec;
-use world_service::perception::{Perception, PerceptionModel};
-use world_service::{SimArgs, WorldConfig};
 
 #[derive(Debug, Args)]
 pub struct SweepArgs {
@@ -106,4 +100,3 @@ impl Preset {
         }
     }
 }
-

@@ -1,14 +1,9 @@
 //! `swarm run`'s flags, and the body the agents drive.
 
+use super::{GeometryArgs, ModelArgs};
 use crate::viewer::ViewerArgs;
-use clap::{Args, Parser, Subcommand, ValueEnum};
-use robot_agent::{BrainArgs, BrainConfig};
+use clap::Args;
 use std::path::PathBuf;
-use swarm_files::PlanSource;
-use swarm_sim::metrics::DEFAULT_EXCLUDED_TAIL_MS;
-use swarm_sim::ExperimentSpec;
-use world_service::perception::{Perception, PerceptionModel};
-use world_service::{SimArgs, WorldConfig};
 
 #[derive(Debug, Args)]
 pub struct RunCommandArgs {

@@ -4,8 +4,7 @@
 #[cfg(feature = "chaos")]
 use crate::cli::ChaosArgs;
 use crate::cli::{
-    BenchSimArgs, BodyKindArg, CertsArgs, ClusterArgs, ComposeArgs, KeepupArgs, NetArgs,
-    ReportArgs,
+    BenchSimArgs, BodyKindArg, CertsArgs, ClusterArgs, ComposeArgs, KeepupArgs, NetArgs, ReportArgs,
 };
 
 /// Run `f` on a multi-threaded runtime of its own.
@@ -22,8 +21,9 @@ pub fn bench_net(a: &NetArgs) -> anyhow::Result<()> {
     block_on(async {
         let plain = crate::bench_net::net(a.round_trips, a.people, a.gossip_period).await?;
         let json = if a.secure {
-            let r = crate::bench_net::secure_vs_plain(plain, a.round_trips, a.people, a.gossip_period)
-                .await?;
+            let r =
+                crate::bench_net::secure_vs_plain(plain, a.round_trips, a.people, a.gossip_period)
+                    .await?;
             serde_json::to_string_pretty(&r)?
         } else {
             serde_json::to_string_pretty(&plain)?

@@ -140,7 +140,11 @@ fn report_context(
         ),
         perception: args.model.describe_perception(&args.model.world())?,
         parameters: vec![
-            row("speed", format!("{} x real time", args.speed), "world-service --speed"),
+            row(
+                "speed",
+                format!("{} x real time", args.speed),
+                "world-service --speed",
+            ),
             row("run length", format!("{} s", args.duration), ""),
             row("seed", args.seed.to_string(), "world seed"),
             row(

@@ -169,9 +169,9 @@ pub fn with_preset(
     args: &ExperimentArgs,
     matches: &clap::ArgMatches,
 ) -> anyhow::Result<ExperimentArgs> {
-    let mut tokens: Vec<String> = args.preset.flags().iter().map(|s| s.to_string()).collect();
-    tokens.extend(tokens(matches, &[]));
-    point_args(&tokens, &[])
+    let mut words: Vec<String> = args.preset.flags().iter().map(|s| s.to_string()).collect();
+    words.extend(tokens(matches, &[]));
+    point_args(&words, &[])
 }
 
 #[cfg(test)]

@@ -254,7 +254,11 @@ fn seeds_of(
 
 /// Run this machine's points of the plan (all, or the shard's), then write the sweep or the
 /// shard file.
-fn run_plan(plan: SweepPlan, slice: Option<(usize, usize)>, out: &std::path::Path) -> anyhow::Result<()> {
+fn run_plan(
+    plan: SweepPlan,
+    slice: Option<(usize, usize)>,
+    out: &std::path::Path,
+) -> anyhow::Result<()> {
     let all_points = grid::points(&plan.axes);
     let total_points = all_points.len();
     // This machine's slice: every point, or those of index I modulo N.

@@ -59,8 +59,9 @@ pub async fn run(spec: &RunSpec) -> anyhow::Result<RunOutput> {
     let _viewer = match spec.viewer {
         Some(addr) => {
             let (plan, robots) = (spec.plan.clone(), spec.robots);
-            let v = swarm_viewer::start(addr, router.clone(), keys.clone(), plan, robots, spec.range)
-                .await?;
+            let v =
+                swarm_viewer::start(addr, router.clone(), keys.clone(), plan, robots, spec.range)
+                    .await?;
             eprintln!("viewer: http://{}", v.addr);
             Some(v)
         }

@@ -314,9 +314,8 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
         Some(addr) => {
             let floor = recipe.plan.load()?;
             let range = recipe.agent.brain.range;
-            let v =
-                swarm_viewer::start(addr, router.clone(), keys.clone(), floor, c.robots, range)
-                    .await?;
+            let v = swarm_viewer::start(addr, router.clone(), keys.clone(), floor, c.robots, range)
+                .await?;
             eprintln!("viewer: http://{}", v.addr);
             Some(v)
         }
@@ -420,7 +419,11 @@ fn services_of(c: &ComposeFile, recipe: &Recipe) -> anyhow::Result<Vec<Service>>
         .robot_ids
         .clone()
         .unwrap_or_else(|| (0..c.robots).collect());
-    services.extend(robot_ids.into_iter().map(|id| new_service(recipe.agent(id))));
+    services.extend(
+        robot_ids
+            .into_iter()
+            .map(|id| new_service(recipe.agent(id))),
+    );
     if c.host.world {
         services.push(new_service(recipe.world(WorldRun {
             robots: c.robots,

@@ -98,7 +98,11 @@ impl AgentLoop {
         }
     }
 
-    async fn on_sensors(&mut self, mut reading: SensorReading, radio: &Session) -> anyhow::Result<()> {
+    async fn on_sensors(
+        &mut self,
+        mut reading: SensorReading,
+        radio: &Session,
+    ) -> anyhow::Result<()> {
         reading.at = reading.at.shifted_ms(self.clock_offset_ms);
         if reading.at.0.saturating_add(5_000) < self.body.now.0 {
             // The world restarted its clock: follow it (records keep their old stamps).
@@ -111,20 +115,42 @@ impl AgentLoop {
         if let Some(records) = self.remembered.take() {
             let n = records.len();
             self.brain.restore(records, now);
-            tracing::info!(records = n, kept = self.brain.table().len(), "restored records from the last run");
+            tracing::info!(
+                records = n,
+                kept = self.brain.table().len(),
+                "restored records from the last run"
+            );
             let records = self.brain.table().to_vec();
-            robot_agent::Body::belief(&mut self.body, Belief { robot: id, at: now, records });
+            robot_agent::Body::belief(
+                &mut self.body,
+                Belief {
+                    robot: id,
+                    at: now,
+                    records,
+                },
+            );
         }
         let pose = reading.pose;
-        self.driver.handle(&mut self.brain, Event::Sensors(reading), now, &mut self.body);
-        self.driver.handle(&mut self.brain, Event::Timer, now, &mut self.body);
+        self.driver.handle(
+            &mut self.brain,
+            Event::Sensors(reading),
+            now,
+            &mut self.body,
+        );
+        self.driver
+            .handle(&mut self.brain, Event::Timer, now, &mut self.body);
         if self.stats.sensor_readings.is_multiple_of(POSE_EVERY) {
-            let _ = self.out.try_send(Outbound::Pose(PoseReport { robot: id, at: now, pose }));
+            let _ = self.out.try_send(Outbound::Pose(PoseReport {
+                robot: id,
+                at: now,
+                pose,
+            }));
         }
         if pose.is_finite() {
             let here = Cell::of(pose.x, pose.y, self.cell_size);
             if self.cell != Some(here) {
-                subscribe_gossip(&mut self.gossip_subs, radio, &self.keys, here, &self.sink).await?;
+                subscribe_gossip(&mut self.gossip_subs, radio, &self.keys, here, &self.sink)
+                    .await?;
                 self.stats.cell_changes += u64::from(self.cell.is_some());
                 self.first_cell.get_or_insert(here);
                 self.cell = Some(here);
@@ -140,7 +166,8 @@ impl AgentLoop {
             taken_at: frame.taken_at,
         };
         self.body.frame = Some(frame);
-        self.driver.handle(&mut self.brain, event, self.body.now, &mut self.body);
+        self.driver
+            .handle(&mut self.brain, event, self.body.now, &mut self.body);
         self.body.frame = None;
     }
 
@@ -148,18 +175,22 @@ impl AgentLoop {
         let now = self.body.now;
         match msg {
             Inbound::Gossip(g, arrived) => {
-                self.sink.queued_bytes.fetch_sub(gossip_bytes(&g), Ordering::Relaxed);
+                self.sink
+                    .queued_bytes
+                    .fetch_sub(gossip_bytes(&g), Ordering::Relaxed);
                 self.waits.record(arrived.elapsed());
                 if self.cell.is_some() && self.cell != self.first_cell {
                     self.stats.gossip_after_cell_change += 1;
                 }
                 if !self.drop_gossip {
-                    self.driver.handle(&mut self.brain, Event::Gossip(g), now, &mut self.body);
+                    self.driver
+                        .handle(&mut self.brain, Event::Gossip(g), now, &mut self.body);
                 }
             }
             Inbound::Identified { frame_id, people } => {
                 let event = Event::Identified { frame_id, people };
-                self.driver.handle(&mut self.brain, event, now, &mut self.body);
+                self.driver
+                    .handle(&mut self.brain, event, now, &mut self.body);
             }
         }
     }

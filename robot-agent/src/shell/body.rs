@@ -72,4 +72,3 @@ impl Body for ShellBody {
         None
     }
 }
-

@@ -76,4 +76,3 @@ impl Waits {
         (p99, self.max)
     }
 }
-

@@ -86,4 +86,3 @@ pub(super) async fn subscribe_gossip(
     subs.retain(|c, _| wanted.contains(c));
     Ok(())
 }
-

@@ -24,12 +24,12 @@ mod tasks;
 use agent_loop::AgentLoop;
 use body::{ShellBody, ShellCounts};
 use counters::Counters;
-pub(crate) use gossip_in::Inbound;
 use gossip_in::GossipSink;
+pub(crate) use gossip_in::Inbound;
 use protocol::{Belief, CameraFrame, FloorPlan, KeySpace, RobotId, SensorReading, SimTime};
-use robot_agent::{Brain, BrainConfig, BrainStats, Driver};
+use robot_agent::{BrainConfig, BrainStats};
 use serde::Serialize;
-use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 use swarm_zenoh::subscribe;
@@ -241,22 +241,32 @@ async fn attach_body(
         BodyLink::Native => {
             // A reading or frame for another robot, even on our key, is not ours to act on.
             let m = counters.misaddressed.clone();
-            let sensors = subscribe(session, keys.sensors(id), &counters.body_in, move |r: SensorReading| {
-                if r.robot == id {
-                    sensors_tx.send_replace(Some(r));
-                } else {
-                    m.fetch_add(1, Ordering::Relaxed);
-                }
-            })
+            let sensors = subscribe(
+                session,
+                keys.sensors(id),
+                &counters.body_in,
+                move |r: SensorReading| {
+                    if r.robot == id {
+                        sensors_tx.send_replace(Some(r));
+                    } else {
+                        m.fetch_add(1, Ordering::Relaxed);
+                    }
+                },
+            )
             .await?;
             let m = counters.misaddressed.clone();
-            let camera = subscribe(session, keys.camera(id), &counters.body_in, move |f: CameraFrame| {
-                if f.robot == id {
-                    camera_tx.send_replace(Some(f));
-                } else {
-                    m.fetch_add(1, Ordering::Relaxed);
-                }
-            })
+            let camera = subscribe(
+                session,
+                keys.camera(id),
+                &counters.body_in,
+                move |f: CameraFrame| {
+                    if f.robot == id {
+                        camera_tx.send_replace(Some(f));
+                    } else {
+                        m.fetch_add(1, Ordering::Relaxed);
+                    }
+                },
+            )
             .await?;
             Ok(BodyAttachment {
                 cmd_out: CmdOut::Native,
