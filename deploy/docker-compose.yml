@@ -1,5 +1,5 @@
 # Written by `swarm compose --robots 12 --speed 5 --env A` from the process recipe
-# (deploy/src/procs/recipe.rs); a test keeps it so. Robots are scaled with
+# (deploy/supervise/src/recipe.rs); a test keeps it so. Robots are scaled with
 #   docker compose -f deploy/docker-compose.yml up --scale robot=12
 # Each robot takes its id from its container name (<project>-robot-N or <project>_robot_N,
 # found through Docker's DNS). The world's --robots must match the scale. Without Docker,

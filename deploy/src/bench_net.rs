@@ -301,70 +301,7 @@ pub async fn keepup(
             let cpu_before = swarm_zenoh::own_cpu_seconds();
             let out = distributed::run(&spec).await?;
             let router_cpu_s = swarm_zenoh::own_cpu_seconds() - cpu_before;
-            let world = out
-                .process_stats
-                .iter()
-                .find(|(n, _)| n == "world")
-                .map(|(_, v)| v.clone())
-                .ok_or_else(|| anyhow::anyhow!("the world reported no statistics"))?;
-            let sim = world["sim_seconds"].as_f64().unwrap_or(0.0);
-            let wall = world["wall_seconds"].as_f64().unwrap_or(f64::INFINITY);
-            let achieved = sim / wall;
-            let ticks = world["ticks"].as_f64().unwrap_or(0.0).max(1.0);
-            let command_ratio =
-                world["commands_received"].as_f64().unwrap_or(0.0) / (ticks * robots as f64);
-            let agents: Vec<&serde_json::Value> = out
-                .process_stats
-                .iter()
-                .filter(|(n, _)| n.starts_with("robot-"))
-                .map(|(_, v)| v)
-                .collect();
-            let mean = |k: &str| {
-                agents.iter().filter_map(|v| v[k].as_f64()).sum::<f64>()
-                    / agents.len().max(1) as f64
-            };
-            let agents_cpu_s: f64 = agents.iter().filter_map(|v| v["cpu_s"].as_f64()).sum();
-            // Over the world's run (the part that must keep up), not the starting and stopping.
-            let agents_cores = agents_cpu_s / wall.max(1e-9);
-            let router_cores = router_cpu_s / wall.max(1e-9);
-            let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as f64;
-            let world_cores = world["cpu_s"].as_f64().unwrap_or(0.0) / wall.max(1e-9);
-            let keeps_up = achieved >= 0.95 * speed && command_ratio >= 0.8;
-            let limit = (!keeps_up).then(|| {
-                let busy = agents_cores + router_cores + world_cores;
-                if busy >= 0.75 * cores {
-                    format!(
-                        "CPU: agents {agents_cores:.2} + router {router_cores:.2} + world {world_cores:.2} of {cores} cores"
-                    )
-                } else if command_ratio < 0.8 {
-                    "the agents' commands came late with CPU to spare (scheduling)".into()
-                } else {
-                    "the world's tick (its publish fan-out) fell behind".into()
-                }
-            });
-            let gossip_heard = agents
-                .iter()
-                .filter_map(|v| v["brain"]["gossip_received"].as_f64())
-                .sum::<f64>()
-                / agents.len().max(1) as f64
-                / sim.max(1e-9);
-            let row = KeepUp {
-                robots,
-                floor_copies: copies,
-                gossip_heard_per_sim_s: gossip_heard,
-                target_speed: speed,
-                achieved_speed: achieved,
-                late_ticks: world["late_ticks"].as_u64().unwrap_or(0),
-                max_lag_ms: world["max_lag_ms"].as_f64().unwrap_or(0.0),
-                command_ratio,
-                agent_rss_mb: mean("peak_rss_mb"),
-                agent_cpu_ms_per_sim_s: mean("cpu_ms_per_sim_s"),
-                agents_cores,
-                router_cores,
-                world_cores,
-                keeps_up,
-                limit,
-            };
+            let row = keepup_row(&out, robots, copies, speed, router_cpu_s)?;
             tracing::info!(?row, "keep-up point");
             let stop = !row.keeps_up;
             rows.push(row);
@@ -374,6 +311,83 @@ pub async fn keepup(
         }
     }
     Ok(rows)
+}
+
+/// One size and speed's row: what the world achieved, the agents' commands per tick, and where
+/// the time went.
+fn keepup_row(
+    out: &distributed::RunOutput,
+    robots: usize,
+    copies: usize,
+    speed: f64,
+    router_cpu_s: f64,
+) -> anyhow::Result<KeepUp> {
+    let world = out
+        .process_stats
+        .iter()
+        .find(|(n, _)| n == "world")
+        .map(|(_, v)| v.clone())
+        .ok_or_else(|| anyhow::anyhow!("the world reported no statistics"))?;
+    let sim = world["sim_seconds"].as_f64().unwrap_or(0.0);
+    let wall = world["wall_seconds"].as_f64().unwrap_or(f64::INFINITY);
+    let achieved = sim / wall;
+    let ticks = world["ticks"].as_f64().unwrap_or(0.0).max(1.0);
+    let command_ratio =
+        world["commands_received"].as_f64().unwrap_or(0.0) / (ticks * robots as f64);
+    let agents: Vec<&serde_json::Value> = out
+        .process_stats
+        .iter()
+        .filter(|(n, _)| n.starts_with("robot-"))
+        .map(|(_, v)| v)
+        .collect();
+    let mean = |k: &str| {
+        agents.iter().filter_map(|v| v[k].as_f64()).sum::<f64>() / agents.len().max(1) as f64
+    };
+    let agents_cpu_s: f64 = agents.iter().filter_map(|v| v["cpu_s"].as_f64()).sum();
+    // Over the world's run (the part that must keep up), not the starting and stopping.
+    let agents_cores = agents_cpu_s / wall.max(1e-9);
+    let router_cores = router_cpu_s / wall.max(1e-9);
+    let world_cores = world["cpu_s"].as_f64().unwrap_or(0.0) / wall.max(1e-9);
+    let keeps_up = achieved >= 0.95 * speed && command_ratio >= 0.8;
+    let limit =
+        (!keeps_up).then(|| limit_of(agents_cores, router_cores, world_cores, command_ratio));
+    let gossip_heard = agents
+        .iter()
+        .filter_map(|v| v["brain"]["gossip_received"].as_f64())
+        .sum::<f64>()
+        / agents.len().max(1) as f64
+        / sim.max(1e-9);
+    Ok(KeepUp {
+        robots,
+        floor_copies: copies,
+        gossip_heard_per_sim_s: gossip_heard,
+        target_speed: speed,
+        achieved_speed: achieved,
+        late_ticks: world["late_ticks"].as_u64().unwrap_or(0),
+        max_lag_ms: world["max_lag_ms"].as_f64().unwrap_or(0.0),
+        command_ratio,
+        agent_rss_mb: mean("peak_rss_mb"),
+        agent_cpu_ms_per_sim_s: mean("cpu_ms_per_sim_s"),
+        agents_cores,
+        router_cores,
+        world_cores,
+        keeps_up,
+        limit,
+    })
+}
+
+/// Why a point did not keep up: the CPU, the agents' scheduling, or the world's own tick.
+fn limit_of(agents_cores: f64, router_cores: f64, world_cores: f64, command_ratio: f64) -> String {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as f64;
+    if agents_cores + router_cores + world_cores >= 0.75 * cores {
+        format!(
+            "CPU: agents {agents_cores:.2} + router {router_cores:.2} + world {world_cores:.2} of {cores} cores"
+        )
+    } else if command_ratio < 0.8 {
+        "the agents' commands came late with CPU to spare (scheduling)".into()
+    } else {
+        "the world's tick (its publish fan-out) fell behind".into()
+    }
 }
 
 /// `swarm bench keepup`'s rows as a Markdown table.

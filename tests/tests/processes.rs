@@ -242,7 +242,7 @@ fn up_restarts_killed_processes_and_stops_everything_on_sigterm() {
         String::from_utf8_lossy(&std::fs::read(format!("/proc/{new_world}/cmdline")).unwrap())
             .replace('\0', " ");
     let resumed: f64 = cmdline
-        .split("--start-at ")
+        .split("--start-at=")
         .nth(1)
         .and_then(|r| r.split(' ').next())
         .and_then(|v| v.parse().ok())

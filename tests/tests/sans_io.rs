@@ -8,15 +8,17 @@
 use std::path::PathBuf;
 use std::process::Command;
 
-/// The crates that perform no I/O: the protocol, the brain, the world model, the experiment
-/// core, the ROS 2 wire, the file formats, and face-service's matching and image geometry.
-const PURE: [&str; 7] = [
+/// The crates that perform no network I/O: the protocol, the brain, the world model, the
+/// experiment core, the reports, the ROS 2 wire, the file formats, and face-service's matching
+/// and image geometry.
+const PURE: [&str; 8] = [
     "protocol",
     "swarm-files",
     "swarm-ros2",
     "robot-agent",
     "world-service",
     "swarm-sim",
+    "swarm-report",
     "face-service",
 ];
 

@@ -80,24 +80,14 @@ pub async fn run(
     );
     loop {
         let control = *inputs.control.borrow();
-        if let Some(s) = control.speed {
-            if s.is_finite() && (0.01..=10_000.0).contains(&s) && s != speed {
-                tracing::info!(from = speed, to = s, "speed changed by the operator");
-                speed = s;
-                schedule.tick = Duration::from_secs_f64(dt_s / speed);
-            }
+        if let Some(s) = changed_speed(&control, speed) {
+            tracing::info!(from = speed, to = s, "speed changed by the operator");
+            speed = s;
+            schedule.tick = Duration::from_secs_f64(dt_s / speed);
         }
         if control.paused {
-            // Simulated time stands still: nothing is stepped or sensed; the clock is still
-            // published so everyone sees the pause.
-            let clock = Clock {
-                now: world.now(),
-                speed: 0.0,
-            };
-            put(session, &keys.clock(), &clock).await?;
-            tokio::select! {
-                _ = tokio::time::sleep(Duration::from_millis(100)) => {}
-                _ = &mut shutdown => break,
+            if hold_paused(session, &keys, world.now(), &mut shutdown).await? {
+                break;
             }
             schedule.deadline = Instant::now();
             continue;
@@ -147,6 +137,28 @@ pub async fn run(
     }
     tracing::info!(?stats, "world stopped");
     Ok(stats)
+}
+
+/// The operator's new speed, if it asks for a valid one other than `speed`.
+fn changed_speed(control: &protocol::WorldControl, speed: f64) -> Option<f64> {
+    control
+        .speed
+        .filter(|s| s.is_finite() && (0.01..=10_000.0).contains(s) && *s != speed)
+}
+
+/// A paused tick: simulated time stands still (nothing is stepped or sensed) but the clock is
+/// still published, so everyone sees the pause. True when the process was told to stop.
+async fn hold_paused<F: std::future::Future<Output = ()>>(
+    session: &Session,
+    keys: &KeySpace,
+    now: SimTime,
+    shutdown: &mut std::pin::Pin<&mut F>,
+) -> anyhow::Result<bool> {
+    put(session, &keys.clock(), &Clock { now, speed: 0.0 }).await?;
+    tokio::select! {
+        _ = tokio::time::sleep(Duration::from_millis(100)) => Ok(false),
+        _ = shutdown.as_mut() => Ok(true),
+    }
 }
 
 /// One step of the model; the people's moves are the ground truth, published reliably.

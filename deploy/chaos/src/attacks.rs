@@ -16,10 +16,10 @@ use std::time::{Duration, Instant};
 use swarm_zenoh::ZenohSession;
 
 /// How long each attack lasts, and the pause after it before its effect is judged.
-const BURST: Duration = Duration::from_secs(2);
-const SETTLE: Duration = Duration::from_secs(2);
+pub(super) const BURST: Duration = Duration::from_secs(2);
+pub(super) const SETTLE: Duration = Duration::from_secs(2);
 
-fn row(attack: &str, tried: u64, refused: u64, effects: Vec<String>) -> AttackRow {
+pub(super) fn row(attack: &str, tried: u64, refused: u64, effects: Vec<String>) -> AttackRow {
     AttackRow {
         attack: attack.into(),
         tried,
@@ -32,7 +32,7 @@ fn row(attack: &str, tried: u64, refused: u64, effects: Vec<String>) -> AttackRo
     }
 }
 
-fn zerr(e: impl std::fmt::Display) -> anyhow::Error {
+pub(super) fn zerr(e: impl std::fmt::Display) -> anyhow::Error {
     anyhow::anyhow!("{e}")
 }
 
@@ -172,15 +172,19 @@ async fn connect_attacks(s: &AttackSwarm) -> anyhow::Result<Vec<AttackRow>> {
     Ok(rows)
 }
 
-struct Attacker<'a> {
-    s: &'a mut AttackSwarm,
-    session: zenoh::Session,
-    poses: Arc<Mutex<HashMap<RobotId, Pose>>>,
-    signer: Option<SightingSigner>,
+pub(super) struct Attacker<'a> {
+    pub(super) s: &'a mut AttackSwarm,
+    pub(super) session: zenoh::Session,
+    pub(super) poses: Arc<Mutex<HashMap<RobotId, Pose>>>,
+    pub(super) signer: Option<SightingSigner>,
 }
 
 impl Attacker<'_> {
-    async fn put<T: serde::Serialize>(&self, key: String, msg: &T) -> anyhow::Result<()> {
+    pub(super) async fn put<T: serde::Serialize>(
+        &self,
+        key: String,
+        msg: &T,
+    ) -> anyhow::Result<()> {
         self.session
             .put(key, encode(msg))
             .congestion_control(zenoh::qos::CongestionControl::Block)
@@ -189,7 +193,7 @@ impl Attacker<'_> {
     }
 
     /// Processes that died during an attack are its effect too.
-    fn crashed(&mut self) -> Vec<String> {
+    pub(super) fn crashed(&mut self) -> Vec<String> {
         self.s
             .exited()
             .into_iter()
@@ -392,169 +396,6 @@ impl Attacker<'_> {
             effects.push("a query got the attacker's reply".into());
         }
         Ok(row("fake-face-reply", 1, u64::from(answered == 0), effects))
-    }
-
-    /// Gossip next to every robot (from the poses in their own gossip), made of `records`.
-    async fn gossip_to_all(&self, records: &[Record]) -> anyhow::Result<u64> {
-        let poses: Vec<(RobotId, Pose)> = self
-            .poses
-            .lock()
-            .expect("poses")
-            .iter()
-            .map(|(r, p)| (*r, *p))
-            .collect();
-        let mut sent = 0;
-        for (robot, pose) in poses {
-            if robot == self.s.attacker() {
-                continue;
-            }
-            let g = Gossip {
-                sender: self.s.attacker(),
-                sender_pose: pose,
-                sent_at: self.s.now(),
-                records: records.to_vec(),
-            };
-            let cell = Cell::of(pose.x, pose.y, 2.5);
-            self.put(self.s.keys.gossip(cell), &g).await?;
-            sent += records.len() as u64;
-        }
-        Ok(sent)
-    }
-
-    fn signed(&self, mut r: Record) -> anyhow::Result<Record> {
-        if let Some(signer) = &self.signer {
-            signer.sign(&mut r);
-        }
-        Ok(r)
-    }
-
-    /// Records that claim another robot saw them: signed with the attacker's key but naming the
-    /// victim, and unsigned naming the highest id (which wins ties). Fresh, within the future
-    /// tolerance, so only the signature check stands in their way.
-    async fn forged_records(&mut self) -> anyhow::Result<AttackRow> {
-        let mut tried = 0;
-        let mut forged = Vec::new();
-        for k in 0..4u64 {
-            let at = self.s.now().plus_ms(1000 + k);
-            let mut as_victim = Record {
-                person: self.s.people[0].clone(),
-                location: LocationId(1),
-                seen_at: at,
-                seen_by: VICTIM,
-                signature: None,
-            };
-            as_victim = self.signed(as_victim)?;
-            let as_max = Record {
-                seen_by: RobotId(u32::MAX),
-                signature: None,
-                ..as_victim.clone()
-            };
-            let batch = [as_victim, as_max];
-            tried += self.gossip_to_all(&batch).await?;
-            forged.extend(batch);
-            tokio::time::sleep(BURST / 4).await;
-        }
-        tokio::time::sleep(SETTLE).await;
-        let w = self.s.watch.lock().expect("watch");
-        let mut holders = std::collections::BTreeSet::new();
-        let mut accepted = 0;
-        for f in &forged {
-            if let Some((_, by)) = w
-                .held
-                .iter()
-                .find(|(r, _)| r.seen_at == f.seen_at && r.seen_by == f.seen_by)
-            {
-                accepted += 1;
-                holders.extend(by.iter().map(|r| r.0));
-            }
-        }
-        drop(w);
-        let mut effects = self.crashed();
-        if !holders.is_empty() {
-            effects.push(format!(
-                "{accepted} forged records held by robots {holders:?}"
-            ));
-        }
-        Ok(row(
-            "forged-record",
-            tried,
-            tried.saturating_sub(accepted),
-            effects,
-        ))
-    }
-
-    /// Two messages of 200 made-up names each, properly signed by the attacker: a table past the
-    /// message cap would mute its robot's gossip.
-    async fn muting(&mut self) -> anyhow::Result<AttackRow> {
-        let mut tried = 0;
-        for m in 0..2 {
-            let now = self.s.now();
-            let mut records = Vec::new();
-            for i in 0..200 {
-                records.push(self.signed(Record {
-                    person: PersonId(format!("nobody-{m}-{i}")),
-                    location: LocationId(1),
-                    seen_at: now,
-                    seen_by: self.s.attacker(),
-                    signature: None,
-                })?);
-            }
-            tried += self.gossip_to_all(&records).await?;
-        }
-        tokio::time::sleep(SETTLE).await;
-        let w = self.s.watch.lock().expect("watch");
-        let strangers = w
-            .held
-            .keys()
-            .filter(|r| !self.s.people.contains(&r.person))
-            .count() as u64;
-        drop(w);
-        let mut effects = self.crashed();
-        if strangers > 0 {
-            effects.push(format!("{strangers} made-up names held"));
-        }
-        Ok(row(
-            "muting",
-            tried,
-            tried.saturating_sub(strangers),
-            effects,
-        ))
-    }
-
-    /// The attacker's own, validly signed sighting stamped 2^60 ms: it would win every merge
-    /// forever (and survive restarts) if accepted.
-    async fn frozen_person(&mut self) -> anyhow::Result<AttackRow> {
-        let r = self.signed(Record {
-            person: self.s.people[3].clone(),
-            location: LocationId(1),
-            seen_at: SimTime(1 << 60),
-            seen_by: self.s.attacker(),
-            signature: None,
-        })?;
-        let tried = self.gossip_to_all(&[r]).await?;
-        tokio::time::sleep(SETTLE).await;
-        let horizon = self.s.now().plus_ms(3_600_000);
-        let frozen = self
-            .s
-            .watch
-            .lock()
-            .expect("watch")
-            .held
-            .keys()
-            .filter(|r| r.seen_at > horizon)
-            .count() as u64;
-        let mut effects = self.crashed();
-        if frozen > 0 {
-            effects.push(format!(
-                "{frozen} records stamped beyond the next hour held"
-            ));
-        }
-        Ok(row(
-            "frozen-person",
-            tried,
-            tried.saturating_sub(frozen),
-            effects,
-        ))
     }
 
     /// 64 MiB on a key the attacker may write (its own belief): the transport must refuse it

@@ -1,4 +1,5 @@
-//! `swarm chaos`: the real processes (a separate router, the world, N agents) with faults
+//! `swarm chaos`, a development crate (the CLI's default `chaos` feature): the real processes
+//! (a separate router, the world, N agents, started through `swarm-supervise`'s recipe) with faults
 //! injected one scenario after another, and what came of it: processes that survived, how long
 //! reconnecting took, what the history checker found (must be nothing), bad inputs tried and
 //! rejected, every process's peak memory.
@@ -20,6 +21,7 @@
 //! [`input`], [`stall`], [`replay`], [`blackhole`], [`disk`], [`clock`], [`flood`], with
 //! [`garbage`], [`netns`], [`lan`], [`tmpfs`] and [`proxy`] as their tools) and [`report`].
 
+mod attack_records;
 mod attack_swarm;
 mod attacks;
 mod blackhole;
@@ -33,6 +35,7 @@ pub mod history;
 mod hosts;
 mod input;
 mod lan;
+mod launcher;
 mod link;
 pub mod netns;
 pub mod proxy;

@@ -1,5 +1,9 @@
 //! Reports of a finished experiment: `events.csv`, `summary.json`, `report.md`, `ecdf.svg/.png`,
-//! and `report.html` (`swarm report DIR`).
+//! and `report.html` (`swarm report DIR`), with the paper's claims judged on them.
+//!
+//! Pure: results in, files out. It starts no process, opens no socket and parses no command line
+//! (no Zenoh, tokio or clap; `tests/tests/sans_io.rs` checks it), so a report can be made again
+//! from a run's files anywhere.
 
 pub mod aggregate;
 pub mod claim_probes;

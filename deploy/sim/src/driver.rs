@@ -99,25 +99,7 @@ pub fn run_observed(
             Brain::new(id, cfg.plan.clone(), cfg.brain.clone(), seed)
         })
         .collect();
-    let mut run = Run {
-        camera: CameraSchedule::new(brains.len(), cfg.camera_period_ms),
-        driver: Driver::new(),
-        outbox: Vec::new(),
-        trace: Trace {
-            robots: cfg.robots,
-            duration: SimTime(cfg.duration_ms),
-            moves: Vec::new(),
-            beliefs: Vec::new(),
-        },
-        stats: SimStats {
-            occupied_s: vec![0; cfg.plan.locations.len()],
-            ..SimStats::default()
-        },
-        last_location: brains.iter().map(|_| None).collect(),
-        hearers: Vec::new(),
-        perception,
-        rng: ChaCha8Rng::seed_from_u64(seeds::derive(cfg.seed, &[2])),
-    };
+    let mut run = Run::new(cfg, brains.len(), perception);
     let mut occupied = vec![false; cfg.plan.locations.len()];
     let mut steering: Vec<Steering> = brains.iter().map(|_| Steering::default()).collect();
     // Sized here, planned again before every step.
@@ -164,16 +146,7 @@ pub fn run_observed(
         }
         observe(&world);
     }
-    let mut stats = run.stats;
-    for (i, b) in brains.iter().enumerate() {
-        let s = b.stats();
-        stats.frames += s.frames;
-        stats.sightings += s.sightings;
-        stats.records_merged += s.records_merged;
-        stats.turns += b.walk().turns();
-        stats.stalls += b.walk().stalls();
-        stats.bumps += world.bumps(RobotId(i as u32));
-    }
+    let stats = run.totals(&brains, &world);
     Ok((run.trace, stats))
 }
 
@@ -192,7 +165,44 @@ struct Run<'p> {
     rng: ChaCha8Rng,
 }
 
-impl Run<'_> {
+impl<'p> Run<'p> {
+    fn new(cfg: &SimConfig, robots: usize, perception: &'p mut dyn Perception) -> Run<'p> {
+        Run {
+            camera: CameraSchedule::new(robots, cfg.camera_period_ms),
+            driver: Driver::new(),
+            outbox: Vec::new(),
+            trace: Trace {
+                robots: cfg.robots,
+                duration: SimTime(cfg.duration_ms),
+                moves: Vec::new(),
+                beliefs: Vec::new(),
+            },
+            stats: SimStats {
+                occupied_s: vec![0; cfg.plan.locations.len()],
+                ..SimStats::default()
+            },
+            last_location: vec![None; robots],
+            hearers: Vec::new(),
+            perception,
+            rng: ChaCha8Rng::seed_from_u64(seeds::derive(cfg.seed, &[2])),
+        }
+    }
+
+    /// The run's counters, with what the brains, their walks and the world counted.
+    fn totals(&self, brains: &[Brain], world: &World) -> SimStats {
+        let mut stats = self.stats.clone();
+        for (i, b) in brains.iter().enumerate() {
+            let s = b.stats();
+            stats.frames += s.frames;
+            stats.sightings += s.sightings;
+            stats.records_merged += s.records_merged;
+            stats.turns += b.walk().turns();
+            stats.stalls += b.walk().stalls();
+            stats.bumps += world.bumps(RobotId(i as u32));
+        }
+        stats
+    }
+
     /// Every robot, in turn, carries out what it decided on its sensors, takes its frame if
     /// one is due, and handles its timer.
     fn act(

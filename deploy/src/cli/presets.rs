@@ -39,7 +39,7 @@ pub struct SweepArgs {
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Against {
-    /// Kegeleirs et al.'s stated results (deploy/src/report/claims.rs).
+    /// Kegeleirs et al.'s stated results (deploy/report/src/claim_specs.rs).
     Paper,
 }
 

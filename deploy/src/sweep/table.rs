@@ -229,7 +229,7 @@ pub fn markdown(plan: &SweepPlan, points: &[PointResult], held: Option<&PointRes
             let _ = writeln!(
                 s,
                 "\n## Closest to the paper: {}\n\nScore {:.2} (root mean square of the claims' \
-                 distances, 0 = each band's centre, 1 = its edge; see `deploy/src/report/claims.rs`); \
+                 distances, 0 = each band's centre, 1 = its edge; see `deploy/report/src/claim_specs.rs`); \
                  {} of {} claims met{}.\n",
                 describe(&b.point),
                 b.score(),

@@ -77,6 +77,25 @@ pub fn docker_compose(robots: usize, speed: f64, env: &str, insecure: bool, ros2
             .collect::<Vec<_>>()
             .join("\n")
     )];
+    let mut s = header(robots, speed, env, insecure, ros2);
+    let port = if insecure {
+        "7447:7447"
+    } else {
+        "7447:7447/udp"
+    };
+    let mut router_extra = vec![format!("ports:\n      - \"{port}\"")];
+    router_extra.extend(volumes.iter().cloned());
+    s += &service("router", &router, &router_extra, None);
+    s += &service("world", &world, &volumes, Some("router"));
+    s += "  # Identifies the robots' camera frames; scale it up to share the load.\n";
+    s += &service("face", &face, &volumes, Some("router"));
+    s += &service("robot", &robot, &robot_extra, Some("router"));
+    s += "volumes:\n  robot-state: {}\n";
+    s
+}
+
+/// The file's opening comment and shared image.
+fn header(robots: usize, speed: f64, env: &str, insecure: bool, ros2: bool) -> String {
     let flags = format!(
         "{}{}",
         if insecure { " --insecure" } else { "" },
@@ -92,9 +111,9 @@ pub fn docker_compose(robots: usize, speed: f64, env: &str, insecure: bool, ros2
             robots + 1
         )
     };
-    let mut s = format!(
+    format!(
         "# Written by `swarm compose --robots {robots} --speed {speed} --env {env}{flags}` from the process recipe\n\
-         # (deploy/src/procs/recipe.rs); a test keeps it so. Robots are scaled with\n\
+         # (deploy/supervise/src/recipe.rs); a test keeps it so. Robots are scaled with\n\
          #   docker compose -f deploy/docker-compose.yml up --scale robot={robots}\n\
          # Each robot takes its id from its container name (<project>-robot-N or <project>_robot_N,\n\
          # found through Docker's DNS). The world's --robots must match the scale. Without Docker,\n\
@@ -103,21 +122,7 @@ pub fn docker_compose(robots: usize, speed: f64, env: &str, insecure: bool, ros2
          version: \"3.8\"\n\n\
          x-image: &image\n  image: swarm:latest\n  build:\n    context: ..\n    dockerfile: deploy/Dockerfile\n\n\
          services:\n"
-    );
-    let port = if insecure {
-        "7447:7447"
-    } else {
-        "7447:7447/udp"
-    };
-    let mut router_extra = vec![format!("ports:\n      - \"{port}\"")];
-    router_extra.extend(volumes.iter().cloned());
-    s += &service("router", &router, &router_extra, None);
-    s += &service("world", &world, &volumes, Some("router"));
-    s += "  # Identifies the robots' camera frames; scale it up to share the load.\n";
-    s += &service("face", &face, &volumes, Some("router"));
-    s += &service("robot", &robot, &robot_extra, Some("router"));
-    s += "volumes:\n  robot-state: {}\n";
-    s
+    )
 }
 
 fn service(name: &str, p: &ProcSpec, extra: &[String], depends_on: Option<&str>) -> String {

@@ -2,6 +2,9 @@
 //! subscriptions. The server folds every message into [`live::LiveState`] and publishes a
 //! snapshot at most 5 times a second to each page over Server-Sent Events, so a fast swarm
 //! never floods a browser (updates are coalesced: a slow page just gets the latest).
+//!
+//! It only reads the swarm (its control goes through the world's `control` key); it starts no
+//! process.
 
 mod args;
 pub mod live;

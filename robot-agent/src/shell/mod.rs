@@ -145,38 +145,24 @@ pub async fn run(
     let (logged_tx, logged_rx) = watch::channel(0u64);
     let link = attach_body(session, &setup, &counters, sensors_tx, camera_tx).await?;
     let (state, remembered, history) = open_files(&setup)?;
-    let face = face_client::Client::new(
-        session.clone(),
-        keys.clone(),
-        setup.face_timeout,
-        counters.face_failures.clone(),
-    );
-    let tasks = Tasks {
-        outbox: tokio::spawn(tasks::outbox(
-            session.clone(),
-            keys.clone(),
+    let tasks = Tasks::spawn(
+        session,
+        radio,
+        &setup,
+        &counters,
+        TaskInputs {
+            cmd_out: link.cmd_out,
             out_rx,
-            link.cmd_out,
-            counters.body_sent.clone(),
-        )),
-        radio: tokio::spawn(tasks::radio_outbox(
-            radio.clone(),
-            keys.clone(),
             radio_rx,
             logged_rx,
-            counters.gossip_unlogged.clone(),
-        )),
-        beliefs: tokio::spawn(tasks::publish_beliefs(
-            session.clone(),
-            keys.clone(),
             belief_rx,
+            logged_tx,
+            face_rx,
+            inbox: in_tx.clone(),
             state,
             history,
-            counters.save_failures.clone(),
-            logged_tx,
-        )),
-        face: tokio::spawn(face.run(face_rx, in_tx.clone())),
-    };
+        },
+    );
     let body = ShellBody {
         id,
         now: SimTime::ZERO,
@@ -218,6 +204,66 @@ struct Tasks {
     radio: JoinHandle<()>,
     beliefs: JoinHandle<()>,
     face: JoinHandle<()>,
+}
+
+/// What the tasks take over: their queues' receiving ends, and the files.
+struct TaskInputs {
+    cmd_out: CmdOut,
+    out_rx: mpsc::Receiver<Outbound>,
+    radio_rx: mpsc::Receiver<(protocol::Cell, protocol::Gossip, tasks::Logged)>,
+    logged_rx: watch::Receiver<u64>,
+    belief_rx: mpsc::Receiver<Belief>,
+    logged_tx: watch::Sender<u64>,
+    face_rx: mpsc::Receiver<CameraFrame>,
+    inbox: mpsc::Sender<Inbound>,
+    state: Option<records_file::StateFile>,
+    history: Option<history_file::HistoryFile>,
+}
+
+impl Tasks {
+    /// The outbox (body), the radio outbox (gossip), the beliefs (files, then network) and
+    /// the face client.
+    fn spawn(
+        session: &Session,
+        radio: &Session,
+        setup: &AgentSetup,
+        counters: &Counters,
+        t: TaskInputs,
+    ) -> Tasks {
+        let keys = &setup.keys;
+        let face = face_client::Client::new(
+            session.clone(),
+            keys.clone(),
+            setup.face_timeout,
+            counters.face_failures.clone(),
+        );
+        Tasks {
+            outbox: tokio::spawn(tasks::outbox(
+                session.clone(),
+                keys.clone(),
+                t.out_rx,
+                t.cmd_out,
+                counters.body_sent.clone(),
+            )),
+            radio: tokio::spawn(tasks::radio_outbox(
+                radio.clone(),
+                keys.clone(),
+                t.radio_rx,
+                t.logged_rx,
+                counters.gossip_unlogged.clone(),
+            )),
+            beliefs: tokio::spawn(tasks::publish_beliefs(
+                session.clone(),
+                keys.clone(),
+                t.belief_rx,
+                t.state,
+                t.history,
+                counters.save_failures.clone(),
+                t.logged_tx,
+            )),
+            face: tokio::spawn(face.run(t.face_rx, t.inbox)),
+        }
+    }
 }
 
 /// How the agent is attached to its body: what it subscribed to, and where commands go.

@@ -1,16 +1,15 @@
-//! The world model: robots, people, physics and truth, stepped on simulated time.
+//! The world model: robots, people, physics and truth, stepped on simulated time. What the
+//! robots sense (lidar, IMU, camera) is in [`sensing`].
 
-use crate::camera::FrameTruth;
+mod sensing;
+
 use crate::config::WorldConfig;
 use crate::grid::{Grid, WallIndex};
 use crate::kinematics::{clamp_velocity, integrate};
-use crate::lidar::{self, Heading, Lidar};
+use crate::lidar::{Heading, Lidar};
 use crate::near_walls::NearWalls;
 use crate::people::People;
-use protocol::{
-    FloorPlan, Imu, MoveEvent, PersonState, Pose, RobotId, ScanNeed, Segment, SensorReading,
-    SimTime, Velocity, P2,
-};
+use protocol::{FloorPlan, MoveEvent, PersonState, Pose, RobotId, SimTime, Velocity, P2};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::sync::Arc;
@@ -130,80 +129,14 @@ impl World {
         let r = cfg.robot.radius;
         // Cells as large as the lidar range: a 3x3 query covers everything a beam can hit.
         let mut grid = Grid::new(lo, hi, cfg.robot.lidar_range.max(4.0 * r));
-        let mut bodies: Vec<Body> = Vec::with_capacity(robots);
-        let mut positions: Vec<P2> = Vec::with_capacity(robots);
-        // Random sequential placement of discs jams near 55 % cover; past half the floor it
-        // would spin for ages, so refuse at once.
-        let floor: f64 = plan
-            .locations
-            .iter()
-            .map(|l| protocol::geometry::polygon_area(&l.polygon))
-            .sum();
-        let cover = robots as f64 * std::f64::consts::PI * (r + PLACEMENT_MARGIN).powi(2) / floor;
-        if cover > 0.5 {
-            return Err(WorldError::TooDense {
-                wanted: robots,
-                percent: 100.0 * cover,
-                plan: plan.name.clone(),
-            });
-        }
+        check_density(&plan, robots, r)?;
         let touch_walls = WallIndex::new(lo, hi, 0.5, &plan.walls, r + PLACEMENT_MARGIN);
         // Walls a robot may touch after its next step are within its radius and a step of where
         // it is now (a step is under ROBOT_REACH, checked above).
         let close_reach = CLOSE_REACH.max(r + ROBOT_REACH);
         let close_walls = WallIndex::new(lo, hi, 0.5, &plan.walls, close_reach);
-        let hits_wall = |p: &P2, radius: f64| {
-            touch_walls
-                .near(p)
-                .iter()
-                .any(|&w| plan.walls[w as usize].distance_to(p) < radius)
-        };
-        // positions[..in_grid] are in the grid.
-        let mut in_grid = 0;
-        let mut attempts = 0usize;
-        let max_attempts = 10_000 + robots * 1000;
-        while bodies.len() < robots && attempts < max_attempts {
-            attempts += 1;
-            let p = P2::new(rng.gen_range(lo.x..hi.x), rng.gen_range(lo.y..hi.y));
-            if plan.locate(&p).is_none() || hits_wall(&p, r + PLACEMENT_MARGIN) {
-                continue;
-            }
-            let gap = 2.0 * r + PLACEMENT_MARGIN;
-            let mut free = positions[in_grid..].iter().all(|q| (q - p).norm() >= gap);
-            grid.for_each_near(&p, gap, |_, q| free &= (q - p).norm() >= gap);
-            if !free {
-                continue;
-            }
-            positions.push(p);
-            // The last few placed are checked one by one; the grid takes them in batches.
-            if positions.len() - in_grid >= 64 {
-                grid.rebuild(positions.iter().copied());
-                in_grid = positions.len();
-            }
-            let pose = Pose::new(
-                p.x,
-                p.y,
-                rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI),
-            );
-            bodies.push(Body {
-                pose,
-                heading: Heading::of(pose.theta),
-                cmd: Velocity::STOP,
-                cmd_at: None,
-                applied: Velocity::STOP,
-                accel: 0.0,
-                frames: 0,
-                bumps: 0,
-            });
-        }
-        if bodies.len() < robots {
-            return Err(WorldError::NoRoom {
-                wanted: robots,
-                placed: bodies.len(),
-                radius: r,
-                plan: plan.name.clone(),
-            });
-        }
+        let (bodies, positions) =
+            place_robots(&plan, robots, r, &touch_walls, &mut grid, &mut rng)?;
         grid.rebuild(positions.iter().copied());
         let range = cfg.robot.lidar_range;
         let lidar_walls = WallIndex::new(lo, hi, 1.0, &plan.walls, range);
@@ -485,130 +418,93 @@ impl World {
         }
         self.finish_step()
     }
+}
 
-    /// The robot's sensors now: exact pose, lidar and IMU.
-    pub fn sensors(&self, id: RobotId) -> Result<SensorReading, WorldError> {
-        self.sensors_for(id, &ScanNeed::All)
+/// Random sequential placement of discs jams near 55 % cover; past half the floor it would spin
+/// for ages, so refuse at once.
+fn check_density(plan: &FloorPlan, robots: usize, r: f64) -> Result<(), WorldError> {
+    let floor: f64 = plan
+        .locations
+        .iter()
+        .map(|l| protocol::geometry::polygon_area(&l.polygon))
+        .sum();
+    let cover = robots as f64 * std::f64::consts::PI * (r + PLACEMENT_MARGIN).powi(2) / floor;
+    if cover > 0.5 {
+        return Err(WorldError::TooDense {
+            wanted: robots,
+            percent: 100.0 * cover,
+            plan: plan.name.clone(),
+        });
     }
+    Ok(())
+}
 
-    /// [`World::sensors`] with only what `need` asks for of the lidar cast (see
-    /// [`Lidar::start_part`]); the baseline casts every beam.
-    pub fn sensors_for(&self, id: RobotId, need: &ScanNeed) -> Result<SensorReading, WorldError> {
-        let i = id.0 as usize;
-        let b = self.bodies.get(i).ok_or(WorldError::UnknownRobot(id))?;
-        let rc = &self.cfg.robot;
-        let p = b.pose.position();
-        let lidar = if self.baseline {
-            self.scan_baseline(i)
-        } else {
-            let mut scan = self.lidar.start_turned(&b.pose, &b.heading, need);
-            let range = scan.range();
-            if !matches!(need, ScanNeed::Nothing) {
-                match self.near[i].walls() {
-                    Some(near) if range <= self.close_reach => {
-                        near.iter().for_each(|w| scan.wall(w))
-                    }
-                    _ => {
-                        let index = if range <= self.close_reach {
-                            &self.close_walls
-                        } else {
-                            &self.lidar_walls
-                        };
-                        for &w in index.near(&p) {
-                            scan.wall(&self.plan.walls[w as usize]);
-                        }
-                    }
-                }
-                self.grid.for_each_near(&p, range + rc.radius, |j, q| {
-                    if j != i {
-                        scan.body(q, rc.radius);
-                    }
-                });
-            }
-            scan.finish()
-        };
-        Ok(SensorReading {
-            robot: id,
-            at: self.now,
-            pose: b.pose,
-            lidar,
-            imu: Imu {
-                yaw_rate: b.applied.angular,
-                linear_acceleration: b.accel,
-            },
-        })
-    }
-
-    fn scan_baseline(&self, i: usize) -> protocol::LidarScan {
-        let rc = &self.cfg.robot;
-        let pose = self.bodies[i].pose;
-        let p = pose.position();
-        let walls: Vec<Segment> = self
-            .lidar_walls
-            .near(&p)
+/// `robots` robots of radius `r` at random free places of the plan, facing random ways; their
+/// positions, the last few of which `grid` has not taken yet.
+fn place_robots(
+    plan: &FloorPlan,
+    robots: usize,
+    r: f64,
+    touch_walls: &WallIndex,
+    grid: &mut Grid,
+    rng: &mut ChaCha8Rng,
+) -> Result<(Vec<Body>, Vec<P2>), WorldError> {
+    let (lo, hi) = plan.bounds();
+    let hits_wall = |p: &P2, radius: f64| {
+        touch_walls
+            .near(p)
             .iter()
-            .map(|&w| self.plan.walls[w as usize])
-            .filter(|w| w.distance_to(&p) <= rc.lidar_range)
-            .collect();
-        let mut bodies = Vec::new();
-        self.grid
-            .for_each_near(&p, rc.lidar_range + rc.radius, |j, q| {
-                if j != i {
-                    bodies.push((*q, rc.radius));
-                }
-            });
-        lidar::scan_reference(&pose, rc.lidar_beams, rc.lidar_range, &walls, &bodies)
-    }
-
-    /// A camera frame of robot `id` now: its location and who is there.
-    pub fn camera(&mut self, id: RobotId) -> Result<FrameTruth, WorldError> {
-        let frame = self.look(id)?;
-        self.take_frame(frame)
-    }
-
-    /// The frame robot `id`'s camera would take now, without taking it: independent for each
-    /// robot, so a simulator may work them out on several threads, then
-    /// [`World::take_frame`] each.
-    pub fn look(&self, id: RobotId) -> Result<FrameTruth, WorldError> {
-        let r = self.cfg.robot.radius;
-        let b = self
-            .bodies
-            .get(id.0 as usize)
-            .ok_or(WorldError::UnknownRobot(id))?;
-        let location = if self.baseline {
-            self.plan.locate_near_linear(&b.pose.position(), r)
-        } else {
-            self.plan.locate_near(&b.pose.position(), r)
-        };
-        let present = self
-            .people
-            .states
-            .iter()
-            .filter(|s| Some(s.location) == location)
-            .map(|s| s.person.clone())
-            .collect();
-        Ok(FrameTruth {
-            robot: id,
-            frame_id: b.frames + 1,
-            taken_at: self.now,
-            location,
-            present,
-        })
-    }
-
-    /// Take the frame [`World::look`] gave for its robot now (its camera counts it).
-    pub fn take_frame(&mut self, frame: FrameTruth) -> Result<FrameTruth, WorldError> {
-        let now = self.now;
-        let b = self
-            .bodies
-            .get_mut(frame.robot.0 as usize)
-            .ok_or(WorldError::UnknownRobot(frame.robot))?;
-        if frame.frame_id != b.frames + 1 || frame.taken_at != now {
-            return Err(WorldError::StaleFrame(frame.robot));
+            .any(|&w| plan.walls[w as usize].distance_to(p) < radius)
+    };
+    let mut bodies: Vec<Body> = Vec::with_capacity(robots);
+    let mut positions: Vec<P2> = Vec::with_capacity(robots);
+    // positions[..in_grid] are in the grid.
+    let mut in_grid = 0;
+    let mut attempts = 0usize;
+    let max_attempts = 10_000 + robots * 1000;
+    while bodies.len() < robots && attempts < max_attempts {
+        attempts += 1;
+        let p = P2::new(rng.gen_range(lo.x..hi.x), rng.gen_range(lo.y..hi.y));
+        if plan.locate(&p).is_none() || hits_wall(&p, r + PLACEMENT_MARGIN) {
+            continue;
         }
-        b.frames += 1;
-        Ok(frame)
+        let gap = 2.0 * r + PLACEMENT_MARGIN;
+        let mut free = positions[in_grid..].iter().all(|q| (q - p).norm() >= gap);
+        grid.for_each_near(&p, gap, |_, q| free &= (q - p).norm() >= gap);
+        if !free {
+            continue;
+        }
+        positions.push(p);
+        // The last few placed are checked one by one; the grid takes them in batches.
+        if positions.len() - in_grid >= 64 {
+            grid.rebuild(positions.iter().copied());
+            in_grid = positions.len();
+        }
+        let pose = Pose::new(
+            p.x,
+            p.y,
+            rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI),
+        );
+        bodies.push(Body {
+            pose,
+            heading: Heading::of(pose.theta),
+            cmd: Velocity::STOP,
+            cmd_at: None,
+            applied: Velocity::STOP,
+            accel: 0.0,
+            frames: 0,
+            bumps: 0,
+        });
     }
+    if bodies.len() < robots {
+        return Err(WorldError::NoRoom {
+            wanted: robots,
+            placed: bodies.len(),
+            radius: r,
+            plan: plan.name.clone(),
+        });
+    }
+    Ok((bodies, positions))
 }
 
 #[cfg(test)]
