@@ -297,6 +297,7 @@ pub async fn keepup(
                 viewer: None,
                 range: 2.5,
                 secure: None,
+                progress: false,
             };
             let cpu_before = swarm_zenoh::own_cpu_seconds();
             let out = distributed::run(&spec).await?;

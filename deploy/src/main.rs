@@ -6,9 +6,16 @@ use deploy::commands::{experiment, ops};
 use deploy::sweep;
 use std::process::ExitCode;
 
+/// `--robots -3` is a negative number, refused by the flag's own check with its name, not "an
+/// unexpected argument '-3'".
+fn negatives_are_values(cmd: clap::Command) -> clap::Command {
+    cmd.allow_negative_numbers(true)
+        .mut_subcommands(negatives_are_values)
+}
+
 fn main() -> ExitCode {
     swarm_zenoh::init_logging();
-    let matches = Cli::command().get_matches();
+    let matches = negatives_are_values(Cli::command()).get_matches();
     let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     let sub = |name: &str| matches.subcommand_matches(name).expect("parsed subcommand");
     let result = match &cli.command {

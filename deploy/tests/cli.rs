@@ -76,6 +76,16 @@ fn bad_input_is_a_clear_error_not_a_panic() {
             "cannot read floor plan",
         ),
         (&["experiment", "--runs", "0"], "--runs must be at least 1"),
+        // Checked before any work, not after the whole experiment.
+        (
+            &["experiment", "--out", "/proc/nope/x"],
+            "--out /proc/nope/x: cannot create it",
+        ),
+        // Before any process starts (it used to restart 13 failing processes forever).
+        (
+            &["up", "--env", "Z", "--no-viewer"],
+            "unknown environment \"Z\"",
+        ),
         (
             &["experiment", "--range=-1"],
             "--range must be a positive number",
@@ -105,6 +115,12 @@ fn bad_input_is_a_clear_error_not_a_panic() {
         );
         assert!(!err.contains("panicked"), "{args:?}: {err}");
     }
+    // A negative number is a value of its flag, refused with the flag's name.
+    let o = swarm(&["experiment", "--robots", "-3"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("--robots") && err.contains("-3"), "{err}");
+    assert!(!err.contains("unexpected argument"), "{err}");
     // Refused while parsing the flags: clap's usage error (exit 2).
     let o = swarm(&["bench", "sim", "--threads", "0"]);
     let err = String::from_utf8_lossy(&o.stderr);

@@ -126,15 +126,7 @@ pub async fn run(
         }
     }
     finish(&mut stats, &world, started, &inputs, out.fleet.as_ref());
-    if stats.late_ticks * 100 > stats.ticks {
-        tracing::warn!(
-            late_ticks = stats.late_ticks,
-            ticks = stats.ticks,
-            max_lag_ms = stats.max_lag_ms as u64,
-            "more than 1 % of ticks ran late: the machine did not keep up with --speed {}",
-            pace.speed
-        );
-    }
+    warn_if_late(&stats, pace.speed);
     tracing::info!(?stats, "world stopped");
     Ok(stats)
 }
@@ -174,6 +166,19 @@ async fn step(
     }
     stats.ticks += 1;
     Ok(())
+}
+
+/// A machine that did not keep up says so once, at the end, with how late it ran.
+fn warn_if_late(stats: &WorldStats, speed: f64) {
+    if stats.late_ticks * 100 > stats.ticks {
+        tracing::warn!(
+            late_ticks = stats.late_ticks,
+            ticks = stats.ticks,
+            max_lag_ms = stats.max_lag_ms as u64,
+            "more than 1 % of ticks ran late: the machine did not keep up with --speed {}",
+            speed
+        );
+    }
 }
 
 /// The run's totals into `stats`.

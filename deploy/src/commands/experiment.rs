@@ -21,6 +21,7 @@ pub fn in_process(args: &ExperimentArgs) -> anyhow::Result<()> {
     );
     let spec = args.spec()?;
     super::warn_if_no_event_can_count(&spec);
+    super::ensure_out_dir(&args.out)?;
     super::set_threads(args.jobs)?;
     let jobs = spec.jobs().len();
     tracing::info!(
@@ -81,6 +82,7 @@ pub fn in_process(args: &ExperimentArgs) -> anyhow::Result<()> {
 pub fn distributed(args: &ExperimentArgs) -> anyhow::Result<()> {
     let spec = args.spec()?;
     super::warn_if_no_event_can_count(&spec);
+    super::ensure_out_dir(&args.out)?;
     args.body.validate(&args.model, false)?;
     anyhow::ensure!(
         args.speed.is_finite() && args.speed > 0.0,
@@ -116,6 +118,8 @@ pub fn distributed(args: &ExperimentArgs) -> anyhow::Result<()> {
             viewer: None,
             range: args.model.brain.range,
             secure: None,
+            // The experiment's own bar counts the runs.
+            progress: false,
         };
         let mut out = rt.block_on(distributed::run(&run_spec))?;
         out.result.run = run;

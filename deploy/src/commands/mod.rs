@@ -50,3 +50,16 @@ pub fn warn_if_no_event_can_count(spec: &swarm_sim::ExperimentSpec) {
         );
     }
 }
+
+/// The output folder is made (and so known to be writable) before any work: a bad `--out` fails
+/// in a second, not after the whole experiment.
+pub fn ensure_out_dir(dir: &std::path::Path) -> anyhow::Result<()> {
+    use anyhow::Context;
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("--out {}: cannot create it", dir.display()))?;
+    let probe = dir.join(".swarm-write-check");
+    std::fs::write(&probe, b"")
+        .with_context(|| format!("--out {}: cannot write into it", dir.display()))?;
+    let _ = std::fs::remove_file(probe);
+    Ok(())
+}

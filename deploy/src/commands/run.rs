@@ -65,6 +65,7 @@ pub fn run(args: &RunCommandArgs) -> anyhow::Result<()> {
 
 /// Refuse what cannot run before anything starts.
 fn check(args: &RunCommandArgs) -> anyhow::Result<()> {
+    super::ensure_out_dir(&args.out)?;
     args.model.validate()?;
     args.body.validate(&args.model, args.secure.is_some())?;
     args.model.ensure_provisioned()?;
@@ -114,6 +115,7 @@ fn run_spec(args: &RunCommandArgs) -> anyhow::Result<RunSpec> {
         viewer: args.viewer.addr(),
         range: args.model.brain.range,
         secure: args.secure.clone(),
+        progress: true,
     })
 }
 

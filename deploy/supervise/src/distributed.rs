@@ -41,6 +41,8 @@ pub struct RunSpec {
     pub range: f64,
     /// Mutual TLS and access control with the certificates in this directory (made if empty).
     pub secure: Option<PathBuf>,
+    /// Show the run's simulated time as a progress bar (on a terminal).
+    pub progress: bool,
 }
 
 /// What a distributed run leaves behind besides the metrics.
@@ -79,8 +81,20 @@ pub async fn run(spec: &RunSpec) -> anyhow::Result<RunOutput> {
         let _ = belief_tx.send(b);
     })
     .await?;
+    let bar = spec.progress.then(|| run_bar(spec.duration_s));
+    let b = bar.clone();
+    let _clock = subscribe(&router, keys.clock(), &input, move |c: protocol::Clock| {
+        if let Some(b) = &b {
+            b.set_position(c.now.as_secs_f64() as u64);
+        }
+    })
+    .await?;
     let mut procs = start_processes(spec, &recipe, &router, &keys).await?;
-    let status = procs.wait_for_world(spec).await?;
+    let status = procs.wait_for_world(spec).await;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let status = status?;
     // Let the last beliefs arrive, then stop the agents; what each used, read while it runs.
     tokio::time::sleep(Duration::from_millis(300)).await;
     let usage = procs.usage();
@@ -111,6 +125,17 @@ pub async fn run(spec: &RunSpec) -> anyhow::Result<RunOutput> {
         process_stats,
         wall_seconds: started.elapsed().as_secs_f64(),
     })
+}
+
+/// Simulated seconds of the run, as the world's clock says (drawn only on a terminal).
+fn run_bar(duration_s: f64) -> indicatif::ProgressBar {
+    indicatif::ProgressBar::new(duration_s.max(1.0) as u64).with_style(
+        indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:40}] {pos}/{len} simulated s ({eta} left)",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    )
 }
 
 /// The run's router (secure if asked, with certificates made if the folder is empty) and the

@@ -328,7 +328,7 @@ mod tests {
             secure: None,
             state_dir: None,
             viewer: swarm_viewer::ViewerArgs {
-                viewer: "127.0.0.1:0".parse().unwrap(),
+                viewer: Some("127.0.0.1:0".parse().unwrap()),
                 no_viewer: true,
             },
         };

@@ -118,23 +118,32 @@ pub struct UpArgs {
     /// Compose file (default: deploy/swarm.toml if present, else the built-in copy of it).
     #[arg(long)]
     pub file: Option<PathBuf>,
+    /// Run name: every key lives under swarm/<run>/ (overrides the file's `run`).
     #[arg(long)]
     pub run: Option<String>,
+    /// Built-in environment (A, B, C, D) or a floor-plan file (overrides the file's `env`).
     #[arg(long)]
     pub env: Option<String>,
+    /// Robots in the swarm, ids 0..N-1 (overrides the file's `robots`).
     #[arg(long)]
     pub robots: Option<usize>,
+    /// Simulated seconds per real second (overrides the file's `speed`).
     #[arg(long)]
     pub speed: Option<f64>,
+    /// The world's seed (overrides the file's `seed`).
     #[arg(long)]
     pub seed: Option<u64>,
+    /// The port this host's router listens on; other hosts connect to it (overrides the file's
+    /// `router_port`).
     #[arg(long = "router-port")]
     pub router_port: Option<u16>,
     /// Stop after this many simulated seconds (0: until Ctrl-C).
     #[arg(long)]
     pub duration: Option<f64>,
+    /// When an exited process is started again (overrides the file's `restart`).
     #[arg(long, value_enum)]
     pub restart: Option<Restart>,
+    /// Restarts per process before it is given up (overrides the file's `max_restarts`).
     #[arg(long = "max-restarts")]
     pub max_restarts: Option<u32>,
     /// Seconds between status lines.

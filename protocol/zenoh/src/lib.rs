@@ -58,6 +58,14 @@ impl ZenohSession for ZenohArgs {
                 self.multicast.to_string(),
             )?;
         }
+        check_endpoints("connect", &self.connect)?;
+        check_endpoints("listen", &self.listen)?;
+        let client = self.mode == Some(Mode::Client) || (self.mode.is_none() && !from_file);
+        let nowhere = client && self.connect.is_empty() && !self.multicast && !from_file;
+        anyhow::ensure!(
+            !nowhere,
+            "no router to connect to: pass --connect tcp/HOST:7447 (or set SWARM_ZENOH_CONNECT)"
+        );
         if !self.connect.is_empty() {
             set(&mut c, "connect/endpoints", json_list(&self.connect))?;
         }
@@ -232,7 +240,30 @@ pub fn init_logging() {
                 .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info,zenoh=warn")),
         )
         .with_writer(std::io::stderr)
+        // Colour only for a person at a terminal: a pipe or a log file gets plain text, and
+        // NO_COLOR (https://no-color.org) turns it off everywhere.
+        .with_ansi(
+            std::io::IsTerminal::is_terminal(&std::io::stderr())
+                && std::env::var_os("NO_COLOR").is_none(),
+        )
         .init();
+}
+
+/// An endpoint is `PROTOCOL/ADDRESS` (`tcp/127.0.0.1:7447`, `quic/router:7447`): checked here so
+/// a typo gets one clear line, not the configuration parser's internals.
+fn check_endpoints(flag: &str, endpoints: &[String]) -> anyhow::Result<()> {
+    for e in endpoints {
+        let ok = e.split_once('/').is_some_and(|(proto, addr)| {
+            !proto.is_empty()
+                && proto.chars().all(|c| c.is_ascii_alphanumeric() || c == '-')
+                && !addr.is_empty()
+        });
+        anyhow::ensure!(
+            ok,
+            "--{flag} {e:?}: an endpoint is PROTOCOL/ADDRESS, e.g. tcp/127.0.0.1:7447"
+        );
+    }
+    Ok(())
 }
 
 /// A binary's exit: success, or the error's whole chain on stderr and exit code 1.
@@ -294,7 +325,10 @@ mod tests {
             connect: vec!["nonsense".into()],
             ..ZenohArgs::default()
         };
-        assert!(bad.config().is_err());
+        let e = bad.config().unwrap_err().to_string();
+        assert!(e.contains("PROTOCOL/ADDRESS"), "{e}");
+        let nowhere = ZenohArgs::default().config().unwrap_err().to_string();
+        assert!(nowhere.contains("--connect tcp/HOST:7447"), "{nowhere}");
         let missing = ZenohArgs {
             config: Some("/nonexistent/zenoh.json5".into()),
             ..ZenohArgs::default()
