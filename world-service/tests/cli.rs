@@ -20,7 +20,10 @@ fn bad_flags_are_clear_errors() {
             &["--p-detect", "1.5"][..],
             "--p-detect must be within [0, 1]",
         ),
-        (&["--connect", "nonsense"][..], "an endpoint is PROTOCOL/ADDRESS"),
+        (
+            &["--connect", "nonsense"][..],
+            "an endpoint is PROTOCOL/ADDRESS",
+        ),
     ] {
         let o = world(args);
         let err = String::from_utf8_lossy(&o.stderr);

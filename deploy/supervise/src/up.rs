@@ -110,7 +110,13 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
         Duration::from_secs(5),
     )
     .await;
-    eprintln!("stopped: {}", status_line(&services, &sim_now));
+    let restarts: u32 = services.iter().map(|s| s.restarts).sum();
+    let clock = *sim_now.lock().expect("clock slot");
+    eprintln!(
+        "stopped {} processes after {restarts} restarts, at sim time {}",
+        services.len(),
+        clock.map_or("-".into(), |c| c.now.to_string())
+    );
     drop(router);
     outcome
 }
