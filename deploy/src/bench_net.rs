@@ -93,13 +93,18 @@ pub async fn secure_vs_plain(
 ) -> anyhow::Result<SecureNetBench> {
     let dir = std::env::temp_dir().join(format!("swarm-bench-certs-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    crate::secure::make_certs(&dir, &crate::secure::identities(2), &[])?;
+    crate::secure::make_certs(
+        &dir,
+        &crate::secure::identities(2),
+        &[],
+        crate::secure::DEFAULT_DAYS,
+    )?;
     let result = async {
         let port = launch::free_port()?;
         let (_router, endpoint) = launch::open_router(port, Some(&dir), 2).await?;
         let client = |name: &str| ZenohArgs {
             connect: vec![endpoint.clone()],
-            secure: Some(dir.clone()),
+            secure: Some(swarm_zenoh::secure::CertDir::of(&dir, name).0),
             identity: Some(name.into()),
             ..ZenohArgs::default()
         };
@@ -107,7 +112,7 @@ pub async fn secure_vs_plain(
             client("robot-0").open().await?,
             client("robot-1").open().await?,
         );
-        let certs = swarm_zenoh::secure::CertDir(dir.clone());
+        let certs = swarm_zenoh::secure::CertDir::of(&dir, "robot-0");
         let (signer, keys) = certs.sighting(RobotId(0))?;
         let mut gossip = sample_gossip(people);
         let t = Instant::now();

@@ -195,7 +195,7 @@ fn serve(paths: &ModelPaths, a: ServeArgs) -> Result<()> {
     let keys = run.keys()?;
     let rt = tokio::runtime::Runtime::new()?;
     rt.block_on(async {
-        let session = zenoh.identified_as("face").open().await?;
+        let session = zenoh.identified_as("face")?.open().await?;
         let stats = Arc::new(service::ServiceStats::default());
         service::serve(
             &session,

@@ -69,6 +69,11 @@ impl SightingKeys {
         self.keys.insert(robot, public_key);
     }
 
+    /// Robot `robot`'s public key, if the swarm has one.
+    pub fn get(&self, robot: RobotId) -> Option<&Vec<u8>> {
+        self.keys.get(&robot)
+    }
+
     pub fn len(&self) -> usize {
         self.keys.len()
     }

@@ -88,7 +88,7 @@ fn robot_id(args: &AgentArgs) -> anyhow::Result<RobotId> {
 }
 
 /// The brain's configuration; in a secure swarm it signs and checks sightings with the keys
-/// of the certificate directory.
+/// of its own certificate folder.
 fn brain(args: &AgentArgs, id: RobotId) -> anyhow::Result<BrainConfig> {
     let (signer, sighting_keys) = match &args.zenoh.secure {
         Some(dir) => {
@@ -135,7 +135,7 @@ async fn run(args: AgentArgs) -> anyhow::Result<()> {
         // Bad flags fail before waiting for a router.
         args.ros2.start_pose()?;
     }
-    let zenoh = args.zenoh.identified_as(&format!("robot-{}", id.0));
+    let zenoh = args.zenoh.identified_as(&format!("robot-{}", id.0))?;
     let session = zenoh.open().await?;
     let radio = if args.radio_connect.is_empty() {
         session.clone()

@@ -25,6 +25,12 @@ fn root_available() -> bool {
 
 /// Run one scenario (with extra flags); its JSON report.
 fn chaos(name: &str, extra: &[&str]) -> serde_json::Value {
+    chaos_logged(name, extra).0
+}
+
+/// Run one scenario (with extra flags); its JSON report and the last lines the processes logged
+/// (errors only), to name what went wrong when a check fails.
+fn chaos_logged(name: &str, extra: &[&str]) -> (serde_json::Value, String) {
     let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
     let o = Command::new(swarm_tests::bin("swarm"))
         .args(["chaos", "--json", "--robots", "4", "--speed", "10"])
@@ -42,12 +48,15 @@ fn chaos(name: &str, extra: &[&str]) -> serde_json::Value {
         "{name}: {}",
         String::from_utf8_lossy(&o.stderr)
     );
-    serde_json::from_slice(&o.stdout).unwrap()
+    let log = String::from_utf8_lossy(&o.stderr);
+    let lines: Vec<&str> = log.lines().collect();
+    let tail = lines[lines.len().saturating_sub(40)..].join("\n");
+    (serde_json::from_slice(&o.stdout).unwrap(), tail)
 }
 
 /// Run one scenario; the JSON report, after the checks every scenario must pass.
 fn scenario(name: &str) -> serde_json::Value {
-    let r = chaos(name, &[]);
+    let (r, log) = chaos_logged(name, &[]);
     let faults = r["faults"].as_array().unwrap();
     assert_eq!(faults.len(), 1, "{r}");
     let f = &faults[0];
@@ -55,7 +64,8 @@ fn scenario(name: &str) -> serde_json::Value {
     assert!(f["injected"].as_u64().unwrap() > 0, "{f}");
     assert_eq!(
         f["survived"], f["processes"],
-        "{name}: not every process is up: {f}"
+        "{name}: not every process is up ({}): {f}\nthe processes' last errors:\n{log}",
+        f["down"]
     );
     assert_eq!(f["records_lost"].as_u64(), Some(0), "{name}: {f}");
     assert_eq!(
@@ -184,8 +194,13 @@ fn clock_skew() {
 /// A phantom robot floods the face service with more queries than its whole queue, bombs among
 /// them: it is refused beyond its share, the bombs by the pixel limit, and the real robots keep
 /// being identified: none of their queries fails (each has one in flight against a share of 8)
-/// and their sightings go on. With one first-come queue (the sabotage) the flood holds the queue:
-/// the robots' queries are refused and they are named less than with turns.
+/// and their sightings go on. With one first-come queue (the sabotage) the flood holds the queue
+/// and the robots' queries are refused.
+///
+/// The sightings during the flood over those before are reported, not compared between the two
+/// runs: they count who happened to be in a camera's view in a 10 s window, which differs between
+/// any two runs (one CI run saw 0.40 with turns against 0.85 first come, both with the flood
+/// answered). What the turns guarantee is that no robot's query is refused.
 #[test]
 fn face_flood() {
     let c = |r: &serde_json::Value, k: &str| r["faults"][0]["counters"][k].as_u64().unwrap();
@@ -205,8 +220,8 @@ fn face_flood() {
     assert!(c(&r, "robots_sightings_during") > 0, "{r}");
     let fifo = chaos("face-flood", &["--sabotage", "fifo-face"]);
     assert!(
-        failed(&fifo) > 0 && share(&fifo) < share(&r),
-        "first come must starve the robots: {} of their queries failed, sightings during the flood over before {:.2} with turns, {:.2} first come ({r} {fifo})",
+        failed(&fifo) > 0,
+        "first come must refuse the robots' queries: {} of them failed; sightings during the flood over before {:.2} with turns, {:.2} first come ({r} {fifo})",
         failed(&fifo),
         share(&r),
         share(&fifo)

@@ -19,11 +19,12 @@ fn certs(dir: &Path) {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
-/// A session as `name` with the certificates of `dir`, retrying while the router starts.
+/// A session as `name` with its folder of the certificates `dir`, retrying while the router
+/// starts.
 async fn open_as(port: u16, dir: &Path, name: &str) -> zenoh::Session {
     let args = ZenohArgs {
         connect: vec![format!("quic/127.0.0.1:{port}")],
-        secure: Some(dir.to_path_buf()),
+        secure: Some(dir.join(name)),
         identity: Some(name.into()),
         ..ZenohArgs::default()
     };
@@ -71,7 +72,7 @@ fn only_the_swarms_certificates_get_in_and_each_role_writes_only_its_keys() {
                 "8",
                 "--secure",
             ])
-            .arg(&ours)
+            .arg(ours.join("router"))
             .stdout(Stdio::null())
             .spawn()
             .unwrap(),
@@ -124,7 +125,7 @@ fn only_the_swarms_certificates_get_in_and_each_role_writes_only_its_keys() {
         no_cert
             .insert_json5(
                 "transport/link/tls/root_ca_certificate",
-                &format!("{:?}", ours.join("ca.pem").display().to_string()),
+                &format!("{:?}", ours.join("ca/ca.pem").display().to_string()),
             )
             .unwrap();
         assert!(
@@ -133,7 +134,7 @@ fn only_the_swarms_certificates_get_in_and_each_role_writes_only_its_keys() {
         );
         let mut foreign = ZenohArgs {
             connect: vec![format!("quic/127.0.0.1:{port}")],
-            secure: Some(theirs.clone()),
+            secure: Some(theirs.join("robot-7")),
             identity: Some("robot-7".into()),
             ..ZenohArgs::default()
         }
@@ -143,7 +144,7 @@ fn only_the_swarms_certificates_get_in_and_each_role_writes_only_its_keys() {
         foreign
             .insert_json5(
                 "transport/link/tls/root_ca_certificate",
-                &format!("{:?}", ours.join("ca.pem").display().to_string()),
+                &format!("{:?}", ours.join("ca/ca.pem").display().to_string()),
             )
             .unwrap();
         assert!(!opens(foreign).await, "another CA's certificate got in");
@@ -188,7 +189,7 @@ fn a_secure_run_works_end_to_end() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(
-        certs.join("robot-3.pem").is_file(),
+        certs.join("robot-3/cert.pem").is_file() && !certs.join("robot-3/ca.key").exists(),
         "the empty directory got its certificates"
     );
     let stats: serde_json::Value =
@@ -234,7 +235,7 @@ fn secure_routers_of_two_hosts_relay_for_each_other() {
             c.args(["--connect", &format!("quic/127.0.0.1:{p}")]);
         }
         c.args(["--robots", "8", "--secure"])
-            .arg(&base)
+            .arg(base.join("router"))
             .stdout(Stdio::null());
         Reaper(c.spawn().unwrap())
     };

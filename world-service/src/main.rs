@@ -23,7 +23,7 @@ async fn run(args: WorldArgs) -> anyhow::Result<()> {
     );
     let world = world_service::World::new(plan, world_cfg, args.robots, args.seed)?
         .starting_at(protocol::SimTime::from_secs_f64(args.start_at));
-    let session = args.zenoh.identified_as("world").open().await?;
+    let session = args.zenoh.identified_as("world")?.open().await?;
     let stats = runtime::run(
         &session,
         world,

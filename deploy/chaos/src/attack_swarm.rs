@@ -135,7 +135,9 @@ impl AttackSwarm {
         let name = format!("robot-{}", self.attacker().0);
         unbounded(ZenohArgs {
             connect: vec![self.endpoint.clone()],
-            secure: self.secure.then(|| self.certs.clone()),
+            secure: self
+                .secure
+                .then(|| swarm_zenoh::secure::CertDir::of(&self.certs, &name).0),
             identity: self.secure.then_some(name),
             ..ZenohArgs::default()
         })

@@ -108,7 +108,7 @@ async fn attack_all(s: &mut AttackSwarm) -> anyhow::Result<Vec<AttackRow>> {
     // The stolen sighting key, read once.
     let signer = if s.secure {
         Some(
-            swarm_zenoh::secure::CertDir(s.certs.clone())
+            swarm_zenoh::secure::CertDir::of(&s.certs, &format!("robot-{}", s.attacker().0))
                 .sighting(s.attacker())?
                 .0,
         )
@@ -140,13 +140,16 @@ async fn connect_attacks(s: &AttackSwarm) -> anyhow::Result<Vec<AttackRow>> {
     let mut attempts: Vec<(&str, zenoh::Config)> = Vec::new();
     let mut no_cert = plain_client(&s.endpoint)?;
     if s.secure {
-        let ca = s.certs.join("ca.pem").display().to_string();
+        let ca = s.certs.join("ca/ca.pem").display().to_string();
         no_cert
             .insert_json5("transport/link/tls/root_ca_certificate", &format!("{ca:?}"))
             .map_err(zerr)?;
         let mut foreign = swarm_zenoh::ZenohArgs {
             connect: vec![s.endpoint.clone()],
-            secure: Some(s.foreign.clone()),
+            secure: Some(
+                swarm_zenoh::secure::CertDir::of(&s.foreign, &format!("robot-{}", s.attacker().0))
+                    .0,
+            ),
             identity: Some(format!("robot-{}", s.attacker().0)),
             ..swarm_zenoh::ZenohArgs::default()
         }

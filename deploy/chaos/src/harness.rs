@@ -193,26 +193,16 @@ impl Harness {
         self.agents.len() + 4 + usize::from(self.face.is_some())
     }
 
-    pub(super) fn alive(&mut self) -> usize {
-        let mut n = usize::from(self.world.try_status().is_none())
-            + usize::from(self.router.try_status().is_none());
-        if let Some(f) = self.face.as_mut() {
-            n += usize::from(f.try_status().is_none());
-        }
-        n += self
-            .radio
-            .routers
-            .iter_mut()
-            .map(|r| r.try_status().is_none())
-            .filter(|up| *up)
-            .count();
-        n += self
-            .agents
-            .iter_mut()
-            .map(|a| a.try_status().is_none())
-            .filter(|up| *up)
-            .count();
-        n
+    /// The processes that have exited, each named with how it ended.
+    pub(super) fn down(&mut self) -> Vec<String> {
+        let mut procs: Vec<&mut Proc> = vec![&mut self.world, &mut self.router];
+        procs.extend(self.face.as_mut());
+        procs.extend(self.radio.routers.iter_mut());
+        procs.extend(self.agents.iter_mut());
+        procs
+            .into_iter()
+            .filter_map(|p| p.try_status().map(|s| format!("{}: {s}", p.name)))
+            .collect()
     }
 
     /// Ids of the agents whose process is running.
@@ -300,12 +290,13 @@ impl Harness {
             "history checked"
         );
         let (p50, max) = p50_max(&reconnect);
-        let survived = self.alive();
+        let down = self.down();
         Ok(FaultRow {
             fault: fault.into(),
             injected,
             processes,
-            survived,
+            survived: processes.saturating_sub(down.len()),
+            down,
             reconnect_ms_p50: p50,
             reconnect_ms_max: max,
             records_lost: violations.iter().filter(|v| v.kind == "lost").count() as u64,

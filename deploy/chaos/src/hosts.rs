@@ -109,15 +109,15 @@ pub(super) async fn run(spec: &ChaosSpec) -> anyhow::Result<FaultRow> {
         ups.push(up.wrapped(&lan.exec(k)).spawn()?);
     }
     let outcome = partition_and_check(&lan, &run, &dir).await;
-    let alive = ups
+    let down: Vec<String> = ups
         .iter_mut()
-        .map(|p| p.try_status().is_none())
-        .filter(|up| *up)
-        .count();
+        .filter_map(|p| p.try_status().map(|s| format!("{}: {s}", p.name)))
+        .collect();
     child::stop_all(ups.iter_mut(), Duration::from_secs(10)).await;
     let _ = std::fs::remove_dir_all(&dir);
     let mut row = outcome?;
-    row.survived = alive;
+    row.survived = ups.len() - down.len();
+    row.down = down;
     Ok(row)
 }
 
@@ -242,6 +242,7 @@ async fn partition_and_check(lan: &Lan, run: &str, dir: &Path) -> anyhow::Result
         injected: dropped,
         processes: HOSTS,
         survived: 0,
+        down: Vec::new(),
         reconnect_ms_p50: p50,
         reconnect_ms_max: max,
         records_lost: violations.iter().filter(|v| v.kind == "lost").count() as u64,

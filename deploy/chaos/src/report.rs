@@ -8,6 +8,10 @@ pub struct FaultRow {
     pub injected: u64,
     pub processes: usize,
     pub survived: usize,
+    /// The processes not running at the end, each with how it ended (`robot-1: signal: 9`): a
+    /// count alone cannot say which one to look at.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub down: Vec<String>,
     pub reconnect_ms_p50: Option<f64>,
     pub reconnect_ms_max: Option<f64>,
     /// Sightings some live agent neither holds nor has superseded after the healing wait (the

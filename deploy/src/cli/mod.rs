@@ -14,7 +14,7 @@ mod run;
 pub use chaos::ChaosArgs;
 pub use experiment::ExperimentArgs;
 pub use model::{GeometryArgs, ModelArgs, Threads};
-pub use ops::{CertsArgs, ClusterArgs, ComposeArgs, KeepupArgs, NetArgs, ReportArgs};
+pub use ops::{CertsAction, CertsArgs, ClusterArgs, ComposeArgs, KeepupArgs, NetArgs, ReportArgs};
 pub use parameters::parameter_table;
 pub use presets::{Against, Preset, SweepArgs, CALIBRATED_FLAGS};
 pub use run::{BodyArgs, BodyKindArg, RunCommandArgs};
@@ -59,8 +59,8 @@ pub enum Command {
     Chaos(ChaosArgs),
     /// A Zenoh router only (one per host in a multi-host swarm; the compose file's `router`).
     Router(crate::procs::router::RouterArgs),
-    /// Make a certificate authority and a certificate + key per identity of a swarm: router,
-    /// world, face, observer and robot-<id> (the common name is the identity), for --secure.
+    /// Make a certificate authority and one folder per identity of a swarm (router, world, face,
+    /// observer, robot-<id>; the common name is the identity) for --secure, or revoke one.
     Certs(CertsArgs),
     /// Benchmarks.
     #[command(subcommand)]

@@ -6,16 +6,45 @@ use clap::Args;
 use std::path::PathBuf;
 
 #[derive(Debug, Args)]
+#[command(args_conflicts_with_subcommands = true)]
 pub struct CertsArgs {
-    /// Directory to write ca.pem, ca.key and <name>.pem / <name>.key into.
-    #[arg(long)]
-    pub out: PathBuf,
+    #[command(subcommand)]
+    pub action: Option<CertsAction>,
+    #[command(flatten)]
+    pub make: MakeCertsArgs,
+}
+
+#[derive(Debug, clap::Subcommand)]
+pub enum CertsAction {
+    /// Revoke an identity (e.g. robot-3): the router refuses it everything from its next start
+    /// (it is added to DIR/router/revoked.txt). To bring the robot back, make it a new identity.
+    Revoke(RevokeArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct RevokeArgs {
+    /// The swarm's certificate folder (made by `swarm certs --out DIR`).
+    pub dir: PathBuf,
+    /// The identity to revoke: robot-<id>, world, face or observer.
+    pub identity: String,
+}
+
+#[derive(Debug, Args)]
+pub struct MakeCertsArgs {
+    /// Folder to write into: DIR/ca/ (the CA, to keep off the robots) and DIR/<identity>/ per
+    /// identity, each holding only that identity's certificate, key and trust.
+    #[arg(long, required = true)]
+    pub out: Option<PathBuf>,
     /// Robots (ids 0..N-1).
-    #[arg(long)]
-    pub robots: usize,
-    /// Host names or addresses the router is reached at beyond loopback (repeatable).
+    #[arg(long, required = true)]
+    pub robots: Option<usize>,
+    /// Host names or addresses the router is reached at beyond loopback (repeatable); only the
+    /// router's certificate carries them.
     #[arg(long = "host", value_delimiter = ',')]
     pub hosts: Vec<String>,
+    /// Days each identity's certificate is valid (the CA: ten years).
+    #[arg(long, default_value_t = crate::secure::DEFAULT_DAYS)]
+    pub days: u32,
 }
 
 #[derive(Debug, Args)]

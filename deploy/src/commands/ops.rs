@@ -138,12 +138,27 @@ pub fn compose(a: &ComposeArgs) -> anyhow::Result<()> {
 
 /// `swarm certs`.
 pub fn certs(a: &CertsArgs) -> anyhow::Result<()> {
-    crate::secure::make_certs(&a.out, &crate::secure::identities(a.robots), &a.hosts)?;
+    if let Some(crate::cli::CertsAction::Revoke(r)) = &a.action {
+        crate::secure::revoke(&r.dir, &r.identity)?;
+        println!(
+            "revoked {}: the router refuses it from its next start ({}/router/revoked.txt)",
+            r.identity,
+            r.dir.display()
+        );
+        return Ok(());
+    }
+    let m = &a.make;
+    let (Some(out), Some(robots)) = (&m.out, m.robots) else {
+        anyhow::bail!("swarm certs needs --out DIR and --robots N");
+    };
+    crate::secure::make_certs(out, &crate::secure::identities(robots), &m.hosts, m.days)?;
     println!(
-        "wrote {}/{{ca.pem,ca.key}} and a certificate + key for router, world, face, observer \
-         and robot-0..robot-{}",
-        a.out.display(),
-        a.robots.saturating_sub(1)
+        "wrote {0}/ca/ (the CA: keep it off the robots) and {0}/<identity>/ for router, world, \
+         face, observer and robot-0..robot-{1}, valid {2} days; give each process only its own \
+         folder (robot-agent --secure {0}/robot-0)",
+        out.display(),
+        robots.saturating_sub(1),
+        m.days
     );
     Ok(())
 }

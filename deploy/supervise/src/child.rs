@@ -264,8 +264,8 @@ pub fn check_port_free(port: u16) -> anyhow::Result<()> {
         })
 }
 
-/// The router inside `swarm`, on `127.0.0.1:port`: plain TCP, or with `secure` (a certificate
-/// directory) QUIC (TLS 1.3) only, with mutual authentication and the access control for `robots` robots.
+/// The router inside `swarm`, on `127.0.0.1:port`: plain TCP, or with `secure` (the swarm's
+/// certificate folder; the router takes its own, `router/`) QUIC (TLS 1.3) only, with mutual authentication and the access control for `robots` robots.
 /// The session, and the endpoint its clients connect to.
 pub async fn open_router(
     port: u16,
@@ -281,9 +281,9 @@ pub async fn open_router(
     let session = crate::router::router_zenoh(
         vec![endpoint.clone()],
         vec![],
-        secure.map(Path::to_path_buf),
+        secure.map(|d| swarm_zenoh::secure::CertDir::of(d, "router").0),
         robots,
-    )
+    )?
     .open()
     .await?;
     Ok((session, endpoint))

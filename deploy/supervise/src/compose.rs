@@ -1,9 +1,10 @@
 //! `deploy/docker-compose.yml`, written from the process recipe: the same command lines as
-//! `swarm run` and `swarm up`, one service per role, robots scaled by Docker (each takes its id
-//! from its container name, so the agent's command has no `--id`). `swarm compose` prints it; a
-//! test keeps the checked-in file equal to it. By default the swarm is secure: mutual TLS over QUIC
-//! with the certificates of a `./certs` volume (`swarm certs --out deploy/certs --host router`) and
-//! the router's access control; `--insecure` writes the plain-TCP variant.
+//! `swarm run` and `swarm up`. `swarm compose` prints it; a test keeps the checked-in file equal to
+//! it. By default the swarm is secure: mutual TLS over QUIC and the router's access control, each
+//! service mounting only its own identity's folder of `./certs` (`swarm certs --out deploy/certs
+//! --host router`), so one service per robot (`robot-0`..), each with its `--id`. `--insecure`
+//! writes the plain-TCP variant, whose one `robot` service Docker scales (each container takes its
+//! id from its container name).
 
 use super::recipe::{ProcArgs, ProcSpec, Recipe, WorldRun};
 use std::path::PathBuf;
@@ -11,8 +12,13 @@ use swarm_files::PlanSource;
 
 /// Where the robots' state volume is mounted.
 const STATE: &str = "/state";
-/// Where the certificate volume is mounted in every container.
+/// Where each container finds its identity's folder (`/certs/<identity>`).
 const CERTS: &str = "/certs";
+
+/// The volume line that mounts `identity`'s folder, and only it.
+fn certs_of(identity: &str) -> String {
+    format!("volumes:\n      - ./certs/{identity}:{CERTS}/{identity}:ro")
+}
 
 /// The compose file for `robots` robots at `speed` x real time on environment `env`; with
 /// `ros2`, the world poses as ROS 2 TurtleBots and the robots speak only ROS 2 to it.
@@ -45,38 +51,22 @@ pub fn docker_compose(robots: usize, speed: f64, env: &str, insecure: bool, ros2
             // Asked for: plain TCP on the compose network.
             r.insecure = true;
         } else {
-            // Docker numbers replicas from 1: ids 1..=robots get their access rules.
-            r.secure = Some(PathBuf::from(CERTS));
-            r.robots = robots + 1;
+            r.secure = Some(PathBuf::from(CERTS).join("router"));
+            r.robots = robots;
         }
     }
-    let volume = (!insecure).then(|| format!("volumes:\n      - ./certs:{CERTS}:ro"));
-    let volumes: Vec<String> = volume.into_iter().collect();
+    let volumes = |identity: &str| -> Vec<String> {
+        (!insecure)
+            .then(|| certs_of(identity))
+            .into_iter()
+            .collect()
+    };
     let world = recipe.world(WorldRun {
         robots,
         seed: 1,
         duration_s: 0.0,
     });
     let face = recipe.face(0);
-    let mut agent = recipe.agent_args(0, &recipe.endpoint);
-    // Each container finds its own id; records survive its restart: one named volume, a file
-    // per robot id.
-    agent.id = None;
-    agent.state_dir = Some(PathBuf::from(STATE));
-    let robot = recipe.agent_proc(agent);
-    let mut robot_volumes = vec![format!("./certs:{CERTS}:ro")];
-    if insecure {
-        robot_volumes.clear();
-    }
-    robot_volumes.push(format!("robot-state:{STATE}"));
-    let robot_extra = vec![format!(
-        "volumes:\n{}",
-        robot_volumes
-            .iter()
-            .map(|v| format!("      - {v}"))
-            .collect::<Vec<_>>()
-            .join("\n")
-    )];
     let mut s = header(robots, speed, env, insecure, ros2);
     let port = if insecure {
         "7447:7447"
@@ -84,12 +74,29 @@ pub fn docker_compose(robots: usize, speed: f64, env: &str, insecure: bool, ros2
         "7447:7447/udp"
     };
     let mut router_extra = vec![format!("ports:\n      - \"{port}\"")];
-    router_extra.extend(volumes.iter().cloned());
+    router_extra.extend(volumes("router"));
     s += &service("router", &router, &router_extra, None);
-    s += &service("world", &world, &volumes, Some("router"));
+    s += &service("world", &world, &volumes("world"), Some("router"));
     s += "  # Identifies the robots' camera frames; scale it up to share the load.\n";
-    s += &service("face", &face, &volumes, Some("router"));
-    s += &service("robot", &robot, &robot_extra, Some("router"));
+    s += &service("face", &face, &volumes("face"), Some("router"));
+    // Records survive a container's restart: one named volume, a file per robot id.
+    let state = format!("robot-state:{STATE}");
+    if insecure {
+        // One service that Docker scales: each container finds its own id.
+        let mut agent = recipe.agent_args(0, &recipe.endpoint);
+        agent.id = None;
+        agent.state_dir = Some(PathBuf::from(STATE));
+        let extra = vec![format!("volumes:\n      - {state}")];
+        s += &service("robot", &recipe.agent_proc(agent), &extra, Some("router"));
+    } else {
+        for id in 0..robots {
+            let mut agent = recipe.agent_args(id, &recipe.endpoint);
+            agent.state_dir = Some(PathBuf::from(STATE));
+            let name = format!("robot-{id}");
+            let extra = vec![format!("{}\n      - {state}", certs_of(&name))];
+            s += &service(&name, &recipe.agent_proc(agent), &extra, Some("router"));
+        }
+    }
     s += "volumes:\n  robot-state: {}\n";
     s
 }
@@ -101,24 +108,27 @@ fn header(robots: usize, speed: f64, env: &str, insecure: bool, ros2: bool) -> S
         if insecure { " --insecure" } else { "" },
         if ros2 { " --body ros2" } else { "" }
     );
-    let certs_note = if insecure {
-        "# Plain TCP on the compose network (--insecure): anyone on it can drive the robots.\n"
-            .to_string()
+    let layout = if insecure {
+        format!(
+            "# Plain TCP on the compose network (--insecure): anyone on it can drive the robots.\n\
+             # Robots are scaled with\n\
+             #   docker compose -f deploy/docker-compose.yml up --scale robot={robots}\n\
+             # Each robot takes its id from its container name (<project>-robot-N or <project>_robot_N,\n\
+             # found through Docker's DNS). The world's --robots must match the scale.\n"
+        )
     } else {
         format!(
             "# Mutual TLS over QUIC and access control per role: make the certificates first,\n\
-             #   swarm certs --out deploy/certs --robots {} --host router\n",
-            robots + 1
+             #   swarm certs --out deploy/certs --robots {robots} --host router\n\
+             # Each service mounts only its own identity's folder (deploy/certs/ca/ stays out), so\n\
+             # each robot is its own service, robot-0..robot-{}.\n",
+            robots.saturating_sub(1)
         )
     };
     format!(
         "# Written by `swarm compose --robots {robots} --speed {speed} --env {env}{flags}` from the process recipe\n\
-         # (deploy/supervise/src/recipe.rs); a test keeps it so. Robots are scaled with\n\
-         #   docker compose -f deploy/docker-compose.yml up --scale robot={robots}\n\
-         # Each robot takes its id from its container name (<project>-robot-N or <project>_robot_N,\n\
-         # found through Docker's DNS). The world's --robots must match the scale. Without Docker,\n\
-         # `swarm up` does the same.\n\
-         {certs_note}\
+         # (deploy/supervise/src/recipe.rs); a test keeps it so. Without Docker, `swarm up` does the same.\n\
+         {layout}\
          version: \"3.8\"\n\n\
          x-image: &image\n  image: swarm:latest\n  build:\n    context: ..\n    dockerfile: deploy/Dockerfile\n\n\
          services:\n"
@@ -171,18 +181,21 @@ mod tests {
                 .map(|w| w.trim_matches('"').to_string())
                 .collect()
         };
-        let robot: AgentArgs = swarm_args::parse_bare(&command("robot", &generated)).unwrap();
-        assert_eq!(robot.id, None, "each container finds its own id");
+        let robot: AgentArgs = swarm_args::parse_bare(&command("robot-3", &generated)).unwrap();
+        assert_eq!(robot.id, Some(3));
         assert_eq!(robot.swarm.run, "default");
         assert_eq!(
             robot.state_dir.as_deref(),
             Some(std::path::Path::new(STATE))
         );
         assert!(generated.contains("robot-state:/state"));
+        // Each service has its own identity's folder, and only it.
         assert_eq!(
             robot.zenoh.secure.as_deref(),
-            Some(std::path::Path::new(CERTS))
+            Some(std::path::Path::new("/certs/robot-3"))
         );
+        assert!(generated.contains("./certs/robot-3:/certs/robot-3:ro"));
+        assert!(!generated.contains("./certs:") && !generated.contains("./certs/ca"));
         assert_eq!(robot.zenoh.connect, ["quic/router:7447"]);
         let world: WorldArgs = swarm_args::parse_bare(&command("world", &generated)).unwrap();
         assert_eq!((world.robots, world.speed), (12, 5.0));
@@ -190,6 +203,8 @@ mod tests {
         assert!(!generated.contains("--insecure") && !generated.contains("tcp/"));
         let plain = docker_compose(12, 5.0, "A", true, false);
         assert!(plain.contains("--insecure") && !plain.contains("/certs"));
+        let scaled: AgentArgs = swarm_args::parse_bare(&command("robot", &plain)).unwrap();
+        assert_eq!(scaled.id, None, "each container finds its own id");
         let ros2 = docker_compose(12, 5.0, "A", true, true);
         let world: WorldArgs = swarm_args::parse_bare(&command("world", &ros2)).unwrap();
         let robot: AgentArgs = swarm_args::parse_bare(&command("robot", &ros2)).unwrap();

@@ -132,8 +132,8 @@ pub struct Recipe {
     pub world: WorldArgs,
     pub agent: AgentArgs,
     pub face: ServeArgs,
-    /// Mutual TLS with the certificates in this directory: each process connects as its role
-    /// (`robot-<id>`, `world`, `face`).
+    /// Mutual TLS with the swarm's certificate folder: each process gets its own identity's
+    /// folder in it (`robot-<id>`, `world`, `face`).
     pub secure: Option<PathBuf>,
 }
 
@@ -190,11 +190,22 @@ impl Recipe {
         .with_plan(&self.plan)
     }
 
-    /// The session flags of a process reaching its router at `endpoint`.
-    fn zenoh(&self, template: &swarm_args::ZenohArgs, endpoint: &str) -> swarm_args::ZenohArgs {
+    /// The session flags of `identity`'s process reaching its router at `endpoint`: in a secure
+    /// swarm it gets its own certificate folder, never the whole one.
+    fn zenoh(
+        &self,
+        template: &swarm_args::ZenohArgs,
+        endpoint: &str,
+        identity: &str,
+    ) -> swarm_args::ZenohArgs {
+        let own = |d: &PathBuf| swarm_zenoh::secure::CertDir::of(d, identity).0;
         swarm_args::ZenohArgs {
             connect: vec![endpoint.to_string()],
-            secure: self.secure.clone().or_else(|| template.secure.clone()),
+            secure: self
+                .secure
+                .as_ref()
+                .map(own)
+                .or_else(|| template.secure.clone()),
             ..template.clone()
         }
     }
@@ -203,7 +214,7 @@ impl Recipe {
     pub fn world(&self, run: WorldRun) -> ProcSpec {
         let mut w = self.world.clone();
         w.swarm = self.swarm();
-        w.zenoh = self.zenoh(&w.zenoh, &self.endpoint);
+        w.zenoh = self.zenoh(&w.zenoh, &self.endpoint, "world");
         w.stats_json |= self.stats_json;
         w.robots = run.robots;
         w.speed = self.speed;
@@ -228,7 +239,7 @@ impl Recipe {
         let mut a = self.agent.clone();
         a.id = Some(id as u32);
         a.swarm = self.swarm();
-        a.zenoh = self.zenoh(&a.zenoh, endpoint);
+        a.zenoh = self.zenoh(&a.zenoh, endpoint, &format!("robot-{id}"));
         a.stats_json |= self.stats_json;
         // At `speed` x real time the robots' clocks (their last sensor readings) differ by
         // their lag times the speed: the future-record tolerance allows half a wall second.
@@ -251,7 +262,7 @@ impl Recipe {
     pub fn face(&self, i: usize) -> ProcSpec {
         let mut f = self.face.clone();
         f.run = self.swarm();
-        f.zenoh = self.zenoh(&f.zenoh, &self.endpoint);
+        f.zenoh = self.zenoh(&f.zenoh, &self.endpoint, "face");
         f.stats_json |= self.stats_json;
         ProcSpec::new(
             format!("face-{i}"),

@@ -19,8 +19,9 @@ pub struct RouterArgs {
     /// a user and password); the flags above override it.
     #[arg(long = "zenoh-config")]
     pub zenoh_config: Option<PathBuf>,
-    /// Mutual TLS with the certificates in DIR (made by `swarm certs`), and access control per
-    /// role, default deny.
+    /// Mutual TLS as the router, with its own folder DIR (`CERTS/router`, made by `swarm
+    /// certs`), and access control per role, default deny; the identities in DIR/revoked.txt
+    /// (`swarm certs revoke`) are refused everything.
     #[arg(long)]
     pub secure: Option<PathBuf>,
     /// With --secure: robots 0..N-1 get their access rules.
@@ -46,24 +47,33 @@ impl RouterArgs {
     }
 }
 
-/// The router's session flags: secure ones carry the access control for `robots` robots.
+/// The router's session flags: secure ones (`secure`: the router's own certificate folder) carry
+/// the access control for `robots` robots, less the identities the folder revokes.
 pub fn router_zenoh(
     listen: Vec<String>,
     connect: Vec<String>,
     secure: Option<PathBuf>,
     robots: usize,
-) -> ZenohArgs {
-    ZenohArgs {
+) -> anyhow::Result<ZenohArgs> {
+    let access_control = match &secure {
+        Some(dir) => {
+            let revoked = swarm_zenoh::secure::CertDir(dir.clone()).revoked()?;
+            if !revoked.is_empty() {
+                tracing::info!(?revoked, "refusing revoked identities");
+            }
+            Some(crate::secure::router_access_control(robots, &revoked).to_string())
+        }
+        None => None,
+    };
+    Ok(ZenohArgs {
         mode: Some(Mode::Router),
         listen,
         connect,
-        access_control: secure
-            .as_ref()
-            .map(|_| crate::secure::router_access_control(robots).to_string()),
+        access_control,
         identity: secure.as_ref().map(|_| "router".to_string()),
         secure,
         ..ZenohArgs::default()
-    }
+    })
 }
 
 pub async fn run(args: &RouterArgs) -> anyhow::Result<()> {
@@ -79,7 +89,7 @@ pub async fn run(args: &RouterArgs) -> anyhow::Result<()> {
             args.connect.clone(),
             args.secure.clone(),
             args.robots,
-        )
+        )?
     };
     let session = zenoh.open().await?;
     tracing::info!(listen = ?args.listen, secure = args.secure.is_some(), "router up; Ctrl-C stops it");

@@ -129,7 +129,7 @@ fn recipe_of(c: &ComposeFile, args: &UpArgs) -> anyhow::Result<Recipe> {
     plan.load()?;
     let secure = match &c.secure {
         Some(dir) => {
-            crate::secure::ensure_certs(dir, c.robots)?;
+            crate::secure::certs::ensure_for(dir, c.robots, &host_identities(c))?;
             Some(std::fs::canonicalize(dir)?)
         }
         None => None,
@@ -160,6 +160,24 @@ fn recipe_of(c: &ComposeFile, args: &UpArgs) -> anyhow::Result<Recipe> {
     })
 }
 
+/// The robots this host runs.
+fn host_robots(c: &ComposeFile) -> Vec<usize> {
+    c.host
+        .robot_ids
+        .clone()
+        .unwrap_or_else(|| (0..c.robots).collect())
+}
+
+/// The identities whose folders this host needs: its router, its robots, the world and the face
+/// service if it runs them (another host's folders need not be here).
+fn host_identities(c: &ComposeFile) -> Vec<String> {
+    let mut names = vec!["router".to_string()];
+    names.extend(c.host.world.then(|| "world".to_string()));
+    names.extend((c.face.instances > 0).then(|| "face".to_string()));
+    names.extend(host_robots(c).iter().map(|id| format!("robot-{id}")));
+    names
+}
+
 /// This host's router, meshed with the other hosts' (`[host] peers`).
 async fn open_host_router(c: &ComposeFile, recipe: &Recipe) -> anyhow::Result<zenoh::Session> {
     let proto = recipe.endpoint.split('/').next().unwrap_or("tcp");
@@ -174,9 +192,12 @@ async fn open_host_router(c: &ComposeFile, recipe: &Recipe) -> anyhow::Result<ze
         ..crate::router::router_zenoh(
             vec![recipe.endpoint.clone()],
             peers,
-            recipe.secure.clone(),
+            recipe
+                .secure
+                .as_ref()
+                .map(|d| swarm_zenoh::secure::CertDir::of(d, "router").0),
             c.robots,
-        )
+        )?
     }
     .open()
     .await
@@ -197,13 +218,8 @@ fn services_of(c: &ComposeFile, recipe: &Recipe) -> anyhow::Result<Vec<Service>>
     let mut services: Vec<Service> = (0..c.face.instances)
         .map(|i| new_service(recipe.face(i)))
         .collect();
-    let robot_ids = c
-        .host
-        .robot_ids
-        .clone()
-        .unwrap_or_else(|| (0..c.robots).collect());
     services.extend(
-        robot_ids
+        host_robots(c)
             .into_iter()
             .map(|id| new_service(recipe.agent(id))),
     );

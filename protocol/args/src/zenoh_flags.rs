@@ -46,8 +46,9 @@ pub struct ZenohArgs {
     /// Mutual TLS with the certificates in this directory (made by `swarm certs`).
     #[arg(long, env = "SWARM_SECURE")]
     pub secure: Option<PathBuf>,
-    /// With --secure: this process's certificate, by name (default: the binary's role, e.g.
-    /// robot-<id>, world, face).
+    /// With --secure: who this process is (its certificate's name). A binary is only its own
+    /// role (robot-agent --id 3 is robot-3, world-service is world, face-service face), so this
+    /// only confirms it; the folder's `identity` file must say the same.
     #[arg(long, env = "SWARM_IDENTITY")]
     pub identity: Option<String>,
     /// Allow listening beyond loopback without TLS.
@@ -60,12 +61,16 @@ pub struct ZenohArgs {
 }
 
 impl ZenohArgs {
-    /// These flags, with `name` as the certificate identity unless --identity says otherwise.
-    pub fn identified_as(&self, name: &str) -> ZenohArgs {
-        ZenohArgs {
-            identity: self.identity.clone().or_else(|| Some(name.to_string())),
-            ..self.clone()
+    /// These flags as the process of role `name`: its certificate identity is `name`, and an
+    /// --identity that names another is refused (a robot cannot speak as the world).
+    pub fn identified_as(&self, name: &str) -> anyhow::Result<ZenohArgs> {
+        if let Some(other) = self.identity.as_deref().filter(|i| *i != name) {
+            anyhow::bail!("--identity {other}: this process can only be {name}");
         }
+        Ok(ZenohArgs {
+            identity: Some(name.to_string()),
+            ..self.clone()
+        })
     }
 
     /// A client of the router(s) at `endpoints`, with nothing else set.

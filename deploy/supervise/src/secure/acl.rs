@@ -100,12 +100,16 @@ fn role_rules(
     v
 }
 
-/// The `access_control` section of the router's Zenoh configuration for robots `0..robots`.
-pub fn router_access_control(robots: usize) -> Value {
+/// The `access_control` section of the router's Zenoh configuration for robots `0..robots`; the
+/// `revoked` identities get no rule (default deny: nothing they send or ask for passes).
+pub fn router_access_control(robots: usize, revoked: &[String]) -> Value {
     let mut rules = Vec::new();
     let mut subjects = Vec::new();
     let mut policies = Vec::new();
     let mut role = |name: &str, rs: Vec<Value>| {
+        if revoked.iter().any(|r| r == name) {
+            return;
+        }
         let ids: Vec<Value> = rs.iter().map(|r| r["id"].clone()).collect();
         rules.extend(rs);
         subjects.push(json!({ "id": name, "cert_common_names": [name] }));
@@ -199,7 +203,7 @@ mod tests {
 
     #[test]
     fn a_robot_may_write_only_its_own_keys() {
-        let acl = router_access_control(4);
+        let acl = router_access_control(4, &["robot-2".into()]);
         let rules = acl["rules"].as_array().unwrap();
         let writes = rules.iter().find(|r| r["id"] == "robot-3-writes").unwrap();
         let keys: Vec<&str> = writes["key_exprs"]
@@ -212,6 +216,11 @@ mod tests {
         assert!(!keys.iter().any(|k| k.contains("robot/1/")));
         assert!(!keys.iter().any(|k| k.contains("control")));
         assert_eq!(acl["default_permission"], "deny");
+        // A revoked identity has no rule at all.
+        assert!(!rules
+            .iter()
+            .any(|r| r["id"].as_str().unwrap().starts_with("robot-2-")));
+        assert!(!acl["subjects"].to_string().contains("robot-2"));
         // Every policy names rules and subjects that exist.
         let ids: Vec<&Value> = rules.iter().map(|r| &r["id"]).collect();
         for p in acl["policies"].as_array().unwrap() {
