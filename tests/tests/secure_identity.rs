@@ -266,3 +266,31 @@ fn a_revoked_identity_is_refused_everything() {
     });
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The viewer is plain HTTP: in a secure swarm it is refused beyond loopback, before the run.
+#[test]
+fn a_secure_swarm_keeps_its_viewer_on_loopback() {
+    let dir = temp("viewer-open");
+    std::fs::create_dir_all(&dir).unwrap();
+    let o = Command::new(bin("swarm"))
+        .args([
+            "run",
+            "--robots",
+            "2",
+            "--duration",
+            "10",
+            "--perception",
+            "parametric",
+        ])
+        .args(["--viewer", &format!("0.0.0.0:{}", free_port()), "--secure"])
+        .arg(dir.join("certs"))
+        .arg("--out")
+        .arg(dir.join("out"))
+        .env("RUST_LOG", "off")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{err}");
+    assert!(err.contains("loopback only"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

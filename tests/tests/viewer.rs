@@ -7,22 +7,58 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 use swarm_tests::{bin, free_port, Reaper};
 
-/// A bare HTTP/1.1 request; the response body, or None if nothing answers yet.
-fn http(port: u16, method: &str, path: &str, body: &str) -> Option<String> {
+/// A bare HTTP/1.1 request with these extra header lines; the status line and the body, or None
+/// if nothing answers yet.
+fn request(
+    port: u16,
+    method: &str,
+    path: &str,
+    headers: &str,
+    body: &str,
+) -> Option<(String, String)> {
     let mut s = TcpStream::connect(("127.0.0.1", port)).ok()?;
     s.set_read_timeout(Some(Duration::from_secs(5))).ok()?;
     let req = format!(
-        "{method} {path} HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\ncontent-type: application/json\r\ncontent-length: {}\r\n\r\n{body}",
+        "{method} {path} HTTP/1.1\r\n{headers}Connection: close\r\ncontent-type: application/json\r\ncontent-length: {}\r\n\r\n{body}",
         body.len()
     );
     s.write_all(req.as_bytes()).ok()?;
     let mut out = String::new();
     s.read_to_string(&mut out).ok()?;
-    out.split_once("\r\n\r\n").map(|(_, b)| b.to_string())
+    let (head, body) = out.split_once("\r\n\r\n")?;
+    Some((head.lines().next()?.to_string(), body.to_string()))
 }
 
-fn state(port: u16) -> Option<serde_json::Value> {
-    serde_json::from_str(&http(port, "GET", "/state", "")?).ok()
+/// A request as the page makes it: to 127.0.0.1, with the token; the body.
+fn http(port: u16, token: &str, method: &str, path: &str, body: &str) -> Option<String> {
+    let path = format!("{path}?token={token}");
+    request(port, method, &path, "Host: 127.0.0.1\r\n", body).map(|(_, b)| b)
+}
+
+fn state(port: u16, token: &str) -> Option<serde_json::Value> {
+    serde_json::from_str(&http(port, token, "GET", "/state", "")?).ok()
+}
+
+/// The token of the viewer's address, from the `viewer: URL` line `swarm` prints on stderr (the
+/// rest of its output is drained so the pipe never fills).
+fn printed_token(child: &mut std::process::Child) -> String {
+    use std::io::BufRead as _;
+    let err = child.stderr.take().expect("stderr piped");
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for line in std::io::BufReader::new(err).lines().map_while(Result::ok) {
+            if let Some(url) = line.strip_prefix("viewer: ") {
+                let _ = tx.send(url.to_string());
+            }
+        }
+    });
+    let url = rx
+        .recv_timeout(Duration::from_secs(60))
+        .expect("swarm printed the viewer's URL");
+    url.split_once("?token=")
+        .expect("the URL carries a token")
+        .1
+        .to_string()
 }
 
 fn wait_for(what: &str, limit: Duration, mut ok: impl FnMut() -> bool) {
@@ -77,7 +113,7 @@ fn the_page_draws_the_running_robots_and_pause_reaches_the_world() {
     let out = std::env::temp_dir().join(format!("swarm-viewer-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     std::fs::create_dir_all(&out).unwrap();
-    let _swarm = Reaper(
+    let mut _swarm = Reaper(
         Command::new(bin("swarm"))
             .args([
                 "run",
@@ -98,17 +134,44 @@ fn the_page_draws_the_running_robots_and_pause_reaches_the_world() {
             .arg(out.join("run"))
             .env("RUST_LOG", "warn")
             .stdout(Stdio::null())
+            .stderr(Stdio::piped())
             .spawn()
             .unwrap(),
     );
+    let token = printed_token(&mut _swarm.0);
+    let token = token.as_str();
     wait_for(
         "4 robots in the viewer's state",
         Duration::from_secs(60),
-        || state(port).is_some_and(|s| s["robots"].as_array().is_some_and(|r| r.len() == 4)),
+        || state(port, token).is_some_and(|s| s["robots"].as_array().is_some_and(|r| r.len() == 4)),
+    );
+    // Without the token, through a host name (what a DNS-rebinding page sends), or from another
+    // page's origin: refused, pause included.
+    let local = "Host: 127.0.0.1\r\n";
+    let status = |path: &str, headers: &str, method: &str| {
+        request(
+            port,
+            method,
+            path,
+            headers,
+            r#"{"paused":true,"speed":null}"#,
+        )
+        .unwrap()
+        .0
+    };
+    assert!(status("/state", local, "GET").contains("401"));
+    assert!(status("/control", local, "POST").contains("401"));
+    let with = format!("/control?token={token}");
+    assert!(status(&with, "Host: attacker.example\r\n", "POST").contains("403"));
+    let origin = "Host: 127.0.0.1\r\nOrigin: http://attacker.example\r\n";
+    assert!(status(&with, origin, "POST").contains("403"));
+    assert!(
+        state(port, token).is_some_and(|s| s["paused"] == false),
+        "a refused pause paused"
     );
 
     // The page, after its scripts ran: one drawn robot per running robot, and the people.
-    let url = format!("http://127.0.0.1:{port}/");
+    let url = format!("http://127.0.0.1:{port}/?token={token}");
     let dom = headless(
         browser,
         &out.join("profile-a"),
@@ -139,20 +202,41 @@ fn the_page_draws_the_running_robots_and_pause_reaches_the_world() {
     println!("screenshot: {}", shot.display());
 
     // Pause: simulated time stops and the page's state says so; resume starts it again.
-    http(port, "POST", "/control", r#"{"paused":true,"speed":null}"#).expect("control answered");
+    http(
+        port,
+        token,
+        "POST",
+        "/control",
+        r#"{"paused":true,"speed":null}"#,
+    )
+    .expect("control answered");
     wait_for("the pause", Duration::from_secs(10), || {
-        state(port).is_some_and(|s| s["paused"] == true)
+        state(port, token).is_some_and(|s| s["paused"] == true)
     });
-    let t1 = state(port).unwrap()["now_s"].as_f64().unwrap();
+    let t1 = state(port, token).unwrap()["now_s"].as_f64().unwrap();
     std::thread::sleep(Duration::from_secs(1));
-    let t2 = state(port).unwrap()["now_s"].as_f64().unwrap();
+    let t2 = state(port, token).unwrap()["now_s"].as_f64().unwrap();
     assert_eq!(t1, t2, "simulated time moved while paused");
-    http(port, "POST", "/control", r#"{"paused":false,"speed":null}"#).unwrap();
+    http(
+        port,
+        token,
+        "POST",
+        "/control",
+        r#"{"paused":false,"speed":null}"#,
+    )
+    .unwrap();
     wait_for("the world to resume", Duration::from_secs(10), || {
-        state(port).is_some_and(|s| s["now_s"].as_f64().unwrap_or(0.0) > t2 + 1.0)
+        state(port, token).is_some_and(|s| s["now_s"].as_f64().unwrap_or(0.0) > t2 + 1.0)
     });
     // A bad speed is refused, not forwarded.
-    let refused = http(port, "POST", "/control", r#"{"paused":false,"speed":-3}"#).unwrap();
+    let refused = http(
+        port,
+        token,
+        "POST",
+        "/control",
+        r#"{"paused":false,"speed":-3}"#,
+    )
+    .unwrap();
     assert!(refused.contains("speed must be"), "{refused}");
     let _ = std::fs::remove_dir_all(out.join("profile-a"));
     let _ = std::fs::remove_dir_all(out.join("profile-b"));

@@ -61,10 +61,19 @@ pub async fn run(spec: &RunSpec) -> anyhow::Result<RunOutput> {
     let _viewer = match spec.viewer {
         Some(addr) => {
             let (plan, robots) = (spec.plan.clone(), spec.robots);
-            let v =
-                swarm_viewer::start(addr, router.clone(), keys.clone(), plan, robots, spec.range)
-                    .await?;
-            eprintln!("viewer: http://{}", v.addr);
+            let session = crate::viewer_session(&router, &recipe).await?;
+            let secure = recipe.secure.is_some();
+            let v = swarm_viewer::start(
+                addr,
+                secure,
+                session,
+                keys.clone(),
+                plan,
+                robots,
+                spec.range,
+            )
+            .await?;
+            eprintln!("viewer: {}", v.url);
             Some(v)
         }
         None => None,

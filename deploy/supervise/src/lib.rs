@@ -19,3 +19,26 @@ pub mod up_file;
 
 pub use child::Proc;
 pub use recipe::{ProcSpec, Recipe};
+
+/// The session the live viewer reads and controls the swarm through: in a secure swarm a client
+/// of the router as `observer`, so its `control` passes the access control like anyone's; else
+/// the router's own.
+pub async fn viewer_session(
+    router: &zenoh::Session,
+    recipe: &Recipe,
+) -> anyhow::Result<zenoh::Session> {
+    use swarm_zenoh::ZenohSession as _;
+    match &recipe.secure {
+        Some(dir) => {
+            swarm_zenoh::ZenohArgs {
+                connect: vec![recipe.endpoint.clone()],
+                secure: Some(swarm_zenoh::secure::CertDir::of(dir, "observer").0),
+                identity: Some("observer".into()),
+                ..swarm_zenoh::ZenohArgs::default()
+            }
+            .open()
+            .await
+        }
+        None => Ok(router.clone()),
+    }
+}

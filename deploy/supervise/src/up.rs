@@ -91,9 +91,12 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
         Some(addr) => {
             let floor = recipe.plan.load()?;
             let range = recipe.agent.brain.range;
-            let v = swarm_viewer::start(addr, router.clone(), keys.clone(), floor, c.robots, range)
-                .await?;
-            eprintln!("viewer: http://{}", v.addr);
+            let session = crate::viewer_session(&router, &recipe).await?;
+            let secure = recipe.secure.is_some();
+            let v =
+                swarm_viewer::start(addr, secure, session, keys.clone(), floor, c.robots, range)
+                    .await?;
+            eprintln!("viewer: {}", v.url);
             Some(v)
         }
         None => None,

@@ -4,14 +4,17 @@
 //! never floods a browser (updates are coalesced: a slow page just gets the latest).
 //!
 //! It only reads the swarm (its control goes through the world's `control` key); it starts no
-//! process.
+//! process. Every route wants the random token of the printed URL and an address as `Host`
+//! ([`access`]).
 
+pub mod access;
 mod args;
 pub mod live;
 
 pub use args::ViewerArgs;
 
-use axum::extract::State;
+use axum::extract::{Query, State};
+use axum::http::HeaderMap;
 use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::response::{Html, IntoResponse};
 use axum::routing::{get, post};
@@ -39,11 +42,26 @@ struct App {
     plan: Arc<String>,
     session: zenoh::Session,
     keys: KeySpace,
+    token: Arc<String>,
+}
+
+/// The query string of every request: the token.
+#[derive(Deserialize)]
+struct Token {
+    token: Option<String>,
+}
+
+impl App {
+    fn allow(&self, headers: &HeaderMap, q: &Token) -> Result<(), axum::response::Response> {
+        access::check(headers, q.token.as_deref(), &self.token)
+    }
 }
 
 /// The running viewer; dropping it stops the server and the subscriptions.
 pub struct Viewer {
     pub addr: SocketAddr,
+    /// The address to open, with its token.
+    pub url: String,
     tasks: Vec<tokio::task::JoinHandle<()>>,
     _subscribers: Vec<zenoh::pubsub::Subscriber<()>>,
 }
@@ -93,15 +111,19 @@ fn plan_json(plan: &FloorPlan) -> String {
     serde_json::to_string(&view).unwrap_or_else(|_| "{}".into())
 }
 
-/// Binds `addr` (a clear error if it is taken), subscribes on `session`, serves until dropped.
+/// Binds `addr` (a clear error if it is taken; beyond loopback refused when `loopback_only`),
+/// subscribes on `session`, serves until dropped.
 pub async fn start(
     addr: SocketAddr,
+    loopback_only: bool,
     session: zenoh::Session,
     keys: KeySpace,
     plan: Arc<FloorPlan>,
     robots: usize,
     range: f64,
 ) -> anyhow::Result<Viewer> {
+    access::check_addr(addr, loopback_only)?;
+    let token = access::new_token()?;
     let listener = tokio::net::TcpListener::bind(addr).await.map_err(|e| {
         anyhow::anyhow!("the viewer cannot listen on {addr}: {e} (choose another with --viewer ADDR, or --no-viewer)")
     })?;
@@ -153,9 +175,10 @@ pub async fn start(
         plan: Arc::new(plan_json(&plan)),
         session,
         keys,
+        token: Arc::new(token.clone()),
     };
     let router = Router::new()
-        .route("/", get(|| async { Html(PAGE) }))
+        .route("/", get(page_route))
         .route("/plan", get(plan_route))
         .route("/state", get(state_route))
         .route("/events", get(events_route))
@@ -166,32 +189,48 @@ pub async fn start(
             tracing::error!(error = %e, "viewer server stopped");
         }
     });
-    tracing::info!(url = %format!("http://{addr}"), "viewer");
+    let url = format!("http://{addr}/?{}={token}", access::TOKEN_PARAM);
+    tracing::info!(%url, "viewer");
     Ok(Viewer {
         addr,
+        url,
         tasks: vec![ticker, server],
         _subscribers: subscribers,
     })
 }
 
-async fn plan_route(State(app): State<App>) -> impl IntoResponse {
-    (
-        [("content-type", "application/json")],
-        app.plan.as_ref().clone(),
-    )
+async fn page_route(State(app): State<App>, h: HeaderMap, q: Query<Token>) -> impl IntoResponse {
+    if let Err(refused) = app.allow(&h, &q) {
+        return refused;
+    }
+    Html(PAGE).into_response()
 }
 
-async fn state_route(State(app): State<App>) -> impl IntoResponse {
+async fn plan_route(State(app): State<App>, h: HeaderMap, q: Query<Token>) -> impl IntoResponse {
+    if let Err(refused) = app.allow(&h, &q) {
+        return refused;
+    }
+    let json = app.plan.as_ref().clone();
+    ([("content-type", "application/json")], json).into_response()
+}
+
+async fn state_route(State(app): State<App>, h: HeaderMap, q: Query<Token>) -> impl IntoResponse {
+    if let Err(refused) = app.allow(&h, &q) {
+        return refused;
+    }
     let json = app.snapshots.borrow().as_ref().clone();
-    ([("content-type", "application/json")], json)
+    ([("content-type", "application/json")], json).into_response()
 }
 
-async fn events_route(
-    State(app): State<App>,
-) -> Sse<impl tokio_stream::Stream<Item = Result<Event, std::convert::Infallible>>> {
-    let stream =
-        WatchStream::new(app.snapshots).map(|json| Ok(Event::default().data(json.as_str())));
-    Sse::new(stream).keep_alive(KeepAlive::default())
+async fn events_route(State(app): State<App>, h: HeaderMap, q: Query<Token>) -> impl IntoResponse {
+    if let Err(refused) = app.allow(&h, &q) {
+        return refused;
+    }
+    let stream = WatchStream::new(app.snapshots)
+        .map(|json| Ok::<_, std::convert::Infallible>(Event::default().data(json.as_str())));
+    Sse::new(stream)
+        .keep_alive(KeepAlive::default())
+        .into_response()
 }
 
 #[derive(Deserialize)]
@@ -200,7 +239,15 @@ struct ControlRequest {
     speed: Option<f64>,
 }
 
-async fn control_route(State(app): State<App>, Json(c): Json<ControlRequest>) -> impl IntoResponse {
+async fn control_route(
+    State(app): State<App>,
+    h: HeaderMap,
+    q: Query<Token>,
+    Json(c): Json<ControlRequest>,
+) -> impl IntoResponse {
+    if let Err(refused) = app.allow(&h, &q) {
+        return refused;
+    }
     if let Some(s) = c.speed {
         if !(s.is_finite() && (0.01..=10_000.0).contains(&s)) {
             return (
