@@ -1,5 +1,6 @@
 //! The agent brain: events in, actions out.
 
+use crate::verify_budget::VerifyBudget;
 use crate::walk::{BallisticWalk, WalkConfig};
 use protocol::{
     Belief, FloorPlan, Gossip, LocationId, MergeOutcome, PersonId, Pose, Record, RecordTable,
@@ -34,6 +35,9 @@ pub struct BrainConfig {
     /// signature verifies against their observer's key. None: unsigned (loopback, in-process).
     pub signer: Option<Arc<SightingSigner>>,
     pub sighting_keys: Option<Arc<SightingKeys>>,
+    /// With sighting keys: signatures checked per sender per simulated second at most (*: 64,
+    /// far above an honest sender's new records: its table's changes since its last gossip).
+    pub verify_budget: u32,
     /// How the robot stamps its own sightings (*: hybrid).
     pub clock_rule: ClockRule,
 }
@@ -65,6 +69,7 @@ impl Default for BrainConfig {
             roster: None,
             signer: None,
             sighting_keys: None,
+            verify_budget: 64,
             clock_rule: ClockRule::Hybrid,
         }
     }
@@ -126,6 +131,11 @@ pub struct BrainStats {
     pub frames_rejected_future: u64,
     /// Records whose signature does not verify against their `seen_by` (forged or edited).
     pub records_rejected_signature: u64,
+    /// Records left unchecked and unmerged because their sender's verification budget for the
+    /// second was spent (an honest sender's come again with its next gossip).
+    pub records_refused_verify_budget: u64,
+    /// Records a message carried for a person it had already named (only the first is looked at).
+    pub records_rejected_duplicate: u64,
     /// Own sightings stamped later than their photo by the hybrid clock (a record held was
     /// stamped later: this robot's clock is behind, or that robot's ahead).
     pub sightings_restamped: u64,
@@ -157,6 +167,7 @@ pub struct Brain {
     stats: BrainStats,
     /// The freshest stamp of any record ever admitted (the hybrid clock's logical part).
     freshest: SimTime,
+    budget: VerifyBudget,
 }
 
 impl Brain {
@@ -165,6 +176,7 @@ impl Brain {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         // A random phase so robots do not all gossip in the same instant.
         let next_gossip = SimTime(rng.gen_range(0..cfg.gossip_period_ms.max(1)));
+        let cfg_budget = cfg.verify_budget;
         Brain {
             id,
             walk: BallisticWalk::new(cfg.walk.clone()),
@@ -177,6 +189,7 @@ impl Brain {
             rng,
             stats: BrainStats::default(),
             freshest: SimTime::ZERO,
+            budget: VerifyBudget::new(cfg_budget),
         }
     }
 
@@ -185,13 +198,16 @@ impl Brain {
     /// person with a stamp from the future.
     pub fn restore(&mut self, records: Vec<Record>, now: SimTime) {
         for r in records {
-            let _ = self.admit(r, now);
+            let _ = self.admit(r, now, None);
         }
     }
 
     /// The one door into the table for records from outside the brain's own camera and from it
     /// alike: name bounds, the roster, the future tolerance, the floor plan, and the table's cap.
-    fn admit(&mut self, r: Record, now: SimTime) -> MergeOutcome {
+    /// The signature is checked last, and only for a record that would change the table (one
+    /// that loses to the record held cannot do harm), within `sender`'s budget (gossip; None:
+    /// the robot's own camera or state file).
+    fn admit(&mut self, r: Record, now: SimTime, sender: Option<RobotId>) -> MergeOutcome {
         if r.person.0.len() > self.cfg.max_person_name {
             self.stats.records_rejected_bounds += 1;
             return MergeOutcome::Kept;
@@ -205,14 +221,32 @@ impl Brain {
             self.stats.records_rejected_person += 1;
             return MergeOutcome::Kept;
         }
-        if self
-            .cfg
-            .sighting_keys
-            .as_ref()
-            .is_some_and(|keys| !keys.verify(&r))
-        {
-            self.stats.records_rejected_signature += 1;
-            return MergeOutcome::Kept;
+        if r.seen_at > now.plus_ms(self.cfg.future_tolerance_ms) {
+            self.stats.records_rejected_future += 1;
+            return MergeOutcome::Rejected(RejectReason::FromTheFuture);
+        }
+        if usize::from(r.location.0) >= self.plan.locations.len() {
+            self.stats.records_rejected_location += 1;
+            return MergeOutcome::Rejected(RejectReason::UnknownLocation);
+        }
+        if let Some(keys) = self.cfg.sighting_keys.clone() {
+            let loses = self
+                .table
+                .get(&r.person)
+                .is_some_and(|held| r.freshness_cmp(held) != std::cmp::Ordering::Greater);
+            if loses {
+                return MergeOutcome::Kept;
+            }
+            if let Some(s) = sender {
+                if !self.budget.take(s, keys.get(s).is_some(), now) {
+                    self.stats.records_refused_verify_budget += 1;
+                    return MergeOutcome::Kept;
+                }
+            }
+            if !keys.verify(&r) {
+                self.stats.records_rejected_signature += 1;
+                return MergeOutcome::Kept;
+            }
         }
         if self.table.get(&r.person).is_none()
             && self.table.len() >= self.cfg.max_persons
@@ -221,23 +255,11 @@ impl Brain {
             self.stats.records_rejected_bounds += 1;
             return MergeOutcome::Kept;
         }
-        let locations = self.plan.locations.len();
         let person = r.person.clone();
-        let outcome = self
-            .table
-            .merge_checked(r, now, self.cfg.future_tolerance_ms, locations);
-        match outcome {
-            MergeOutcome::Inserted | MergeOutcome::Replaced => {
-                let stamp = self.table.get(&person).map_or(SimTime::ZERO, |r| r.seen_at);
-                self.freshest = self.freshest.max(stamp);
-            }
-            MergeOutcome::Rejected(RejectReason::FromTheFuture) => {
-                self.stats.records_rejected_future += 1
-            }
-            MergeOutcome::Rejected(RejectReason::UnknownLocation) => {
-                self.stats.records_rejected_location += 1
-            }
-            _ => {}
+        let outcome = self.table.merge(r);
+        if outcome.changed() {
+            let stamp = self.table.get(&person).map_or(SimTime::ZERO, |r| r.seen_at);
+            self.freshest = self.freshest.max(stamp);
         }
         outcome
     }
@@ -382,7 +404,7 @@ impl Brain {
                 signer.sign(&mut record);
             }
             let person = record.person.clone();
-            let outcome = self.admit(record, now);
+            let outcome = self.admit(record, now, None);
             if outcome == MergeOutcome::Kept
                 && self
                     .table
@@ -419,8 +441,15 @@ impl Brain {
             self.stats.records_rejected_bounds += g.records.len() as u64;
             return;
         }
+        // With signatures, one record per person per message: a second would be a second
+        // signature check for nothing (an honest table holds one per person).
+        let mut named = std::collections::HashSet::new();
         for r in g.records {
-            if self.admit(r, now).changed() {
+            if self.cfg.sighting_keys.is_some() && !named.insert(r.person.clone()) {
+                self.stats.records_rejected_duplicate += 1;
+                continue;
+            }
+            if self.admit(r, now, Some(g.sender)).changed() {
                 self.stats.records_merged += 1;
                 changed = true;
             }

@@ -12,6 +12,7 @@ pub mod brain;
 #[cfg(feature = "cli")]
 pub mod cli;
 pub mod driver;
+pub mod verify_budget;
 pub mod walk;
 
 pub use brain::{Action, Brain, BrainConfig, BrainStats, ClockRule, Event};

@@ -99,6 +99,7 @@ fn brain(args: &AgentArgs, id: RobotId) -> anyhow::Result<BrainConfig> {
     };
     Ok(BrainConfig {
         future_tolerance_ms: args.future_tolerance_ms,
+        verify_budget: args.verify_budget,
         signer,
         sighting_keys,
         clock_rule: match args.clock_rule {

@@ -361,11 +361,14 @@ fn forged_sightings_are_refused_and_relayed_ones_kept() {
     let mut renamed = rec("ann", 1, 2900, 3);
     signers[7].sign(&mut renamed);
     let unsigned = rec("bob", 1, 2900, 3);
+    // One record per person per message is looked at: the second "ann" is not checked.
     run(
         &mut b,
-        gossip_from(7, vec![forged, renamed, unsigned], 1000),
+        gossip_from(7, vec![forged, renamed.clone(), unsigned], 1000),
         1000,
     );
+    assert_eq!(b.stats().records_rejected_duplicate, 1);
+    run(&mut b, gossip_from(7, vec![renamed], 1000), 1000);
     assert!(b.table().is_empty(), "{:?}", b.table());
     assert_eq!(b.stats().records_rejected_signature, 3);
     // Robot 3's own signed sighting, relayed by robot 7, is merged; editing it breaks it.
@@ -464,4 +467,49 @@ fn the_hybrid_clock_keeps_the_photo_time_when_clocks_agree() {
         SimTime(9_500)
     );
     assert_eq!(b.stats().sightings_restamped, 0);
+}
+
+/// A flood of well-formed forgeries cannot make a robot check signatures without end: only a
+/// record that would win is checked, one per person per message, within each sender's budget per
+/// simulated second; an honest sender's next gossip still gets through.
+#[test]
+fn a_forgery_flood_is_checked_within_a_budget() {
+    let signers: Vec<SightingSigner> = (0..4u32)
+        .map(|i| SightingSigner::from_seed(RobotId(i), &[i as u8 + 1; 32]).unwrap())
+        .collect();
+    let mut keys = SightingKeys::default();
+    for s in &signers {
+        keys.insert(s.robot(), s.public_key());
+    }
+    let cfg = BrainConfig {
+        sighting_keys: Some(Arc::new(keys)),
+        verify_budget: 8,
+        ..BrainConfig::default()
+    };
+    let mut b = Brain::new(RobotId(0), plan(), cfg, 1);
+    run(&mut b, sensors(2.0, 4.0, 1000), 1000);
+    // 100 messages in one simulated second, each naming 50 people "seen by robot 1" with wrong
+    // signatures, claimed by robot 3 and by 100 made-up senders.
+    let forged = |i: u32| {
+        let mut r = rec(&format!("p{i}"), 1, 1500, 1);
+        signers[2].sign(&mut r);
+        r
+    };
+    for m in 0..100u32 {
+        let sender = if m % 2 == 0 { 3 } else { 1000 + m };
+        run(
+            &mut b,
+            gossip_from(sender, (0..50).map(forged).collect(), 1000),
+            1000,
+        );
+    }
+    let s = b.stats();
+    // Robot 3's budget and the strangers' shared one: 16 checks, not 5000.
+    assert_eq!(s.records_rejected_signature, 16, "{s:?}");
+    assert_eq!(s.records_refused_verify_budget, 5000 - 16, "{s:?}");
+    // The next second, robot 1's honest sighting gets its own check and is merged.
+    let mut honest = rec("ann", 1, 1800, 1);
+    signers[1].sign(&mut honest);
+    run(&mut b, gossip_from(1, vec![honest], 2000), 2000);
+    assert!(b.table().get(&"ann".into()).is_some());
 }

@@ -47,6 +47,11 @@ pub struct AgentArgs {
     /// of simulated robots differ by their lag times the speed: raise it with --speed.
     #[arg(long = "future-tolerance-ms", default_value_t = 2000)]
     pub future_tolerance_ms: u64,
+    /// With --secure: signatures checked per gossip sender per simulated second at most (the
+    /// swarm's robots a budget each, every other claimed sender one between them); records over
+    /// it are dropped unmerged until the sender's next gossip.
+    #[arg(long = "verify-budget", default_value_t = 64)]
+    pub verify_budget: u32,
     /// How long to wait for the face service, ms (wall).
     #[arg(long = "face-timeout-ms", default_value_t = 2000)]
     pub face_timeout_ms: u64,
