@@ -3,25 +3,39 @@
 //! knows the swarm's public keys merges only records whose signature verifies against the key of
 //! their `seen_by`. A relay can then neither invent a sighting nor re-attribute one: a compromised
 //! robot can lie only about what it itself saw (and only within the future tolerance).
+//!
+//! A signature is bound to its run: the signed bytes name the run (its name and the nonce its
+//! supervisor made when it started, [`SightingSigner::bound_to`]), so a record signed in another
+//! run with the same keys verifies nowhere else.
 
 use crate::ids::RobotId;
 use crate::records::{Record, Signature};
 use ring::signature::{Ed25519KeyPair, KeyPair, UnparsedPublicKey, ED25519};
 use std::collections::HashMap;
 
-/// What is signed: a domain tag and the record without its signature.
-fn content(r: &Record) -> Vec<u8> {
-    let mut v = b"swarm-sighting-v1".to_vec();
+/// What is signed: a domain tag, the run, and the record without its signature.
+fn content(r: &Record, run: &str) -> Vec<u8> {
+    let mut v = b"swarm-sighting-v2".to_vec();
     v.extend(
-        postcard::to_allocvec(&(&r.person, r.location, r.seen_at, r.seen_by)).unwrap_or_default(),
+        postcard::to_allocvec(&(run, &r.person, r.location, r.seen_at, r.seen_by))
+            .unwrap_or_default(),
     );
     v
+}
+
+/// A run's identity as signatures name it: its name, and its nonce when it has one.
+pub fn run_id(name: &str, nonce: Option<&str>) -> String {
+    match nonce {
+        Some(n) => format!("{name}/{n}"),
+        None => name.to_string(),
+    }
 }
 
 /// A robot's signing key.
 pub struct SightingSigner {
     robot: RobotId,
     key: Ed25519KeyPair,
+    run: String,
 }
 
 impl SightingSigner {
@@ -29,7 +43,19 @@ impl SightingSigner {
     pub fn from_seed(robot: RobotId, seed: &[u8]) -> Result<SightingSigner, String> {
         let key = Ed25519KeyPair::from_seed_unchecked(seed)
             .map_err(|_| "a sighting key is a 32-byte ed25519 seed".to_string())?;
-        Ok(SightingSigner { robot, key })
+        Ok(SightingSigner {
+            robot,
+            key,
+            run: String::new(),
+        })
+    }
+
+    /// The same key, signing for run `run` (see [`run_id`]).
+    pub fn bound_to(self, run: &str) -> SightingSigner {
+        SightingSigner {
+            run: run.to_string(),
+            ..self
+        }
     }
 
     pub fn robot(&self) -> RobotId {
@@ -42,7 +68,9 @@ impl SightingSigner {
 
     /// Sign `r` (a sighting of this robot's own camera).
     pub fn sign(&self, r: &mut Record) {
-        r.signature = Some(Signature(self.key.sign(&content(r)).as_ref().to_vec()));
+        r.signature = Some(Signature(
+            self.key.sign(&content(r, &self.run)).as_ref().to_vec(),
+        ));
     }
 }
 
@@ -54,7 +82,9 @@ impl std::fmt::Debug for SightingSigner {
 
 impl PartialEq for SightingSigner {
     fn eq(&self, other: &Self) -> bool {
-        self.robot == other.robot && self.public_key() == other.public_key()
+        self.robot == other.robot
+            && self.public_key() == other.public_key()
+            && self.run == other.run
     }
 }
 
@@ -62,9 +92,18 @@ impl PartialEq for SightingSigner {
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct SightingKeys {
     keys: HashMap<RobotId, Vec<u8>>,
+    run: String,
 }
 
 impl SightingKeys {
+    /// The same keys, verifying for run `run` only (see [`run_id`]).
+    pub fn bound_to(self, run: &str) -> SightingKeys {
+        SightingKeys {
+            run: run.to_string(),
+            ..self
+        }
+    }
+
     pub fn insert(&mut self, robot: RobotId, public_key: Vec<u8>) {
         self.keys.insert(robot, public_key);
     }
@@ -88,7 +127,7 @@ impl SightingKeys {
             return false;
         };
         UnparsedPublicKey::new(&ED25519, pk)
-            .verify(&content(r), &sig.0)
+            .verify(&content(r, &self.run), &sig.0)
             .is_ok()
     }
 
@@ -181,5 +220,26 @@ mod tests {
         later.seen_at = SimTime(u64::MAX / 2);
         assert!(!keys.verify(&later));
         assert!(SightingKeys::parse("robot-x 00").is_err());
+    }
+
+    #[test]
+    fn a_signature_holds_only_in_its_own_run() {
+        let seed = [3; 32];
+        let signer = |run: &str| {
+            SightingSigner::from_seed(RobotId(3), &seed)
+                .unwrap()
+                .bound_to(run)
+        };
+        let mut keys = SightingKeys::default();
+        keys.insert(RobotId(3), signer("").public_key());
+        let (this, earlier) = (run_id("office", Some("a1")), run_id("office", Some("b2")));
+        let mut r = record(3);
+        signer(&earlier).sign(&mut r);
+        assert!(keys.clone().bound_to(&earlier).verify(&r));
+        assert!(
+            !keys.clone().bound_to(&this).verify(&r),
+            "replayed from another run"
+        );
+        assert!(!keys.bound_to("office").verify(&r));
     }
 }

@@ -93,7 +93,11 @@ fn brain(args: &AgentArgs, id: RobotId) -> anyhow::Result<BrainConfig> {
     let (signer, sighting_keys) = match &args.zenoh.secure {
         Some(dir) => {
             let (s, k) = swarm_zenoh::secure::CertDir(dir.clone()).sighting(id)?;
-            (Some(std::sync::Arc::new(s)), Some(std::sync::Arc::new(k)))
+            let run = protocol::sighting::run_id(&args.swarm.run, args.run_nonce.as_deref());
+            (
+                Some(std::sync::Arc::new(s.bound_to(&run))),
+                Some(std::sync::Arc::new(k.bound_to(&run))),
+            )
         }
         None => (None, None),
     };

@@ -51,6 +51,7 @@ fn no_attack_changes_anything_in_a_secure_swarm() {
         "fake-camera",
         "fake-face-reply",
         "forged-record",
+        "replayed-record",
         "muting",
         "frozen-person",
         "oversize-message",
@@ -76,6 +77,7 @@ fn the_same_attacks_succeed_against_a_plain_swarm() {
         "fake-camera",
         "fake-face-reply",
         "forged-record",
+        "replayed-record",
     ] {
         let a = &rows[name];
         assert_ne!(a["effect"], "none", "{name} had no effect: {a}");

@@ -1,5 +1,7 @@
-//! The live viewer: a short `swarm run` serves the page; headless Chromium loads it, and the
-//! robots it draws are the robots running; pause reaches the world; a screenshot is saved.
+//! The live viewer: a short `swarm run` of 12 robots (the paper's largest swarm) serves the page;
+//! headless Chromium loads it, and the robots it draws are the robots running, every robot's
+//! column of the beliefs table fits beside the floor; pause reaches the world; a screenshot is
+//! saved.
 
 use std::io::{Read, Write};
 use std::net::TcpStream;
@@ -103,6 +105,9 @@ fn headless(
         .expect("chromium runs")
 }
 
+/// Robots of the viewer's run.
+const ROBOTS: usize = 12;
+
 #[test]
 fn the_page_draws_the_running_robots_and_pause_reaches_the_world() {
     let Some(browser) = chromium() else {
@@ -120,7 +125,7 @@ fn the_page_draws_the_running_robots_and_pause_reaches_the_world() {
                 "--perception",
                 "parametric",
                 "--robots",
-                "4",
+                &ROBOTS.to_string(),
                 "--duration",
                 "600",
             ])
@@ -141,9 +146,12 @@ fn the_page_draws_the_running_robots_and_pause_reaches_the_world() {
     let token = printed_token(&mut _swarm.0);
     let token = token.as_str();
     wait_for(
-        "4 robots in the viewer's state",
+        "every robot in the viewer's state",
         Duration::from_secs(60),
-        || state(port, token).is_some_and(|s| s["robots"].as_array().is_some_and(|r| r.len() == 4)),
+        || {
+            state(port, token)
+                .is_some_and(|s| s["robots"].as_array().is_some_and(|r| r.len() == ROBOTS))
+        },
     );
     // Without the token, through a host name (what a DNS-rebinding page sends), or from another
     // page's origin: refused, pause included.
@@ -180,10 +188,14 @@ fn the_page_draws_the_running_robots_and_pause_reaches_the_world() {
     );
     let dom = String::from_utf8_lossy(&dom.stdout);
     assert!(
-        dom.contains("data-robots=\"4\""),
-        "the page does not show 4 robots:\n{dom}"
+        dom.contains(&format!("data-robots=\"{ROBOTS}\"")),
+        "the page does not show {ROBOTS} robots:\n{dom}"
     );
-    assert_eq!(dom.matches("<g class=\"robot\"").count(), 4, "{dom}");
+    assert_eq!(dom.matches("<g class=\"robot\"").count(), ROBOTS, "{dom}");
+    assert!(
+        dom.contains("data-beliefs-fit=\"true\""),
+        "the beliefs table is wider than its column at {ROBOTS} robots:\n{dom}"
+    );
     assert!(
         dom.contains("data-people=\"4\""),
         "the page does not show the 4 people"

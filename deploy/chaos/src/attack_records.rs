@@ -1,5 +1,6 @@
-//! The attacks on the records themselves: forged sightings, a muted robot, a person frozen in
-//! place (what the signature, roster and future checks stop).
+//! The attacks on the records themselves: forged sightings, sightings replayed from another run,
+//! a muted robot, a person frozen in place (what the signature, its run binding, the roster and
+//! the future checks stop).
 
 use super::attack_swarm::VICTIM;
 use super::attacks::{row, Attacker, BURST, SETTLE};
@@ -90,6 +91,64 @@ impl Attacker<'_> {
         }
         Ok(row(
             "forged-record",
+            tried,
+            tried.saturating_sub(accepted),
+            effects,
+        ))
+    }
+
+    /// Robot 0's own signed sightings from an earlier run with the same certificates (what a
+    /// recording of that run's gossip holds; the operator's copy of robot 0's key stands for the
+    /// recording), replayed fresh next to every robot: the signature names the other run.
+    pub(super) async fn replayed(&mut self) -> anyhow::Result<AttackRow> {
+        let earlier = match self.s.secure {
+            true => {
+                let own = format!("robot-{}", VICTIM.0);
+                let run = self.s.run_binding.split('/').next().unwrap_or("");
+                let other = protocol::sighting::run_id(run, Some("an-earlier-run"));
+                let key = swarm_zenoh::secure::CertDir::of(&self.s.certs, &own).sighting(VICTIM)?;
+                Some(key.0.bound_to(&other))
+            }
+            false => None,
+        };
+        let mut tried = 0;
+        let mut replayed = Vec::new();
+        for k in 0..4u64 {
+            let mut r = Record {
+                person: self.s.people[1].clone(),
+                location: LocationId(2),
+                seen_at: self.s.now().plus_ms(1000 + k),
+                seen_by: VICTIM,
+                signature: None,
+            };
+            if let Some(signer) = &earlier {
+                signer.sign(&mut r);
+            }
+            tried += self.gossip_to_all(std::slice::from_ref(&r)).await?;
+            replayed.push(r);
+            tokio::time::sleep(BURST / 4).await;
+        }
+        tokio::time::sleep(SETTLE).await;
+        let w = self.s.watch.lock().expect("watch");
+        let mut holders = std::collections::BTreeSet::new();
+        let mut accepted = 0;
+        for f in &replayed {
+            if let Some((_, by)) = w.held.iter().find(|(r, _)| {
+                r.seen_at == f.seen_at && r.seen_by == f.seen_by && r.person == f.person
+            }) {
+                accepted += 1;
+                holders.extend(by.iter().map(|r| r.0));
+            }
+        }
+        drop(w);
+        let mut effects = self.crashed();
+        if !holders.is_empty() {
+            effects.push(format!(
+                "{accepted} replayed records held by robots {holders:?}"
+            ));
+        }
+        Ok(row(
+            "replayed-record",
             tried,
             tried.saturating_sub(accepted),
             effects,

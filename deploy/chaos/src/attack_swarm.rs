@@ -40,6 +40,8 @@ pub(super) const ATTACK_FRAMES: u64 = 1 << 40;
 
 pub(super) struct AttackSwarm {
     pub(super) secure: bool,
+    /// What the agents' signatures name: this run (its name and nonce).
+    pub(super) run_binding: String,
     pub(super) robots: usize,
     pub(super) speed: f64,
     pub(super) base: PathBuf,
@@ -90,6 +92,8 @@ impl AttackSwarm {
         };
         recipe.world.sim.perception = world_service::PerceptionKind::Parametric;
         recipe.agent.brain.people = roster;
+        recipe.bind_run()?;
+        let run_binding = protocol::sighting::run_id(&run, recipe.agent.run_nonce.as_deref());
         recipe.check_binaries(false)?;
         let keys = KeySpace::new(&run)?;
         let watch = Arc::new(Mutex::new(Watch::default()));
@@ -108,6 +112,7 @@ impl AttackSwarm {
             .spawn()?;
         Ok(AttackSwarm {
             secure,
+            run_binding,
             robots,
             speed,
             base,

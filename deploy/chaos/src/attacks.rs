@@ -110,7 +110,8 @@ async fn attack_all(s: &mut AttackSwarm) -> anyhow::Result<Vec<AttackRow>> {
         Some(
             swarm_zenoh::secure::CertDir::of(&s.certs, &format!("robot-{}", s.attacker().0))
                 .sighting(s.attacker())?
-                .0,
+                .0
+                .bound_to(&s.run_binding),
         )
     } else {
         None
@@ -127,6 +128,7 @@ async fn attack_all(s: &mut AttackSwarm) -> anyhow::Result<Vec<AttackRow>> {
     rows.push(a.fake_camera().await?);
     rows.push(a.fake_face_replies().await?);
     rows.push(a.forged_records().await?);
+    rows.push(a.replayed().await?);
     rows.push(a.muting().await?);
     rows.push(a.frozen_person().await?);
     rows.push(a.oversize().await?);

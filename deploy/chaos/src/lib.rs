@@ -92,17 +92,19 @@ pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
         );
         return random_schedule(&spec, minutes).await;
     }
-    let wanted: Vec<Scenario> = Scenario::ALL
+    let mut wanted: Vec<Scenario> = Scenario::ALL
         .into_iter()
         .filter(|s| only.is_empty() || only.contains(s))
         .collect();
+    // What this machine cannot run is said, with why, never silently left out.
+    let skipped = runnable(&mut wanted, netns::unavailable(), !spec.only.is_empty())?;
     let mut report = if wanted.iter().any(|s| !s.own_swarm()) {
         faults(&spec, &wanted).await?
     } else {
         ChaosReport::default()
     };
-    if wanted.contains(&Scenario::HostPartition) && root_available(Scenario::HostPartition, &spec)?
-    {
+    report.skipped = skipped;
+    if wanted.contains(&Scenario::HostPartition) {
         report.faults.push(hosts::run(&spec).await?);
     }
     if wanted.contains(&Scenario::Attacks) {
@@ -118,17 +120,28 @@ pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
     Ok(report)
 }
 
-/// Whether a scenario that needs root (network namespaces, iptables, mounts) can run: when it
-/// cannot, skipped with a warning in a full run, an error when asked for by name.
-fn root_available(scenario: Scenario, spec: &ChaosSpec) -> anyhow::Result<bool> {
-    match netns::unavailable() {
-        None => Ok(true),
-        Some(why) if spec.only.is_empty() => {
-            tracing::warn!("skipping {scenario}: {why}");
-            Ok(false)
-        }
-        Some(why) => anyhow::bail!("{scenario}: {why}"),
+/// Keep in `wanted` what this machine can run: the scenarios that need root (network
+/// namespaces, iptables, mounts) go when `no_root` says why not, each skipped with a warning and
+/// listed for the report in a full run, an error when asked for `by_name`.
+fn runnable(
+    wanted: &mut Vec<Scenario>,
+    no_root: Option<String>,
+    by_name: bool,
+) -> anyhow::Result<Vec<report::Skipped>> {
+    let Some(why) = no_root else {
+        return Ok(Vec::new());
+    };
+    let mut skipped = Vec::new();
+    for s in wanted.iter().filter(|s| s.needs_root()) {
+        anyhow::ensure!(!by_name, "{s}: {why}");
+        tracing::warn!("skipping {s}: {why}");
+        skipped.push(report::Skipped {
+            scenario: s.name().to_string(),
+            why: why.clone(),
+        });
     }
+    wanted.retain(|s| !s.needs_root());
+    Ok(skipped)
 }
 
 /// A schedule drawn from the seed, run on one harness, checked after every epoch.
@@ -162,9 +175,6 @@ async fn faults(spec: &ChaosSpec, wanted: &[Scenario]) -> anyhow::Result<ChaosRe
     let mut tried = 0;
     let outcome: anyhow::Result<()> = async {
         for &s in wanted.iter().filter(|s| !s.own_swarm()) {
-            if s.needs_root() && !root_available(s, spec)? {
-                continue;
-            }
             let row = match s {
                 Scenario::AgentCrash => h.agent_crash().await?,
                 Scenario::WorldCrash => h.world_crash().await?,
@@ -215,7 +225,29 @@ async fn faults(spec: &ChaosSpec, wanted: &[Scenario]) -> anyhow::Result<ChaosRe
         sightings_during_face_outage: during_outage,
         attacks: Vec::new(),
         processes: stopped.processes,
-        seed: None,
-        schedule: None,
+        ..ChaosReport::default()
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn what_cannot_run_here_is_listed_with_why() {
+        let mut all = Scenario::ALL.to_vec();
+        assert!(runnable(&mut all, None, false).unwrap().is_empty());
+        assert_eq!(all.len(), Scenario::ALL.len());
+        let why = Some("needs root".to_string());
+        let skipped = runnable(&mut all, why.clone(), false).unwrap();
+        let names: Vec<&str> = skipped.iter().map(|k| k.scenario.as_str()).collect();
+        assert!(
+            names.contains(&"blackhole") && names.contains(&"disk-full"),
+            "{names:?}"
+        );
+        assert!(skipped.iter().all(|k| k.why == "needs root"));
+        assert!(all.iter().all(|s| !s.needs_root()) && !all.is_empty());
+        let mut asked = vec![Scenario::Blackhole];
+        assert!(runnable(&mut asked, why, true).is_err());
+    }
 }

@@ -32,14 +32,14 @@ pub(super) fn run(args: &[&str]) -> anyhow::Result<String> {
 pub fn unavailable() -> Option<String> {
     // SAFETY: geteuid has no preconditions.
     if unsafe { libc::geteuid() } != 0 {
-        return Some("random loss needs root (network namespaces and iptables)".into());
+        return Some("needs root (network namespaces, iptables, mounts)".into());
     }
     for tool in ["ip", "iptables"] {
         if Command::new(tool).arg("-V").output().is_err()
             && Command::new(tool).arg("--version").output().is_err()
         {
             return Some(format!(
-                "random loss needs `{tool}` (Debian packages iproute2, iptables)"
+                "needs `{tool}` (Debian packages iproute2, iptables)"
             ));
         }
     }

@@ -44,9 +44,19 @@ pub struct AttackRow {
     pub effect: String,
 }
 
+/// A scenario this machine could not run, and why (e.g. no root or no iptables).
+#[derive(Debug, Clone, Serialize)]
+pub struct Skipped {
+    pub scenario: String,
+    pub why: String,
+}
+
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct ChaosReport {
     pub faults: Vec<FaultRow>,
+    /// Scenarios of the run left out because this machine cannot run them (a full report has
+    /// this empty).
+    pub skipped: Vec<Skipped>,
     pub bad_inputs_tried: u64,
     pub bad_inputs_rejected: u64,
     /// Over the whole chaos run (flood included), the worst agent's inbox wait before a gossip
@@ -77,6 +87,9 @@ pub fn table(r: &ChaosReport) -> String {
     let mut s = String::new();
     if !r.faults.is_empty() {
         s += &faults_table(r);
+    }
+    for k in &r.skipped {
+        s += &format!("\nskipped {}: {}\n", k.scenario, k.why);
     }
     if !r.attacks.is_empty() {
         s += "\n| attack | tried | refused | effect |\n|---|---:|---:|---|\n";

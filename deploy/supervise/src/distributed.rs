@@ -165,7 +165,7 @@ async fn open_swarm(spec: &RunSpec) -> anyhow::Result<(zenoh::Session, Recipe)> 
         None => None,
     };
     let (router, endpoint) = child::open_router(port, secure.as_deref(), spec.robots).await?;
-    let recipe = Recipe {
+    let mut recipe = Recipe {
         stats_json: true,
         secure,
         world: spec.world.clone(),
@@ -179,6 +179,7 @@ async fn open_swarm(spec: &RunSpec) -> anyhow::Result<(zenoh::Session, Recipe)> 
             spec.speed,
         )
     };
+    recipe.bind_run()?;
     recipe.check_binaries(spec.face_services > 0)?;
     Ok((router, recipe))
 }

@@ -164,6 +164,15 @@ impl Recipe {
         }
     }
 
+    /// In a secure swarm, bind the agents' signatures to this run: a fresh nonce unless the
+    /// agents' flags already carry one (several hosts share theirs: `run_nonce` in their files).
+    pub fn bind_run(&mut self) -> anyhow::Result<()> {
+        if self.secure.is_some() && self.agent.run_nonce.is_none() {
+            self.agent.run_nonce = Some(crate::secure::run_nonce()?);
+        }
+        Ok(())
+    }
+
     /// Fail early, naming the build command, if a binary the swarm needs is missing.
     pub fn check_binaries(&self, with_face: bool) -> anyhow::Result<()> {
         for name in ["world-service", "robot-agent"]

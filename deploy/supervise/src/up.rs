@@ -148,7 +148,7 @@ fn recipe_of(c: &ComposeFile, args: &UpArgs) -> anyhow::Result<Recipe> {
         fresh_state(dir, &c.run)?;
         agent.state_dir = Some(dir.clone());
     }
-    Ok(Recipe {
+    let mut recipe = Recipe {
         secure,
         world,
         agent,
@@ -160,7 +160,18 @@ fn recipe_of(c: &ComposeFile, args: &UpArgs) -> anyhow::Result<Recipe> {
             child::bin_dir(args.bin_dir.as_deref())?,
             c.speed,
         )
-    })
+    };
+    if c.host.peers.is_empty() {
+        recipe.bind_run()?;
+    } else if recipe.secure.is_some() && recipe.agent.run_nonce.is_none() {
+        // Each host would make its own nonce and refuse the others' sightings.
+        tracing::warn!(
+            "several hosts: put the same --run-nonce in every host's [robot] args to bind \
+             sightings to this run; until then their signatures name the run ({}) only",
+            c.run
+        );
+    }
+    Ok(recipe)
 }
 
 /// The robots this host runs.

@@ -52,6 +52,11 @@ pub struct AgentArgs {
     /// it are dropped unmerged until the sender's next gossip.
     #[arg(long = "verify-budget", default_value_t = 64)]
     pub verify_budget: u32,
+    /// With --secure: this run's nonce (made by its supervisor when the run starts): every
+    /// sighting's signature names the run (--run and this), so a record signed in another run
+    /// with the same keys is refused. Without it the signature names --run alone.
+    #[arg(long = "run-nonce")]
+    pub run_nonce: Option<String>,
     /// How long to wait for the face service, ms (wall).
     #[arg(long = "face-timeout-ms", default_value_t = 2000)]
     pub face_timeout_ms: u64,
