@@ -257,6 +257,40 @@ fn random_schedule() {
     }
 }
 
+/// The random schedule with the faults that need root drawn too (`--kinds all`): seed 3 puts a
+/// blackhole over a skewed clock and a radio router crash; every epoch converges.
+#[test]
+fn random_schedule_with_root_faults() {
+    if !root_available() {
+        return;
+    }
+    let r = chaos(
+        "",
+        &[
+            "--random",
+            "--seed",
+            "3",
+            "--minutes",
+            "1",
+            "--kinds",
+            "all",
+        ],
+    );
+    assert_eq!(r["skipped"].as_array().map(Vec::len), Some(0), "{r}");
+    let schedule = r["schedule"].as_array().unwrap();
+    assert!(
+        schedule
+            .iter()
+            .any(|p| p["fault"] == "blackhole" || p["fault"] == "random-loss"),
+        "no root fault drawn: {r}"
+    );
+    for f in r["faults"].as_array().unwrap() {
+        assert_eq!(f["violations"].as_array().map(Vec::len), Some(0), "{f}");
+        assert!(f["converged_ms"].as_f64().is_some(), "{f}");
+        assert_eq!(f["survived"], f["processes"], "{f}");
+    }
+}
+
 /// Three hosts (network namespaces on one LAN), each started with `swarm up --file host-K.toml`
 /// and a `[host]` section, routers meshed, the world on host 0; host 2 cut off the LAN for 15 s
 /// and reconnected: every robot on every host must hold every sighting.

@@ -65,6 +65,8 @@ pub(super) struct Harness {
     pub(super) history: super::history::History,
     /// Invented records already reported (each is reported once).
     invented_reported: usize,
+    /// The random schedule's victims moved onto a network namespace of their own, by robot.
+    pub(super) away: std::collections::HashMap<usize, super::link::OwnHost>,
     _subscribers: Vec<zenoh::pubsub::Subscriber<()>>,
 }
 
@@ -155,6 +157,7 @@ impl Harness {
             seen,
             history,
             invented_reported: 0,
+            away: Default::default(),
             _subscribers: subscribers,
         })
     }

@@ -73,6 +73,9 @@ pub struct ChaosSpec {
     pub sabotage_fifo_face: bool,
     /// `--random --minutes M`: a schedule drawn from `seed` instead of the scenarios.
     pub random_minutes: Option<f64>,
+    /// `--kinds all`: the random schedule also draws the faults that need root (where the
+    /// machine has it; else they are listed as skipped).
+    pub random_all_kinds: bool,
 }
 
 pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
@@ -90,7 +93,16 @@ pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
             minutes.is_finite() && minutes > 0.0,
             "--minutes must be positive, got {minutes}"
         );
-        return random_schedule(&spec, minutes).await;
+        let mut kinds = Scenario::RANDOM.to_vec();
+        let mut skipped = Vec::new();
+        if spec.random_all_kinds {
+            let mut root = Scenario::RANDOM_ROOT.to_vec();
+            skipped = runnable(&mut root, netns::unavailable(), false)?;
+            kinds.extend(root);
+        }
+        let mut report = random_schedule(&spec, minutes, &kinds).await?;
+        report.skipped = skipped;
+        return Ok(report);
     }
     let mut wanted: Vec<Scenario> = Scenario::ALL
         .into_iter()
@@ -145,8 +157,12 @@ fn runnable(
 }
 
 /// A schedule drawn from the seed, run on one harness, checked after every epoch.
-async fn random_schedule(spec: &ChaosSpec, minutes: f64) -> anyhow::Result<ChaosReport> {
-    let plan = schedule::draw(spec.seed, minutes, spec.robots);
+async fn random_schedule(
+    spec: &ChaosSpec,
+    minutes: f64,
+    kinds: &[Scenario],
+) -> anyhow::Result<ChaosReport> {
+    let plan = schedule::draw(spec.seed, minutes, spec.robots, kinds);
     let mut h = Harness::start(spec.clone(), false).await?;
     let outcome = h.random(&plan).await;
     let stopped = h.stop().await;

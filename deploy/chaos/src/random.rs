@@ -105,6 +105,20 @@ impl Harness {
             Scenario::RadioRouterCrash => Self::kill9(&mut self.radio.routers[0]).await,
             Scenario::RouterCrash => Self::kill9(&mut self.router).await,
             Scenario::WorldCrash => Self::kill9(&mut self.world).await,
+            Scenario::Blackhole | Scenario::RandomLoss => {
+                let v = self.victim(p)?;
+                // A namespace per victim: two of these may overlap in one epoch.
+                let tag = std::process::id()
+                    .wrapping_mul(8)
+                    .wrapping_add(v as u32 + 2);
+                let away = self.move_to_own_host(v, tag).await?;
+                away.host.set_loss(if p.fault == Scenario::Blackhole {
+                    1.0
+                } else {
+                    0.3
+                })?;
+                self.away.insert(v, away);
+            }
             Scenario::PowerLoss | Scenario::ClockSkew => {
                 let v = self.victim(p)?;
                 let param = p.param.unwrap_or(0);
@@ -141,6 +155,13 @@ impl Harness {
             Scenario::WorldCrash => {
                 let resume = self.seen.lock().expect("seen").clock.as_secs_f64();
                 self.world = self.launcher.world(resume)?;
+            }
+            Scenario::Blackhole | Scenario::RandomLoss => {
+                let v = self.victim(p)?;
+                if let Some(away) = self.away.remove(&v) {
+                    away.host.clear_loss()?;
+                    self.bring_home(v, away).await?;
+                }
             }
             Scenario::PowerLoss | Scenario::ClockSkew => {
                 // A power cut not reached by now is a plain crash; a skewed clock is set right.

@@ -65,6 +65,10 @@ impl Scenario {
 
     /// What the random schedule draws from (faults needing root or the face service are left
     /// to their own scenarios).
+    /// The random schedule's faults that need root, drawn too with `--kinds all` where the
+    /// machine has it (each moves its victim onto a network namespace of its own).
+    pub const RANDOM_ROOT: [Scenario; 2] = [Blackhole, RandomLoss];
+
     pub const RANDOM: [Scenario; 10] = [
         AgentCrash,
         SlowConsumer,
@@ -137,7 +141,14 @@ impl Scenario {
     pub fn of_one_robot(self) -> bool {
         matches!(
             self,
-            AgentCrash | SlowConsumer | LinkCut | SlowLink | PowerLoss | ClockSkew
+            AgentCrash
+                | SlowConsumer
+                | LinkCut
+                | SlowLink
+                | PowerLoss
+                | ClockSkew
+                | Blackhole
+                | RandomLoss
         )
     }
 }

@@ -31,8 +31,9 @@ impl Planned {
     }
 }
 
-/// The epochs' wall seconds of faults (not counting the checker's wait) add up to `minutes`.
-pub fn draw(seed: u64, minutes: f64, robots: usize) -> Vec<Planned> {
+/// The epochs' wall seconds of faults (not counting the checker's wait) add up to `minutes`;
+/// the faults are drawn from `kinds` (the same seed and kinds give the same schedule).
+pub fn draw(seed: u64, minutes: f64, robots: usize, kinds_from: &[Scenario]) -> Vec<Planned> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x00C4_A05C_4ED0);
     let mut plan = Vec::new();
     let mut total = 0.0;
@@ -43,7 +44,7 @@ pub fn draw(seed: u64, minutes: f64, robots: usize) -> Vec<Planned> {
         let mut victims: Vec<u32> = Vec::new();
         let mut span: f64 = 0.0;
         while kinds.len() < n {
-            let kind = Scenario::RANDOM[rng.gen_range(0..Scenario::RANDOM.len())];
+            let kind = kinds_from[rng.gen_range(0..kinds_from.len())];
             if kinds.contains(&kind) {
                 continue;
             }
@@ -94,9 +95,9 @@ mod tests {
 
     #[test]
     fn a_seed_gives_one_schedule_of_overlapping_faults_on_distinct_victims() {
-        let a = draw(7, 2.0, 4);
-        assert_eq!(a, draw(7, 2.0, 4), "reproducible");
-        assert_ne!(a, draw(8, 2.0, 4), "the seed matters");
+        let a = draw(7, 2.0, 4, &Scenario::RANDOM);
+        assert_eq!(a, draw(7, 2.0, 4, &Scenario::RANDOM), "reproducible");
+        assert_ne!(a, draw(8, 2.0, 4, &Scenario::RANDOM), "the seed matters");
         let epochs = a.last().unwrap().epoch + 1;
         assert!(epochs >= 8, "{epochs} epochs in 2 minutes");
         assert!(
@@ -115,12 +116,30 @@ mod tests {
             unique.dedup();
             assert_eq!(unique.len(), victims.len(), "epoch {e}: {victims:?}");
         }
-        let kinds: std::collections::HashSet<_> =
-            draw(1, 10.0, 4).into_iter().map(|p| p.fault).collect();
+        let kinds: std::collections::HashSet<_> = draw(1, 10.0, 4, &Scenario::RANDOM)
+            .into_iter()
+            .map(|p| p.fault)
+            .collect();
         assert_eq!(
             kinds.len(),
             Scenario::RANDOM.len(),
             "ten minutes draw every kind"
         );
+        // With the root faults: the same kind of draw, those included (the test's seed has one
+        // in its first minute).
+        let all: Vec<Scenario> = Scenario::RANDOM
+            .into_iter()
+            .chain(Scenario::RANDOM_ROOT)
+            .collect();
+        let root = draw(3, 1.0, 4, &all);
+        assert!(
+            root.iter()
+                .any(|p| Scenario::RANDOM_ROOT.contains(&p.fault)),
+            "{root:?}"
+        );
+        assert!(root
+            .iter()
+            .filter(|p| p.fault.needs_root())
+            .all(|p| p.victim.is_some()));
     }
 }

@@ -1,6 +1,6 @@
 //! `swarm chaos`'s flags.
 
-use super::{AttackTarget, Sabotage};
+use super::{AttackTarget, RandomKinds, Sabotage};
 use clap::Args;
 use std::path::PathBuf;
 
@@ -47,4 +47,10 @@ pub struct ChaosArgs {
     /// With --random: minutes of faults (the checker's waits come on top).
     #[arg(long, default_value_t = 10.0)]
     pub minutes: f64,
+    /// With --random: `default` draws the faults any machine can run (crashes, stops, cuts,
+    /// slow links, partitions, router and world crashes, power cuts, skewed clocks); `all` adds
+    /// those that need root (blackhole, random loss) where the machine has it, and lists them
+    /// as skipped where it does not.
+    #[arg(long, value_enum, default_value = "default")]
+    pub kinds: RandomKinds,
 }

@@ -79,6 +79,13 @@ pub enum Command {
     Compose(ComposeArgs),
 }
 
+/// Which faults `swarm chaos --random` draws.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum RandomKinds {
+    Default,
+    All,
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Sabotage {
     /// Robot 1's agent ignores all gossip.

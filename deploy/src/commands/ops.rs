@@ -69,6 +69,10 @@ pub fn chaos(a: &ChaosArgs) -> anyhow::Result<()> {
         a.speed.is_finite() && (0.1..=100.0).contains(&a.speed),
         "--speed must be within [0.1, 100]"
     );
+    anyhow::ensure!(
+        a.random || a.kinds == crate::cli::RandomKinds::Default,
+        "--kinds is for the random schedule: add --random"
+    );
     let spec = crate::chaos::ChaosSpec {
         robots: a.robots,
         speed: a.speed,
@@ -80,6 +84,7 @@ pub fn chaos(a: &ChaosArgs) -> anyhow::Result<()> {
         sabotage_physical_clock: a.sabotage == Some(Sabotage::PhysicalClock),
         sabotage_fifo_face: a.sabotage == Some(Sabotage::FifoFace),
         random_minutes: a.random.then_some(a.minutes),
+        random_all_kinds: a.kinds == crate::cli::RandomKinds::All,
     };
     block_on(async {
         let report = crate::chaos::run(spec).await?;
