@@ -1,63 +1,11 @@
 //! The brain driven by hand-made events, no world and no network.
 
+mod common;
+
+use common::*;
 use protocol::*;
 use robot_agent::{Action, Brain, BrainConfig, Event};
 use std::sync::Arc;
-
-fn plan() -> Arc<FloorPlan> {
-    let file = FloorPlanFile {
-        name: "t".into(),
-        locations: vec![
-            LocationFile {
-                name: "corridor".into(),
-                kind: LocationKind::Corridor,
-                polygon: vec![[0.0, 0.0], [10.0, 0.0], [10.0, 2.0], [0.0, 2.0]],
-            },
-            LocationFile {
-                name: "room".into(),
-                kind: LocationKind::Room,
-                polygon: vec![[0.0, 2.0], [10.0, 2.0], [10.0, 6.0], [0.0, 6.0]],
-            },
-        ],
-        doors: vec![DoorFile {
-            between: ["corridor".into(), "room".into()],
-            segment: [[4.0, 2.0], [5.0, 2.0]],
-        }],
-        walls: vec![],
-    };
-    Arc::new(FloorPlan::from_file(file).unwrap())
-}
-
-fn sensors(x: f64, y: f64, at: u64) -> Event {
-    Event::Sensors(SensorReading {
-        robot: RobotId(0),
-        at: SimTime(at),
-        pose: Pose::new(x, y, 0.0),
-        lidar: LidarScan {
-            angle_min: -std::f32::consts::PI,
-            angle_increment: std::f32::consts::TAU / 36.0,
-            range_max: 3.5,
-            ranges: vec![3.5; 36],
-        },
-        imu: Imu::default(),
-    })
-}
-
-fn rec(p: &str, loc: u16, at: u64, by: u32) -> Record {
-    Record {
-        person: p.into(),
-        location: LocationId(loc),
-        seen_at: SimTime(at),
-        seen_by: RobotId(by),
-        signature: None,
-    }
-}
-
-fn run(brain: &mut Brain, e: Event, now: u64) -> Vec<Action> {
-    let mut out = Vec::new();
-    brain.handle(e, SimTime(now), &mut out);
-    out
-}
 
 #[test]
 fn a_sighting_is_stamped_with_the_photo_time_and_place() {
@@ -212,32 +160,7 @@ fn gossip_resumes_when_the_clock_goes_backwards() {
     assert!(sent >= 4, "{sent}");
 }
 
-fn gossip_from(sender: u32, records: Vec<Record>, at: u64) -> Event {
-    Event::Gossip(Gossip {
-        sender: RobotId(sender),
-        sender_pose: Pose::new(2.5, 4.0, 0.0),
-        sent_at: SimTime(at),
-        records,
-    })
-}
-
 /// Frame 1 taken at 1 s and named `people` by the face service.
-fn sight(b: &mut Brain, people: &[&str]) {
-    let frame = Event::CameraFrame {
-        frame_id: 1,
-        taken_at: SimTime(1000),
-    };
-    run(b, frame, 1000);
-    let people = people.iter().map(|p| (*p).into()).collect();
-    run(
-        b,
-        Event::Identified {
-            frame_id: 1,
-            people,
-        },
-        1000,
-    );
-}
 
 fn broadcast(actions: &[Action]) -> Option<&Gossip> {
     actions.iter().find_map(|a| match a {
@@ -334,65 +257,6 @@ fn a_frame_or_a_remembered_record_from_the_future_freezes_nobody() {
     assert!(b.table().get(&"bob".into()).is_some());
 }
 
-/// In a secure swarm every sighting is signed by its observer: a relay that names another
-/// `seen_by` (or edits a record) is refused by every robot, while honest relays pass.
-#[test]
-fn forged_sightings_are_refused_and_relayed_ones_kept() {
-    let signers: Vec<SightingSigner> = (0..8u32)
-        .map(|i| SightingSigner::from_seed(RobotId(i), &[i as u8 + 1; 32]).unwrap())
-        .collect();
-    let mut keys = SightingKeys::default();
-    for s in &signers {
-        keys.insert(s.robot(), s.public_key());
-    }
-    let keys = Arc::new(keys);
-    let secure = |i: usize| BrainConfig {
-        signer: Some(Arc::new(
-            SightingSigner::from_seed(RobotId(i as u32), &[i as u8 + 1; 32]).unwrap(),
-        )),
-        sighting_keys: Some(keys.clone()),
-        ..BrainConfig::default()
-    };
-    let mut b = Brain::new(RobotId(0), plan(), secure(0), 1);
-    run(&mut b, sensors(2.0, 4.0, 1000), 1000);
-    // Robot 7 forges "robot 3 saw ann" (the newest record, highest id wins ties: it would win).
-    let mut forged = rec("ann", 1, 2900, u32::MAX);
-    signers[7].sign(&mut forged);
-    let mut renamed = rec("ann", 1, 2900, 3);
-    signers[7].sign(&mut renamed);
-    let unsigned = rec("bob", 1, 2900, 3);
-    // One record per person per message is looked at: the second "ann" is not checked.
-    run(
-        &mut b,
-        gossip_from(7, vec![forged, renamed.clone(), unsigned], 1000),
-        1000,
-    );
-    assert_eq!(b.stats().records_rejected_duplicate, 1);
-    run(&mut b, gossip_from(7, vec![renamed], 1000), 1000);
-    assert!(b.table().is_empty(), "{:?}", b.table());
-    assert_eq!(b.stats().records_rejected_signature, 3);
-    // Robot 3's own signed sighting, relayed by robot 7, is merged; editing it breaks it.
-    let mut honest = rec("ann", 1, 900, 3);
-    signers[3].sign(&mut honest);
-    let mut edited = honest.clone();
-    edited.person = "bob".into();
-    run(
-        &mut b,
-        gossip_from(7, vec![honest.clone(), edited], 1000),
-        1000,
-    );
-    assert_eq!(b.table().get(&"ann".into()), Some(&honest));
-    assert!(b.table().get(&"bob".into()).is_none());
-    // The robot's own sightings are signed, so its peers take them.
-    sight(&mut b, &["carol"]);
-    let mine = b.table().get(&"carol".into()).unwrap().clone();
-    assert!(keys.verify(&mine));
-    let mut peer = Brain::new(RobotId(5), plan(), secure(5), 2);
-    run(&mut peer, sensors(2.2, 4.0, 1000), 1000);
-    run(&mut peer, gossip_from(0, vec![mine], 1000), 1000);
-    assert!(peer.table().get(&"carol".into()).is_some());
-}
-
 /// Robot 0's clock is 5 s behind robot 1's. It holds robot 1's sighting of ann stamped 15 s
 /// (true time 15 s), then photographs ann itself at its 13.5 s (true time 18.5 s: news).
 /// Stamped by its own clock alone, the newer sighting loses to the one it already held; the
@@ -467,49 +331,4 @@ fn the_hybrid_clock_keeps_the_photo_time_when_clocks_agree() {
         SimTime(9_500)
     );
     assert_eq!(b.stats().sightings_restamped, 0);
-}
-
-/// A flood of well-formed forgeries cannot make a robot check signatures without end: only a
-/// record that would win is checked, one per person per message, within each sender's budget per
-/// simulated second; an honest sender's next gossip still gets through.
-#[test]
-fn a_forgery_flood_is_checked_within_a_budget() {
-    let signers: Vec<SightingSigner> = (0..4u32)
-        .map(|i| SightingSigner::from_seed(RobotId(i), &[i as u8 + 1; 32]).unwrap())
-        .collect();
-    let mut keys = SightingKeys::default();
-    for s in &signers {
-        keys.insert(s.robot(), s.public_key());
-    }
-    let cfg = BrainConfig {
-        sighting_keys: Some(Arc::new(keys)),
-        verify_budget: 8,
-        ..BrainConfig::default()
-    };
-    let mut b = Brain::new(RobotId(0), plan(), cfg, 1);
-    run(&mut b, sensors(2.0, 4.0, 1000), 1000);
-    // 100 messages in one simulated second, each naming 50 people "seen by robot 1" with wrong
-    // signatures, claimed by robot 3 and by 100 made-up senders.
-    let forged = |i: u32| {
-        let mut r = rec(&format!("p{i}"), 1, 1500, 1);
-        signers[2].sign(&mut r);
-        r
-    };
-    for m in 0..100u32 {
-        let sender = if m % 2 == 0 { 3 } else { 1000 + m };
-        run(
-            &mut b,
-            gossip_from(sender, (0..50).map(forged).collect(), 1000),
-            1000,
-        );
-    }
-    let s = b.stats();
-    // Robot 3's budget and the strangers' shared one: 16 checks, not 5000.
-    assert_eq!(s.records_rejected_signature, 16, "{s:?}");
-    assert_eq!(s.records_refused_verify_budget, 5000 - 16, "{s:?}");
-    // The next second, robot 1's honest sighting gets its own check and is merged.
-    let mut honest = rec("ann", 1, 1800, 1);
-    signers[1].sign(&mut honest);
-    run(&mut b, gossip_from(1, vec![honest], 2000), 2000);
-    assert!(b.table().get(&"ann".into()).is_some());
 }
