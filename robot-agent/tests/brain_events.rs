@@ -160,8 +160,6 @@ fn gossip_resumes_when_the_clock_goes_backwards() {
     assert!(sent >= 4, "{sent}");
 }
 
-/// Frame 1 taken at 1 s and named `people` by the face service.
-
 fn broadcast(actions: &[Action]) -> Option<&Gossip> {
     actions.iter().find_map(|a| match a {
         Action::Broadcast(g) => Some(g),

@@ -8,17 +8,23 @@ use protocol::*;
 use robot_agent::{Brain, BrainConfig};
 use std::sync::Arc;
 
-/// In a secure swarm every sighting is signed by its observer: a relay that names another
-/// `seen_by` (or edits a record) is refused by every robot, while honest relays pass.
-#[test]
-fn forged_sightings_are_refused_and_relayed_ones_kept() {
-    let signers: Vec<SightingSigner> = (0..8u32)
+/// Robots `0..n`'s signers (robot i's seed is i + 1 repeated) and their public keys.
+fn swarm(n: u32) -> (Vec<SightingSigner>, SightingKeys) {
+    let signers: Vec<SightingSigner> = (0..n)
         .map(|i| SightingSigner::from_seed(RobotId(i), &[i as u8 + 1; 32]).unwrap())
         .collect();
     let mut keys = SightingKeys::default();
     for s in &signers {
         keys.insert(s.robot(), s.public_key());
     }
+    (signers, keys)
+}
+
+/// In a secure swarm every sighting is signed by its observer: a relay that names another
+/// `seen_by` (or edits a record) is refused by every robot, while honest relays pass.
+#[test]
+fn forged_sightings_are_refused_and_relayed_ones_kept() {
+    let (signers, keys) = swarm(8);
     let keys = Arc::new(keys);
     let secure = |i: usize| BrainConfig {
         signer: Some(Arc::new(
@@ -72,13 +78,7 @@ fn forged_sightings_are_refused_and_relayed_ones_kept() {
 /// simulated second; an honest sender's next gossip still gets through.
 #[test]
 fn a_forgery_flood_is_checked_within_a_budget() {
-    let signers: Vec<SightingSigner> = (0..4u32)
-        .map(|i| SightingSigner::from_seed(RobotId(i), &[i as u8 + 1; 32]).unwrap())
-        .collect();
-    let mut keys = SightingKeys::default();
-    for s in &signers {
-        keys.insert(s.robot(), s.public_key());
-    }
+    let (signers, keys) = swarm(4);
     let cfg = BrainConfig {
         sighting_keys: Some(Arc::new(keys)),
         verify_budget: 8,

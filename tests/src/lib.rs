@@ -89,3 +89,16 @@ pub async fn open_retrying(config: impl Fn() -> zenoh::Config) -> zenoh::Session
         }
     }
 }
+
+/// Whether a Zenoh session with this configuration opens within a few seconds (no retrying:
+/// a refused session fails at once).
+pub async fn opens(mut c: zenoh::Config) -> bool {
+    c.insert_json5("connect/timeout_ms", "3000")
+        .expect("a valid key");
+    c.insert_json5("connect/exit_on_failure", "true")
+        .expect("a valid key");
+    matches!(
+        tokio::time::timeout(std::time::Duration::from_secs(10), zenoh::open(c)).await,
+        Ok(Ok(_))
+    )
+}

@@ -6,7 +6,7 @@
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Duration;
-use swarm_tests::{bin, free_port, Reaper};
+use swarm_tests::{bin, free_port, opens, Reaper};
 use swarm_zenoh::ZenohArgs;
 use swarm_zenoh::ZenohSession;
 
@@ -32,16 +32,6 @@ async fn open_as(port: u16, dir: &Path, name: &str) -> zenoh::Session {
         .await
         .expect("the router admits a certificate of its CA")
         .unwrap()
-}
-
-/// Whether a session with this raw configuration opens within a few seconds.
-async fn opens(mut c: zenoh::Config) -> bool {
-    c.insert_json5("connect/timeout_ms", "3000").unwrap();
-    c.insert_json5("connect/exit_on_failure", "true").unwrap();
-    matches!(
-        tokio::time::timeout(Duration::from_secs(10), zenoh::open(c)).await,
-        Ok(Ok(_))
-    )
 }
 
 fn client(endpoint: &str) -> zenoh::Config {

@@ -6,7 +6,7 @@
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Duration;
-use swarm_tests::{bin, free_port, Reaper};
+use swarm_tests::{bin, free_port, opens, Reaper};
 use swarm_zenoh::{ZenohArgs, ZenohSession};
 
 fn certs(dir: &Path, robots: &str) {
@@ -142,16 +142,6 @@ fn only_the_router_is_a_server_and_certificates_expire() {
     };
     assert!(valid_in(89) && !valid_in(91));
     let _ = std::fs::remove_dir_all(&dir);
-}
-
-/// Whether a session with this configuration opens within a few seconds.
-async fn opens(mut c: zenoh::Config) -> bool {
-    c.insert_json5("connect/timeout_ms", "3000").unwrap();
-    c.insert_json5("connect/exit_on_failure", "true").unwrap();
-    matches!(
-        tokio::time::timeout(Duration::from_secs(10), zenoh::open(c)).await,
-        Ok(Ok(_))
-    )
 }
 
 /// A router of the attacker's, listening on `port` with `identity`'s certificate and key and no

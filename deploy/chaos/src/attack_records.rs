@@ -35,6 +35,23 @@ impl Attacker<'_> {
         Ok(sent)
     }
 
+    /// How many of `records` some agent held (matched by person, stamp and observer), and by whom.
+    fn held(&self, records: &[Record]) -> (u64, std::collections::BTreeSet<u32>) {
+        let w = self.s.watch.lock().expect("watch");
+        let mut holders = std::collections::BTreeSet::new();
+        let mut accepted = 0;
+        for f in records {
+            let same = |r: &Record| {
+                r.seen_at == f.seen_at && r.seen_by == f.seen_by && r.person == f.person
+            };
+            if let Some((_, by)) = w.held.iter().find(|(r, _)| same(r)) {
+                accepted += 1;
+                holders.extend(by.iter().map(|r| r.0));
+            }
+        }
+        (accepted, holders)
+    }
+
     fn signed(&self, mut r: Record) -> anyhow::Result<Record> {
         if let Some(signer) = &self.signer {
             signer.sign(&mut r);
@@ -69,20 +86,7 @@ impl Attacker<'_> {
             tokio::time::sleep(BURST / 4).await;
         }
         tokio::time::sleep(SETTLE).await;
-        let w = self.s.watch.lock().expect("watch");
-        let mut holders = std::collections::BTreeSet::new();
-        let mut accepted = 0;
-        for f in &forged {
-            if let Some((_, by)) = w
-                .held
-                .iter()
-                .find(|(r, _)| r.seen_at == f.seen_at && r.seen_by == f.seen_by)
-            {
-                accepted += 1;
-                holders.extend(by.iter().map(|r| r.0));
-            }
-        }
-        drop(w);
+        let (accepted, holders) = self.held(&forged);
         let mut effects = self.crashed();
         if !holders.is_empty() {
             effects.push(format!(
@@ -129,18 +133,7 @@ impl Attacker<'_> {
             tokio::time::sleep(BURST / 4).await;
         }
         tokio::time::sleep(SETTLE).await;
-        let w = self.s.watch.lock().expect("watch");
-        let mut holders = std::collections::BTreeSet::new();
-        let mut accepted = 0;
-        for f in &replayed {
-            if let Some((_, by)) = w.held.iter().find(|(r, _)| {
-                r.seen_at == f.seen_at && r.seen_by == f.seen_by && r.person == f.person
-            }) {
-                accepted += 1;
-                holders.extend(by.iter().map(|r| r.0));
-            }
-        }
-        drop(w);
+        let (accepted, holders) = self.held(&replayed);
         let mut effects = self.crashed();
         if !holders.is_empty() {
             effects.push(format!(

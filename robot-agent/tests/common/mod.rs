@@ -69,6 +69,7 @@ pub fn gossip_from(sender: u32, records: Vec<Record>, at: u64) -> Event {
     })
 }
 
+/// Frame 1 taken at 1 s and named `people` by the face service.
 pub fn sight(b: &mut Brain, people: &[&str]) {
     let frame = Event::CameraFrame {
         frame_id: 1,
