@@ -57,9 +57,10 @@ class Wire:
         return f"{pkg}::msg::dds_::{name}_"
 
     def key(self, topic, typ):
-        fq = topic if topic.startswith("/") else f"/{self.args.namespace}/{topic}"
         if self.args.keys == "bridge":
-            return fq.lstrip("/")
+            # One bridge per robot, namespace robotN: every topic under it, /clock included.
+            return f"{self.args.namespace}/{topic.lstrip('/')}"
+        fq = topic if topic.startswith("/") else f"/{self.args.namespace}/{topic}"
         return f"{self.args.domain}/{fq.lstrip('/')}/{self.dds_name(typ)}/{self.type_hash(typ)}"
 
     def attachment(self, key):
@@ -149,6 +150,16 @@ def main():
     # Every cmd_vel on the robot's namespace, so a sample on a wrong key is seen too.
     watch = f"{args.domain}/{args.namespace}/cmd_vel/**" if args.keys == "rmw" else f"{args.namespace}/cmd_vel"
     sub = session.declare_subscriber(watch, on_cmd)
+    # Announce the cmd_vel subscriber as the real stacks do: an rmw_zenoh subscription token, or
+    # the bridge's route token (zenoh-plugin-ros2dds' liveliness_mgt.rs).
+    zid = str(session.info.zid())
+    if args.keys == "rmw":
+        ns = args.namespace
+        announce = (f"@ros2_lv/{args.domain}/{zid}/0/1/MS/%/%{ns}/turtlebot3/%{ns}%cmd_vel/"
+                    f"{wire.dds_name(cmd_type)}/{wire.type_hash(cmd_type)}/::,10:,:,:,,")
+    else:
+        announce = f"@/{zid}/@ros2_lv/MS/{cmd_key.replace('/', '§')}/{cmd_type.replace('/', '§')}/:::"
+    token = session.liveliness().declare_token(announce)
     pubs = {t: session.declare_publisher(wire.key(t, typ)) for t, typ in T.items()}
 
     def put(topic, payload):
@@ -255,6 +266,7 @@ def main():
 
     tokens = [str(r.ok.key_expr) for r in session.liveliness().get(f"@ros2_lv/{args.domain}/**", timeout=3.0) if r.ok is not None]
     sub.undeclare()
+    token.undeclare()
     session.close()
     print(json.dumps({
         "cmd_key": cmd_key,

@@ -1,6 +1,8 @@
 //! Helpers shared by the end-to-end tests in `tests/`.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::Mutex;
 
 /// A binary of the workspace (`swarm`, `world-service`, `robot-agent`): they live beside the
 /// test's `deps/` directory, built by `cargo test --release --workspace`.
@@ -101,4 +103,44 @@ pub async fn opens(mut c: zenoh::Config) -> bool {
         tokio::time::timeout(std::time::Duration::from_secs(10), zenoh::open(c)).await,
         Ok(Ok(_))
     )
+}
+
+/// The python of a virtual environment `name` under the target directory with `packages`
+/// (pinned) installed, made once per target directory; None (and a SKIPPED line) if this machine
+/// has no python3 with venv (CI installs python3-venv, so there it always exists).
+pub fn venv(name: &str, packages: &[&str]) -> Option<PathBuf> {
+    static MAKING: Mutex<()> = Mutex::new(());
+    let _one = MAKING.lock().unwrap_or_else(|p| p.into_inner());
+    let target = bin("swarm")
+        .parent()
+        .and_then(Path::parent)
+        .expect("target dir")
+        .to_path_buf();
+    let venv = target.join(name);
+    let py = venv.join("bin/python");
+    let ready = venv.join(".installed");
+    let wanted = packages.join("\n") + "\n";
+    if std::fs::read_to_string(&ready).ok().as_deref() == Some(wanted.as_str()) {
+        return Some(py);
+    }
+    let made = Command::new("python3")
+        .args(["-m", "venv"])
+        .arg(&venv)
+        .status();
+    if !matches!(made, Ok(s) if s.success()) {
+        eprintln!("SKIPPED: no python3 with venv here (install python3-venv)");
+        return None;
+    }
+    let o = Command::new(&py)
+        .args(["-m", "pip", "install", "--quiet"])
+        .args(packages)
+        .output()
+        .expect("running pip");
+    assert!(
+        o.status.success(),
+        "pip could not install {packages:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    std::fs::write(&ready, wanted).expect("writing the venv's marker");
+    Some(py)
 }

@@ -11,63 +11,30 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::sync::{Mutex, OnceLock};
-use swarm_tests::{bin, free_port, Reaper};
+use std::sync::OnceLock;
+use swarm_tests::{bin, free_port, venv, Reaper};
 
-/// The venv's python, made once per target directory; None if this machine has no python3 with
-/// venv (CI installs python3-venv, so there the test always runs).
+/// The venv with the peer's packages (None: no python3 with venv here).
 fn python() -> Option<PathBuf> {
     static VENV: OnceLock<Option<PathBuf>> = OnceLock::new();
-    static MAKING: Mutex<()> = Mutex::new(());
-    let _one = MAKING.lock().unwrap_or_else(|p| p.into_inner());
     VENV.get_or_init(|| {
-        let target = bin("swarm")
-            .parent()
-            .and_then(Path::parent)
-            .expect("target dir")
-            .to_path_buf();
-        let venv = target.join("ros2-peer-venv");
-        let py = venv.join("bin/python");
-        let ready = venv.join(".installed");
-        if ready.is_file() {
-            return Some(py);
-        }
-        let made = Command::new("python3")
-            .args(["-m", "venv"])
-            .arg(&venv)
-            .status();
-        if !matches!(made, Ok(s) if s.success()) {
-            eprintln!("SKIPPED: no python3 with venv here (install python3-venv)");
-            return None;
-        }
-        let o = Command::new(&py)
-            .args([
-                "-m",
-                "pip",
-                "install",
-                "--quiet",
-                "eclipse-zenoh==1.10.2",
-                "rosbags==0.11.9",
-            ])
-            .output()
-            .expect("running pip");
-        assert!(
-            o.status.success(),
-            "pip could not install the peer's packages: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-        std::fs::write(&ready, "eclipse-zenoh==1.10.2 rosbags==0.11.9\n").unwrap();
-        Some(py)
+        venv(
+            "ros2-peer-venv",
+            &["eclipse-zenoh==1.10.2", "rosbags==0.11.9"],
+        )
     })
     .clone()
 }
 
 struct Outcome {
     peer: serde_json::Value,
-    agent: serde_json::Value,
+    /// The agent's statistics, if it ran to the end.
+    agent: Option<serde_json::Value>,
+    agent_stderr: String,
 }
 
-fn drive(distro: &str, keys: &str) -> Option<Outcome> {
+/// The peer on `distro`, the agent with `--ros-distro agent_distro` (None: left out).
+fn drive(distro: &str, agent_distro: Option<&str>, keys: &str) -> Option<Outcome> {
     let py = python()?;
     let port = free_port();
     let endpoint = format!("tcp/127.0.0.1:{port}");
@@ -78,8 +45,12 @@ fn drive(distro: &str, keys: &str) -> Option<Outcome> {
             .spawn()
             .unwrap(),
     );
+    let mut agent = Command::new(bin("robot-agent"));
+    if let Some(d) = agent_distro {
+        agent.args(["--ros-distro", d]);
+    }
     let mut agent = Reaper(
-        Command::new(bin("robot-agent"))
+        agent
             .args([
                 "--connect",
                 &endpoint,
@@ -89,8 +60,6 @@ fn drive(distro: &str, keys: &str) -> Option<Outcome> {
                 "0",
                 "--body",
                 "ros2",
-                "--ros-distro",
-                distro,
                 "--ros-keys",
                 keys,
                 "--ros-start-pose",
@@ -99,6 +68,7 @@ fn drive(distro: &str, keys: &str) -> Option<Outcome> {
             ])
             .env("RUST_LOG", "warn")
             .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
             .spawn()
             .unwrap(),
     );
@@ -127,26 +97,47 @@ fn drive(distro: &str, keys: &str) -> Option<Outcome> {
     unsafe {
         libc::kill(agent.0.id() as i32, libc::SIGTERM);
     }
-    let stdout = agent.0.stdout.take().unwrap();
+    let (stdout, stderr) = (
+        agent.0.stdout.take().unwrap(),
+        agent.0.stderr.take().unwrap(),
+    );
     let status = agent.0.wait().unwrap();
-    assert!(status.success(), "the agent failed ({status})");
     let lines = std::io::read_to_string(stdout).unwrap();
-    let agent: serde_json::Value = lines
-        .lines()
-        .rev()
-        .find_map(|l| serde_json::from_str(l).ok())
-        .expect("the agent's statistics");
-    Some(Outcome { peer, agent })
+    let agent_stderr = std::io::read_to_string(stderr).unwrap();
+    let agent = status.success().then(|| {
+        lines
+            .lines()
+            .rev()
+            .find_map(|l| serde_json::from_str(l).ok())
+            .expect("the agent's statistics")
+    });
+    Some(Outcome {
+        peer,
+        agent,
+        agent_stderr,
+    })
 }
 
-fn check(distro: &str, keys: &str) {
-    let Some(Outcome { peer, agent }) = drive(distro, keys) else {
+fn check(distro: &str, agent_distro: Option<&str>, keys: &str) {
+    let Some(Outcome {
+        peer,
+        agent,
+        agent_stderr,
+    }) = drive(distro, agent_distro, keys)
+    else {
         return;
     };
+    let agent = agent.unwrap_or_else(|| panic!("the agent failed: {agent_stderr}"));
     let ros = &agent["ros2"];
     let all = format!("peer: {peer}\nagent: {agent}");
     // It drove, on the exact key, decodable by rosbags.
     assert!(peer["commands"].as_u64().unwrap() > 20, "{all}");
+    // Counted as sent only once the peer's subscriber announced itself (its token).
+    let (sent, unannounced) = (
+        ros["commands_sent"].as_u64().unwrap(),
+        ros["commands_unannounced"].as_u64().unwrap(),
+    );
+    assert!(sent > 20 && unannounced < sent / 10, "{all}");
     assert_eq!(peer["wrong_keys"], 0, "{all}");
     assert_eq!(peer["undecodable"], 0, "{all}");
     // Away from the wall it started 0.6 m from, facing it.
@@ -176,7 +167,13 @@ fn check(distro: &str, keys: &str) {
         .collect();
     if keys == "bridge" {
         assert!(tokens.is_empty(), "the bridge keeps the graph: {all}");
+        // /clock under the bridge's namespace (robot0/clock): taken.
+        assert!(ros["clocks_received"].as_u64().unwrap() > 50, "{all}");
         return;
+    }
+    assert!(ros["clocks_received"].as_u64().unwrap() > 50, "{all}");
+    if agent_distro.is_none() {
+        return; // tokens name the default distribution's hashes
     }
     assert_eq!(peer["bad_attachments"], 0, "{all}");
     assert_eq!(peer["sequence_gaps"], 0, "{all}");
@@ -221,20 +218,47 @@ fn check(distro: &str, keys: &str) {
 
 #[test]
 fn rmw_zenoh_jazzy() {
-    check("jazzy", "rmw");
+    check("jazzy", Some("jazzy"), "rmw");
 }
 
 #[test]
 fn rmw_zenoh_humble() {
-    check("humble", "rmw");
+    check("humble", Some("humble"), "rmw");
 }
 
 #[test]
 fn bridge_jazzy() {
-    check("jazzy", "bridge");
+    check("jazzy", Some("jazzy"), "bridge");
 }
 
 #[test]
 fn bridge_humble() {
-    check("humble", "bridge");
+    check("humble", Some("humble"), "bridge");
+}
+
+/// Without --ros-distro the agent sends what the robot's subscriber announced: Twist to a
+/// Humble robot, on rmw_zenoh's key for it (type and hash) or the bridge's.
+#[test]
+fn adopts_a_humble_robot_s_twist() {
+    check("humble", None, "rmw");
+    check("humble", None, "bridge");
+}
+
+/// With --ros-distro naming the other type, the agent stops and says both, rather than send
+/// commands no subscriber can take.
+#[test]
+fn stops_on_a_distribution_mismatch() {
+    for keys in ["rmw", "bridge"] {
+        let Some(o) = drive("humble", Some("jazzy"), keys) else {
+            return;
+        };
+        assert!(o.agent.is_none(), "the agent ran on: {:?}", o.agent);
+        let e = &o.agent_stderr;
+        assert!(
+            e.contains("sends cmd_vel as geometry_msgs/msg/TwistStamped")
+                && e.contains("takes geometry_msgs/msg/Twist:"),
+            "{keys}: {e}"
+        );
+        assert_eq!(o.peer["undecodable"], 0, "{keys}: {}", o.peer);
+    }
 }

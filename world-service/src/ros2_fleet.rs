@@ -2,16 +2,18 @@
 //! node in namespace `/robotN` that publishes `scan`, `odom`, `imu` and
 //! `camera/image_raw/compressed` and obeys `cmd_vel` (TwistStamped, or Twist on Humble); the
 //! world publishes `/clock`. Keys, attachments and liveliness tokens as rmw_zenoh writes them, or
-//! zenoh-bridge-ros2dds' plain keys. Odometry is in the floor plan's frame (perfect
+//! as one zenoh-bridge-ros2dds per robot (namespace `robotN`) would: `robotN/<topic>`, `/clock`
+//! as `robotN/clock`, and a route token for each `cmd_vel` subscriber. Odometry is in the floor plan's frame (perfect
 //! self-localisation, as in the paper).
 
 use protocol::{CameraFrame, Command, RobotId, SensorReading, SimTime, Velocity};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
+use swarm_ros2::announce::bridge_subscriber_token;
 use swarm_ros2::cli::GraphArgs;
 use swarm_ros2::graph::{gid, EntityKind, Node, Qos};
 use swarm_ros2::msgs::{self, Message};
-use swarm_ros2::{data_key, Distro, KeyStyle};
+use swarm_ros2::{bridge_key, data_key, Distro, KeyStyle};
 use swarm_zenoh::ros2::RosPublisher;
 use tokio::sync::mpsc;
 use zenoh::Session;
@@ -25,7 +27,8 @@ struct Robot {
 
 pub struct Fleet {
     robots: Vec<Robot>,
-    clock: RosPublisher,
+    /// `/clock`: one publisher (rmw_zenoh), or one per robot's bridge.
+    clocks: Vec<RosPublisher>,
     /// Undecodable cmd_vel samples.
     pub rejected: Arc<AtomicU64>,
     _subscribers: Vec<zenoh::pubsub::Subscriber<()>>,
@@ -53,7 +56,9 @@ impl Graph {
             name: name.into(),
         };
         self.next += 1;
-        self.tokens.push(node.token());
+        if self.style == KeyStyle::Rmw {
+            self.tokens.push(node.token());
+        }
         node
     }
 
@@ -68,12 +73,17 @@ impl Graph {
         let fq = swarm_ros2::qualify(&node.namespace, name);
         let token = node.entity_token(self.next, kind, &fq, ros_type, self.distro, qos);
         self.next += 1;
-        let p = RosPublisher::new(
-            data_key(self.style, self.domain, &fq, ros_type, self.distro),
-            gid(&token),
-            self.style == KeyStyle::Rmw,
-        );
-        self.tokens.push(token);
+        let key = match self.style {
+            KeyStyle::Rmw => data_key(self.style, self.domain, &fq, ros_type, self.distro),
+            KeyStyle::Bridge => bridge_key(&node.namespace, name),
+        };
+        let p = RosPublisher::new(key, gid(&token), self.style == KeyStyle::Rmw);
+        if self.style == KeyStyle::Rmw {
+            self.tokens.push(token);
+        } else if kind == EntityKind::Subscription {
+            self.tokens
+                .push(bridge_subscriber_token(&self.zid, &p.key, ros_type));
+        }
         p
     }
 }
@@ -166,23 +176,24 @@ impl Fleet {
                     .map_err(|e| anyhow::anyhow!("subscribing to {}: {e}", cmd.key))?,
             );
         }
-        let clock_node = g.node("/", "world");
-        let clock = g.topic(
-            &clock_node,
-            EntityKind::Publisher,
-            "/clock",
-            msgs::Clock::TYPE,
-            Qos::DEFAULT,
-        );
-        let held = if style == KeyStyle::Rmw {
-            swarm_zenoh::ros2::declare_tokens(session, &g.tokens).await?
-        } else {
-            Vec::new()
+        let clock_nodes: Vec<Node> = match style {
+            KeyStyle::Rmw => vec![g.node("/", "world")],
+            KeyStyle::Bridge => (0..robots)
+                .map(|r| g.node(&format!("/robot{r}"), "clock"))
+                .collect(),
         };
+        let clocks = clock_nodes
+            .iter()
+            .map(|n| {
+                let q = Qos::DEFAULT;
+                g.topic(n, EntityKind::Publisher, "/clock", msgs::Clock::TYPE, q)
+            })
+            .collect();
+        let held = swarm_zenoh::ros2::declare_tokens(session, &g.tokens).await?;
         tracing::info!(robots, distro = distro.as_str(), keys = ?style, "posing as a fleet of ROS 2 TurtleBots");
         Ok(Fleet {
             robots: fleet_robots,
-            clock,
+            clocks,
             rejected,
             _subscribers: subscribers,
             _tokens: held,
@@ -191,7 +202,7 @@ impl Fleet {
 
     /// CDR bytes published so far.
     pub fn bytes_sent(&self) -> u64 {
-        self.clock.bytes_sent
+        self.clocks.iter().map(|c| c.bytes_sent).sum::<u64>()
             + self
                 .robots
                 .iter()
@@ -257,7 +268,10 @@ impl Fleet {
     }
 
     pub async fn clock(&mut self, session: &Session, now: SimTime) -> anyhow::Result<()> {
-        let c = msgs::Clock { clock: stamp(now) };
-        self.clock.put(session, c.to_cdr()).await
+        let c = msgs::Clock { clock: stamp(now) }.to_cdr();
+        for clock in &mut self.clocks {
+            clock.put(session, c.clone()).await?;
+        }
+        Ok(())
     }
 }

@@ -34,20 +34,27 @@ pub struct GraphArgs {
     #[arg(long = "ros-domain", default_value_t = 0)]
     pub domain: u32,
     /// The robots' ROS 2 distribution: type hashes, and Twist (humble) or TwistStamped cmd_vel.
-    #[arg(long = "ros-distro", value_enum, default_value = "jazzy")]
-    pub distro: DistroArg,
+    /// Default: jazzy, with cmd_vel in whichever of the two the robot's subscriber announces;
+    /// given, an agent whose robot subscribes the other type stops with an error naming both.
+    #[arg(long = "ros-distro", value_enum)]
+    pub distro: Option<DistroArg>,
     /// How ROS 2 meets Zenoh on the robots.
     #[arg(long = "ros-keys", value_enum, default_value = "rmw")]
     pub keys: KeysArg,
 }
 
 impl GraphArgs {
+    /// The distribution: as given, else Jazzy.
     pub fn distro(&self) -> Distro {
-        match self.distro {
+        self.distro_given().unwrap_or(Distro::Jazzy)
+    }
+    /// The distribution if `--ros-distro` was given.
+    pub fn distro_given(&self) -> Option<Distro> {
+        self.distro.map(|d| match d {
             DistroArg::Humble => Distro::Humble,
             DistroArg::Jazzy => Distro::Jazzy,
             DistroArg::Kilted => Distro::Kilted,
-        }
+        })
     }
     pub fn key_style(&self) -> KeyStyle {
         match self.keys {
@@ -61,7 +68,7 @@ impl Default for GraphArgs {
     fn default() -> Self {
         GraphArgs {
             domain: 0,
-            distro: DistroArg::Jazzy,
+            distro: None,
             keys: KeysArg::Rmw,
         }
     }

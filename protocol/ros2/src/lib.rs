@@ -2,6 +2,7 @@
 //! rmw_zenoh (Humble, Jazzy, Kilted) or zenoh-bridge-ros2dds expect it. Pure: bytes and strings
 //! in, bytes and strings out; the agent's shell does the Zenoh I/O.
 
+pub mod announce;
 pub mod attachment;
 pub mod cdr;
 #[cfg(feature = "cli")]
@@ -13,4 +14,4 @@ pub mod names;
 pub use attachment::{Attachment, ATTACHMENT_LEN};
 pub use cdr::CdrError;
 pub use msgs::Message;
-pub use names::{data_key, dds_type_name, qualify, type_hash, Distro, KeyStyle};
+pub use names::{bridge_key, data_key, dds_type_name, qualify, type_hash, Distro, KeyStyle};

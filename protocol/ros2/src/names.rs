@@ -119,6 +119,19 @@ pub fn qualify(namespace: &str, name: &str) -> String {
     }
 }
 
+/// zenoh-bridge-ros2dds' key for `topic` on a robot whose bridge runs with `--namespace
+/// namespace`: the bridge puts its namespace before every topic, absolute ones (`/clock`,
+/// `/amcl_pose`) included. A robot whose own ROS namespace holds its topics, bridged at `/`,
+/// is `namespace` "/" with the topics written `robot3/scan`.
+pub fn bridge_key(namespace: &str, topic: &str) -> String {
+    let (ns, t) = (namespace.trim_matches('/'), topic.trim_start_matches('/'));
+    if ns.is_empty() {
+        t.to_string()
+    } else {
+        format!("{ns}/{t}")
+    }
+}
+
 /// The data key of a fully qualified topic.
 pub fn data_key(
     style: KeyStyle,
@@ -168,6 +181,9 @@ mod tests {
             ),
             "bot2/odom"
         );
+        assert_eq!(bridge_key("/robot3", "/clock"), "robot3/clock");
+        assert_eq!(bridge_key("robot3", "scan"), "robot3/scan");
+        assert_eq!(bridge_key("/", "/clock"), "clock");
         assert_eq!(qualify("robot3", "scan"), "/robot3/scan");
         assert_eq!(qualify("/", "scan"), "/scan");
         assert_eq!(qualify("robot3", "/clock"), "/clock");

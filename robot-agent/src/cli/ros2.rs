@@ -28,7 +28,11 @@ pub struct Ros2Args {
     pub camera: String,
     #[arg(long = "ros-cmd-vel-topic", default_value = "cmd_vel")]
     pub cmd_vel: String,
+    /// The frame_id of TwistStamped commands (REP-105's robot frame).
+    #[arg(long = "ros-cmd-frame", default_value = "base_link")]
+    pub cmd_frame: String,
     /// Simulated time, when the robot runs on it (stamps of 0 are replaced by its latest value).
+    /// With --ros-keys bridge, absolute topics get the bridge's namespace too (robot3/clock).
     #[arg(long = "ros-clock-topic", default_value = "/clock")]
     pub clock: String,
     /// Take the pose from this geometry_msgs/PoseWithCovarianceStamped topic (AMCL's

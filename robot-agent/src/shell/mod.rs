@@ -187,15 +187,33 @@ pub async fn run(
     // The receivers outlive the loop: a callback that fires while the agent stops finds its
     // slot or inbox still there (nothing is counted as shed that was not).
     let (mut sensors_rx, mut camera_rx, mut in_rx) = (sensors_rx, camera_rx, in_rx);
-    agent
-        .run(radio, &mut sensors_rx, &mut camera_rx, &mut in_rx)
-        .await?;
+    let failed = link.ros2.as_ref().and_then(ros2::Ros2Body::failed);
+    tokio::select! {
+        ran = agent.run(radio, &mut sensors_rx, &mut camera_rx, &mut in_rx) => ran?,
+        why = body_failed(failed) => anyhow::bail!("the ROS 2 robot cannot take commands: {why}"),
+    }
     let mut stats = agent.stop(tasks).await;
     stats.ros2 = link.ros2.as_ref().map(ros2::Ros2Body::stats);
     counters.snapshot(&mut stats);
     drop(link.subscribers);
     tracing::info!(?stats, "agent stopped");
     Ok(stats)
+}
+
+/// Why the body can no longer work (a ROS 2 robot whose cmd_vel takes another type); pending
+/// forever for a body that cannot fail so.
+async fn body_failed(failed: Option<watch::Receiver<Option<String>>>) -> String {
+    let Some(mut rx) = failed else {
+        return std::future::pending().await;
+    };
+    let why = match rx.wait_for(Option::is_some).await {
+        Ok(why) => why.clone(),
+        Err(_) => None,
+    };
+    match why {
+        Some(why) => why,
+        None => std::future::pending().await,
+    }
 }
 
 /// The agent's tasks, stopped in order when it stops.
@@ -323,7 +341,7 @@ async fn attach_body(
         BodyLink::Ros2(args) => {
             let b = ros2::Ros2Body::attach(session, id, args, sensors_tx, camera_tx).await?;
             Ok(BodyAttachment {
-                cmd_out: CmdOut::Ros2(b.cmd_publisher()),
+                cmd_out: CmdOut::Ros2(Box::new(b.cmd_publisher())),
                 subscribers: Vec::new(),
                 ros2: Some(b),
             })

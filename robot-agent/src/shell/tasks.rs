@@ -140,7 +140,7 @@ pub(super) async fn radio_outbox(
 /// Where commands go: the swarm's `cmd` key, or the ROS 2 robot's `cmd_vel`.
 pub(super) enum CmdOut {
     Native,
-    Ros2(ros2::CmdPublisher),
+    Ros2(Box<ros2::CmdPublisher>),
 }
 
 pub(super) async fn outbox(

@@ -3,6 +3,7 @@
 //! `cmd_vel`, over Zenoh as rmw_zenoh or zenoh-bridge-ros2dds lay it out. The agent also
 //! announces itself in the ROS graph (liveliness tokens), so `ros2 node list` shows it.
 
+mod cmd_type;
 pub mod convert;
 mod graph;
 
@@ -12,7 +13,8 @@ use serde::Serialize;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use swarm_ros2::msgs::{self, Message};
-use swarm_ros2::{data_key, qualify, Attachment, Distro, KeyStyle};
+use swarm_ros2::{announce, bridge_key, data_key, dds_type_name, qualify};
+use swarm_ros2::{Attachment, Distro, KeyStyle};
 use swarm_zenoh::ros2::{system_time_ns, RosPublisher};
 use tokio::sync::watch;
 use zenoh::Session;
@@ -35,7 +37,13 @@ pub struct Ros2Stats {
     pub scans_without_pose: u64,
     /// rmw_zenoh samples without a valid 33-byte attachment (accepted; counted).
     pub without_attachment: u64,
+    /// `/clock` samples taken.
+    pub clocks_received: u64,
+    /// Commands published to a subscriber that announced itself (an rmw_zenoh subscription
+    /// token or a bridge route of the type sent).
     pub commands_sent: u64,
+    /// Commands published while no subscriber had announced itself: nobody may take them.
+    pub commands_unannounced: u64,
     pub bytes_sent: u64,
 }
 
@@ -48,7 +56,9 @@ struct Counters {
     nan: AtomicU64,
     no_pose: AtomicU64,
     no_attachment: AtomicU64,
+    clocks: AtomicU64,
     commands: AtomicU64,
+    unannounced: AtomicU64,
     bytes_out: AtomicU64,
 }
 
@@ -71,20 +81,33 @@ pub struct Ros2Body {
     counters: Arc<Counters>,
     /// The `cmd_vel` publisher's GID (rmw_zenoh's: XXH3 of its liveliness token).
     cmd_gid: [u8; 16],
+    /// What the robot's `cmd_vel` subscriber announced.
+    cmd_type: Option<cmd_type::Watch>,
     /// What the subscriptions and tokens need to stay alive.
     _held: Vec<zenoh::pubsub::Subscriber<()>>,
     _tokens: Vec<zenoh::liveliness::LivelinessToken>,
 }
 
 impl Ros2Body {
+    /// The key the agent subscribes `topic` on. Without --ros-distro, rmw_zenoh keys take any
+    /// type hash (a Humble robot's `TypeHashNotSupported` as well as Jazzy's).
     fn key(&self, topic: &str, ros_type: &str) -> String {
-        data_key(
-            self.style,
-            self.domain,
-            &qualify(&self.namespace, topic),
-            ros_type,
-            self.distro,
-        )
+        match self.style {
+            KeyStyle::Bridge => bridge_key(&self.namespace, topic),
+            KeyStyle::Rmw if self.args.graph.distro.is_none() => format!(
+                "{}/{}/{}/*",
+                self.domain,
+                qualify(&self.namespace, topic).trim_start_matches('/'),
+                dds_type_name(ros_type)
+            ),
+            KeyStyle::Rmw => data_key(
+                self.style,
+                self.domain,
+                &qualify(&self.namespace, topic),
+                ros_type,
+                self.distro,
+            ),
+        }
     }
 
     /// Subscribe to the robot's topics, feeding `sensors` and `camera`; announce the node.
@@ -104,6 +127,7 @@ impl Ros2Body {
             args: args.clone(),
             counters: Arc::default(),
             cmd_gid: gid(id),
+            cmd_type: None,
             _held: Vec::new(),
             _tokens: Vec::new(),
         };
@@ -160,9 +184,10 @@ impl Ros2Body {
             Ok(())
         })
         .await?;
-        let l = latest.clone();
+        let (l, c) = (latest.clone(), body.counters.clone());
         body.on::<msgs::Clock>(session, &args.clock, move |m| {
             l.lock().expect("latest").clock = Some(convert::stamp(m.clock)?);
+            c.clocks.fetch_add(1, Ordering::Relaxed);
             Ok(())
         })
         .await?;
@@ -187,6 +212,14 @@ impl Ros2Body {
             body._tokens = swarm_zenoh::ros2::declare_tokens(session, &tokens).await?;
             body.cmd_gid = cmd_gid;
         }
+        let announced = match body.style {
+            KeyStyle::Bridge => announce::bridge_subscribers(&body.key(&args.cmd_vel, "")),
+            KeyStyle::Rmw => {
+                announce::rmw_subscribers(body.domain, &qualify(&body.namespace, &args.cmd_vel))
+            }
+        };
+        body.cmd_type =
+            Some(cmd_type::Watch::start(session, announced, args.graph.distro_given()).await?);
         tracing::info!(
             namespace = %body.namespace,
             distro = body.distro.as_str(),
@@ -242,21 +275,33 @@ impl Ros2Body {
 
     /// The publisher of the robot's `cmd_vel`.
     pub fn cmd_publisher(&self) -> CmdPublisher {
-        let stamped = self.distro.stamped_cmd_vel();
-        let ros_type = if stamped {
-            msgs::TwistStamped::TYPE
-        } else {
-            msgs::Twist::TYPE
+        let choice = self
+            .cmd_type
+            .as_ref()
+            .map(|w| w.choice.clone())
+            .expect("attached");
+        let now = choice.lock().expect("choice").clone();
+        let layout = CmdLayout {
+            style: self.style,
+            domain: self.domain,
+            distro: self.distro,
+            topic: qualify(&self.namespace, &self.args.cmd_vel),
+            key: self.key(&self.args.cmd_vel, msgs::Twist::TYPE),
+            gid: self.cmd_gid,
         };
         CmdPublisher {
-            publisher: RosPublisher::new(
-                self.key(&self.args.cmd_vel, ros_type),
-                self.cmd_gid,
-                self.style == KeyStyle::Rmw,
-            ),
-            stamped,
+            publisher: layout.publisher(&now),
+            sending: now,
+            choice,
+            layout,
+            frame: self.args.cmd_frame.clone(),
             counters: self.counters.clone(),
         }
+    }
+
+    /// Resolves with why the robot cannot take any command the agent could send.
+    pub fn failed(&self) -> Option<watch::Receiver<Option<String>>> {
+        self.cmd_type.as_ref().map(|w| w.fatal.clone())
     }
 
     pub fn stats(&self) -> Ros2Stats {
@@ -270,7 +315,9 @@ impl Ros2Body {
             nan_beams: g(&c.nan),
             scans_without_pose: g(&c.no_pose),
             without_attachment: g(&c.no_attachment),
+            clocks_received: g(&c.clocks),
             commands_sent: g(&c.commands),
+            commands_unannounced: g(&c.unannounced),
             bytes_sent: g(&c.bytes_out),
         }
     }
@@ -330,15 +377,67 @@ fn gid(id: RobotId) -> [u8; 16] {
     g
 }
 
-/// Turns the brain's commands into `cmd_vel` samples.
+/// Where `cmd_vel` goes, for either type.
+struct CmdLayout {
+    style: KeyStyle,
+    domain: u32,
+    distro: Distro,
+    /// Fully qualified.
+    topic: String,
+    /// The bridge's key (the same for both types).
+    key: String,
+    gid: [u8; 16],
+}
+
+impl CmdLayout {
+    /// rmw_zenoh's key names the type and its hash (the announced one if a subscriber gave it).
+    fn publisher(&self, choice: &cmd_type::Choice) -> RosPublisher {
+        let ros_type = if choice.stamped() {
+            msgs::TwistStamped::TYPE
+        } else {
+            msgs::Twist::TYPE
+        };
+        let key = match (self.style, choice) {
+            (KeyStyle::Bridge, _) => self.key.clone(),
+            (
+                KeyStyle::Rmw,
+                cmd_type::Choice::Announced {
+                    hash: Some(hash), ..
+                },
+            ) => format!(
+                "{}/{}/{}/{hash}",
+                self.domain,
+                self.topic.trim_start_matches('/'),
+                dds_type_name(ros_type)
+            ),
+            (KeyStyle::Rmw, _) => {
+                data_key(self.style, self.domain, &self.topic, ros_type, self.distro)
+            }
+        };
+        RosPublisher::new(key, self.gid, self.style == KeyStyle::Rmw)
+    }
+}
+
+/// Turns the brain's commands into `cmd_vel` samples, of the type the robot's subscriber takes.
 pub struct CmdPublisher {
     publisher: RosPublisher,
-    stamped: bool,
+    /// What `publisher` sends.
+    sending: cmd_type::Choice,
+    /// What the subscribers announced last.
+    choice: Arc<Mutex<cmd_type::Choice>>,
+    layout: CmdLayout,
+    frame: String,
     counters: Arc<Counters>,
 }
 
 impl CmdPublisher {
     pub async fn publish(&mut self, session: &Session, c: &Command) -> anyhow::Result<()> {
+        let now = self.choice.lock().expect("choice").clone();
+        if now != self.sending {
+            self.publisher = self.layout.publisher(&now);
+            tracing::info!(key = %self.publisher.key, choice = ?now, "cmd_vel follows its subscriber");
+            self.sending = now;
+        }
         let twist = msgs::Twist {
             linear: msgs::Vector3 {
                 x: c.velocity.linear,
@@ -349,11 +448,11 @@ impl CmdPublisher {
                 ..Default::default()
             },
         };
-        let payload = if self.stamped {
+        let payload = if self.sending.stamped() {
             msgs::TwistStamped {
                 header: msgs::Header {
                     stamp: msgs::Time::from_nanos(c.at.0 as i64 * 1_000_000),
-                    frame_id: String::new(),
+                    frame_id: self.frame.clone(),
                 },
                 twist,
             }
@@ -361,7 +460,11 @@ impl CmdPublisher {
         } else {
             twist.to_cdr()
         };
-        self.counters.commands.fetch_add(1, Ordering::Relaxed);
+        let counter = match self.sending {
+            cmd_type::Choice::Announced { .. } => &self.counters.commands,
+            cmd_type::Choice::Unannounced { .. } => &self.counters.unannounced,
+        };
+        counter.fetch_add(1, Ordering::Relaxed);
         self.counters
             .bytes_out
             .fetch_add(payload.len() as u64, Ordering::Relaxed);

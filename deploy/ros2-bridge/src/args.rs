@@ -1,0 +1,97 @@
+//! The bridge's flags: the swarm's Zenoh flags, and the ROS side of the plugin's configuration.
+
+use clap::{Parser, ValueEnum};
+use swarm_args::ZenohArgs;
+
+/// Bridge a robot's ROS 2 topics (DDS) to the swarm's Zenoh network.
+#[derive(Parser, Debug)]
+#[command(version, about, long_about = None)]
+pub struct BridgeArgs {
+    /// The ROS namespace the robot's topics get on Zenoh (`cmd_vel` becomes `robot3/cmd_vel`).
+    /// Absolute topics (`/clock`) get it too.
+    #[arg(long, default_value = "/")]
+    pub namespace: String,
+    /// The DDS domain (default: $ROS_DOMAIN_ID, else 0).
+    #[arg(long)]
+    pub domain: Option<u32>,
+    /// The robot's ROS 2 distribution: Humble speaks its types without hashes, Jazzy and later with.
+    #[arg(long, value_enum, default_value_t = Distro::Jazzy, env = "ROS_DISTRO")]
+    pub ros_distro: Distro,
+    /// How far DDS discovery reaches (default: $ROS_AUTOMATIC_DISCOVERY_RANGE, else SUBNET).
+    #[arg(long, value_enum)]
+    pub discovery_range: Option<DiscoveryRange>,
+    /// Only bridge topics whose ROS name matches one of these regular expressions (publishers and
+    /// subscribers alike; default: all).
+    #[arg(long, value_delimiter = ',')]
+    pub allow: Vec<String>,
+    #[command(flatten)]
+    pub zenoh: ZenohArgs,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Distro {
+    Humble,
+    Iron,
+    Jazzy,
+    Kilted,
+    Rolling,
+}
+
+impl Distro {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Distro::Humble => "humble",
+            Distro::Iron => "iron",
+            Distro::Jazzy => "jazzy",
+            Distro::Kilted => "kilted",
+            Distro::Rolling => "rolling",
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+#[value(rename_all = "SCREAMING_SNAKE_CASE")]
+pub enum DiscoveryRange {
+    Off,
+    Localhost,
+    Subnet,
+    SystemDefault,
+}
+
+impl BridgeArgs {
+    /// The namespace as the plugin wants it (`/robot3`), or why it is not one.
+    pub fn ros_namespace(&self) -> anyhow::Result<String> {
+        let ns = format!("/{}", self.namespace.trim_matches('/'));
+        anyhow::ensure!(
+            ns.chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '/')
+                && !ns.contains("//"),
+            "--namespace {:?}: a ROS namespace holds only letters, digits, '_' and '/'",
+            self.namespace
+        );
+        Ok(ns)
+    }
+
+    /// The plugin's settings (`plugins/ros2dds/<key>` = JSON5 value) these flags give.
+    pub fn plugin_settings(&self) -> anyhow::Result<Vec<(&'static str, String)>> {
+        let mut out = vec![("namespace", format!("{:?}", self.ros_namespace()?))];
+        if let Some(d) = self.domain {
+            out.push(("domain", d.to_string()));
+        }
+        if let Some(r) = self.discovery_range {
+            let name = r.to_possible_value().expect("no variant is skipped");
+            out.push((
+                "ros_automatic_discovery_range",
+                format!("{:?}", name.get_name()),
+            ));
+        }
+        if !self.allow.is_empty() {
+            let list = serde_json::to_string(&self.allow).expect("strings serialise");
+            out.push((
+                "allow",
+                format!("{{publishers: {list}, subscribers: {list}}}"),
+            ));
+        }
+        Ok(out)
+    }
+}

@@ -1,0 +1,257 @@
+//! `robot-agent --body ros2 --ros-keys bridge` against a real ROS 2 stack: an rclpy TurtleBot
+//! (`tests/ros2_real/turtlebot_rclpy.py`) over Fast DDS, from the ros-jazzy-* wheels, bridged to
+//! Zenoh by `swarm-ros2-bridge` (eclipse-zenoh's zenoh-plugin-ros2dds, CycloneDDS underneath),
+//! with namespace `robot3`, the per-robot layout the docs recommend.
+//!
+//! Everything runs inside a network namespace this test makes, holding only lo, with DDS
+//! discovery kept to localhost: no DDS packet leaves it. Needs root (CI is root); elsewhere the
+//! test says SKIPPED.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::OnceLock;
+use swarm_tests::{bin, venv, Reaper};
+
+/// The ROS 2 Jazzy wheels the node needs (rclpy 7.1, Fast DDS 2.14), pinned.
+const ROS_WHEELS: [&str; 6] = [
+    "ros-jazzy-rclpy==7.1.6",
+    "ros-jazzy-rmw-fastrtps-cpp==8.4.3",
+    "ros-jazzy-geometry-msgs==5.3.6",
+    "ros-jazzy-nav-msgs==5.3.6",
+    "ros-jazzy-sensor-msgs==5.3.6",
+    "ros-jazzy-rosgraph-msgs==2.0.3",
+];
+
+fn ros_python() -> Option<PathBuf> {
+    static VENV: OnceLock<Option<PathBuf>> = OnceLock::new();
+    VENV.get_or_init(|| venv("ros2-real-venv", &ROS_WHEELS))
+        .clone()
+}
+
+/// A network namespace holding only lo, removed on drop (with whatever still runs in it).
+struct Netns(String);
+
+impl Netns {
+    fn create(tag: &str) -> Option<Netns> {
+        // SAFETY: geteuid has no preconditions.
+        if unsafe { libc::geteuid() } != 0 {
+            eprintln!("SKIPPED: needs root (a network namespace of its own for DDS)");
+            return None;
+        }
+        let name = format!("swarm-ros2-{tag}-{}", std::process::id());
+        let ip = |args: &[&str]| {
+            let o = Command::new("ip").args(args).output().expect("running ip");
+            assert!(
+                o.status.success(),
+                "ip {args:?}: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+        };
+        let _ = Command::new("ip").args(["netns", "del", &name]).output();
+        ip(&["netns", "add", &name]);
+        let ns = Netns(name);
+        ip(&["netns", "exec", &ns.0, "ip", "link", "set", "lo", "up"]);
+        Some(ns)
+    }
+
+    /// `program` to be run inside, with DDS discovery kept to this host.
+    fn command(&self, program: impl AsRef<std::ffi::OsStr>) -> Command {
+        let mut c = Command::new("ip");
+        c.args(["netns", "exec", &self.0])
+            .arg(program)
+            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+            .env("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+            .env("RUST_LOG", "warn");
+        c
+    }
+}
+
+impl Drop for Netns {
+    fn drop(&mut self) {
+        let _ = Command::new("ip").args(["netns", "del", &self.0]).output();
+    }
+}
+
+struct Outcome {
+    robot: serde_json::Value,
+    /// The agent's statistics, if it ran to the end.
+    agent: Option<serde_json::Value>,
+    agent_stderr: String,
+}
+
+/// The rclpy robot subscribing `cmd_type`, its bridge on `distro`, the agent with
+/// `--ros-distro agent_distro` (None: left out).
+fn drive(
+    tag: &str,
+    cmd_type: &str,
+    distro: &str,
+    agent_distro: Option<&str>,
+    clock: bool,
+) -> Option<Outcome> {
+    let py = ros_python()?;
+    let ns = Netns::create(tag)?;
+    // The namespace is ours alone: the router's port cannot be taken.
+    let endpoint = "tcp/127.0.0.1:7447";
+    let _router = Reaper(
+        ns.command(bin("swarm"))
+            .args(["router", "--listen", endpoint])
+            .stdout(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    let _bridge = Reaper(
+        ns.command(bin("swarm-ros2-bridge"))
+            .args(["--namespace", "robot3", "--connect", endpoint])
+            .args(["--discovery-range", "LOCALHOST", "--ros-distro", distro])
+            .stdout(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    let mut agent = ns.command(bin("robot-agent"));
+    if let Some(d) = agent_distro {
+        agent.args(["--ros-distro", d]);
+    }
+    let mut agent = Reaper(
+        agent
+            .args(["--connect", endpoint, "--run", "rosreal", "--id", "3"])
+            .args([
+                "--body",
+                "ros2",
+                "--ros-keys",
+                "bridge",
+                "--ros-namespace",
+                "robot3",
+            ])
+            .args(["--ros-start-pose", "7,4.5,0", "--stats-json"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("ros2_real/turtlebot_rclpy.py");
+    let mut robot = ns.command(&py);
+    robot
+        .arg(script)
+        .args(["--cmd-type", cmd_type, "--seconds", "15"]);
+    if clock {
+        robot.arg("--clock");
+    }
+    let o = robot.output().unwrap();
+    assert!(
+        o.status.success(),
+        "the rclpy robot failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    // The last line is the node's report (Fast DDS may log on stdout before it).
+    let robot: serde_json::Value = String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .rev()
+        .find_map(|l| serde_json::from_str(l).ok())
+        .unwrap_or_else(|| panic!("no report from the rclpy robot: {o:?}"));
+    // SAFETY: signalling our own child (`ip netns exec` became the agent).
+    unsafe {
+        libc::kill(agent.0.id() as i32, libc::SIGTERM);
+    }
+    let (stdout, stderr) = (
+        agent.0.stdout.take().unwrap(),
+        agent.0.stderr.take().unwrap(),
+    );
+    let status = agent.0.wait().unwrap();
+    let lines = std::io::read_to_string(stdout).unwrap();
+    let agent_stderr = std::io::read_to_string(stderr).unwrap();
+    let agent = status.success().then(|| {
+        lines
+            .lines()
+            .rev()
+            .find_map(|l| serde_json::from_str(l).ok())
+            .expect("the agent's statistics")
+    });
+    Some(Outcome {
+        robot,
+        agent,
+        agent_stderr,
+    })
+}
+
+/// It drove the real robot: commands arrived, it turned away from the wall it faced, never hit
+/// it, and nothing it received was refused.
+fn check(tag: &str, cmd_type: &str, distro: &str, agent_distro: Option<&str>, clock: bool) {
+    let Some(Outcome {
+        robot,
+        agent,
+        agent_stderr,
+    }) = drive(tag, cmd_type, distro, agent_distro, clock)
+    else {
+        return;
+    };
+    let agent = agent.unwrap_or_else(|| panic!("the agent failed: {agent_stderr}"));
+    let ros = &agent["ros2"];
+    let all = format!("robot: {robot}\nagent: {agent}");
+    assert!(robot["commands"].as_u64().unwrap() > 20, "{all}");
+    assert!(
+        ros["commands_sent"].as_u64().unwrap() >= robot["commands"].as_u64().unwrap(),
+        "{all}"
+    );
+    assert!(
+        robot["max_heading_change"].as_f64().unwrap() > 1.0,
+        "never turned: {all}"
+    );
+    assert!(
+        robot["min_distance_to_wall"].as_f64().unwrap() > 0.1,
+        "hit the wall: {all}"
+    );
+    for refused in ["rejected_cdr", "rejected_values"] {
+        assert_eq!(ros[refused], 0, "{refused}: {all}");
+    }
+    if cmd_type == "twist-stamped" {
+        assert_eq!(
+            robot["frame_ids"],
+            serde_json::json!(["base_link"]),
+            "{all}"
+        );
+    }
+    if clock {
+        // /clock reached the agent as robot3/clock, and its time is what commands carry.
+        assert!(ros["clocks_received"].as_u64().unwrap() > 50, "{all}");
+        if cmd_type == "twist-stamped" {
+            let (first, last) = (
+                robot["first_stamp_s"].as_f64().unwrap(),
+                robot["last_stamp_s"].as_f64().unwrap(),
+            );
+            let end = robot["sim_clock_end_s"].as_f64().unwrap();
+            assert!(
+                (1000.0..=end).contains(&first) && (first..=end).contains(&last),
+                "stamps not on /clock: {all}"
+            );
+        }
+    }
+}
+
+#[test]
+fn jazzy_twist_stamped_with_clock() {
+    check("js", "twist-stamped", "jazzy", Some("jazzy"), true);
+}
+
+/// A Humble-style robot (Twist; the wheels are Jazzy's, so the bridge is too) with the agent
+/// left to find the type: it adopts the bridge's announced route type.
+#[test]
+fn humble_style_twist_adopted() {
+    check("ht", "twist", "jazzy", None, false);
+}
+
+/// The wrong type fixed by --ros-distro: the agent stops naming both, instead of sending into
+/// the void (what it did before: 0 of 38 commands arrived).
+#[test]
+fn distro_mismatch_stops_the_agent() {
+    let Some(o) = drive("mm", "twist", "jazzy", Some("jazzy"), false) else {
+        return;
+    };
+    assert!(o.agent.is_none(), "the agent ran on: {:?}", o.agent);
+    let e = &o.agent_stderr;
+    assert!(
+        e.contains("sends cmd_vel as geometry_msgs/msg/TwistStamped")
+            && e.contains("takes geometry_msgs/msg/Twist:"),
+        "{e}"
+    );
+    assert_eq!(o.robot["commands"], 0, "{}", o.robot);
+}
