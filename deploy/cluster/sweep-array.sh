@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Written by `swarm cluster --shards 10 --image swarm:latest -- calibrate`.
-# One array task per slice of the grid, all into out/shards; then the merge:
+# One array task per slice of the grid, all into out/shards; then the merge, which runs
+# whatever the tasks did and names any shard that failed (afterok would leave it pending):
 #   apptainer build swarm.sif docker-daemon://swarm:latest
-#   mkdir -p out/shards && job=$(sbatch --parsable deploy/cluster/sweep-array.sh)
-#   sbatch --dependency=afterok:$job --wrap "apptainer exec swarm.sif swarm calibrate --merge out/shards --out out/sweep"
+#   mkdir -p out/shards && job=$(sbatch --parsable sweep-array.sh)
+#   sbatch --dependency=afterany:$job sweep-merge.sh
 #SBATCH --job-name=swarm-sweep
 #SBATCH --array=0-9
 #SBATCH --cpus-per-task=2

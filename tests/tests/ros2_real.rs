@@ -255,3 +255,103 @@ fn distro_mismatch_stops_the_agent() {
     );
     assert_eq!(o.robot["commands"], 0, "{}", o.robot);
 }
+
+/// The simulated fleet seen from ROS 2: `swarm run --body ros2 --ros-keys bridge` (the world
+/// posing as bridged TurtleBots, agents driving them, the face service identifying), one
+/// `swarm-ros2-bridge` at namespace `/`, and an rclpy observer reading every robot's odometry,
+/// scan and cmd_vel over DDS, as `ros2 topic echo` would.
+#[test]
+fn the_fleet_seen_from_ros2() {
+    let Some(py) = ros_python() else { return };
+    let Some(ns) = Netns::create("fleet") else {
+        return;
+    };
+    // The face models, fetched here: the namespace has no way out.
+    let fetched = Command::new(bin("swarm"))
+        .args(["models", "fetch"])
+        .output()
+        .unwrap();
+    assert!(
+        fetched.status.success(),
+        "{}",
+        String::from_utf8_lossy(&fetched.stderr)
+    );
+    let robots = 3;
+    let out = std::env::temp_dir().join(format!("swarm-ros2-fleet-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let mut run = Reaper(
+        ns.command(bin("swarm"))
+            .args([
+                "run",
+                "--no-viewer",
+                "--body",
+                "ros2",
+                "--ros-keys",
+                "bridge",
+            ])
+            .args(["--perception", "images", "--robots", &robots.to_string()])
+            .args(["--duration", "80", "--speed", "2", "--seed", "4"])
+            .args(["--router-port", "7447", "--out"])
+            .arg(&out)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
+    let _bridge = Reaper(
+        ns.command(bin("swarm-ros2-bridge"))
+            .args(["--namespace", "/", "--connect", "tcp/127.0.0.1:7447"])
+            .args([
+                "--discovery-range",
+                "LOCALHOST",
+                "--allow",
+                "/robot[0-9]+/.*",
+            ])
+            .stdout(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("ros2_real/fleet_observer.py");
+    let o = ns
+        .command(&py)
+        .arg(script)
+        .args(["--robots", &robots.to_string(), "--seconds", "25"])
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "the observer failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let seen: serde_json::Value = String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .rev()
+        .find_map(|l| serde_json::from_str(l).ok())
+        .unwrap_or_else(|| panic!("no report from the observer: {o:?}"));
+    let status = run.0.wait().unwrap();
+    let stderr = std::io::read_to_string(run.0.stderr.take().unwrap()).unwrap();
+    assert!(status.success(), "swarm run failed: {stderr}");
+    for r in 0..robots {
+        let s = &seen[r.to_string()];
+        // At 2x for 25 s: odometry 10 Hz simulated, scans and commands likewise.
+        assert!(s["odom"].as_u64().unwrap() > 100, "robot {r}: {seen}");
+        assert!(s["scan"].as_u64().unwrap() > 50, "robot {r}: {seen}");
+        assert!(s["beams"].as_u64().unwrap() > 10, "robot {r}: {seen}");
+        assert!(s["cmd_vel"].as_u64().unwrap() > 100, "robot {r}: {seen}");
+        assert!(
+            s["travelled"].as_f64().unwrap() > 1.0,
+            "robot {r} never moved: {seen}"
+        );
+        let speed = s["max_speed"].as_f64().unwrap();
+        assert!(speed > 0.0 && speed < 1.0, "robot {r}: {seen}");
+    }
+    let stats: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("processes.json")).unwrap())
+            .unwrap();
+    for r in 0..robots {
+        let ros = &stats[format!("robot-{r}")]["ros2"];
+        assert!(ros["clocks_received"].as_u64().unwrap() > 100, "{ros}");
+        assert_eq!(ros["rejected_cdr"], 0, "{ros}");
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -16,16 +16,17 @@ pub struct ExperimentArgs {
     /// Output directory.
     #[arg(long, default_value = "out/experiment")]
     pub out: PathBuf,
-    /// Runs per (environment, swarm size).
+    /// Runs per (environment, swarm size) [default: the preset's: 5; quick 2].
     #[arg(long)]
     pub runs: Option<usize>,
-    /// Run length, simulated seconds.
+    /// Run length, simulated seconds [default: 600].
     #[arg(long)]
     pub duration: Option<f64>,
-    /// Swarm sizes, comma-separated.
+    /// Swarm sizes, comma-separated [default: the preset's: 4,8,12; quick 4,12].
     #[arg(long, value_delimiter = ',')]
     pub robots: Option<Vec<usize>>,
-    /// Built-in environments (A, B, C, D), comma-separated.
+    /// Built-in environments (A, B, C, D), comma-separated [default: the preset's: A,B,C,D;
+    /// quick A].
     #[arg(long, value_delimiter = ',')]
     pub env: Option<Vec<String>>,
     /// Floor plans from TOML files instead of built-in environments (repeatable).

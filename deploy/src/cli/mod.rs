@@ -14,7 +14,9 @@ mod run;
 pub use chaos::ChaosArgs;
 pub use experiment::ExperimentArgs;
 pub use model::{GeometryArgs, ModelArgs, Threads};
-pub use ops::{CertsAction, CertsArgs, ClusterArgs, ComposeArgs, KeepupArgs, NetArgs, ReportArgs};
+pub use ops::{
+    CertsAction, CertsArgs, ClusterArgs, ComposeArgs, KeepupArgs, NetArgs, ReportArgs, Runner,
+};
 pub use parameters::parameter_table;
 pub use presets::{Against, Preset, SweepArgs, CALIBRATED_FLAGS};
 pub use run::{BodyArgs, BodyKindArg, RunCommandArgs};

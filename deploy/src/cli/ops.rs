@@ -61,10 +61,21 @@ pub struct ClusterArgs {
     pub image: String,
     #[arg(long, default_value = "out/cluster")]
     pub out: PathBuf,
+    /// How a Slurm task runs `swarm`: through Apptainer from the image (a real cluster), or the
+    /// binary itself (`$SWARM_BIN`, else `swarm` on PATH: a cluster whose nodes have it installed).
+    #[arg(long, value_enum, default_value_t = Runner::Apptainer)]
+    pub runner: Runner,
     /// The sweep every shard runs, after `--` (default: calibrate), e.g. `-- sweep --grid
     /// door-width=1,2`.
     #[arg(last = true)]
     pub sweep: Vec<String>,
+}
+
+/// How a Slurm task runs `swarm`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Runner {
+    Apptainer,
+    Local,
 }
 
 #[derive(Debug, Args)]

@@ -6,6 +6,7 @@ use crate::cli::ChaosArgs;
 use crate::cli::{
     BenchSimArgs, BodyKindArg, CertsArgs, ClusterArgs, ComposeArgs, KeepupArgs, NetArgs, ReportArgs,
 };
+use anyhow::Context;
 
 /// Run `f` on a multi-threaded runtime of its own.
 pub fn block_on<F: std::future::Future<Output = anyhow::Result<()>>>(f: F) -> anyhow::Result<()> {
@@ -111,13 +112,17 @@ pub fn cluster(a: &ClusterArgs) -> anyhow::Result<()> {
         sweep[0]
     );
     std::fs::create_dir_all(&a.out)?;
-    for (name, text) in crate::sweep::cluster::files(a.shards, &a.image, &sweep) {
-        std::fs::write(a.out.join(name), text)?;
+    let runner = match a.runner {
+        crate::cli::Runner::Apptainer => crate::sweep::cluster::Runner::Apptainer(&a.image),
+        crate::cli::Runner::Local => crate::sweep::cluster::Runner::Local,
+    };
+    let files = crate::sweep::cluster::files(a.shards, &a.image, runner, &sweep);
+    for (name, text) in &files {
+        std::fs::write(a.out.join(name), text)
+            .with_context(|| format!("writing {}", a.out.join(name).display()))?;
     }
-    println!(
-        "wrote {}/{{sweep-job.yaml,sweep-merge.yaml,sweep-array.sh}}",
-        a.out.display()
-    );
+    let names: Vec<&str> = files.iter().map(|(n, _)| *n).collect();
+    println!("wrote {}/{{{}}}", a.out.display(), names.join(","));
     Ok(())
 }
 

@@ -128,8 +128,9 @@ fn report_context(
     let plan = &spec.plan;
     let body = if args.body.ros2() {
         format!(
-            "ROS 2 ({:?}, {:?} keys)",
-            args.body.graph.distro, args.body.graph.keys
+            "ROS 2 ({}, {:?} keys)",
+            args.body.graph.distro().as_str(),
+            args.body.graph.keys
         )
     } else {
         "native".into()

@@ -57,17 +57,50 @@ pub fn kubernetes_merge(shards: usize, image: &str, sweep: &[String]) -> String 
     )
 }
 
-/// The Slurm array (task I = `SLURM_ARRAY_TASK_ID`), the image run through Apptainer.
-pub fn slurm_array(shards: usize, image: &str, sweep: &[String]) -> String {
+/// How a Slurm task runs `swarm`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Runner<'a> {
+    /// Through Apptainer, from the Docker image (`$SWARM_SIF`, else `swarm.sif`).
+    Apptainer(&'a str),
+    /// The binary on the node (`$SWARM_BIN`, else `swarm` on PATH).
+    Local,
+}
+
+impl Runner<'_> {
+    /// The words that start `swarm` in a task.
+    fn swarm(self) -> &'static str {
+        match self {
+            Runner::Apptainer(_) => "apptainer exec \"${SWARM_SIF:-swarm.sif}\" swarm",
+            Runner::Local => "\"${SWARM_BIN:-swarm}\"",
+        }
+    }
+    fn flags(self) -> String {
+        match self {
+            Runner::Apptainer(image) => format!("--image {image}"),
+            Runner::Local => "--runner local".into(),
+        }
+    }
+    fn build_step(self) -> String {
+        match self {
+            Runner::Apptainer(image) => {
+                format!("#   apptainer build swarm.sif docker-daemon://{image}\n")
+            }
+            Runner::Local => String::new(),
+        }
+    }
+}
+
+/// The Slurm array (task I = `SLURM_ARRAY_TASK_ID`): one slice of the grid per task.
+pub fn slurm_array(shards: usize, runner: Runner, sweep: &[String]) -> String {
     let words = sweep_words(sweep);
-    let command = sweep.first().map_or("sweep", String::as_str);
     format!(
         "#!/usr/bin/env bash\n\
-         # Written by `swarm cluster --shards {shards} --image {image} -- {words}`.\n\
-         # One array task per slice of the grid, all into out/shards; then the merge:\n\
-         #   apptainer build swarm.sif docker-daemon://{image}\n\
-         #   mkdir -p out/shards && job=$(sbatch --parsable deploy/cluster/sweep-array.sh)\n\
-         #   sbatch --dependency=afterok:$job --wrap \"apptainer exec swarm.sif swarm {command} --merge out/shards --out out/sweep\"\n\
+         # Written by `swarm cluster --shards {shards} {flags} -- {words}`.\n\
+         # One array task per slice of the grid, all into out/shards; then the merge, which runs\n\
+         # whatever the tasks did and names any shard that failed (afterok would leave it pending):\n\
+         {build}\
+         #   mkdir -p out/shards && job=$(sbatch --parsable sweep-array.sh)\n\
+         #   sbatch --dependency=afterany:$job sweep-merge.sh\n\
          #SBATCH --job-name=swarm-sweep\n\
          #SBATCH --array=0-{last}\n\
          #SBATCH --cpus-per-task=2\n\
@@ -76,17 +109,47 @@ pub fn slurm_array(shards: usize, image: &str, sweep: &[String]) -> String {
          #SBATCH --output=out/shards/%a.log\n\
          set -euo pipefail\n\
          mkdir -p out/shards\n\
-         exec apptainer exec \"${{SWARM_SIF:-swarm.sif}}\" swarm {words} --shard \"$SLURM_ARRAY_TASK_ID/{shards}\" --out out/shards\n",
+         exec {swarm} {words} --shard \"$SLURM_ARRAY_TASK_ID/{shards}\" --out out/shards\n",
+        flags = runner.flags(),
+        build = runner.build_step(),
+        swarm = runner.swarm(),
         last = shards.saturating_sub(1),
     )
 }
 
+/// The Slurm merge job, after the array (`--dependency=afterany`): the shards in out/shards
+/// joined into out/sweep, or a failure naming the missing ones.
+pub fn slurm_merge(shards: usize, runner: Runner, sweep: &[String]) -> String {
+    let words = sweep_words(sweep);
+    let command = sweep.first().map_or("sweep", String::as_str);
+    format!(
+        "#!/usr/bin/env bash\n\
+         # Written by `swarm cluster --shards {shards} {flags} -- {words}`.\n\
+         # Submit after sweep-array.sh: sbatch --dependency=afterany:$job sweep-merge.sh\n\
+         #SBATCH --job-name=swarm-sweep-merge\n\
+         #SBATCH --cpus-per-task=1\n\
+         #SBATCH --mem=1G\n\
+         #SBATCH --time=00:30:00\n\
+         #SBATCH --output=out/merge.log\n\
+         set -euo pipefail\n\
+         exec {swarm} {command} --merge out/shards --out out/sweep\n",
+        flags = runner.flags(),
+        swarm = runner.swarm(),
+    )
+}
+
 /// The files of `deploy/cluster/` as (name, text).
-pub fn files(shards: usize, image: &str, sweep: &[String]) -> Vec<(&'static str, String)> {
+pub fn files(
+    shards: usize,
+    image: &str,
+    runner: Runner,
+    sweep: &[String],
+) -> Vec<(&'static str, String)> {
     vec![
         ("sweep-job.yaml", kubernetes_job(shards, image, sweep)),
         ("sweep-merge.yaml", kubernetes_merge(shards, image, sweep)),
-        ("sweep-array.sh", slurm_array(shards, image, sweep)),
+        ("sweep-array.sh", slurm_array(shards, runner, sweep)),
+        ("sweep-merge.sh", slurm_merge(shards, runner, sweep)),
     ]
 }
 
@@ -95,7 +158,13 @@ mod tests {
     use super::*;
 
     fn calibrate() -> Vec<(&'static str, String)> {
-        files(10, "swarm:latest", &["calibrate".to_string()])
+        let image = "swarm:latest";
+        files(
+            10,
+            image,
+            Runner::Apptainer(image),
+            &["calibrate".to_string()],
+        )
     }
 
     #[test]
@@ -104,6 +173,7 @@ mod tests {
             include_str!("../../cluster/sweep-job.yaml"),
             include_str!("../../cluster/sweep-merge.yaml"),
             include_str!("../../cluster/sweep-array.sh"),
+            include_str!("../../cluster/sweep-merge.sh"),
         ];
         for ((name, text), file) in calibrate().iter().zip(checked_in) {
             assert_eq!(
@@ -174,18 +244,27 @@ mod tests {
     }
 
     #[test]
-    fn the_slurm_script_is_bash_and_an_array_of_the_shards() {
-        let script = &calibrate()[2].1;
-        assert!(script.contains("#SBATCH --array=0-9\n"));
-        assert!(script.contains("--shard \"$SLURM_ARRAY_TASK_ID/10\""));
-        let path = std::env::temp_dir().join(format!("swarm-slurm-{}.sh", std::process::id()));
-        std::fs::write(&path, script).unwrap();
-        let ok = std::process::Command::new("bash")
-            .arg("-n")
-            .arg(&path)
-            .status()
-            .unwrap();
-        let _ = std::fs::remove_file(&path);
-        assert!(ok.success(), "bash -n refuses the script");
+    fn the_slurm_scripts_are_bash_an_array_of_the_shards_and_its_merge() {
+        let sweep = ["calibrate".to_string()];
+        let local = slurm_array(10, Runner::Local, &sweep);
+        let files = calibrate();
+        let (array, merge) = (&files[2].1, &files[3].1);
+        assert!(array.contains("#SBATCH --array=0-9\n"));
+        assert!(array.contains("--shard \"$SLURM_ARRAY_TASK_ID/10\""));
+        assert!(array.contains("apptainer exec"));
+        assert!(local.contains("exec \"${SWARM_BIN:-swarm}\" calibrate --shard"));
+        assert!(!local.contains("apptainer"));
+        assert!(merge.contains("calibrate --merge out/shards --out out/sweep"));
+        for script in [array, merge, &local] {
+            let path = std::env::temp_dir().join(format!("swarm-slurm-{}.sh", std::process::id()));
+            std::fs::write(&path, script).unwrap();
+            let ok = std::process::Command::new("bash")
+                .arg("-n")
+                .arg(&path)
+                .status()
+                .unwrap();
+            let _ = std::fs::remove_file(&path);
+            assert!(ok.success(), "bash -n refuses {script}");
+        }
     }
 }

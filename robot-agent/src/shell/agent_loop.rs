@@ -160,6 +160,10 @@ impl AgentLoop {
     }
 
     fn on_camera(&mut self, mut frame: CameraFrame) {
+        if self.stats.sensor_readings == 0 {
+            self.stats.frames_before_first_reading += 1;
+            return;
+        }
         frame.taken_at = frame.taken_at.shifted_ms(self.clock_offset_ms);
         let event = Event::CameraFrame {
             frame_id: frame.frame_id,

@@ -111,6 +111,9 @@ pub struct AgentStats {
     /// Saves of the state file that failed (a full or broken disk); retried until one succeeds.
     pub state_save_failures: u64,
     pub clock_resets: u64,
+    /// Camera frames that came before the first sensor reading (the agent has no time or place
+    /// yet to give a sighting): dropped at start-up, not held against the camera's clock.
+    pub frames_before_first_reading: u64,
     /// How long gossip waited in the inbox before the brain merged it (microseconds).
     pub gossip_wait_us_p99: u64,
     pub gossip_wait_us_max: u64,
