@@ -328,6 +328,7 @@ fn the_fleet_seen_from_ros2() {
         .rev()
         .find_map(|l| serde_json::from_str(l).ok())
         .unwrap_or_else(|| panic!("no report from the observer: {o:?}"));
+    eprintln!("the observer saw: {seen}");
     let status = run.0.wait().unwrap();
     let stderr = std::io::read_to_string(run.0.stderr.take().unwrap()).unwrap();
     assert!(status.success(), "swarm run failed: {stderr}");
