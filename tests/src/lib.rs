@@ -144,3 +144,42 @@ pub fn venv(name: &str, packages: &[&str]) -> Option<PathBuf> {
     std::fs::write(&ready, wanted).expect("writing the venv's marker");
     Some(py)
 }
+
+/// The last line of `text` that is JSON: what a program reports on stdout after whatever its
+/// libraries logged there first.
+pub fn last_json(text: &[u8]) -> Option<serde_json::Value> {
+    String::from_utf8_lossy(text)
+        .lines()
+        .rev()
+        .find_map(|l| serde_json::from_str(l).ok())
+}
+
+/// Stop an agent started with `--stats-json` and piped stdout and stderr (SIGTERM), and collect
+/// what it said: its statistics if it exited cleanly (None if it failed), and its stderr.
+pub fn stop_agent(agent: &mut Reaper) -> (Option<serde_json::Value>, String) {
+    // SAFETY: signalling our own child.
+    unsafe {
+        libc::kill(agent.0.id() as i32, libc::SIGTERM);
+    }
+    let (stdout, stderr) = (
+        agent.0.stdout.take().expect("piped stdout"),
+        agent.0.stderr.take().expect("piped stderr"),
+    );
+    let status = agent.0.wait().expect("waiting for the agent");
+    let lines = std::io::read_to_string(stdout).expect("the agent's stdout");
+    let stderr = std::io::read_to_string(stderr).expect("the agent's stderr");
+    let stats = status
+        .success()
+        .then(|| last_json(lines.as_bytes()).expect("the agent's statistics"));
+    (stats, stderr)
+}
+
+/// The error an agent stops with on a ROS 2 robot whose cmd_vel takes Twist while it was told
+/// to send TwistStamped (`--ros-distro jazzy`): it names both types.
+pub fn assert_names_both_cmd_vel_types(stderr: &str) {
+    assert!(
+        stderr.contains("sends cmd_vel as geometry_msgs/msg/TwistStamped")
+            && stderr.contains("takes geometry_msgs/msg/Twist:"),
+        "{stderr}"
+    );
+}

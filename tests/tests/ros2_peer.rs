@@ -12,7 +12,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::OnceLock;
-use swarm_tests::{bin, free_port, venv, Reaper};
+use swarm_tests::{assert_names_both_cmd_vel_types, bin, free_port, stop_agent, venv, Reaper};
 
 /// The venv with the peer's packages (None: no python3 with venv here).
 fn python() -> Option<PathBuf> {
@@ -93,24 +93,7 @@ fn drive(distro: &str, agent_distro: Option<&str>, keys: &str) -> Option<Outcome
         String::from_utf8_lossy(&o.stderr)
     );
     let peer: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    // SAFETY: signalling our own child.
-    unsafe {
-        libc::kill(agent.0.id() as i32, libc::SIGTERM);
-    }
-    let (stdout, stderr) = (
-        agent.0.stdout.take().unwrap(),
-        agent.0.stderr.take().unwrap(),
-    );
-    let status = agent.0.wait().unwrap();
-    let lines = std::io::read_to_string(stdout).unwrap();
-    let agent_stderr = std::io::read_to_string(stderr).unwrap();
-    let agent = status.success().then(|| {
-        lines
-            .lines()
-            .rev()
-            .find_map(|l| serde_json::from_str(l).ok())
-            .expect("the agent's statistics")
-    });
+    let (agent, agent_stderr) = stop_agent(&mut agent);
     Some(Outcome {
         peer,
         agent,
@@ -253,12 +236,7 @@ fn stops_on_a_distribution_mismatch() {
             return;
         };
         assert!(o.agent.is_none(), "the agent ran on: {:?}", o.agent);
-        let e = &o.agent_stderr;
-        assert!(
-            e.contains("sends cmd_vel as geometry_msgs/msg/TwistStamped")
-                && e.contains("takes geometry_msgs/msg/Twist:"),
-            "{keys}: {e}"
-        );
+        assert_names_both_cmd_vel_types(&o.agent_stderr);
         assert_eq!(o.peer["undecodable"], 0, "{keys}: {}", o.peer);
     }
 }

@@ -10,7 +10,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::OnceLock;
-use swarm_tests::{bin, venv, Reaper};
+use swarm_tests::{assert_names_both_cmd_vel_types, bin, last_json, stop_agent, venv, Reaper};
 
 /// The ROS 2 Jazzy wheels the node needs (rclpy 7.1, Fast DDS 2.14), pinned.
 const ROS_WHEELS: [&str; 6] = [
@@ -143,29 +143,8 @@ fn drive(
         String::from_utf8_lossy(&o.stderr)
     );
     // The last line is the node's report (Fast DDS may log on stdout before it).
-    let robot: serde_json::Value = String::from_utf8_lossy(&o.stdout)
-        .lines()
-        .rev()
-        .find_map(|l| serde_json::from_str(l).ok())
-        .unwrap_or_else(|| panic!("no report from the rclpy robot: {o:?}"));
-    // SAFETY: signalling our own child (`ip netns exec` became the agent).
-    unsafe {
-        libc::kill(agent.0.id() as i32, libc::SIGTERM);
-    }
-    let (stdout, stderr) = (
-        agent.0.stdout.take().unwrap(),
-        agent.0.stderr.take().unwrap(),
-    );
-    let status = agent.0.wait().unwrap();
-    let lines = std::io::read_to_string(stdout).unwrap();
-    let agent_stderr = std::io::read_to_string(stderr).unwrap();
-    let agent = status.success().then(|| {
-        lines
-            .lines()
-            .rev()
-            .find_map(|l| serde_json::from_str(l).ok())
-            .expect("the agent's statistics")
-    });
+    let robot = last_json(&o.stdout).unwrap_or_else(|| panic!("no report from the robot: {o:?}"));
+    let (agent, agent_stderr) = stop_agent(&mut agent);
     Some(Outcome {
         robot,
         agent,
@@ -247,12 +226,7 @@ fn distro_mismatch_stops_the_agent() {
         return;
     };
     assert!(o.agent.is_none(), "the agent ran on: {:?}", o.agent);
-    let e = &o.agent_stderr;
-    assert!(
-        e.contains("sends cmd_vel as geometry_msgs/msg/TwistStamped")
-            && e.contains("takes geometry_msgs/msg/Twist:"),
-        "{e}"
-    );
+    assert_names_both_cmd_vel_types(&o.agent_stderr);
     assert_eq!(o.robot["commands"], 0, "{}", o.robot);
 }
 
@@ -323,11 +297,7 @@ fn the_fleet_seen_from_ros2() {
         "the observer failed: {}",
         String::from_utf8_lossy(&o.stderr)
     );
-    let seen: serde_json::Value = String::from_utf8_lossy(&o.stdout)
-        .lines()
-        .rev()
-        .find_map(|l| serde_json::from_str(l).ok())
-        .unwrap_or_else(|| panic!("no report from the observer: {o:?}"));
+    let seen = last_json(&o.stdout).unwrap_or_else(|| panic!("no report from the observer: {o:?}"));
     eprintln!("the observer saw: {seen}");
     let status = run.0.wait().unwrap();
     let stderr = std::io::read_to_string(run.0.stderr.take().unwrap()).unwrap();
