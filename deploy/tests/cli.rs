@@ -278,3 +278,75 @@ fn runs_that_cannot_give_what_is_asked_say_so() {
         assert!(c["ci95"].is_null(), "{c}");
     }
 }
+
+/// The cells of `report.md`'s table whose header starts with `head`, by swarm size.
+fn report_rows(md: &str, head: &str) -> Vec<Vec<String>> {
+    md.lines()
+        .skip_while(|l| !l.starts_with(head))
+        .skip(2)
+        .take_while(|l| l.starts_with('|'))
+        .map(|l| {
+            l.trim_matches('|')
+                .split('|')
+                .map(|c| c.trim().to_string())
+                .collect()
+        })
+        .collect()
+}
+
+/// What the terminal says is what the report says, figure by figure (the same formatting, one
+/// decimal), and both caveat runs too few for an interval.
+#[test]
+fn stdout_and_report_agree_on_every_figure() {
+    for runs in ["1", "2"] {
+        let d = TempDir::new("agree");
+        let o = swarm(&[
+            "experiment",
+            "--preset",
+            "quick",
+            "--runs",
+            runs,
+            "--seed",
+            "4",
+            "--out",
+            d.path(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let stdout = String::from_utf8_lossy(&o.stdout).to_string();
+        let md = std::fs::read_to_string(d.0.join("report.md")).unwrap();
+        let fractions = report_rows(&md, "| robots | runs | events | detected");
+        let delays = report_rows(&md, "| robots | detect | 25 %");
+        assert!(
+            !fractions.is_empty() && fractions.len() == delays.len(),
+            "{md}"
+        );
+        let header = stdout
+            .lines()
+            .position(|l| l.trim_start().starts_with("robots  events"))
+            .unwrap_or_else(|| panic!("no summary table: {stdout}"));
+        for (i, (f, d)) in fractions.iter().zip(&delays).enumerate() {
+            let line = stdout.lines().nth(header + 1 + i).unwrap();
+            // Terminal cells are separated by two spaces or more; a cell holds single spaces.
+            let cells: Vec<&str> = line
+                .split("  ")
+                .map(str::trim)
+                .filter(|c| !c.is_empty())
+                .collect();
+            let want = [
+                &f[0], &f[2], &f[3], &f[5], &f[7], &f[9], &d[1], &d[3], &d[4],
+            ];
+            assert_eq!(cells.len(), want.len(), "{line}");
+            for (c, w) in cells.iter().zip(want) {
+                assert_eq!(c, w, "stdout {line:?} against report.md");
+            }
+            for pct in [&f[3], &f[5], &f[7], &f[9]] {
+                let n = pct.split(' ').next().unwrap();
+                assert!(n.contains('.'), "one decimal: {pct}");
+                assert_eq!(runs == "1", pct.ends_with("[no interval]"), "{pct}");
+            }
+        }
+        let caveat = "1 run per environment and swarm size";
+        assert_eq!(runs == "1", stdout.contains(caveat), "{stdout}");
+        assert_eq!(runs == "1", md.contains(caveat), "{md}");
+    }
+}

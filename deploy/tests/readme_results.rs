@@ -26,7 +26,7 @@ fn json(path: &Path) -> serde_json::Value {
 
 /// One row of the presets table from an experiment's `summary.json`.
 fn preset_row(what: &str, summary: &serde_json::Value) -> String {
-    let pct = |v: &serde_json::Value| format!("{:.0}", 100.0 * v.as_f64().unwrap_or(f64::NAN));
+    let pct = |v: &serde_json::Value| format!("{:.1}", 100.0 * v.as_f64().unwrap_or(f64::NAN));
     let size = |n: &str, k: &str| pct(&summary["by_size"][n][k]);
     let claims = &summary["paper_claims"];
     let measured = |id: &str| {

@@ -34,6 +34,7 @@ pub struct MatchArgs {
     /// Descriptor distance above which a face is "unknown".
     #[arg(long, default_value_t = 0.55)]
     pub threshold: f32,
+    /// What a face's distance to a person is measured against.
     #[arg(long, value_enum, default_value_t = MatchMode::Nearest)]
     pub match_mode: MatchMode,
     /// Intra-op threads per model.

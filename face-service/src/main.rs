@@ -62,8 +62,10 @@ enum Cmd {
     },
     /// Enrol a gallery and identify probes; prints JSON.
     Eval {
+        /// People to enrol, `<person>/*.jpg`.
         #[arg(long)]
         gallery: PathBuf,
+        /// Photos to identify, `<person>/*.jpg` (the folder names are the truth).
         #[arg(long)]
         probes: PathBuf,
         /// When gallery and probes are the same folder: photos per person that enrol.
@@ -298,4 +300,15 @@ fn eval(
     )?;
     println!("{}", serde_json::to_string(&report)?);
     Ok(())
+}
+
+#[cfg(test)]
+mod help_tests {
+    /// `--help` leaves no flag of any subcommand blank.
+    #[test]
+    fn every_flag_says_what_it_does() {
+        use clap::CommandFactory;
+        let blank = swarm_args::help_check::undocumented(&super::Cli::command());
+        assert!(blank.is_empty(), "flags without help: {blank:?}");
+    }
 }

@@ -13,6 +13,7 @@ pub mod context;
 pub mod ecdf_plot;
 pub mod files;
 pub mod floor_plot;
+pub mod format;
 pub mod html;
 pub mod markdown;
 pub mod mixing;

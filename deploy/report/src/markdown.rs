@@ -2,6 +2,7 @@
 
 use super::aggregate::{summarize_other_reading, SizeSummary};
 use super::context::ReportContext;
+use super::format::{fewest_runs_per_stratum, pct, pct_ci, secs, single_run_caveat};
 use super::{claims, mixing};
 use std::fmt::Write as _;
 use swarm_sim::experiment::RunResult;
@@ -18,24 +19,15 @@ fn paper(robots: usize, column: usize) -> &'static str {
     }
 }
 
-fn pct(v: f64) -> String {
-    format!("{:.0} %", 100.0 * v)
-}
-
-fn with_ci(v: f64, ci: (f64, f64)) -> String {
-    format!("{} [{:.0}-{:.0}]", pct(v), 100.0 * ci.0, 100.0 * ci.1)
-}
-
-fn secs(v: Option<f64>) -> String {
-    v.map(|s| format!("{s:.0} s")).unwrap_or_else(|| "-".into())
-}
-
 pub fn render(
     results: &[RunResult],
     summaries: &[SizeSummary],
     checked: &[claims::Claim],
     ctx: &ReportContext,
 ) -> String {
+    let fewest = fewest_runs_per_stratum(results);
+    let has_interval = fewest.is_none_or(|n| n >= claims::MIN_RUNS_FOR_INTERVAL);
+    let with_ci = |v, ci| pct_ci(v, ci, has_interval);
     let mut s = String::new();
     let _ = writeln!(s, "# {}\n", ctx.title);
     let _ = writeln!(
@@ -66,14 +58,8 @@ pub fn render(
             paper(m.robots, 3),
         );
     }
-    if let Some(n) = fewest_runs_per_stratum(results).filter(|n| *n < claims::MIN_RUNS_FOR_INTERVAL)
-    {
-        let _ = writeln!(
-            s,
-            "\n{n} run per environment and swarm size: the intervals above cannot spread (they \
-             collapse onto the point estimate) and the claims get none; run more (`--runs`) for \
-             an interval."
-        );
+    if let Some(n) = fewest.filter(|_| !has_interval) {
+        let _ = writeln!(s, "\n{}", single_run_caveat(n));
     }
     let _ = writeln!(
         s,
@@ -125,21 +111,15 @@ pub fn render(
     s
 }
 
-/// The fewest runs any (swarm size, environment) has.
-fn fewest_runs_per_stratum(results: &[RunResult]) -> Option<usize> {
-    let mut count: std::collections::BTreeMap<(usize, &str), usize> = Default::default();
-    for r in results {
-        *count.entry((r.robots, r.environment.as_str())).or_default() += 1;
-    }
-    count.into_values().min()
-}
-
 /// The same events under the other reading of when an event ends.
 fn other_reading(s: &mut String, results: &[RunResult], ctx: &ReportContext) {
     if results.iter().all(|r| r.other_reading.is_empty()) {
         return;
     }
     let other = summarize_other_reading(results);
+    let has_interval =
+        fewest_runs_per_stratum(results).is_none_or(|n| n >= claims::MIN_RUNS_FOR_INTERVAL);
+    let with_ci = |v, ci| pct_ci(v, ci, has_interval);
     let _ = writeln!(
         s,
         "The other reading ({}), same runs:\n",

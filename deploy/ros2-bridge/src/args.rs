@@ -95,3 +95,14 @@ impl BridgeArgs {
         Ok(out)
     }
 }
+
+#[cfg(test)]
+mod help_tests {
+    /// `--help` leaves no flag of any subcommand blank.
+    #[test]
+    fn every_flag_says_what_it_does() {
+        use clap::CommandFactory;
+        let blank = swarm_args::help_check::undocumented(&super::BridgeArgs::command());
+        assert!(blank.is_empty(), "flags without help: {blank:?}");
+    }
+}

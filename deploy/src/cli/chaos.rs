@@ -6,10 +6,13 @@ use std::path::PathBuf;
 
 #[derive(Debug, Args)]
 pub struct ChaosArgs {
+    /// Robots in each scenario's swarm.
     #[arg(long, default_value_t = 4)]
     pub robots: usize,
+    /// Simulated seconds per real second.
     #[arg(long, default_value_t = 10.0)]
     pub speed: f64,
+    /// Seed of the worlds and of the random schedule (`--random`).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Scenarios to run (default: all): agent-crash, world-crash, router-crash,
@@ -31,6 +34,7 @@ pub struct ChaosArgs {
     /// Print JSON instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Directory holding world-service, robot-agent and face-service (default: beside swarm).
     #[arg(long = "bin-dir")]
     pub bin_dir: Option<PathBuf>,
     /// Break the swarm on purpose, to show the checks catch it: `no-merge` makes robot 1

@@ -160,3 +160,14 @@ pub struct BenchSimArgs {
     #[arg(long)]
     pub json: bool,
 }
+
+#[cfg(test)]
+mod help_tests {
+    /// `--help` leaves no flag of any subcommand blank.
+    #[test]
+    fn every_flag_says_what_it_does() {
+        use clap::CommandFactory;
+        let blank = swarm_args::help_check::undocumented(&super::Cli::command());
+        assert!(blank.is_empty(), "flags without help: {blank:?}");
+    }
+}

@@ -55,10 +55,14 @@ pub struct ReportArgs {
 
 #[derive(Debug, Args)]
 pub struct ClusterArgs {
+    /// Shards the sweep's points are dealt into: one array task (Slurm) or pod (Kubernetes)
+    /// each.
     #[arg(long, default_value_t = 10)]
     pub shards: usize,
+    /// Container image holding `swarm` (Kubernetes, and Slurm through Apptainer).
     #[arg(long, default_value = "swarm:latest")]
     pub image: String,
+    /// Folder to write the Kubernetes and Slurm files into.
     #[arg(long, default_value = "out/cluster")]
     pub out: PathBuf,
     /// How a Slurm task runs `swarm`: through Apptainer from the image (a real cluster), or the
@@ -80,8 +84,11 @@ pub enum Runner {
 
 #[derive(Debug, Args)]
 pub struct ComposeArgs {
+    /// Robots in the swarm (one service each when secure: each mounts only its own
+    /// certificates).
     #[arg(long, default_value_t = 12)]
     pub robots: usize,
+    /// Simulated seconds per real second.
     #[arg(long, default_value_t = 5.0)]
     pub speed: f64,
     /// Built-in environment.
@@ -98,11 +105,13 @@ pub struct ComposeArgs {
 
 #[derive(Debug, Args)]
 pub struct NetArgs {
+    /// Gossip round trips to time between two sessions through the router.
     #[arg(long = "round-trips", default_value_t = 2000)]
     pub round_trips: usize,
     /// Records per gossip message (one per person).
     #[arg(long, default_value_t = 4)]
     pub people: usize,
+    /// Seconds between a robot's gossip messages, for the per-robot send rates reported.
     #[arg(long = "gossip-period", default_value_t = 1.0)]
     pub gossip_period: f64,
     /// Also measure the secure swarm (mutual TLS over QUIC through a router with the access
@@ -113,8 +122,10 @@ pub struct NetArgs {
 
 #[derive(Debug, Args)]
 pub struct KeepupArgs {
+    /// Swarm sizes to try, comma-separated (each robot its own robot-agent process).
     #[arg(long, value_delimiter = ',', default_value = "4,12,24")]
     pub robots: Vec<usize>,
+    /// Simulated seconds per real second to try at each size, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "10,20,40,80,160")]
     pub speeds: Vec<f64>,
     /// Wall seconds per point.
@@ -125,6 +136,7 @@ pub struct KeepupArgs {
     /// copy, where a gossip message reaches dozens of agents.
     #[arg(long = "robots-per-copy", default_value_t = 12)]
     pub robots_per_copy: usize,
+    /// Directory holding world-service and robot-agent (default: beside swarm).
     #[arg(long = "bin-dir")]
     pub bin_dir: Option<PathBuf>,
 }

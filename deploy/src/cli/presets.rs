@@ -50,7 +50,10 @@ pub enum Preset {
     /// Environment A, 4 and 12 robots, 2 runs x 600 s: a smoke test in a second or two.
     Quick,
     /// The paper's grid with what it leaves out set to the point of `swarm calibrate` closest to
-    /// its stated results on the fitting seeds (none meets them all; see the README).
+    /// its stated results on the fitting seeds (none meets them all; see the README): it sets
+    /// --floor-scale=1.5 --door-width=1.2 --speed-cruise=0.12 --turn=away --p-visible=0.08
+    /// --camera-period=2 --people-rate=any-move --no-cutoff, under the user's own flags (the
+    /// defaults `--help` shows for these are those of the other presets).
     Calibrated,
 }
 
@@ -97,6 +100,28 @@ impl Preset {
                  the paper's claims on seeds 1-3; none meets them all)",
                 CALIBRATED_FLAGS.join(" ")
             ),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// `--help` names every flag a preset sets, so a default it overrides is never shown alone.
+    #[test]
+    fn help_names_what_each_preset_sets() {
+        use clap::ValueEnum;
+        for p in super::Preset::value_variants() {
+            let help = p
+                .to_possible_value()
+                .and_then(|v| v.get_help().map(|h| h.to_string()))
+                .unwrap_or_default();
+            for flag in p.flags() {
+                assert!(
+                    help.contains(flag),
+                    "--preset {}: help omits {flag}",
+                    p.name()
+                );
+            }
         }
     }
 }

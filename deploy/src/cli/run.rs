@@ -10,6 +10,7 @@ pub struct RunCommandArgs {
     /// Built-in environment (A, B, C, D) or a floor-plan file.
     #[arg(long, default_value = "A")]
     pub env: String,
+    /// Robots in the swarm, each its own robot-agent process.
     #[arg(long, default_value_t = 12)]
     pub robots: usize,
     /// Run length, simulated seconds.
@@ -18,8 +19,10 @@ pub struct RunCommandArgs {
     /// Simulated seconds per real second.
     #[arg(long, default_value_t = 20.0)]
     pub speed: f64,
+    /// Folder for the run's files (report.md, events.csv, beliefs.csv, processes.json, ...).
     #[arg(long, default_value = "out/run")]
     pub out: PathBuf,
+    /// The world's seed: floor placement, people's moves, perception.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Run name (keys live under swarm/<run>/); default: unique per invocation.

@@ -52,10 +52,11 @@ pub fn in_process(args: &ExperimentArgs) -> anyhow::Result<()> {
     };
     let summaries = report::write_all(&args.out, &results, &ctx)?;
     println!(
-        "{jobs} runs, {:.0} simulated s in {wall:.1} s wall",
+        "{jobs} run{}, {:.0} simulated s in {wall:.1} s wall",
+        if jobs == 1 { "" } else { "s" },
         spec.sim_seconds()
     );
-    print_summary(&summaries);
+    print_summary(&summaries, &results);
     let robot_hours: f64 = results
         .iter()
         .map(|r| r.robots as f64 * spec.duration_ms as f64 / 3.6e6)
@@ -143,7 +144,7 @@ pub fn distributed(args: &ExperimentArgs) -> anyhow::Result<()> {
         cutoff: spec.cutoff,
     };
     let summaries = report::write_all(&args.out, &results, &ctx)?;
-    print_summary(&summaries);
+    print_summary(&summaries, &results);
     Ok(())
 }
 

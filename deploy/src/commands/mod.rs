@@ -19,23 +19,15 @@ pub fn set_threads(jobs: Option<usize>) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The headline per size, with the decimals the report's claims turn on.
-pub fn print_summary(summaries: &[report::SizeSummary]) {
-    println!("robots  events  detected  reach25  reach50  reach75  median_detect");
-    for s in summaries {
-        println!(
-            "{:>6}  {:>6}  {:>7.1}%  {:>6.1}%  {:>6.1}%  {:>6.1}%  {:>12}",
-            s.robots,
-            s.events,
-            100.0 * s.detected,
-            100.0 * s.reach[0],
-            100.0 * s.reach[1],
-            100.0 * s.reach[2],
-            s.median_detect_s
-                .map(|v| format!("{v:.1} s"))
-                .unwrap_or("-".into())
-        );
-    }
+/// The headline per size: `report.md`'s cells, formatted by the same functions.
+pub fn print_summary(
+    summaries: &[report::SizeSummary],
+    results: &[swarm_sim::experiment::RunResult],
+) {
+    print!(
+        "{}",
+        report::format::terminal_table(summaries, report::format::fewest_runs_per_stratum(results))
+    );
 }
 
 /// A run that cannot produce an event says so before it starts.

@@ -58,7 +58,7 @@ pub fn run(args: &RunCommandArgs) -> anyhow::Result<()> {
     )?;
     let ctx = report_context(args, &spec, out.wall_seconds)?;
     let summaries = report::write_all(&args.out, std::slice::from_ref(&out.result), &ctx)?;
-    print_summary(&summaries);
+    print_summary(&summaries, std::slice::from_ref(&out.result));
     println!("wrote {}/{{events.csv,summary.json,report.md,report.html,ecdf.svg,ecdf.png,beliefs.csv,processes.json}}", args.out.display());
     Ok(())
 }

@@ -106,4 +106,10 @@ mod tests {
     fn flags_round_trip() {
         swarm_args::round_trip::check::<super::RouterArgs>(300, 17).unwrap();
     }
+
+    #[test]
+    fn every_flag_says_what_it_does() {
+        let blank = swarm_args::help_check::undocumented_args::<super::RouterArgs>();
+        assert!(blank.is_empty(), "flags without help: {blank:?}");
+    }
 }

@@ -15,17 +15,22 @@ pub struct Ros2Args {
     /// The agent's node name.
     #[arg(long = "ros-node", default_value = "swarm_agent")]
     pub node: String,
+    /// sensor_msgs/LaserScan topic (relative: under the namespace).
     #[arg(long = "ros-scan-topic", default_value = "scan")]
     pub scan: String,
+    /// nav_msgs/Odometry topic, the pose unless --ros-pose-topic.
     #[arg(long = "ros-odom-topic", default_value = "odom")]
     pub odom: String,
+    /// sensor_msgs/Imu topic.
     #[arg(long = "ros-imu-topic", default_value = "imu")]
     pub imu: String,
+    /// sensor_msgs/CompressedImage topic (JPEG frames for the face service).
     #[arg(
         long = "ros-camera-topic",
         default_value = "camera/image_raw/compressed"
     )]
     pub camera: String,
+    /// Velocity command topic: Twist or TwistStamped, as the robot's subscriber announces.
     #[arg(long = "ros-cmd-vel-topic", default_value = "cmd_vel")]
     pub cmd_vel: String,
     /// The frame_id of TwistStamped commands (REP-105's robot frame).
@@ -44,7 +49,7 @@ pub struct Ros2Args {
         long = "ros-start-pose",
         value_delimiter = ',',
         allow_hyphen_values = true,
-        default_values_t = [0.0, 0.0, 0.0]
+        default_value = "0,0,0"
     )]
     pub start_pose: Vec<f64>,
 }

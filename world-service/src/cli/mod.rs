@@ -29,6 +29,7 @@ pub struct WorldArgs {
     /// Number of robots (ids 0..N-1).
     #[arg(long, default_value_t = 4, env = "SWARM_ROBOTS")]
     pub robots: usize,
+    /// Seed of the world: placement, the people's moves, perception draws.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Simulated seconds per real second.
@@ -115,5 +116,11 @@ mod tests {
     #[test]
     fn flags_round_trip() {
         swarm_args::round_trip::check::<super::WorldArgs>(500, 11).unwrap();
+    }
+
+    #[test]
+    fn every_flag_says_what_it_does() {
+        let blank = swarm_args::help_check::undocumented_args::<super::WorldArgs>();
+        assert!(blank.is_empty(), "flags without help: {blank:?}");
     }
 }
