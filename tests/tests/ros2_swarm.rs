@@ -1,17 +1,38 @@
 //! `swarm run --body ros2`: the world poses as a fleet of ROS 2 TurtleBots (rmw_zenoh's keys,
 //! attachments and tokens; real JPEGs on the camera) and every agent speaks only ROS 2 to it.
-//! The swarm still walks, identifies people through the face service, gossips and reports.
+//! The swarm still walks, identifies people through the face service, gossips and reports; the
+//! same secured (mutual TLS, the router's access control with each robot's ROS 2 keys and
+//! liveliness tokens, signed sightings).
 
 use std::process::Command;
 use swarm_tests::bin;
 
 #[test]
 fn the_whole_swarm_runs_over_ros2() {
-    let out = std::env::temp_dir().join(format!("swarm-ros2-run-{}", std::process::id()));
+    run_over_ros2(false);
+}
+
+#[test]
+fn the_whole_swarm_runs_over_ros2_secured() {
+    run_over_ros2(true);
+}
+
+fn run_over_ros2(secure: bool) {
+    let out = std::env::temp_dir().join(format!(
+        "swarm-ros2-run-{}-{}",
+        if secure { "secure" } else { "plain" },
+        std::process::id()
+    ));
     let _ = std::fs::remove_dir_all(&out);
-    let o = Command::new(bin("swarm"))
+    let mut cmd = Command::new(bin("swarm"));
+    if secure {
+        // An empty folder: `swarm run` makes the certificates there.
+        cmd.arg("run").arg("--secure").arg(out.join("certs"));
+    } else {
+        cmd.arg("run");
+    }
+    let o = cmd
         .args([
-            "run",
             "--no-viewer",
             "--body",
             "ros2",

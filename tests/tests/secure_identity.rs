@@ -284,3 +284,126 @@ fn a_secure_swarm_keeps_its_viewer_on_loopback() {
     assert!(err.contains("loopback only"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The ROS 2 keys are scoped like the swarm's: robot 1's certificate cannot command robot 2's
+/// `cmd_vel` in either key layout (the bridge's or rmw_zenoh's), nor declare a token in robot
+/// 2's namespace; robot 2's own command passes.
+#[test]
+fn a_ros2_robot_commands_only_itself() {
+    let dir = temp("ros2-acl");
+    certs(&dir, "3");
+    let port = free_port();
+    let _router = Reaper(
+        Command::new(bin("swarm"))
+            .args(["router", "--listen", &format!("quic/127.0.0.1:{port}")])
+            .args(["--robots", "3", "--secure"])
+            .arg(dir.join("router"))
+            .stdout(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    let open_as = |name: &str| {
+        let args = ZenohArgs {
+            connect: vec![format!("quic/127.0.0.1:{port}")],
+            secure: Some(dir.join(name)),
+            identity: Some(name.into()),
+            ..ZenohArgs::default()
+        };
+        async move {
+            tokio::time::timeout(Duration::from_secs(30), args.open())
+                .await
+                .expect("the router is up")
+                .unwrap()
+        }
+    };
+    tokio::runtime::Runtime::new().unwrap().block_on(async {
+        // The world, posing as the fleet, subscribes to robot 2's cmd_vel in both layouts (the
+        // access control admits a subscription only inside what the role may read).
+        let world = open_as("world").await;
+        let bridge = world.declare_subscriber("robot2/cmd_vel").await.unwrap();
+        let rmw = world
+            .declare_subscriber("0/robot2/cmd_vel/geometry_msgs::msg::dds_::TwistStamped_/*")
+            .await
+            .unwrap();
+        let observer = open_as("observer").await;
+        let (one, two) = (open_as("robot-1").await, open_as("robot-2").await);
+        tokio::time::sleep(Duration::from_millis(500)).await;
+        let rmw_key =
+            |ns: &str| format!("0/{ns}/cmd_vel/geometry_msgs::msg::dds_::TwistStamped_/RIHS01_x");
+        // Robot 2 watches its cmd_vel's subscribers as the agent does; the world announces one
+        // (as the fleet's robot 2), robot 1 forges another in robot 2's namespace (distinct
+        // keys: the router would fold two equal tokens into one announcement).
+        let watch = "@ros2_lv/0/*/*/*/MS/*/*/*/%robot2%cmd_vel/**";
+        let tokens = two.liveliness().declare_subscriber(watch).await.unwrap();
+        let spy = one.liveliness().declare_subscriber(watch).await.unwrap();
+        tokio::time::sleep(Duration::from_millis(300)).await;
+        let token =
+            |node: &str| format!("@ros2_lv/0/aa/0/1/MS/%/%robot2/{node}/%robot2%cmd_vel/t/h/q");
+        let _announced = world
+            .liveliness()
+            .declare_token(token("world"))
+            .await
+            .unwrap();
+        let _forged = one
+            .liveliness()
+            .declare_token(token("forged"))
+            .await
+            .unwrap();
+        for _ in 0..5 {
+            one.put("robot2/cmd_vel", vec![1u8]).await.unwrap();
+            one.put(rmw_key("robot2"), vec![1u8]).await.unwrap();
+            two.put("robot2/cmd_vel", vec![2u8]).await.unwrap();
+            two.put(rmw_key("robot2"), vec![2u8]).await.unwrap();
+        }
+        let mut senders = Vec::new();
+        for sub in [&bridge, &rmw] {
+            while let Ok(Ok(s)) =
+                tokio::time::timeout(Duration::from_secs(2), sub.recv_async()).await
+            {
+                senders.push((s.key_expr().to_string(), s.payload().to_bytes()[0]));
+            }
+        }
+        assert!(
+            senders
+                .iter()
+                .any(|(k, b)| k == "robot2/cmd_vel" && *b == 2),
+            "{senders:?}"
+        );
+        assert!(
+            senders
+                .iter()
+                .any(|(k, b)| k.starts_with("0/robot2/") && *b == 2),
+            "{senders:?}"
+        );
+        assert!(
+            !senders.iter().any(|(_, b)| *b == 1),
+            "robot 1 commanded robot 2: {senders:?}"
+        );
+        // One token in robot 2's namespace arrives: robot 2's own (robot 1's is refused).
+        let mut seen = Vec::new();
+        while let Ok(Ok(t)) =
+            tokio::time::timeout(Duration::from_secs(2), tokens.recv_async()).await
+        {
+            seen.push(t.key_expr().to_string());
+        }
+        assert_eq!(
+            seen,
+            [token("world")],
+            "robot 2 saw these cmd_vel subscribers"
+        );
+        // Robot 1 may not watch robot 2's subscribers: it sees at most its own forgery (which
+        // never left its session).
+        let mut spied = Vec::new();
+        while let Ok(Ok(t)) = tokio::time::timeout(Duration::from_secs(1), spy.recv_async()).await {
+            spied.push(t.key_expr().to_string());
+        }
+        assert!(
+            !spied.contains(&token("world")),
+            "robot 1 watched robot 2's cmd_vel subscribers: {spied:?}"
+        );
+        for s in [one, two, observer, world] {
+            s.close().await.unwrap();
+        }
+    });
+    let _ = std::fs::remove_dir_all(&dir);
+}

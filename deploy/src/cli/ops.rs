@@ -98,7 +98,7 @@ pub struct ComposeArgs {
     #[arg(long)]
     pub insecure: bool,
     /// `ros2`: the world poses as ROS 2 TurtleBots and the robots speak only ROS 2 to it
-    /// (needs --insecure: the access control covers the swarm's keys, not ROS 2's).
+    /// (needs --insecure here; `swarm run --secure DIR --body ros2` runs it secured).
     #[arg(long = "body", value_enum, default_value = "native")]
     pub body: BodyKindArg,
 }

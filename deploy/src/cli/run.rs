@@ -75,15 +75,11 @@ impl BodyArgs {
     }
 
     /// Refuse what a ROS 2 run cannot do, before anything starts.
-    pub fn validate(&self, model: &ModelArgs, secure: bool) -> anyhow::Result<()> {
+    pub fn validate(&self, model: &ModelArgs) -> anyhow::Result<()> {
         if self.ros2() {
             anyhow::ensure!(
                 model.face_services() > 0,
                 "--body ros2 needs --perception images: a ROS 2 CompressedImage carries a JPEG, not identities"
-            );
-            anyhow::ensure!(
-                !secure,
-                "--body ros2 with --secure is not supported yet: the router's access control covers the swarm's keys, not ROS 2's"
             );
         }
         Ok(())

@@ -84,7 +84,7 @@ pub fn distributed(args: &ExperimentArgs) -> anyhow::Result<()> {
     let spec = args.spec()?;
     super::warn_if_no_event_can_count(&spec);
     super::ensure_out_dir(&args.out)?;
-    args.body.validate(&args.model, false)?;
+    args.body.validate(&args.model)?;
     anyhow::ensure!(
         args.speed.is_finite() && args.speed > 0.0,
         "--speed must be positive"

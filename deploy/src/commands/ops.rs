@@ -132,7 +132,7 @@ pub fn compose(a: &ComposeArgs) -> anyhow::Result<()> {
     let ros2 = a.body == BodyKindArg::Ros2;
     anyhow::ensure!(
         !ros2 || a.insecure,
-        "--body ros2 needs --insecure: the router's access control covers the swarm's keys, not ROS 2's"
+        "--body ros2 needs --insecure in a compose file (its secure variant is not generated yet; swarm run --secure DIR --body ros2 runs secured)"
     );
     anyhow::ensure!(
         a.speed.is_finite() && a.speed > 0.0,

@@ -67,7 +67,7 @@ pub fn run(args: &RunCommandArgs) -> anyhow::Result<()> {
 fn check(args: &RunCommandArgs) -> anyhow::Result<()> {
     super::ensure_out_dir(&args.out)?;
     args.model.validate()?;
-    args.body.validate(&args.model, args.secure.is_some())?;
+    args.body.validate(&args.model)?;
     args.model.ensure_provisioned()?;
     anyhow::ensure!(args.robots > 0, "--robots must be at least 1");
     anyhow::ensure!(

@@ -11,7 +11,6 @@ use std::path::{Path, PathBuf};
 use std::process::Stdio;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
-use swarm_zenoh::ZenohSession;
 use tokio::io::{AsyncBufReadExt, BufReader};
 use tokio::process::{Child, Command};
 
@@ -278,13 +277,16 @@ pub async fn open_router(
         "tcp"
     };
     let endpoint = format!("{proto}/127.0.0.1:{port}");
-    let session = crate::router::router_zenoh(
+    let zenoh = crate::router::router_zenoh(
         vec![endpoint.clone()],
         vec![],
         secure.map(|d| swarm_zenoh::secure::CertDir::of(d, "router").0),
         robots,
-    )?
-    .open()
+    )?;
+    let session = crate::router::open(
+        &zenoh,
+        swarm_zenoh::session_cap::DEFAULT_SESSIONS_PER_IDENTITY,
+    )
     .await?;
     Ok((session, endpoint))
 }

@@ -30,6 +30,10 @@ pub struct RouterArgs {
     /// Allow listening beyond loopback without TLS.
     #[arg(long)]
     pub insecure: bool,
+    /// With --secure: sessions one certificate may hold at once; one more is closed at once, so
+    /// a single identity (a stolen robot key) cannot crowd the others out (0: no cap).
+    #[arg(long = "sessions-per-identity", default_value_t = swarm_zenoh::session_cap::DEFAULT_SESSIONS_PER_IDENTITY)]
+    pub sessions_per_identity: usize,
 }
 
 impl Default for RouterArgs {
@@ -76,6 +80,24 @@ pub fn router_zenoh(
     })
 }
 
+/// Open a router's session: a secure one with the cap of `sessions_per_identity` sessions per
+/// certificate (0: none).
+pub async fn open(
+    zenoh: &ZenohArgs,
+    sessions_per_identity: usize,
+) -> anyhow::Result<zenoh::Session> {
+    if zenoh.secure.is_none() || sessions_per_identity == 0 {
+        return zenoh.open().await;
+    }
+    let (session, _cap) =
+        swarm_zenoh::session_cap::open_capped(zenoh.config()?, sessions_per_identity)
+            .await
+            .map_err(|e| {
+                anyhow::anyhow!("cannot open the router (listen {:?}): {e}", zenoh.listen)
+            })?;
+    Ok(session)
+}
+
 pub async fn run(args: &RouterArgs) -> anyhow::Result<()> {
     anyhow::ensure!(
         !args.listen.is_empty(),
@@ -91,7 +113,7 @@ pub async fn run(args: &RouterArgs) -> anyhow::Result<()> {
             args.robots,
         )?
     };
-    let session = zenoh.open().await?;
+    let session = open(&zenoh, args.sessions_per_identity).await?;
     tracing::info!(listen = ?args.listen, secure = args.secure.is_some(), "router up; Ctrl-C stops it");
     swarm_zenoh::shutdown_signal().await;
     session

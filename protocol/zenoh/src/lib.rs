@@ -8,6 +8,7 @@
 
 pub mod ros2;
 pub mod secure;
+pub mod session_cap;
 
 pub use swarm_args::{Mode, SwarmArgs, ZenohArgs};
 

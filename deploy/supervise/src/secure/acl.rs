@@ -9,6 +9,14 @@
 //! | `observer` | `control` | everything | asks `face/identify` |
 //! | `router` (another host's) | relays everything; its own access control checks its processes | | |
 //!
+//! A robot on ROS 2 (`--body ros2`, namespace `robot<id>`) also speaks its own ROS topics, in
+//! both key layouts (zenoh-bridge-ros2dds `robot3/scan`, rmw_zenoh `<domain>/robot3/scan/<type>/
+//! <hash>`): it may put `cmd_vel`, subscribe to the rest of its own namespace and `/clock`,
+//! declare liveliness tokens of its own namespace, and watch the tokens of its own `cmd_vel`'s
+//! subscribers. The world, posing as the fleet, may put every robot's sensor topics and `/clock`,
+//! subscribe to every `cmd_vel`, and declare any ROS token. The ROS keys are outside `swarm/`,
+//! so a robot of another namespace is refused exactly as for the swarm's keys.
+//!
 //! Each rule is stated for both directions at the router: what a role may send in (`ingress`)
 //! and what the router may hand it (`egress`), including the declarations Zenoh exchanges to
 //! route those messages. Keys are under `swarm/*/`, whatever the run's name.
@@ -100,6 +108,118 @@ fn role_rules(
     v
 }
 
+/// The liveliness rules of one role: the tokens it `declares`, and the ones it `watches`
+/// (subscribes to or queries), with the router's side of each.
+fn liveliness_rules(role: &str, declares: Vec<String>, watches: Vec<String>) -> Vec<Value> {
+    let mut v = Vec::new();
+    if !declares.is_empty() {
+        v.push(rule(
+            &format!("{role}-declares"),
+            "ingress",
+            &["liveliness_token"],
+            declares.clone(),
+        ));
+        v.push(rule(
+            &format!("{role}-declares-interest"),
+            "egress",
+            &["declare_liveliness_subscriber", "liveliness_query"],
+            declares,
+        ));
+    }
+    if !watches.is_empty() {
+        v.push(rule(
+            &format!("{role}-watches"),
+            "ingress",
+            &["declare_liveliness_subscriber", "liveliness_query"],
+            watches.clone(),
+        ));
+        v.push(rule(
+            &format!("{role}-watches-tokens"),
+            "egress",
+            &["liveliness_token", "reply"],
+            watches,
+        ));
+    }
+    v
+}
+
+/// The sensor topics a ROS 2 robot publishes, by type: rmw_zenoh keys are matched by their type
+/// chunk (`sensor_msgs::msg::dds_::LaserScan_`), so no pattern can reach a swarm key whatever
+/// the run's name.
+const ROS2_SENSOR_TYPES: [&str; 5] = [
+    "sensor_msgs/msg/LaserScan",
+    "nav_msgs/msg/Odometry",
+    "sensor_msgs/msg/Imu",
+    "sensor_msgs/msg/CompressedImage",
+    "geometry_msgs/msg/PoseWithCovarianceStamped",
+];
+const ROS2_CMD_TYPES: [&str; 2] = ["geometry_msgs/msg/Twist", "geometry_msgs/msg/TwistStamped"];
+
+/// rmw_zenoh's data keys of `types` on any topic under namespace pattern `ns`, any domain and
+/// hash: `*/<ns>/**/<dds type>/*`.
+fn rmw_keys(ns: &str, types: &[&str]) -> Vec<String> {
+    types
+        .iter()
+        .map(|t| format!("*/{ns}/**/{}/*", swarm_ros2::names::dds_type_name(t)))
+        .collect()
+}
+
+/// `/clock` in both layouts: the bridge's `<ns>/clock`, rmw_zenoh's `<domain>/clock/<type>/<hash>`.
+fn clock_keys(ns: &str) -> Vec<String> {
+    vec![
+        format!("{ns}/clock"),
+        format!(
+            "*/clock/{}/*",
+            swarm_ros2::names::dds_type_name("rosgraph_msgs/msg/Clock")
+        ),
+    ]
+}
+
+/// The ROS 2 keys of robot `id` on its namespace `robot<id>` (see the module's table).
+fn ros2_robot_rules(name: &str, id: usize) -> Vec<Value> {
+    let ns = format!("robot{id}");
+    let mut writes = vec![format!("{ns}/cmd_vel")];
+    writes.extend(rmw_keys(&ns, &ROS2_CMD_TYPES));
+    // Its own namespace (the bridge's keys start with it, never with `swarm`), its sensors in
+    // rmw_zenoh's layout, and the clock.
+    let mut reads = vec![format!("{ns}/**")];
+    reads.extend(rmw_keys(&ns, &ROS2_SENSOR_TYPES));
+    reads.extend(clock_keys(&ns));
+    let mut v = role_rules(&format!("{name}-ros2"), writes, reads, vec![], vec![]);
+    v.extend(liveliness_rules(
+        &format!("{name}-ros2"),
+        // rmw_zenoh's node and entity tokens: `@ros2_lv/<domain>/<zid>/<nid>/<eid>/<kind>/
+        // <enclave>/<namespace>/...`, the namespace mangled to `%robot3`.
+        vec![format!("@ros2_lv/*/*/*/*/*/*/%{ns}/**")],
+        vec![
+            format!("@ros2_lv/*/*/*/*/MS/*/*/*/%{ns}%cmd_vel/**"),
+            format!("@/*/@ros2_lv/MS/{ns}§cmd_vel/**"),
+        ],
+    ));
+    v
+}
+
+/// The world's ROS 2 keys when it poses as the fleet: every robot's (`robot$*`) sensors and the
+/// clock out, every `cmd_vel` in, any ROS token.
+fn ros2_world_rules() -> Vec<Value> {
+    let fleet = "robot$*";
+    let mut writes: Vec<String> = ["scan", "odom", "imu", "camera/**", "clock"]
+        .iter()
+        .map(|t| format!("{fleet}/{t}"))
+        .collect();
+    writes.extend(rmw_keys(fleet, &ROS2_SENSOR_TYPES));
+    writes.extend(clock_keys(fleet));
+    let mut reads = vec![format!("{fleet}/cmd_vel")];
+    reads.extend(rmw_keys(fleet, &ROS2_CMD_TYPES));
+    let mut v = role_rules("world-ros2", writes, reads, vec![], vec![]);
+    v.extend(liveliness_rules(
+        "world-ros2",
+        vec!["@ros2_lv/**".into(), "@/*/@ros2_lv/**".into()],
+        vec![],
+    ));
+    v
+}
+
 /// The `access_control` section of the router's Zenoh configuration for robots `0..robots`; the
 /// `revoked` identities get no rule (default deny: nothing they send or ask for passes).
 pub fn router_access_control(robots: usize, revoked: &[String]) -> Value {
@@ -136,7 +256,10 @@ pub fn router_access_control(robots: usize, revoked: &[String]) -> Value {
                 ],
                 keys(&["face/identify"]),
                 vec![],
-            ),
+            )
+            .into_iter()
+            .chain(ros2_robot_rules(&name, id))
+            .collect(),
         );
     }
     role(
@@ -147,7 +270,10 @@ pub fn router_access_control(robots: usize, revoked: &[String]) -> Value {
             keys(&["robot/*/cmd", "control"]),
             vec![],
             vec![],
-        ),
+        )
+        .into_iter()
+        .chain(ros2_world_rules())
+        .collect(),
     );
     role(
         "face",
@@ -226,6 +352,70 @@ mod tests {
         for p in acl["policies"].as_array().unwrap() {
             for r in p["rules"].as_array().unwrap() {
                 assert!(ids.contains(&r), "{r}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_ros2_robot_speaks_only_in_its_own_namespace() {
+        let acl = router_access_control(4, &[]);
+        let rules = acl["rules"].as_array().unwrap();
+        let keys = |id: &str| -> Vec<String> {
+            rules
+                .iter()
+                .find(|r| r["id"] == id)
+                .unwrap_or_else(|| panic!("no rule {id}"))["key_exprs"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|k| k.as_str().unwrap().to_string())
+                .collect()
+        };
+        let writes = keys("robot-3-ros2-writes");
+        assert_eq!(
+            writes,
+            [
+                "robot3/cmd_vel",
+                "*/robot3/**/geometry_msgs::msg::dds_::Twist_/*",
+                "*/robot3/**/geometry_msgs::msg::dds_::TwistStamped_/*"
+            ]
+        );
+        assert!(keys("robot-3-ros2-reads")
+            .iter()
+            .all(|k| k.contains("robot3") || k.contains("Clock_")));
+        // Whatever the run is called, no ROS pattern of a robot reaches a swarm key.
+        for run in ["robot3", "clock", "camera"] {
+            for key in [
+                "truth/people",
+                "robot/1/camera",
+                "control",
+                "robot/3/sensors",
+            ] {
+                let swarm_key = format!("swarm/{run}/{key}");
+                let ke = zenoh::key_expr::KeyExpr::try_from(swarm_key.as_str()).unwrap();
+                for r in rules
+                    .iter()
+                    .filter(|r| r["id"].as_str().unwrap().contains("-ros2-"))
+                {
+                    for k in r["key_exprs"].as_array().unwrap() {
+                        let k = zenoh::key_expr::KeyExpr::try_from(k.as_str().unwrap()).unwrap();
+                        assert!(!k.intersects(&ke), "{} reaches {swarm_key}", r["id"]);
+                    }
+                }
+            }
+        }
+        assert_eq!(
+            keys("robot-3-ros2-declares"),
+            ["@ros2_lv/*/*/*/*/*/*/%robot3/**"]
+        );
+        assert!(keys("robot-3-ros2-watches")
+            .iter()
+            .all(|k| k.contains("robot3")));
+        // Every key expression is one zenoh accepts.
+        for r in rules {
+            for k in r["key_exprs"].as_array().unwrap() {
+                let k = k.as_str().unwrap();
+                assert!(zenoh::key_expr::KeyExpr::try_from(k).is_ok(), "{k}");
             }
         }
     }
