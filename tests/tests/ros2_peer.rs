@@ -155,8 +155,28 @@ fn check(distro: &str, agent_distro: Option<&str>, keys: &str) {
         return;
     }
     assert!(ros["clocks_received"].as_u64().unwrap() > 50, "{all}");
+    let cmd_type = if distro == "humble" {
+        "geometry_msgs/msg/Twist"
+    } else {
+        "geometry_msgs/msg/TwistStamped"
+    };
+    // The cmd_vel publisher's token names what it sends, adopted or not, and it alone is there
+    // (the token of the type it started with went when it adopted the other).
+    let cmd_tokens: Vec<&&str> = tokens
+        .iter()
+        .filter(|t| t.contains("/MP/%/%robot0/swarm_agent/%robot0%cmd_vel/"))
+        .collect();
+    let (pkg, name) = cmd_type.split_once("/msg/").unwrap();
+    let sent = format!(
+        "/{pkg}::msg::dds_::{name}_/{}/",
+        hashes[cmd_type].as_str().unwrap()
+    );
+    assert!(
+        cmd_tokens.len() == 1 && cmd_tokens[0].contains(&sent),
+        "cmd_vel publisher tokens {cmd_tokens:?}, want one naming {sent}"
+    );
     if agent_distro.is_none() {
-        return; // tokens name the default distribution's hashes
+        return; // the subscriptions' tokens name the default distribution's hashes
     }
     assert_eq!(peer["bad_attachments"], 0, "{all}");
     assert_eq!(peer["sequence_gaps"], 0, "{all}");
@@ -171,11 +191,6 @@ fn check(distro: &str, agent_distro: Option<&str>, keys: &str) {
             .any(|t| t.ends_with("/0/0/NN/%/%robot0/swarm_agent")),
         "no node token: {tokens:?}"
     );
-    let cmd_type = if distro == "humble" {
-        "geometry_msgs/msg/Twist"
-    } else {
-        "geometry_msgs/msg/TwistStamped"
-    };
     let entity = |kind: &str, topic: &str, typ: &str| {
         let (pkg, name) = typ.split_once("/msg/").unwrap();
         let tail = format!(

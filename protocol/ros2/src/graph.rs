@@ -101,12 +101,25 @@ impl Node {
         distro: Distro,
         qos: Qos,
     ) -> String {
+        let hash = type_hash(ros_type, distro).unwrap_or_else(|| "TypeHashNotSupported".into());
+        self.entity_token_hashed(entity, kind, topic, ros_type, &hash, qos)
+    }
+
+    /// The same with the type hash given (the one a subscriber announced, say).
+    pub fn entity_token_hashed(
+        &self,
+        entity: u64,
+        kind: EntityKind,
+        topic: &str,
+        ros_type: &str,
+        hash: &str,
+        qos: Qos,
+    ) -> String {
         format!(
-            "{}/{}/{}/{}/{}",
+            "{}/{}/{}/{hash}/{}",
             self.prefix(entity, kind.code()),
             mangle(topic),
             dds_type_name(ros_type),
-            type_hash(ros_type, distro).unwrap_or_else(|| "TypeHashNotSupported".into()),
             qos.to_key()
         )
     }

@@ -13,6 +13,7 @@ use serde::Serialize;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use swarm_ros2::msgs::{self, Message};
+use swarm_ros2::names::type_hash;
 use swarm_ros2::{announce, bridge_key, data_key, dds_type_name, qualify};
 use swarm_ros2::{Attachment, Distro, KeyStyle};
 use swarm_zenoh::ros2::{system_time_ns, RosPublisher};
@@ -79,8 +80,10 @@ pub struct Ros2Body {
     namespace: String,
     args: Ros2Args,
     counters: Arc<Counters>,
-    /// The `cmd_vel` publisher's GID (rmw_zenoh's: XXH3 of its liveliness token).
+    /// The `cmd_vel` publisher's GID with bridge keys (with rmw_zenoh's, XXH3 of its token).
     cmd_gid: [u8; 16],
+    /// With rmw_zenoh's keys: where the `cmd_vel` publisher's token goes.
+    cmd_token: Option<graph::CmdToken>,
     /// What the robot's `cmd_vel` subscriber announced.
     cmd_type: Option<cmd_type::Watch>,
     /// What the subscriptions and tokens need to stay alive.
@@ -127,6 +130,7 @@ impl Ros2Body {
             args: args.clone(),
             counters: Arc::default(),
             cmd_gid: gid(id),
+            cmd_token: None,
             cmd_type: None,
             _held: Vec::new(),
             _tokens: Vec::new(),
@@ -208,9 +212,9 @@ impl Ros2Body {
         })
         .await?;
         if body.style == KeyStyle::Rmw {
-            let (tokens, cmd_gid) = graph::tokens(&body, &session.zid().to_string());
+            let (tokens, cmd) = graph::tokens(&body, &session.zid().to_string());
             body._tokens = swarm_zenoh::ros2::declare_tokens(session, &tokens).await?;
-            body.cmd_gid = cmd_gid;
+            body.cmd_token = Some(cmd);
         }
         let announced = match body.style {
             KeyStyle::Bridge => announce::bridge_subscribers(&body.key(&args.cmd_vel, "")),
@@ -288,10 +292,12 @@ impl Ros2Body {
             topic: qualify(&self.namespace, &self.args.cmd_vel),
             key: self.key(&self.args.cmd_vel, msgs::Twist::TYPE),
             gid: self.cmd_gid,
+            token: self.cmd_token.clone(),
         };
         CmdPublisher {
             publisher: layout.publisher(&now),
             sending: now,
+            announced: None,
             choice,
             layout,
             frame: self.args.cmd_frame.clone(),
@@ -387,32 +393,38 @@ struct CmdLayout {
     /// The bridge's key (the same for both types).
     key: String,
     gid: [u8; 16],
+    /// rmw_zenoh: the publisher's token, which names the type sent (and gives the GID).
+    token: Option<graph::CmdToken>,
 }
 
 impl CmdLayout {
-    /// rmw_zenoh's key names the type and its hash (the announced one if a subscriber gave it).
-    fn publisher(&self, choice: &cmd_type::Choice) -> RosPublisher {
+    /// The ROS type `choice` sends, and its type hash for keys and tokens.
+    fn typed(&self, choice: &cmd_type::Choice) -> (&'static str, String) {
         let ros_type = if choice.stamped() {
             msgs::TwistStamped::TYPE
         } else {
             msgs::Twist::TYPE
         };
-        let key = match (self.style, choice) {
-            (KeyStyle::Bridge, _) => self.key.clone(),
-            (
-                KeyStyle::Rmw,
-                cmd_type::Choice::Announced {
-                    hash: Some(hash), ..
-                },
-            ) => format!(
+        let hash = match choice {
+            cmd_type::Choice::Announced {
+                hash: Some(hash), ..
+            } => hash.clone(),
+            _ => type_hash(ros_type, self.distro).unwrap_or_else(|| "TypeHashNotSupported".into()),
+        };
+        (ros_type, hash)
+    }
+
+    /// rmw_zenoh's key names the type and its hash (the announced one if a subscriber gave it).
+    fn publisher(&self, choice: &cmd_type::Choice) -> RosPublisher {
+        let (ros_type, hash) = self.typed(choice);
+        let key = match self.style {
+            KeyStyle::Bridge => self.key.clone(),
+            KeyStyle::Rmw => format!(
                 "{}/{}/{}/{hash}",
                 self.domain,
                 self.topic.trim_start_matches('/'),
                 dds_type_name(ros_type)
             ),
-            (KeyStyle::Rmw, _) => {
-                data_key(self.style, self.domain, &self.topic, ros_type, self.distro)
-            }
         };
         RosPublisher::new(key, self.gid, self.style == KeyStyle::Rmw)
     }
@@ -423,6 +435,8 @@ pub struct CmdPublisher {
     publisher: RosPublisher,
     /// What `publisher` sends.
     sending: cmd_type::Choice,
+    /// rmw_zenoh: the publisher's token in the graph, and the choice it names.
+    announced: Option<(cmd_type::Choice, zenoh::liveliness::LivelinessToken)>,
     /// What the subscribers announced last.
     choice: Arc<Mutex<cmd_type::Choice>>,
     layout: CmdLayout,
@@ -431,6 +445,36 @@ pub struct CmdPublisher {
 }
 
 impl CmdPublisher {
+    /// With rmw_zenoh's keys, (re)declare the publisher's token for the type now sent, so the
+    /// graph (`ros2 topic info`) shows what goes out; its GID follows the token, as rmw_zenoh's.
+    async fn announce(&mut self, session: &Session) -> anyhow::Result<()> {
+        let Some(place) = &self.layout.token else {
+            return Ok(());
+        };
+        if self
+            .announced
+            .as_ref()
+            .is_some_and(|(named, _)| *named == self.sending)
+        {
+            return Ok(());
+        }
+        let (ros_type, hash) = self.layout.typed(&self.sending);
+        let token = place.token(ros_type, &hash);
+        // The old token goes first: one publisher, one token.
+        if let Some((_, old)) = self.announced.take() {
+            let _ = old.undeclare().await;
+        }
+        let held = session
+            .liveliness()
+            .declare_token(&token)
+            .await
+            .map_err(|e| anyhow::anyhow!("declaring the ROS graph token {token}: {e}"))?;
+        self.layout.gid = swarm_ros2::graph::gid(&token);
+        self.publisher = self.layout.publisher(&self.sending);
+        self.announced = Some((self.sending.clone(), held));
+        Ok(())
+    }
+
     pub async fn publish(&mut self, session: &Session, c: &Command) -> anyhow::Result<()> {
         let now = self.choice.lock().expect("choice").clone();
         if now != self.sending {
@@ -438,6 +482,7 @@ impl CmdPublisher {
             tracing::info!(key = %self.publisher.key, choice = ?now, "cmd_vel follows its subscriber");
             self.sending = now;
         }
+        self.announce(session).await?;
         let twist = msgs::Twist {
             linear: msgs::Vector3 {
                 x: c.velocity.linear,
