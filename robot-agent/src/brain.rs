@@ -38,6 +38,9 @@ pub struct BrainConfig {
     /// With sighting keys: signatures checked per sender per simulated second at most (*: 64,
     /// far above an honest sender's new records: its table's changes since its last gossip).
     pub verify_budget: u32,
+    /// Sabotage, for the flood attack's failure test: check every record's signature, with no
+    /// budget and no "one record per person per message" (*: false).
+    pub verify_all: bool,
     /// How the robot stamps its own sightings (*: hybrid).
     pub clock_rule: ClockRule,
 }
@@ -70,6 +73,7 @@ impl Default for BrainConfig {
             signer: None,
             sighting_keys: None,
             verify_budget: 64,
+            verify_all: false,
             clock_rule: ClockRule::Hybrid,
         }
     }
@@ -237,7 +241,7 @@ impl Brain {
             if loses {
                 return MergeOutcome::Kept;
             }
-            if let Some(s) = sender {
+            if let Some(s) = sender.filter(|_| !self.cfg.verify_all) {
                 if !self.budget.take(s, keys.get(s).is_some(), now) {
                     self.stats.records_refused_verify_budget += 1;
                     return MergeOutcome::Kept;
@@ -445,7 +449,10 @@ impl Brain {
         // signature check for nothing (an honest table holds one per person).
         let mut named = std::collections::HashSet::new();
         for r in g.records {
-            if self.cfg.sighting_keys.is_some() && !named.insert(r.person.clone()) {
+            if self.cfg.sighting_keys.is_some()
+                && !self.cfg.verify_all
+                && !named.insert(r.person.clone())
+            {
                 self.stats.records_rejected_duplicate += 1;
                 continue;
             }

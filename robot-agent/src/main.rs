@@ -104,6 +104,7 @@ fn brain(args: &AgentArgs, id: RobotId) -> anyhow::Result<BrainConfig> {
     Ok(BrainConfig {
         future_tolerance_ms: args.future_tolerance_ms,
         verify_budget: args.verify_budget,
+        verify_all: args.chaos_verify_all,
         signer,
         sighting_keys,
         clock_rule: match args.clock_rule {

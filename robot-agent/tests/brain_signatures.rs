@@ -111,3 +111,33 @@ fn a_forgery_flood_is_checked_within_a_budget() {
     run(&mut b, gossip_from(1, vec![honest], 2000), 2000);
     assert!(b.table().get(&"ann".into()).is_some());
 }
+
+/// The sabotage the flood attack's failure test uses: with `verify_all` every forged record of
+/// the same flood costs its check (and a repeated name in one message another).
+#[test]
+fn the_verify_all_sabotage_checks_every_record() {
+    let (signers, keys) = swarm(4);
+    let cfg = BrainConfig {
+        sighting_keys: Some(Arc::new(keys)),
+        verify_budget: 8,
+        verify_all: true,
+        ..BrainConfig::default()
+    };
+    let mut b = Brain::new(RobotId(0), plan(), cfg, 1);
+    run(&mut b, sensors(2.0, 4.0, 1000), 1000);
+    let forged = |i: u32| {
+        let mut r = rec(&format!("p{}", i % 5), 1, 1500 + u64::from(i), 1);
+        signers[2].sign(&mut r);
+        r
+    };
+    for _ in 0..10u32 {
+        run(
+            &mut b,
+            gossip_from(3, (0..50).map(forged).collect(), 1000),
+            1000,
+        );
+    }
+    let s = b.stats();
+    assert_eq!(s.records_rejected_signature, 500, "{s:?}");
+    assert_eq!(s.records_refused_verify_budget, 0, "{s:?}");
+}

@@ -8,12 +8,17 @@ use std::sync::Mutex;
 
 static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
-/// Each attack's row, by name, from `swarm chaos --only attacks --attack-target <target>`.
-fn attacks(target: &str) -> HashMap<String, serde_json::Value> {
+/// Each attack's row, by name, from `swarm chaos --only attacks --attack-target <target>`
+/// (with `--sabotage S` if given).
+fn attacks(target: &str, sabotage: Option<&str>) -> HashMap<String, serde_json::Value> {
     let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
-    let o = Command::new(swarm_tests::bin("swarm"))
+    let mut cmd = Command::new(swarm_tests::bin("swarm"));
+    cmd.arg("chaos");
+    if let Some(s) = sabotage {
+        cmd.args(["--sabotage", s]);
+    }
+    let o = cmd
         .args([
-            "chaos",
             "--json",
             "--robots",
             "4",
@@ -40,7 +45,7 @@ fn attacks(target: &str) -> HashMap<String, serde_json::Value> {
 
 #[test]
 fn no_attack_changes_anything_in_a_secure_swarm() {
-    let rows = attacks("secure");
+    let rows = attacks("secure", None);
     for name in [
         "no-certificate",
         "foreign-certificate",
@@ -55,6 +60,7 @@ fn no_attack_changes_anything_in_a_secure_swarm() {
         "muting",
         "frozen-person",
         "oversize-message",
+        "forgery-flood",
     ] {
         let a = rows
             .get(name)
@@ -69,7 +75,7 @@ fn no_attack_changes_anything_in_a_secure_swarm() {
 /// can fail. (What the brain checks on its own, the bounds and the future, holds even here.)
 #[test]
 fn the_same_attacks_succeed_against_a_plain_swarm() {
-    let rows = attacks("insecure");
+    let rows = attacks("insecure", None);
     for name in [
         "no-certificate",
         "steer-robot",
@@ -78,6 +84,7 @@ fn the_same_attacks_succeed_against_a_plain_swarm() {
         "fake-face-reply",
         "forged-record",
         "replayed-record",
+        "forgery-flood",
     ] {
         let a = &rows[name];
         assert_ne!(a["effect"], "none", "{name} had no effect: {a}");
@@ -91,4 +98,19 @@ fn the_same_attacks_succeed_against_a_plain_swarm() {
     ] {
         assert_eq!(rows[name]["effect"], "none", "{:?}", rows[name]);
     }
+}
+
+/// The flood's zero can fail: with every signature checked (no budget, no one record per person
+/// per message) the same flood slows robot 0 down, and the row says so.
+#[test]
+fn the_forgery_flood_slows_a_swarm_that_checks_every_signature() {
+    let rows = attacks("secure", Some("verify-all"));
+    let a = &rows["forgery-flood"];
+    assert!(
+        a["effect"]
+            .as_str()
+            .unwrap()
+            .contains("commands per control step under the flood"),
+        "{a}"
+    );
 }

@@ -9,7 +9,7 @@ use protocol::*;
 
 impl Attacker<'_> {
     /// Gossip next to every robot (from the poses in their own gossip), made of `records`.
-    async fn gossip_to_all(&self, records: &[Record]) -> anyhow::Result<u64> {
+    pub(super) async fn gossip_to_all(&self, records: &[Record]) -> anyhow::Result<u64> {
         let poses: Vec<(RobotId, Pose)> = self
             .poses
             .lock()
@@ -36,7 +36,7 @@ impl Attacker<'_> {
     }
 
     /// How many of `records` some agent held (matched by person, stamp and observer), and by whom.
-    fn held(&self, records: &[Record]) -> (u64, std::collections::BTreeSet<u32>) {
+    pub(super) fn held(&self, records: &[Record]) -> (u64, std::collections::BTreeSet<u32>) {
         let w = self.s.watch.lock().expect("watch");
         let mut holders = std::collections::BTreeSet::new();
         let mut accepted = 0;
@@ -52,7 +52,7 @@ impl Attacker<'_> {
         (accepted, holders)
     }
 
-    fn signed(&self, mut r: Record) -> anyhow::Result<Record> {
+    pub(super) fn signed(&self, mut r: Record) -> anyhow::Result<Record> {
         if let Some(signer) = &self.signer {
             signer.sign(&mut r);
         }

@@ -64,6 +64,7 @@ impl AttackSwarm {
         speed: f64,
         seed: u64,
         secure: bool,
+        verify_all: bool,
         bins: PathBuf,
     ) -> anyhow::Result<AttackSwarm> {
         let run = format!("attacks-{}", std::process::id());
@@ -92,6 +93,7 @@ impl AttackSwarm {
         };
         recipe.world.sim.perception = world_service::PerceptionKind::Parametric;
         recipe.agent.brain.people = roster;
+        recipe.agent.chaos_verify_all = verify_all;
         recipe.bind_run()?;
         let run_binding = protocol::sighting::run_id(&run, recipe.agent.run_nonce.as_deref());
         recipe.check_binaries(false)?;

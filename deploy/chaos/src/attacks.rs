@@ -64,10 +64,11 @@ pub(super) async fn run(
     speed: f64,
     seed: u64,
     secure: bool,
+    verify_all: bool,
     bins: std::path::PathBuf,
 ) -> anyhow::Result<Vec<AttackRow>> {
     anyhow::ensure!(robots >= 2, "the attacks need a victim and an attacker");
-    let mut swarm = AttackSwarm::start(robots, speed, seed, secure, bins).await?;
+    let mut swarm = AttackSwarm::start(robots, speed, seed, secure, verify_all, bins).await?;
     let rows = attack_all(&mut swarm).await;
     let stats = swarm.stop().await;
     let mut rows = rows?;
@@ -132,6 +133,7 @@ async fn attack_all(s: &mut AttackSwarm) -> anyhow::Result<Vec<AttackRow>> {
     rows.push(a.muting().await?);
     rows.push(a.frozen_person().await?);
     rows.push(a.oversize().await?);
+    rows.push(a.forgery_flood().await?);
     let _ = a.session.close().await;
     Ok(rows)
 }

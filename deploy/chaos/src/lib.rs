@@ -21,6 +21,7 @@
 //! [`input`], [`stall`], [`replay`], [`blackhole`], [`disk`], [`clock`], [`flood`], with
 //! [`garbage`], [`netns`], [`lan`], [`tmpfs`] and [`proxy`] as their tools) and [`report`].
 
+mod attack_flood;
 mod attack_records;
 mod attack_swarm;
 mod attacks;
@@ -71,6 +72,9 @@ pub struct ChaosSpec {
     pub sabotage_physical_clock: bool,
     /// The face service serves all robots from one first-come queue: face-flood must show it.
     pub sabotage_fifo_face: bool,
+    /// Agents check every gossiped signature (no budget, no one per person per message): the
+    /// attacks' forgery flood must then slow the victims down.
+    pub sabotage_verify_all: bool,
     /// `--random --minutes M`: a schedule drawn from `seed` instead of the scenarios.
     pub random_minutes: Option<f64>,
     /// `--kinds all`: the random schedule also draws the faults that need root (where the
@@ -125,6 +129,7 @@ pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
             spec.speed,
             spec.seed,
             !spec.attack_insecure,
+            spec.sabotage_verify_all,
             swarm_supervise::child::bin_dir(spec.bin_dir.as_deref())?,
         )
         .await?;

@@ -98,6 +98,9 @@ pub enum Sabotage {
     /// The face service queues every robot's frames in one first-come queue
     /// (`--queue-per-robot 256`): under face-flood the real robots are then starved.
     FifoFace,
+    /// Every agent checks every gossiped record's signature (no verification budget, no one
+    /// record per person per message): the attacks' forgery flood then slows the victims.
+    VerifyAll,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]

@@ -84,6 +84,7 @@ pub fn chaos(a: &ChaosArgs) -> anyhow::Result<()> {
         sabotage_no_merge: a.sabotage == Some(Sabotage::NoMerge),
         sabotage_physical_clock: a.sabotage == Some(Sabotage::PhysicalClock),
         sabotage_fifo_face: a.sabotage == Some(Sabotage::FifoFace),
+        sabotage_verify_all: a.sabotage == Some(Sabotage::VerifyAll),
         random_minutes: a.random.then_some(a.minutes),
         random_all_kinds: a.kinds == crate::cli::RandomKinds::All,
     };

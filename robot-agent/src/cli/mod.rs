@@ -70,6 +70,10 @@ pub struct AgentArgs {
     /// Sabotage, for the chaos checker's own failure test: ignore all incoming gossip.
     #[arg(long = "chaos-drop-gossip", hide = true)]
     pub chaos_drop_gossip: bool,
+    /// Sabotage, for the flood attack's failure test: check every gossiped record's signature
+    /// (no verification budget, no one record per person per message).
+    #[arg(long = "chaos-verify-all", hide = true)]
+    pub chaos_verify_all: bool,
     /// Fault injection: the power goes at the N-th operation on the state file's disk (a save
     /// is 4: write, fsync, rename, fsync of the folder); what survives is left on disk, then abort.
     #[arg(long = "chaos-power-cut", hide = true, value_name = "N")]
