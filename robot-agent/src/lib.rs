@@ -9,6 +9,7 @@
 //! typed value ([`cli::AgentArgs`]); `shell` adds the Zenoh binary.
 
 pub mod brain;
+pub mod brain_config;
 #[cfg(feature = "cli")]
 pub mod cli;
 pub mod driver;
