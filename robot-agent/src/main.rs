@@ -151,6 +151,7 @@ async fn run(args: AgentArgs) -> anyhow::Result<()> {
             connect: args.radio_connect.clone(),
             secure: zenoh.secure.clone(),
             identity: zenoh.identity.clone(),
+            chaos_unbounded_transport: zenoh.chaos_unbounded_transport,
             ..ZenohArgs::default()
         }
         .open()
@@ -172,6 +173,7 @@ async fn run(args: AgentArgs) -> anyhow::Result<()> {
             history_dir: args.history_dir.clone(),
             drop_gossip: args.chaos_drop_gossip,
             power_cut: args.chaos_power_cut,
+            no_save_retry: args.chaos_no_save_retry,
             clock_offset_ms: args.clock_offset_ms,
             body: match args.body {
                 BodyKind::Native => shell::BodyLink::Native,

@@ -18,13 +18,11 @@ pub fn bin(name: &str) -> PathBuf {
     p
 }
 
-/// A free TCP port on loopback (bound and released).
+/// A free TCP port on loopback (bound and released), never one this test binary was given
+/// before (see `swarm_supervise::child::free_port`: two asked for back to back may otherwise be
+/// one).
 pub fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .expect("a free port")
-        .local_addr()
-        .expect("its address")
-        .port()
+    swarm_supervise::child::free_port().expect("a free port")
 }
 
 /// A child process stopped when dropped, so a failing assertion leaves nothing behind: SIGTERM

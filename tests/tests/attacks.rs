@@ -100,6 +100,19 @@ fn the_same_attacks_succeed_against_a_plain_swarm() {
     }
 }
 
+/// The three zeros that hold even in a plain swarm can fail: with the world's key check, the
+/// agents' roster and their future check off, the misaddressed command is obeyed, the made-up
+/// names are held and the frozen person wins.
+#[test]
+fn misaddressed_muting_and_frozen_succeed_without_their_checks() {
+    let rows = attacks("secure", Some("no-key-check,no-roster,no-future-check"));
+    for name in ["misaddressed-command", "muting", "frozen-person"] {
+        let a = &rows[name];
+        assert_ne!(a["effect"], "none", "{name} had no effect: {a}");
+        assert!(a["refused"].as_u64() < a["tried"].as_u64(), "{name}: {a}");
+    }
+}
+
 /// The flood's zero can fail: with every signature checked (no budget, no one record per person
 /// per message) the same flood slows robot 0 down, and the row says so.
 #[test]

@@ -14,11 +14,7 @@ fn garbage<T: serde::Serialize>(valid: &T, seed: u64) -> Vec<Vec<u8>> {
 
 #[test]
 fn garbage_on_every_key_is_counted_and_survived() {
-    let port = std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port();
+    let port = swarm_tests::free_port();
     let run_name = format!("badinput-{}", std::process::id());
     let out = std::env::temp_dir().join(format!("swarm-bad-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);

@@ -54,6 +54,26 @@ fn chaos_logged(name: &str, extra: &[&str]) -> (serde_json::Value, String) {
     (serde_json::from_slice(&o.stdout).unwrap(), tail)
 }
 
+/// Run one scenario that must fail (a sabotaged one whose check stops the run); what it said.
+fn chaos_fails(name: &str, extra: &[&str]) -> String {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
+    let o = Command::new(swarm_tests::bin("swarm"))
+        .args([
+            "chaos", "--json", "--robots", "4", "--speed", "10", "--only", name,
+        ])
+        .args(extra)
+        .env("RUST_LOG", "error")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(
+        !o.status.success(),
+        "{name} {extra:?} passed: {}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    stderr
+}
+
 /// Run one scenario; the JSON report, after the checks every scenario must pass.
 fn scenario(name: &str) -> serde_json::Value {
     let (r, log) = chaos_logged(name, &[]);
@@ -168,6 +188,20 @@ fn disk_full() {
     scenario("disk-full");
 }
 
+/// disk-full's zero can fail: a writer that gives up after the first refused save never saves
+/// the table once the disk has room again, and the scenario says so.
+#[test]
+fn disk_full_catches_a_writer_that_never_retries() {
+    if !root_available() {
+        return;
+    }
+    let said = chaos_fails("disk-full", &["--sabotage", "no-save-retry"]);
+    assert!(
+        said.contains("never saved its table once the disk had room again"),
+        "{said}"
+    );
+}
+
 #[test]
 fn power_loss() {
     let r = scenario("power-loss");
@@ -237,6 +271,20 @@ fn payload_64mib() {
         .as_u64()
         .unwrap();
     assert!(growth < 32, "a process grew by {growth} MB: {r}");
+}
+
+/// payload-64mib's bound can fail: with every process's transport taking messages of any size
+/// (the sabotage), some process grows by the whole payload.
+#[test]
+fn payload_64mib_grows_a_process_without_the_transport_bound() {
+    let r = chaos("payload-64mib", &["--sabotage", "unbounded-transport"]);
+    let growth = r["faults"][0]["counters"]["peak_rss_growth_mb_max"]
+        .as_u64()
+        .unwrap();
+    assert!(
+        growth >= 64,
+        "no process took the 64 MiB in: {growth} MB, {r}"
+    );
 }
 
 /// A short random schedule with a fixed seed (overlapping crashes, freezes, cuts, partitions,
@@ -310,6 +358,29 @@ fn host_partition() {
     assert_eq!(f["violations"].as_array().map(Vec::len), Some(0), "{f}");
     assert!(f["converged_ms"].as_f64().is_some(), "{f}");
     assert_eq!(f["counters"]["robots_heard_after_the_heal"], 6, "{f}");
+}
+
+/// host-partition's zero can fail: with the cut-off host's robots ignoring gossip (the
+/// sabotage), what the other hosts saw never reaches them, and the checker names them.
+#[test]
+fn host_partition_catches_a_cut_host_that_does_not_merge() {
+    if !root_available() {
+        return;
+    }
+    let r = chaos("host-partition", &["--sabotage", "no-merge"]);
+    let f = &r["faults"][0];
+    let violations = f["violations"].as_array().unwrap();
+    assert!(!violations.is_empty(), "sabotage not caught: {f}");
+    assert!(
+        violations.iter().all(|v| v["kind"] == "lost"
+            && v["robots"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .all(|r| r == 4 || r == 5)),
+        "only the cut host's robots (4, 5) may miss sightings: {f}"
+    );
+    assert!(f["converged_ms"].is_null(), "{f}");
 }
 
 #[test]

@@ -183,12 +183,7 @@ fn wait_for(what: &str, limit: std::time::Duration, mut f: impl FnMut() -> bool)
 #[test]
 fn up_restarts_killed_processes_and_stops_everything_on_sigterm() {
     let run_name = format!("uptest-{}", std::process::id());
-    let port = std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-        .to_string();
+    let port = swarm_tests::free_port().to_string();
     // State is kept by default; here in a temp folder, checked below and removed.
     let state = std::env::temp_dir().join(format!("swarm-up-state-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&state);

@@ -34,6 +34,7 @@ async fn run(args: WorldArgs) -> anyhow::Result<()> {
             duration_ms: (args.duration * 1000.0).round() as u64,
             camera_period_ms: args.sim.camera_period_ms(),
             seed: args.seed,
+            check_command_keys: !args.chaos_no_key_check,
         },
         args.ros2.then(|| args.ros_graph.clone()),
     )

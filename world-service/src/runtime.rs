@@ -21,6 +21,9 @@ pub struct Pace {
     pub duration_ms: u64,
     pub camera_period_ms: u64,
     pub seed: u64,
+    /// Obey a command only for the robot its key names (off only as the misaddressed-command
+    /// attack's sabotage, `--chaos-no-key-check`).
+    pub check_command_keys: bool,
 }
 
 /// What the world reports when it stops.
@@ -56,7 +59,14 @@ pub async fn run(
     pace: Pace,
     ros2: Option<swarm_ros2::cli::GraphArgs>,
 ) -> anyhow::Result<WorldStats> {
-    let mut inputs = Inputs::subscribe(session, &keys, world.robot_count(), ros2.as_ref()).await?;
+    let mut inputs = Inputs::subscribe(
+        session,
+        &keys,
+        world.robot_count(),
+        ros2.as_ref(),
+        pace.check_command_keys,
+    )
+    .await?;
     let mut out = Outputs {
         session,
         keys: &keys,
@@ -217,6 +227,7 @@ impl Inputs {
         keys: &KeySpace,
         robots: usize,
         ros2: Option<&swarm_ros2::cli::GraphArgs>,
+        check_keys: bool,
     ) -> anyhow::Result<Inputs> {
         let input = Arc::new(InputStats::default());
         // Commands arrive on Zenoh's threads; the loop drains them at each tick. Bounded: a
@@ -231,7 +242,7 @@ impl Inputs {
             None => None,
         };
         let cmds = subscribe_keyed(session, keys.all_cmds(), &input, move |key, c: Command| {
-            if k.robot_of(key) == Some(c.robot) {
+            if !check_keys || k.robot_of(key) == Some(c.robot) {
                 let _ = cmd_tx.try_send(c);
             } else {
                 m.fetch_add(1, Ordering::Relaxed);

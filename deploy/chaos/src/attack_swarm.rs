@@ -64,7 +64,7 @@ impl AttackSwarm {
         speed: f64,
         seed: u64,
         secure: bool,
-        verify_all: bool,
+        sabotage: &[super::Sabotage],
         bins: PathBuf,
     ) -> anyhow::Result<AttackSwarm> {
         let run = format!("attacks-{}", std::process::id());
@@ -92,8 +92,13 @@ impl AttackSwarm {
             )
         };
         recipe.world.sim.perception = world_service::PerceptionKind::Parametric;
-        recipe.agent.brain.people = roster;
-        recipe.agent.chaos_verify_all = verify_all;
+        use super::Sabotage;
+        // The agents track the run's people only, unless the roster is sabotaged.
+        if !sabotage.contains(&Sabotage::NoRoster) {
+            recipe.agent.brain.people = roster;
+        }
+        recipe.agent.chaos_verify_all = sabotage.contains(&Sabotage::VerifyAll);
+        recipe.world.chaos_no_key_check = sabotage.contains(&Sabotage::NoKeyCheck);
         recipe.bind_run()?;
         let run_binding = protocol::sighting::run_id(&run, recipe.agent.run_nonce.as_deref());
         recipe.check_binaries(false)?;
@@ -102,7 +107,12 @@ impl AttackSwarm {
         let subscribers = watch_swarm(&router, &keys, &watch, robots).await?;
         let mut agents = Vec::new();
         for id in 0..robots {
-            agents.push(recipe.agent(id).spawn()?);
+            let mut a = recipe.agent_args(id, &endpoint);
+            if sabotage.contains(&Sabotage::NoFutureCheck) {
+                // A tolerance past any stamp: records from the far future are taken.
+                a.future_tolerance_ms = u64::MAX;
+            }
+            agents.push(recipe.agent_proc(a).spawn()?);
         }
         tokio::time::sleep(Duration::from_millis(500)).await;
         let world = recipe

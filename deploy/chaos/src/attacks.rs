@@ -64,11 +64,11 @@ pub(super) async fn run(
     speed: f64,
     seed: u64,
     secure: bool,
-    verify_all: bool,
+    sabotage: &[super::Sabotage],
     bins: std::path::PathBuf,
 ) -> anyhow::Result<Vec<AttackRow>> {
     anyhow::ensure!(robots >= 2, "the attacks need a victim and an attacker");
-    let mut swarm = AttackSwarm::start(robots, speed, seed, secure, verify_all, bins).await?;
+    let mut swarm = AttackSwarm::start(robots, speed, seed, secure, sabotage, bins).await?;
     let rows = attack_all(&mut swarm).await;
     let stats = swarm.stop().await;
     let mut rows = rows?;

@@ -118,8 +118,11 @@ impl Harness {
                 seed: spec.seed,
                 duration_s: 0.0,
             },
-            sabotaged: spec.sabotage_no_merge.then_some(1 % spec.robots),
-            physical_clock: spec.sabotage_physical_clock,
+            sabotaged: spec
+                .sabotaged(super::Sabotage::NoMerge)
+                .then_some(1 % spec.robots),
+            physical_clock: spec.sabotaged(super::Sabotage::PhysicalClock),
+            no_save_retry: spec.sabotaged(super::Sabotage::NoSaveRetry),
             state_dir_of: HashMap::new(),
             extra_of: HashMap::new(),
         };
@@ -143,7 +146,7 @@ impl Harness {
         tokio::time::sleep(Duration::from_millis(500)).await;
         let world = launcher.world(0.0)?;
         tokio::time::sleep(SETTLE).await;
-        Ok(Harness {
+        let mut h = Harness {
             spec,
             launcher,
             radio,
@@ -159,7 +162,16 @@ impl Harness {
             invented_reported: 0,
             away: Default::default(),
             _subscribers: subscribers,
-        })
+        };
+        // A process that did not come up is the harness's failure, said as such, not a fault
+        // the scenario would then be blamed for.
+        let down = h.down();
+        anyhow::ensure!(
+            down.is_empty(),
+            "the chaos swarm did not start: {}",
+            down.join(", ")
+        );
+        Ok(h)
     }
 
     pub(super) fn last_seen(&self, name: &str) -> Option<Instant> {
@@ -347,6 +359,25 @@ impl Harness {
     }
 
     /// Every process's peak resident memory (`VmHWM`), MB.
+    /// Every running process's memory now.
+    pub(super) fn memory(&self) -> Vec<super::report::ProcessMemory> {
+        let mut procs: Vec<&Proc> = vec![&self.router, &self.world];
+        procs.extend(self.radio.routers.iter());
+        procs.extend(self.face.iter());
+        procs.extend(self.agents.iter());
+        procs
+            .into_iter()
+            .filter_map(|p| {
+                let u = p.usage()?;
+                Some(super::report::ProcessMemory {
+                    name: p.name.clone(),
+                    rss_mb: u.rss_mb,
+                    peak_rss_mb: u.peak_rss_mb,
+                })
+            })
+            .collect()
+    }
+
     pub(super) fn peak_rss(&self) -> Vec<super::report::ProcessRss> {
         let mut procs: Vec<&Proc> = vec![&self.router, &self.world];
         procs.extend(self.radio.routers.iter());

@@ -44,12 +44,16 @@ fn host_file(
     speed: f64,
     seed: u64,
     dir: &Path,
+    no_merge: bool,
 ) -> anyhow::Result<String> {
     let mut world_flags: world_service::cli::WorldArgs = swarm_args::defaults()?;
     world_flags.sim.perception = world_service::PerceptionKind::Parametric;
     let mut robot_flags: robot_agent::cli::AgentArgs = swarm_args::defaults()?;
     robot_flags.history_dir = Some(dir.join("history"));
     robot_flags.brain.range = 100.0;
+    // The sabotage: the cut-off host's robots ignore all gossip, so what the others saw never
+    // reaches them after the heal (the checker must say so).
+    robot_flags.chaos_drop_gossip = no_merge && k == VICTIM;
     let toml_list = |words: Vec<String>| -> String {
         let quoted: Vec<String> = words.iter().map(|w| format!("{w:?}")).collect();
         format!("[{}]", quoted.join(", "))
@@ -91,7 +95,15 @@ pub(super) async fn run(spec: &ChaosSpec) -> anyhow::Result<FaultRow> {
         let file = dir.join(format!("host-{k}.toml"));
         std::fs::write(
             &file,
-            host_file(k, &lan, &run, spec.speed, spec.seed, &dir)?,
+            host_file(
+                k,
+                &lan,
+                &run,
+                spec.speed,
+                spec.seed,
+                &dir,
+                spec.sabotaged(super::Sabotage::NoMerge),
+            )?,
         )?;
         let up = ProcSpec::new(
             format!("host-{k}"),

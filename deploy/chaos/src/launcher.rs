@@ -77,6 +77,8 @@ pub(super) struct Launcher {
     pub(super) sabotaged: Option<usize>,
     /// Every agent stamps by its own clock alone (the clock-skew scenario's sabotage).
     pub(super) physical_clock: bool,
+    /// Every agent's records writer gives up after a failed save (disk-full's sabotage).
+    pub(super) no_save_retry: bool,
     /// Robots whose state lives elsewhere (the disk-full scenario's tmpfs).
     pub(super) state_dir_of: HashMap<usize, PathBuf>,
     /// What a scenario does to one robot's next start (a power cut, a clock offset).
@@ -101,6 +103,7 @@ impl Launcher {
         if self.physical_clock {
             a.clock_rule = ClockRuleArg::Physical;
         }
+        a.chaos_no_save_retry = self.no_save_retry;
         match self.extra_of.get(&id) {
             Some(AgentFault::PowerCut(op)) => a.chaos_power_cut = Some(*op),
             Some(AgentFault::ClockOffset(ms)) => a.clock_offset_ms = *ms,
@@ -168,8 +171,14 @@ pub(super) fn chaos_recipe(
     recipe.agent.history_dir = Some(state_dir.join("history"));
     recipe.agent.brain.range = CHAOS_RANGE_M;
     // One queue for all robots, first come first served: the face-flood sabotage.
-    if spec.sabotage_fifo_face {
+    if spec.sabotaged(super::Sabotage::FifoFace) {
         recipe.face.batch.queue_per_robot = 256;
+    }
+    // Messages of any size reassembled by every process: payload-64mib's sabotage.
+    if spec.sabotaged(super::Sabotage::UnboundedTransport) {
+        recipe.world.zenoh.chaos_unbounded_transport = true;
+        recipe.agent.zenoh.chaos_unbounded_transport = true;
+        recipe.router.chaos_unbounded_transport = true;
     }
     recipe.world.sim.perception = if images {
         PerceptionKind::Images

@@ -66,20 +66,47 @@ pub struct ChaosSpec {
     pub bin_dir: Option<PathBuf>,
     /// The attacks scenario's target: the secure swarm (false), or a plain one as the baseline.
     pub attack_insecure: bool,
-    /// Robot 1's agent ignores all gossip: the history checker must report it (its own test).
-    pub sabotage_no_merge: bool,
-    /// Agents stamp sightings by their own clock alone: clock-skew must report the damage.
-    pub sabotage_physical_clock: bool,
-    /// The face service serves all robots from one first-come queue: face-flood must show it.
-    pub sabotage_fifo_face: bool,
-    /// Agents check every gossiped signature (no budget, no one per person per message): the
-    /// attacks' forgery flood must then slow the victims down.
-    pub sabotage_verify_all: bool,
+    /// Checks switched off on purpose, each to show that a scenario's zero can fail.
+    pub sabotage: Vec<Sabotage>,
     /// `--random --minutes M`: a schedule drawn from `seed` instead of the scenarios.
     pub random_minutes: Option<f64>,
     /// `--kinds all`: the random schedule also draws the faults that need root (where the
     /// machine has it; else they are listed as skipped).
     pub random_all_kinds: bool,
+}
+
+/// A check or mechanism switched off on purpose: with it, the scenario named beside it must fail
+/// (its test asserts so), which is what makes that scenario's zero worth something.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Sabotage {
+    /// Robot 1's agent ignores all gossip (agent-crash; in host-partition, the cut host's
+    /// robots): the history checker must report lost sightings.
+    NoMerge,
+    /// Agents stamp by their own clock alone: clock-skew must report outranked sightings.
+    PhysicalClock,
+    /// One first-come queue at the face service: face-flood must starve the robots.
+    FifoFace,
+    /// Agents check every gossiped signature: the forgery flood must slow the victims.
+    VerifyAll,
+    /// An agent's records writer gives up after its first failed save: disk-full must find
+    /// the file never saved once the disk has room again.
+    NoSaveRetry,
+    /// Every process's transport takes messages of any size: payload-64mib must see a
+    /// process grow by the payload.
+    UnboundedTransport,
+    /// The world obeys a command whatever robot its key names: misaddressed-command must be
+    /// obeyed.
+    NoKeyCheck,
+    /// The agents track any name (no roster): muting's made-up names must be held.
+    NoRoster,
+    /// The agents take records stamped any time ahead: frozen-person's record must be held.
+    NoFutureCheck,
+}
+
+impl ChaosSpec {
+    pub fn sabotaged(&self, s: Sabotage) -> bool {
+        self.sabotage.contains(&s)
+    }
 }
 
 pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
@@ -129,7 +156,7 @@ pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
             spec.speed,
             spec.seed,
             !spec.attack_insecure,
-            spec.sabotage_verify_all,
+            &spec.sabotage,
             swarm_supervise::child::bin_dir(spec.bin_dir.as_deref())?,
         )
         .await?;
@@ -171,8 +198,10 @@ async fn random_schedule(
     let mut h = Harness::start(spec.clone(), false).await?;
     let outcome = h.random(&plan).await;
     let stopped = h.stop().await;
+    let (faults, memory_over_time) = outcome?;
     Ok(ChaosReport {
-        faults: outcome?,
+        faults,
+        memory_over_time,
         bad_inputs_rejected: stopped.rejected,
         gossip_merge_wait_ms_p99: stopped.wait_ms_p99,
         gossip_merge_wait_ms_max: stopped.wait_ms_max,

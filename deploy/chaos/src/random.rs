@@ -3,16 +3,22 @@
 //! last has healed (one report row per epoch, fault `random`).
 
 use super::harness::{AgentFault, Harness};
-use super::report::FaultRow;
+use super::report::{FaultRow, MemorySample};
 use super::schedule::Planned;
 use super::stall::signal;
 use super::Scenario;
 use std::time::{Duration, Instant};
 
 impl Harness {
-    pub(super) async fn random(&mut self, plan: &[Planned]) -> anyhow::Result<Vec<FaultRow>> {
+    /// The checker's row and every process's memory after each epoch.
+    pub(super) async fn random(
+        &mut self,
+        plan: &[Planned],
+    ) -> anyhow::Result<(Vec<FaultRow>, Vec<MemorySample>)> {
         let epochs = plan.last().map_or(0, |p| p.epoch + 1);
         let mut rows = Vec::new();
+        let mut memory = Vec::new();
+        let began = Instant::now();
         let bar = indicatif::ProgressBar::new(epochs as u64).with_style(
             indicatif::ProgressStyle::with_template(
                 "{spinner} random schedule: epoch {pos}/{len} [{elapsed_precise}] {msg}",
@@ -60,9 +66,14 @@ impl Harness {
             ));
             bar.inc(1);
             rows.push(row);
+            memory.push(MemorySample {
+                epoch: e,
+                wall_s: began.elapsed().as_secs_f64(),
+                processes: self.memory(),
+            });
         }
         bar.finish_and_clear();
-        Ok(rows)
+        Ok((rows, memory))
     }
 
     /// Wall ms from `since` until every agent and the world are heard on the body router and

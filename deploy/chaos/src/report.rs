@@ -35,6 +35,23 @@ pub struct ProcessRss {
     pub peak_rss_mb: f64,
 }
 
+/// With `--random`: every process's memory when an epoch was checked, to show it does not grow
+/// over a long schedule (a respawned agent starts its peak again).
+#[derive(Debug, Clone, Serialize)]
+pub struct MemorySample {
+    pub epoch: usize,
+    /// Wall seconds since the schedule started.
+    pub wall_s: f64,
+    pub processes: Vec<ProcessMemory>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct ProcessMemory {
+    pub name: String,
+    pub rss_mb: f64,
+    pub peak_rss_mb: f64,
+}
+
 /// One attack of the `attacks` scenario and what it changed in the swarm (`"none"` is the goal).
 #[derive(Debug, Clone, Serialize)]
 pub struct AttackRow {
@@ -81,6 +98,8 @@ pub struct ChaosReport {
     pub seed: Option<u64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub schedule: Option<Vec<super::schedule::Planned>>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub memory_over_time: Vec<MemorySample>,
 }
 
 pub fn table(r: &ChaosReport) -> String {
@@ -148,6 +167,7 @@ fn faults_table(r: &ChaosReport) -> String {
             worst.peak_rss_mb
         );
     }
+    s += &memory_growth(&r.memory_over_time);
     s += &format!(
         "\nbad inputs: {} tried, {} rejected\n",
         r.bad_inputs_tried, r.bad_inputs_rejected
@@ -162,6 +182,36 @@ fn faults_table(r: &ChaosReport) -> String {
         r.gossip_merge_wait_ms_p99, r.gossip_merge_wait_ms_max
     );
     s
+}
+
+/// The resident memory of all processes together at the first and last checked epoch, and the
+/// process that grew most between them.
+fn memory_growth(samples: &[MemorySample]) -> String {
+    let (Some(first), Some(last)) = (samples.first(), samples.last()) else {
+        return String::new();
+    };
+    let total = |s: &MemorySample| s.processes.iter().map(|p| p.rss_mb).sum::<f64>();
+    let grew = last
+        .processes
+        .iter()
+        .filter_map(|p| {
+            let before = first.processes.iter().find(|q| q.name == p.name)?;
+            Some((p.rss_mb - before.rss_mb, &p.name, before.rss_mb, p.rss_mb))
+        })
+        .max_by(|a, b| a.0.total_cmp(&b.0));
+    let mut s = format!(
+        "resident memory, all processes: {:.0} MB after epoch {} ({:.0} s), {:.0} MB after epoch {} ({:.0} s)",
+        total(first),
+        first.epoch,
+        first.wall_s,
+        total(last),
+        last.epoch,
+        last.wall_s
+    );
+    if let Some((_, name, a, b)) = grew {
+        s += &format!("; most grown {name} {a:.0} -> {b:.0} MB");
+    }
+    s + "\n"
 }
 
 pub(super) fn p50_max(v: &[f64]) -> (Option<f64>, Option<f64>) {

@@ -37,12 +37,13 @@ pub struct ChaosArgs {
     /// Directory holding world-service, robot-agent and face-service (default: beside swarm).
     #[arg(long = "bin-dir")]
     pub bin_dir: Option<PathBuf>,
-    /// Break the swarm on purpose, to show the checks catch it: `no-merge` makes robot 1
-    /// ignore all gossip (its violations must then be reported); `physical-clock` drops the
-    /// hybrid clock (clock-skew must then report sightings outranked by stale records);
-    /// `fifo-face` drops the face service's per-robot turns (face-flood starves the robots).
-    #[arg(long, value_enum)]
-    pub sabotage: Option<Sabotage>,
+    /// Break the swarm on purpose, to show the checks catch it (comma-separated for several):
+    /// `no-merge` makes robot 1 ignore all gossip (its violations must then be reported);
+    /// `physical-clock` drops the hybrid clock (clock-skew must then report sightings
+    /// outranked by stale records); `fifo-face` drops the face service's per-robot turns
+    /// (face-flood starves the robots); see each value's help for the others.
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub sabotage: Vec<Sabotage>,
     /// Instead of the scenarios: faults drawn from --seed (kinds, victims, overlaps,
     /// durations), epoch after epoch for --minutes, the history checker after each. The
     /// report adds "seed" and "schedule"; the same seed draws the same schedule.

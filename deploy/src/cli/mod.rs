@@ -90,7 +90,7 @@ pub enum RandomKinds {
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Sabotage {
-    /// Robot 1's agent ignores all gossip.
+    /// Robot 1's agent ignores all gossip (in host-partition: the cut-off host's robots).
     NoMerge,
     /// Every agent stamps its sightings by its own clock alone (`--clock-rule physical`): under
     /// clock-skew, stale records then outrank fresher sightings.
@@ -101,6 +101,37 @@ pub enum Sabotage {
     /// Every agent checks every gossiped record's signature (no verification budget, no one
     /// record per person per message): the attacks' forgery flood then slows the victims.
     VerifyAll,
+    /// The agents' records writer gives up after its first failed save: disk-full then finds
+    /// the table never saved once the disk has room again.
+    NoSaveRetry,
+    /// Every process's transport reassembles messages of any size: payload-64mib then grows
+    /// a process by the payload.
+    UnboundedTransport,
+    /// The world obeys a command whatever robot its key names: the attacks'
+    /// misaddressed-command is then obeyed.
+    NoKeyCheck,
+    /// The agents track any name (no roster): the attacks' muting names are then held.
+    NoRoster,
+    /// The agents take records stamped any time ahead: the attacks' frozen person is then held.
+    NoFutureCheck,
+}
+
+#[cfg(feature = "chaos")]
+impl Sabotage {
+    pub fn to_chaos(self) -> crate::chaos::Sabotage {
+        use crate::chaos::Sabotage as S;
+        match self {
+            Sabotage::NoMerge => S::NoMerge,
+            Sabotage::PhysicalClock => S::PhysicalClock,
+            Sabotage::FifoFace => S::FifoFace,
+            Sabotage::VerifyAll => S::VerifyAll,
+            Sabotage::NoSaveRetry => S::NoSaveRetry,
+            Sabotage::UnboundedTransport => S::UnboundedTransport,
+            Sabotage::NoKeyCheck => S::NoKeyCheck,
+            Sabotage::NoRoster => S::NoRoster,
+            Sabotage::NoFutureCheck => S::NoFutureCheck,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]

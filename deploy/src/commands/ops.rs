@@ -64,7 +64,7 @@ pub fn bench_sim(a: &BenchSimArgs) -> anyhow::Result<()> {
 /// `swarm chaos`.
 #[cfg(feature = "chaos")]
 pub fn chaos(a: &ChaosArgs) -> anyhow::Result<()> {
-    use crate::cli::{AttackTarget, Sabotage};
+    use crate::cli::AttackTarget;
     anyhow::ensure!(a.robots >= 2, "--robots must be at least 2");
     anyhow::ensure!(
         a.speed.is_finite() && (0.1..=100.0).contains(&a.speed),
@@ -81,10 +81,7 @@ pub fn chaos(a: &ChaosArgs) -> anyhow::Result<()> {
         only: a.only.clone(),
         bin_dir: a.bin_dir.clone(),
         attack_insecure: a.attack_target == AttackTarget::Insecure,
-        sabotage_no_merge: a.sabotage == Some(Sabotage::NoMerge),
-        sabotage_physical_clock: a.sabotage == Some(Sabotage::PhysicalClock),
-        sabotage_fifo_face: a.sabotage == Some(Sabotage::FifoFace),
-        sabotage_verify_all: a.sabotage == Some(Sabotage::VerifyAll),
+        sabotage: a.sabotage.iter().map(|s| s.to_chaos()).collect(),
         random_minutes: a.random.then_some(a.minutes),
         random_all_kinds: a.kinds == crate::cli::RandomKinds::All,
     };

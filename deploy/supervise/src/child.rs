@@ -186,19 +186,23 @@ impl Proc {
         }
     }
 
-    /// Its peak resident memory (`VmHWM`) and CPU time so far (user + system), from `/proc`,
-    /// while it runs.
+    /// Its resident memory now (`VmRSS`) and at its peak (`VmHWM`), and CPU time so far
+    /// (user + system), from `/proc`, while it runs.
     pub fn usage(&self) -> Option<Usage> {
         let pid = self.pid()?;
         let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
-        let kb: f64 = status
-            .lines()
-            .find_map(|l| l.strip_prefix("VmHWM:"))?
-            .trim()
-            .trim_end_matches("kB")
-            .trim()
-            .parse()
-            .ok()?;
+        let kb_of = |field: &str| -> Option<f64> {
+            status
+                .lines()
+                .find_map(|l| l.strip_prefix(field))?
+                .trim()
+                .trim_end_matches("kB")
+                .trim()
+                .parse()
+                .ok()
+        };
+        let kb = kb_of("VmHWM:")?;
+        let rss_kb = kb_of("VmRSS:")?;
         let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
         // After the command's ")": state is field 3, utime 14 and stime 15 (man 5 proc).
         let fields: Vec<&str> = stat.rsplit_once(')')?.1.split_whitespace().collect();
@@ -207,6 +211,7 @@ impl Proc {
         // SAFETY: sysconf has no preconditions.
         let per_s = unsafe { libc::sysconf(libc::_SC_CLK_TCK) }.max(1) as f64;
         Some(Usage {
+            rss_mb: rss_kb / 1024.0,
             peak_rss_mb: kb / 1024.0,
             cpu_s: ticks / per_s,
         })
@@ -229,6 +234,7 @@ impl Proc {
 /// What a process has used (see [`Proc::usage`]).
 #[derive(Debug, Clone, Copy)]
 pub struct Usage {
+    pub rss_mb: f64,
     pub peak_rss_mb: f64,
     pub cpu_s: f64,
 }
@@ -249,9 +255,27 @@ pub async fn stop_all<'a>(procs: impl IntoIterator<Item = &'a mut Proc>, grace: 
 
 /// A free TCP port on loopback (bound and released; the tiny race is acceptable for tests and
 /// single-host runs, and an explicit port can always be given).
+/// A free TCP port on loopback, never one this process was given before.
+///
+/// The port is bound and released, so the caller's process binds it later: the kernel may hand
+/// the same free port to the next `bind(0)` (2000 calls here return ~150 repeats). Two ports
+/// asked for back to back (a swarm's two radio routers) were then sometimes one: the second
+/// router could not listen and died, while the robots meant for it reached the first through
+/// the same port and everything else worked (a flaky chaos scenario with "7 of 8 processes
+/// up"). Ports already handed out are skipped.
 pub fn free_port() -> anyhow::Result<u16> {
-    let l = std::net::TcpListener::bind("127.0.0.1:0").context("finding a free port")?;
-    Ok(l.local_addr()?.port())
+    static GIVEN: std::sync::Mutex<Option<std::collections::HashSet<u16>>> =
+        std::sync::Mutex::new(None);
+    let mut given = GIVEN.lock().unwrap_or_else(|p| p.into_inner());
+    let given = given.get_or_insert_with(Default::default);
+    for _ in 0..1000 {
+        let l = std::net::TcpListener::bind("127.0.0.1:0").context("finding a free port")?;
+        let port = l.local_addr()?.port();
+        if given.insert(port) {
+            return Ok(port);
+        }
+    }
+    anyhow::bail!("no free port on 127.0.0.1 that this process was not given already")
 }
 
 /// Fail early, with a clear message, when a port is taken.
@@ -289,4 +313,17 @@ pub async fn open_router(
     )
     .await?;
     Ok((session, endpoint))
+}
+
+#[cfg(test)]
+mod tests {
+    /// The kernel repeats ports across `bind(0)` calls (~150 in 2000 on Linux); this never does.
+    #[test]
+    fn free_ports_are_never_handed_out_twice() {
+        let mut seen = std::collections::HashSet::new();
+        for _ in 0..2000 {
+            let p = super::free_port().unwrap();
+            assert!(seen.insert(p), "port {p} handed out twice");
+        }
+    }
 }

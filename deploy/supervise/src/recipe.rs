@@ -132,6 +132,8 @@ pub struct Recipe {
     pub world: WorldArgs,
     pub agent: AgentArgs,
     pub face: ServeArgs,
+    /// Every router the recipe starts starts from these; it sets where it listens and connects.
+    pub router: RouterArgs,
     /// Mutual TLS with the swarm's certificate folder: each process gets its own identity's
     /// folder in it (`robot-<id>`, `world`, `face`).
     pub secure: Option<PathBuf>,
@@ -160,6 +162,7 @@ impl Recipe {
             world: swarm_args::defaults().expect("every world flag has a default"),
             agent: swarm_args::defaults().expect("every agent flag has a default"),
             face: swarm_args::defaults().expect("every face flag has a default"),
+            router: RouterArgs::default(),
             secure: None,
         }
     }
@@ -286,7 +289,7 @@ impl Recipe {
         let r = RouterArgs {
             listen: vec![listen.to_string()],
             connect: connect.to_vec(),
-            ..RouterArgs::default()
+            ..self.router.clone()
         };
         ProcSpec::new(
             name,

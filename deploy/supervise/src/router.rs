@@ -34,6 +34,9 @@ pub struct RouterArgs {
     /// a single identity (a stolen robot key) cannot crowd the others out (0: no cap).
     #[arg(long = "sessions-per-identity", default_value_t = swarm_zenoh::session_cap::DEFAULT_SESSIONS_PER_IDENTITY)]
     pub sessions_per_identity: usize,
+    /// Sabotage, for the payload-64mib scenario's failure test: reassemble messages of any size.
+    #[arg(long = "chaos-unbounded-transport", hide = true)]
+    pub chaos_unbounded_transport: bool,
 }
 
 impl Default for RouterArgs {
@@ -106,6 +109,7 @@ pub async fn run(args: &RouterArgs) -> anyhow::Result<()> {
     let zenoh = ZenohArgs {
         config: args.zenoh_config.clone(),
         insecure: args.insecure,
+        chaos_unbounded_transport: args.chaos_unbounded_transport,
         ..router_zenoh(
             args.listen.clone(),
             args.connect.clone(),

@@ -54,6 +54,10 @@ pub struct ZenohArgs {
     /// Allow listening beyond loopback without TLS.
     #[arg(long)]
     pub insecure: bool,
+    /// Sabotage, for the payload-64mib scenario's failure test: reassemble messages of any size
+    /// (Zenoh's own 1 GiB limit) instead of the swarm's bound.
+    #[arg(long = "chaos-unbounded-transport", hide = true)]
+    pub chaos_unbounded_transport: bool,
     /// Zenoh access control (JSON5), for routers of a secure swarm: set in code, never a flag.
     #[arg(skip)]
     #[serde(skip)]

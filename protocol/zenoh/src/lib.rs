@@ -91,11 +91,13 @@ impl ZenohSession for ZenohArgs {
         }
         // The largest legitimate message is a camera frame under the envelope's limit; Zenoh
         // would otherwise reassemble up to 1 GiB from a peer before our decoder sees it.
-        set(
-            &mut c,
-            "transport/link/rx/max_message_size",
-            MAX_MESSAGE_BYTES.to_string(),
-        )?;
+        if !self.chaos_unbounded_transport {
+            set(
+                &mut c,
+                "transport/link/rx/max_message_size",
+                MAX_MESSAGE_BYTES.to_string(),
+            )?;
+        }
         if self.mode == Some(Mode::Client) || (self.mode.is_none() && !from_file) {
             // Wait for the router forever, retrying quickly: processes may start in any order and
             // the router may restart under us.

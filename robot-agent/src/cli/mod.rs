@@ -74,6 +74,10 @@ pub struct AgentArgs {
     /// (no verification budget, no one record per person per message).
     #[arg(long = "chaos-verify-all", hide = true)]
     pub chaos_verify_all: bool,
+    /// Sabotage, for the disk-full scenario's failure test: after the first save that fails
+    /// (a full disk), stop saving the records table at all.
+    #[arg(long = "chaos-no-save-retry", hide = true)]
+    pub chaos_no_save_retry: bool,
     /// Fault injection: the power goes at the N-th operation on the state file's disk (a save
     /// is 4: write, fsync, rename, fsync of the folder); what survives is left on disk, then abort.
     #[arg(long = "chaos-power-cut", hide = true, value_name = "N")]

@@ -70,6 +70,8 @@ pub struct AgentSetup {
     pub history_dir: Option<std::path::PathBuf>,
     /// Sabotage for the checker's own failure test: ignore all incoming gossip.
     pub drop_gossip: bool,
+    /// Sabotage for disk-full's failure test: the records writer gives up after a failed save.
+    pub no_save_retry: bool,
     /// Simulated power loss: the state file's disk dies at this operation (see `disk::PowerCut`).
     pub power_cut: Option<u64>,
     /// This robot's clock offset from the one it reads, ms (`--clock-offset-ms`).
@@ -277,8 +279,11 @@ impl Tasks {
                 session.clone(),
                 keys.clone(),
                 t.belief_rx,
-                t.state,
-                t.history,
+                tasks::BeliefFiles {
+                    state: t.state,
+                    history: t.history,
+                    retry_failed_saves: !setup.no_save_retry,
+                },
                 counters.save_failures.clone(),
                 t.logged_tx,
             )),

@@ -31,6 +31,14 @@ pub(super) struct Logged {
     pub queued: tokio::time::Instant,
 }
 
+/// Where the beliefs task writes: the state file, the history, and whether a failed save is
+/// retried (always, but for disk-full's sabotage).
+pub(super) struct BeliefFiles {
+    pub state: Option<records_file::StateFile>,
+    pub history: Option<history_file::HistoryFile>,
+    pub retry_failed_saves: bool,
+}
+
 /// Publishes every belief change, in order, each only once the records file holds it (or a newer
 /// table): a robot killed right after publishing still has what it published when it restarts.
 /// Beliefs that queued up meanwhile cost one write, of the newest table, not one each. When the
@@ -43,13 +51,13 @@ pub(super) async fn publish_beliefs(
     session: Session,
     keys: KeySpace,
     mut rx: mpsc::Receiver<Belief>,
-    file: Option<records_file::StateFile>,
-    history: Option<history_file::HistoryFile>,
+    files: BeliefFiles,
     save_failures: Arc<AtomicU64>,
     logged_count: watch::Sender<u64>,
 ) {
-    let file = file.map(Arc::new);
-    let history = history.map(|h| Arc::new(std::sync::Mutex::new(h)));
+    let retry_failed_saves = files.retry_failed_saves;
+    let mut file = files.state.map(Arc::new);
+    let history = files.history.map(|h| Arc::new(std::sync::Mutex::new(h)));
     let (puts, mut to_put) = mpsc::channel::<Belief>(BELIEF_PUTS);
     let publisher = tokio::spawn(async move {
         while let Some(b) = to_put.recv().await {
@@ -92,6 +100,11 @@ pub(super) async fn publish_beliefs(
                     tracing::warn!(path = %f.path().display(), error = %e, "cannot save records; retrying");
                 }
                 unsaved = Some(records);
+                if !retry_failed_saves {
+                    tracing::warn!("sabotage: giving up on the records file");
+                    file = None;
+                    unsaved = None;
+                }
             }
         }
         if let Some(h) = &history {

@@ -61,6 +61,10 @@ pub struct WorldArgs {
     /// Print run statistics as one JSON line on stdout when stopping.
     #[arg(long = "stats-json")]
     pub stats_json: bool,
+    /// Sabotage, for the misaddressed-command attack's failure test: obey a command whatever
+    /// robot its key names.
+    #[arg(long = "chaos-no-key-check", hide = true)]
+    pub chaos_no_key_check: bool,
     #[command(flatten)]
     #[serde(flatten)]
     pub zenoh: ZenohArgs,
