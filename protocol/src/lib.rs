@@ -23,7 +23,7 @@ pub use envelope::{decode, encode, DecodeError, MAX_PAYLOAD_BYTES, PROTOCOL_VERS
 pub use floorplan::{Door, FloorPlan, FloorPlanError, Location, LocationKind};
 pub use floorplan::{DoorFile, FloorPlanFile, LocationFile};
 pub use geometry::{Segment, P2};
-pub use history::{history_file_name, HistoryLine};
+pub use history::{history_file_name, records_digest, GossipNote, GossipWay, HistoryLine};
 pub use ids::{LocationId, PersonId, RobotId, SimTime};
 pub use keys::{Cell, KeySpace};
 pub use messages::*;

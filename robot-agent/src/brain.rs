@@ -42,6 +42,21 @@ pub enum Action {
     Identify { frame_id: u64 },
     /// The records table changed (published as `belief`).
     BeliefChanged(Belief),
+    /// A gossip message was taken in (with `note_gossip`): said before the belief it led to.
+    Heard(protocol::GossipNote),
+}
+
+impl BrainStats {
+    /// Records refused so far, for any reason (older records kept out are not refused).
+    pub fn records_refused(&self) -> u64 {
+        self.records_rejected_future
+            + self.records_rejected_location
+            + self.records_rejected_bounds
+            + self.records_rejected_person
+            + self.records_rejected_signature
+            + self.records_refused_verify_budget
+            + self.records_rejected_duplicate
+    }
 }
 
 /// Counters for telemetry and tests.
@@ -375,14 +390,31 @@ impl Brain {
             }
         }
         let mut changed = false;
+        let mut note = self.cfg.note_gossip.then(|| protocol::GossipNote {
+            way: protocol::GossipWay::Heard,
+            sender: g.sender,
+            digest: protocol::records_digest(&g.records),
+            records: g.records.len() as u32,
+            refused: 0,
+        });
+        let refused_before = self.stats.records_refused();
         if g.records.len() > self.cfg.max_persons {
             self.stats.records_rejected_bounds += g.records.len() as u64;
+            if let Some(mut n) = note {
+                n.refused = n.records;
+                out.push(Action::Heard(n));
+            }
             return;
         }
         // With signatures, one record per person per message: a second would be a second
         // signature check for nothing (an honest table holds one per person).
         let mut named = std::collections::HashSet::new();
-        for r in g.records {
+        let records = if self.cfg.merge_gossip {
+            g.records
+        } else {
+            Vec::new()
+        };
+        for r in records {
             if self.cfg.sighting_keys.is_some()
                 && !self.cfg.verify_all
                 && !named.insert(r.person.clone())
@@ -394,6 +426,10 @@ impl Brain {
                 self.stats.records_merged += 1;
                 changed = true;
             }
+        }
+        if let Some(n) = note.as_mut() {
+            n.refused = (self.stats.records_refused() - refused_before) as u32;
+            out.push(Action::Heard(*n));
         }
         if changed {
             out.push(self.belief(now));

@@ -34,6 +34,12 @@ pub struct BrainConfig {
     /// Sabotage, for the flood attack's failure test: check every record's signature, with no
     /// budget and no "one record per person per message" (*: false).
     pub verify_all: bool,
+    /// Say each gossip message taken in (`Action::Heard`: its sender, a digest, what was
+    /// refused), for the history the chaos checker reads; off, the brain spends nothing on it.
+    pub note_gossip: bool,
+    /// Merge what gossip brings (off only as the chaos checker's own sabotage: the robot takes
+    /// gossip in and keeps none of it).
+    pub merge_gossip: bool,
     /// How the robot stamps its own sightings (*: hybrid).
     pub clock_rule: ClockRule,
 }
@@ -67,6 +73,8 @@ impl Default for BrainConfig {
             sighting_keys: None,
             verify_budget: 64,
             verify_all: false,
+            note_gossip: false,
+            merge_gossip: true,
             clock_rule: ClockRule::Hybrid,
         }
     }

@@ -17,6 +17,9 @@ pub trait Body {
     fn broadcast(&mut self, gossip: Gossip);
     /// The records table changed.
     fn belief(&mut self, belief: Belief);
+    /// A gossip message was taken in (only with `note_gossip`): a body that keeps a history
+    /// writes it down; others need not care.
+    fn heard(&mut self, _note: protocol::GossipNote) {}
     /// Identify camera frame `frame_id`: the people in it if known now, else `None` (the answer,
     /// if any, comes later as [`Event::Identified`]).
     fn identify(&mut self, frame_id: u64) -> Option<Vec<PersonId>>;
@@ -60,6 +63,7 @@ fn carry_out(brain: &mut Brain, now: SimTime, body: &mut dyn Body, actions: &mut
             Action::Drive(v) => body.drive(v),
             Action::Broadcast(g) => body.broadcast(g),
             Action::BeliefChanged(b) => body.belief(b),
+            Action::Heard(n) => body.heard(n),
             Action::Identify { frame_id } => {
                 if let Some(people) = body.identify(frame_id) {
                     let mut answer = Vec::new();

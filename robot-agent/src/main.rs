@@ -105,6 +105,9 @@ fn brain(args: &AgentArgs, id: RobotId) -> anyhow::Result<BrainConfig> {
         future_tolerance_ms: args.future_tolerance_ms,
         verify_budget: args.verify_budget,
         verify_all: args.chaos_verify_all,
+        // The history (what the chaos checker reads) records the gossip heard.
+        note_gossip: args.history_dir.is_some(),
+        merge_gossip: !args.chaos_drop_gossip,
         signer,
         sighting_keys,
         clock_rule: match args.clock_rule {
@@ -171,7 +174,6 @@ async fn run(args: AgentArgs) -> anyhow::Result<()> {
             seed: u64::from(id.0) ^ std::process::id() as u64,
             state_dir: args.state_dir.clone(),
             history_dir: args.history_dir.clone(),
-            drop_gossip: args.chaos_drop_gossip,
             power_cut: args.chaos_power_cut,
             no_save_retry: args.chaos_no_save_retry,
             clock_offset_ms: args.clock_offset_ms,

@@ -127,8 +127,9 @@ fn agent_crash() {
     scenario("agent-crash");
 }
 
-/// The checker's own failure test: robot 1 ignoring all gossip must show as lost sightings
-/// naming robot 1, and nothing may converge.
+/// The checker's own failure test: robot 1 taking gossip in and merging none of it must show
+/// as lost sightings naming robot 1 and, from its history's gossip lines, as messages heard and
+/// not merged; nothing may converge.
 #[test]
 fn the_history_checker_catches_an_agent_that_does_not_merge() {
     let r = chaos("agent-crash", &["--sabotage", "no-merge"]);
@@ -138,11 +139,32 @@ fn the_history_checker_catches_an_agent_that_does_not_merge() {
     assert!(
         violations
             .iter()
-            .all(|v| v["kind"] == "lost" && v["robots"] == serde_json::json!([1])),
+            .all(|v| (v["kind"] == "lost" || v["kind"] == "unmerged")
+                && v["robots"] == serde_json::json!([1])),
         "{f}"
+    );
+    assert!(
+        violations.iter().any(|v| v["kind"] == "unmerged"),
+        "heard and not merged, from the gossip lines: {f}"
     );
     assert!(f["records_lost"].as_u64().unwrap() > 0, "{f}");
     assert!(f["converged_ms"].is_null(), "{f}");
+}
+
+/// The gossip lines' failure test: the overload's phantom gossip sent in robot 0's name is
+/// heard by the others as messages robot 0 never said.
+#[test]
+fn the_history_checker_catches_gossip_in_another_robots_name() {
+    let r = chaos("overload", &["--sabotage", "impersonate"]);
+    let f = &r["faults"][0];
+    let forged: Vec<&serde_json::Value> = f["violations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|v| v["kind"] == "forged")
+        .collect();
+    assert!(!forged.is_empty(), "sabotage not caught: {f}");
+    assert!(forged.iter().all(|v| v["seen_by"] == 0), "{f}");
 }
 
 #[test]
@@ -305,8 +327,9 @@ fn random_schedule() {
     }
 }
 
-/// The random schedule with the faults that need root drawn too (`--kinds all`): seed 3 puts a
-/// blackhole over a skewed clock and a radio router crash; every epoch converges.
+/// The random schedule with the faults that need root or the face service drawn too (`--kinds
+/// all`, the swarm on real images with a face service): seed 1 draws a blackhole, a disk-full and
+/// a face outage among crashes, cuts and a skewed clock; every epoch converges.
 #[test]
 fn random_schedule_with_root_faults() {
     if !root_available() {
@@ -317,7 +340,7 @@ fn random_schedule_with_root_faults() {
         &[
             "--random",
             "--seed",
-            "3",
+            "1",
             "--minutes",
             "1",
             "--kinds",
@@ -326,11 +349,19 @@ fn random_schedule_with_root_faults() {
     );
     assert_eq!(r["skipped"].as_array().map(Vec::len), Some(0), "{r}");
     let schedule = r["schedule"].as_array().unwrap();
+    for kind in ["blackhole", "disk-full", "face-outage"] {
+        assert!(
+            schedule.iter().any(|p| p["fault"] == kind),
+            "no {kind} drawn: {r}"
+        );
+    }
     assert!(
-        schedule
+        r["processes"]
+            .as_array()
+            .unwrap()
             .iter()
-            .any(|p| p["fault"] == "blackhole" || p["fault"] == "random-loss"),
-        "no root fault drawn: {r}"
+            .any(|p| p["name"] == "face-0"),
+        "the schedule's swarm runs a face service: {r}"
     );
     for f in r["faults"].as_array().unwrap() {
         assert_eq!(f["violations"].as_array().map(Vec::len), Some(0), "{f}");
@@ -372,12 +403,14 @@ fn host_partition_catches_a_cut_host_that_does_not_merge() {
     let violations = f["violations"].as_array().unwrap();
     assert!(!violations.is_empty(), "sabotage not caught: {f}");
     assert!(
-        violations.iter().all(|v| v["kind"] == "lost"
-            && v["robots"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .all(|r| r == 4 || r == 5)),
+        violations
+            .iter()
+            .all(|v| (v["kind"] == "lost" || v["kind"] == "unmerged")
+                && v["robots"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .all(|r| r == 4 || r == 5)),
         "only the cut host's robots (4, 5) may miss sightings: {f}"
     );
     assert!(f["converged_ms"].is_null(), "{f}");

@@ -114,28 +114,7 @@ impl Harness {
         let mut row = self
             .finish(Scenario::DiskFull.name(), 0, self.processes(), reconnect)
             .await?;
-        // Room again: the retried save lands, and the file holds the agent's table.
-        let deadline = Instant::now() + Duration::from_secs(5);
-        loop {
-            self.history.refresh()?;
-            let table = self
-                .history
-                .tables
-                .get(&protocol::RobotId(victim as u32))
-                .map(|(_, t)| t.clone())
-                .unwrap_or_default();
-            let saved = std::fs::read(&there)
-                .ok()
-                .and_then(|b| protocol::decode::<Vec<Record>>(&b).ok());
-            if saved.as_deref().is_some_and(|s| same_records(s, &table)) {
-                break;
-            }
-            anyhow::ensure!(
-                Instant::now() < deadline,
-                "robot {victim} never saved its table once the disk had room again"
-            );
-            tokio::time::sleep(Duration::from_millis(100)).await;
-        }
+        self.await_saved(victim, &there).await?;
         let _ = self.agents[victim].stop(Duration::from_secs(5)).await;
         row.injected = self.agents[victim]
             .stats_json()
@@ -151,6 +130,72 @@ impl Harness {
         // Back on the normal disk, and heard, before the next scenario (or the RSS readout).
         self.respawn_agent(victim).await?;
         Ok(row)
+    }
+
+    /// Room again: the retried save lands, and the file at `there` holds the agent's table.
+    async fn await_saved(&mut self, victim: usize, there: &Path) -> anyhow::Result<()> {
+        let deadline = Instant::now() + Duration::from_secs(5);
+        loop {
+            self.history.refresh()?;
+            let table = self
+                .history
+                .tables
+                .get(&protocol::RobotId(victim as u32))
+                .map(|(_, t)| t.clone())
+                .unwrap_or_default();
+            let saved = std::fs::read(there)
+                .ok()
+                .and_then(|b| protocol::decode::<Vec<Record>>(&b).ok());
+            if saved.as_deref().is_some_and(|s| same_records(s, &table)) {
+                return Ok(());
+            }
+            anyhow::ensure!(
+                Instant::now() < deadline,
+                "robot {victim} never saved its table once the disk had room again"
+            );
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+    }
+
+    /// The random schedule's disk-full: the victim restarted (`kill -9`: what it saved is on
+    /// disk) with its state on a tmpfs of its own, which is then filled.
+    pub(super) async fn fill_disk_of(&mut self, victim: usize) -> anyhow::Result<()> {
+        Self::kill9(&mut self.agents[victim]).await;
+        let normal = self.state_file(&self.launcher.state_dir, victim);
+        let fs = Tmpfs::mount(
+            &self
+                .launcher
+                .state_dir
+                .with_extension(format!("full-{victim}")),
+            FULL_DISK_BYTES,
+        )?;
+        let there = self.state_file(&fs.path, victim);
+        std::fs::create_dir_all(there.parent().expect("in a folder"))?;
+        if normal.exists() {
+            std::fs::copy(&normal, &there)?;
+        }
+        let filler = fs.fill()?;
+        self.launcher.state_dir_of.insert(victim, fs.path.clone());
+        self.agents[victim] = self.launcher.agent(victim)?;
+        self.full_disks.insert(victim, (fs, filler));
+        Ok(())
+    }
+
+    /// Room again: the retried save must land; then the victim is brought home (stopped, its
+    /// table copied back to the normal disk, restarted there).
+    pub(super) async fn heal_disk_of(&mut self, victim: usize) -> anyhow::Result<()> {
+        let Some((fs, filler)) = self.full_disks.remove(&victim) else {
+            return Ok(());
+        };
+        std::fs::remove_file(&filler)?;
+        let there = self.state_file(&fs.path, victim);
+        self.await_saved(victim, &there).await?;
+        let _ = self.agents[victim].stop(Duration::from_secs(5)).await;
+        std::fs::copy(&there, self.state_file(&self.launcher.state_dir, victim))?;
+        self.launcher.state_dir_of.remove(&victim);
+        drop(fs);
+        self.agents[victim] = self.launcher.agent(victim)?;
+        Ok(())
     }
 
     /// Power lost in the middle of a save, at three points ([`POWER_CUTS`]): the agent's disk

@@ -67,6 +67,8 @@ pub(super) struct Harness {
     invented_reported: usize,
     /// The random schedule's victims moved onto a network namespace of their own, by robot.
     pub(super) away: std::collections::HashMap<usize, super::link::OwnHost>,
+    /// The random schedule's victims whose state is on a full tmpfs (and its filler), by robot.
+    pub(super) full_disks: HashMap<usize, (super::tmpfs::Tmpfs, std::path::PathBuf)>,
     _subscribers: Vec<zenoh::pubsub::Subscriber<()>>,
 }
 
@@ -90,16 +92,17 @@ impl Harness {
         let state_dir = std::env::temp_dir().join(format!("swarm-{run}-state"));
         let _ = std::fs::remove_dir_all(&state_dir);
         let recipe = chaos_recipe(&spec, &run, &endpoint, &state_dir, images)?;
-        let router = recipe.router("router", 7, &endpoint, &[]).spawn()?;
-        let observer = ZenohArgs::client(&[endpoint]).open().await?;
+        let mut router = recipe.router("router", 7, &endpoint, &[]).spawn()?;
+        let observer = reach(&endpoint, std::slice::from_mut(&mut router)).await?;
         let seen = Arc::new(Mutex::new(Seen::default()));
         let input = Arc::new(InputStats::default());
         let keys = KeySpace::new(&run)?;
         let mut subscribers = watch_swarm(&observer, &keys, &seen, &input).await?;
-        let radio = Radio::start(&recipe, spec.robots).await?;
+        let mut radio = Radio::start(&recipe, spec.robots).await?;
         let mut radio_observers = Vec::new();
-        for (g, ep) in radio.endpoints.iter().enumerate() {
-            let o = ZenohArgs::client(std::slice::from_ref(ep)).open().await?;
+        for g in 0..2 {
+            let ep = radio.endpoints[g].clone();
+            let o = reach(&ep, std::slice::from_mut(&mut radio.routers[g])).await?;
             let sg = seen.clone();
             subscribers.push(
                 subscribe(&o, keys.all_gossip(), &input, move |m: Gossip| {
@@ -161,6 +164,7 @@ impl Harness {
             history,
             invented_reported: 0,
             away: Default::default(),
+            full_disks: HashMap::new(),
             _subscribers: subscribers,
         };
         // A process that did not come up is the harness's failure, said as such, not a fault
@@ -243,9 +247,13 @@ impl Harness {
         loop {
             self.history.refresh()?;
             let live = self.live_agents();
-            let lost = self.history.lost(&live, cut);
+            let mut lost = self.history.lost(&live, cut);
+            // Held by all, and told by all: each live agent's latest gossip carries it too.
             if lost.is_empty() {
-                return Ok((lost, Some(healed.elapsed().as_secs_f64() * 1000.0)));
+                lost = self.history.untold(&live, cut);
+                if lost.is_empty() {
+                    return Ok((lost, Some(healed.elapsed().as_secs_f64() * 1000.0)));
+                }
             }
             let now = self.seen.lock().expect("seen").clock;
             if now > converge_deadline(cut) || healed.elapsed() > CONVERGE_LIMIT {
@@ -297,6 +305,7 @@ impl Harness {
         let (mut violations, converged_ms) = self.converge().await?;
         tokio::time::sleep(SETTLE.saturating_sub(started.elapsed())).await;
         violations.extend(self.new_invented()?);
+        violations.extend(self.history.gossip_violations());
         tracing::info!(
             fault,
             sightings = self.history.sightings(),
@@ -392,6 +401,26 @@ impl Harness {
                 })
             })
             .collect()
+    }
+}
+
+/// A session on the router at `endpoint`, within [`RECONNECT_LIMIT`]: a router that died at
+/// its start is named, not waited for forever (a session waits for its router indefinitely).
+async fn reach(endpoint: &str, router: &mut [Proc]) -> anyhow::Result<zenoh::Session> {
+    let args = ZenohArgs::client(&[endpoint.to_string()]);
+    match tokio::time::timeout(RECONNECT_LIMIT, args.open()).await {
+        Ok(session) => session,
+        Err(_) => {
+            let how = router
+                .iter_mut()
+                .map(|p| match p.try_status() {
+                    Some(s) => format!("{} exited ({s})", p.name),
+                    None => format!("{} runs but does not answer", p.name),
+                })
+                .collect::<Vec<_>>()
+                .join(", ");
+            anyhow::bail!("the chaos swarm did not start: no router at {endpoint}: {how}")
+        }
     }
 }
 

@@ -4,7 +4,10 @@
 //!   sightings are the records it made) is held by every live agent, or superseded there by a
 //!   fresher record of the same person;
 //! - **invented**: every record any agent ever held was sighted by the robot it names, at that
-//!   place and time (checked once the logs have caught up).
+//!   place and time (checked once the logs have caught up);
+//! - from the gossip lines ([`super::gossip_audit`]): nothing said that was not held, nothing
+//!   heard in a robot's name that it did not say, nothing taken in and not merged, and at the
+//!   end every live agent *telling* every sighting (`unsaid`, `forged`, `unmerged`, `untold`).
 //!
 //! With every robot in radio range of every other (the chaos swarm's `--range`), a live agent
 //! that can reach the others converges within a few gossip periods of the heal; the time it took
@@ -45,6 +48,8 @@ pub struct History {
     held: HashMap<(PersonId, u32, u64, u32), HashSet<u32>>,
     /// Lines that did not parse (a torn line is completed by a later read, not counted).
     pub bad_lines: u64,
+    /// What was said and heard.
+    pub gossip: super::gossip_audit::GossipAudit,
 }
 
 fn key(r: &Record) -> (PersonId, u32, u64, u32) {
@@ -101,6 +106,11 @@ impl History {
     }
 
     fn add(&mut self, h: HistoryLine) {
+        self.gossip
+            .add(&h, self.tables.get(&h.robot).map(|(_, t)| t));
+        if h.gossip.is_some() {
+            return;
+        }
         for r in &h.records {
             let k = key(r);
             if r.seen_by == h.robot && self.sighted.insert(k.clone()) {
@@ -119,6 +129,29 @@ impl History {
         for r in records {
             self.sighted.insert(key(r));
         }
+    }
+
+    /// The freshest sighting of each person up to `cut`: what every live agent must hold.
+    pub fn owed(&self, cut: SimTime) -> Vec<Record> {
+        self.sightings
+            .values()
+            .filter_map(|list| list.iter().find(|r| r.seen_at <= cut).cloned())
+            .collect()
+    }
+
+    /// Sightings up to `cut` that a live agent's latest gossip did not carry (nor fresher).
+    pub fn untold(&self, live: &[RobotId], cut: SimTime) -> Vec<Violation> {
+        self.gossip.untold(live, &self.owed(cut))
+    }
+
+    /// What the gossip lines read so far show (each reported once).
+    pub fn gossip_violations(&mut self) -> Vec<Violation> {
+        let tables = self
+            .tables
+            .iter()
+            .map(|(r, (_, t))| (r.0, t.clone()))
+            .collect();
+        self.gossip.violations(&tables)
     }
 
     /// Sightings up to `cut` missing from a live agent's latest table (nor superseded there).
@@ -208,6 +241,7 @@ mod tests {
             wall_ms: 0,
             at: SimTime(at),
             records,
+            gossip: None,
         })
         .unwrap()
             + "\n"

@@ -221,9 +221,12 @@ async fn partition_and_check(lan: &Lan, run: &str, dir: &Path) -> anyhow::Result
     }
     let (violations, converged_ms) = loop {
         history.refresh()?;
-        let lost = history.lost(&all, cut);
+        let mut lost = history.lost(&all, cut);
         if lost.is_empty() {
-            break (lost, Some(healed.elapsed().as_secs_f64() * 1000.0));
+            lost = history.untold(&all, cut);
+            if lost.is_empty() {
+                break (lost, Some(healed.elapsed().as_secs_f64() * 1000.0));
+            }
         }
         let now = watch.lock().expect("watch").clock;
         if now > super::harness::converge_deadline(cut) || healed.elapsed() > WAIT_LIMIT {
@@ -235,6 +238,7 @@ async fn partition_and_check(lan: &Lan, run: &str, dir: &Path) -> anyhow::Result
     history.refresh()?;
     let mut violations = violations;
     violations.extend(history.invented());
+    violations.extend(history.gossip_violations());
     tracing::info!(
         dropped,
         ?reconnect,

@@ -127,7 +127,11 @@ impl Harness {
         for k in 0..per_robot {
             for cx in -1..=4 {
                 for cy in -3..=3 {
-                    let g = phantom_gossip(k, cx, cy);
+                    let mut g = phantom_gossip(k, cx, cy);
+                    if self.spec.sabotaged(super::Sabotage::Impersonate) {
+                        // In robot 0's name: what robot 0 never said must show as forged.
+                        g.sender = RobotId(0);
+                    }
                     self.history.note_injected(&g.records);
                     for o in &self.radio_observers {
                         o.put(keys.gossip(Cell { cx, cy }), encode(&g))

@@ -17,10 +17,12 @@ pub struct Lan {
 }
 
 impl Lan {
-    /// `n` hosts `swarm-h<tag>-<k>` at 10.252.x.(k+1)/24, the observer at .254 (x from the tag).
+    /// `n` hosts `swarm-h<x>-<k>` at 10.252.x.(k+1)/24, the observer at .254 (x a subnet no one
+    /// here uses, the tag's if free; claimed until the observer's address shows it taken).
     pub fn create(tag: u32, n: usize) -> anyhow::Result<Lan> {
-        let x = (tag % 250) as u8 + 1;
-        let t = tag % 10_000;
+        let subnet = super::netns::claim_subnet(252, tag)?;
+        let x = subnet.x;
+        let t = x;
         let lan = format!("swarm-lan{t}");
         let observer_veth = format!("vo{t}a");
         let mut me = Lan {

@@ -31,6 +31,7 @@ mod crash;
 mod disk;
 mod flood;
 pub mod garbage;
+pub mod gossip_audit;
 mod harness;
 pub mod history;
 mod hosts;
@@ -101,6 +102,9 @@ pub enum Sabotage {
     NoRoster,
     /// The agents take records stamped any time ahead: frozen-person's record must be held.
     NoFutureCheck,
+    /// The overload scenario's phantom gossip goes out in robot 0's name: the history checker
+    /// must find messages robot 0 never said (`forged`).
+    Impersonate,
 }
 
 impl ChaosSpec {
@@ -130,6 +134,18 @@ pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
             let mut root = Scenario::RANDOM_ROOT.to_vec();
             skipped = runnable(&mut root, netns::unavailable(), false)?;
             kinds.extend(root);
+            // The face service's faults need its models: where they cannot be had (no
+            // registry), those faults are skipped, with why.
+            match swarm_supervise::provisioning::ensure_default_pool() {
+                Ok(_) => kinds.extend(Scenario::RANDOM_FACES),
+                Err(e) => skipped.extend(Scenario::RANDOM_FACES.iter().map(|s| {
+                    tracing::warn!("skipping {s}: {e:#}");
+                    report::Skipped {
+                        scenario: s.name().to_string(),
+                        why: format!("no face service: {e:#}"),
+                    }
+                })),
+            }
         }
         let mut report = random_schedule(&spec, minutes, &kinds).await?;
         report.skipped = skipped;
@@ -195,7 +211,8 @@ async fn random_schedule(
     kinds: &[Scenario],
 ) -> anyhow::Result<ChaosReport> {
     let plan = schedule::draw(spec.seed, minutes, spec.robots, kinds);
-    let mut h = Harness::start(spec.clone(), false).await?;
+    let images = kinds.iter().any(|s| s.needs_faces());
+    let mut h = Harness::start(spec.clone(), images).await?;
     let outcome = h.random(&plan).await;
     let stopped = h.stop().await;
     let (faults, memory_over_time) = outcome?;

@@ -28,6 +28,38 @@ pub(super) fn run(args: &[&str]) -> anyhow::Result<String> {
     Ok(String::from_utf8_lossy(&out.stdout).into_owned())
 }
 
+/// A third octet `x` of `10.<second>.x.0/24` that no interface of this machine uses, held with a
+/// machine-wide lock until dropped: two chaos runs at once (a soak beside the test suite) must
+/// neither pick the same private subnet (its routes would collide) nor set namespaces up at the
+/// same moment (`ip netns` is not safe against itself). Taken, the subnet shows in `ip addr`.
+pub(super) struct Subnet {
+    _lock: std::fs::File,
+    pub x: u8,
+}
+
+pub(super) fn claim_subnet(second: u8, preferred: u32) -> anyhow::Result<Subnet> {
+    use std::os::fd::AsRawFd;
+    let path = std::env::temp_dir().join("swarm-chaos-netns.lock");
+    let lock = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .with_context(|| format!("cannot open {}", path.display()))?;
+    // SAFETY: flock on a descriptor we own; released when the file is closed.
+    if unsafe { libc::flock(lock.as_raw_fd(), libc::LOCK_EX) } != 0 {
+        bail!("cannot lock {}", path.display());
+    }
+    let used = run(&["ip", "-o", "-4", "addr", "show"])?;
+    let taken = |x: u8| used.contains(&format!(" 10.{second}.{x}."));
+    let first = (preferred % 250) as u8;
+    let x = (0..250u8)
+        .map(|i| (first.wrapping_add(i) % 250) + 1)
+        .find(|&x| !taken(x))
+        .ok_or_else(|| anyhow::anyhow!("every 10.{second}.x.0/24 here is in use"))?;
+    Ok(Subnet { _lock: lock, x })
+}
+
 /// Why random loss cannot be injected here, if it cannot.
 pub fn unavailable() -> Option<String> {
     // SAFETY: geteuid has no preconditions.
@@ -47,15 +79,14 @@ pub fn unavailable() -> Option<String> {
 }
 
 impl LossyHost {
-    /// Namespace `swarm-loss-<tag>`, veth `vl<tag>a` (here) / `vl<tag>b` (there), 10.251.x.1/30
-    /// and .2/30 with x from the tag: private addresses that exist only between the two ends.
+    /// Namespace `swarm-loss-<x>`, veth `vl<x>a` (here) / `vl<x>b` (there), 10.251.x.1/30 and
+    /// .2/30 with x a subnet no one here uses (the tag's, if free): private addresses that exist
+    /// only between the two ends.
     pub fn create(tag: u32) -> anyhow::Result<LossyHost> {
-        let name = format!("swarm-loss-{tag}");
-        let (a, b) = (
-            format!("vl{}a", tag % 100_000),
-            format!("vl{}b", tag % 100_000),
-        );
-        let x = (tag % 250) as u8 + 1;
+        let subnet = claim_subnet(251, tag)?;
+        let x = subnet.x;
+        let name = format!("swarm-loss-{x}");
+        let (a, b) = (format!("vl{x}a"), format!("vl{x}b"));
         let host_ip = Ipv4Addr::new(10, 251, x, 1);
         let ns_ip = Ipv4Addr::new(10, 251, x, 2);
         let _ = run(&["ip", "netns", "del", &name]);

@@ -130,6 +130,16 @@ impl Harness {
                 })?;
                 self.away.insert(v, away);
             }
+            Scenario::DiskFull => {
+                let v = self.victim(p)?;
+                self.fill_disk_of(v).await?
+            }
+            Scenario::FaceOutage => {
+                let Some(face) = self.face.as_mut() else {
+                    anyhow::bail!("face-outage needs the schedule's swarm to run a face service");
+                };
+                Self::kill9(face).await
+            }
             Scenario::PowerLoss | Scenario::ClockSkew => {
                 let v = self.victim(p)?;
                 let param = p.param.unwrap_or(0);
@@ -173,6 +183,20 @@ impl Harness {
                     away.host.clear_loss()?;
                     self.bring_home(v, away).await?;
                 }
+            }
+            Scenario::DiskFull => {
+                let v = self.victim(p)?;
+                self.heal_disk_of(v).await?
+            }
+            Scenario::FaceOutage => {
+                let mut face = self.launcher.face()?;
+                swarm_supervise::distributed::wait_for_face_service(
+                    &self.observer,
+                    &self.keys,
+                    std::slice::from_mut(&mut face),
+                )
+                .await?;
+                self.face = Some(face);
             }
             Scenario::PowerLoss | Scenario::ClockSkew => {
                 // A power cut not reached by now is a plain crash; a skewed clock is set right.

@@ -63,12 +63,16 @@ impl Scenario {
         Attacks,
     ];
 
-    /// What the random schedule draws from (faults needing root or the face service are left
-    /// to their own scenarios).
     /// The random schedule's faults that need root, drawn too with `--kinds all` where the
-    /// machine has it (each moves its victim onto a network namespace of its own).
-    pub const RANDOM_ROOT: [Scenario; 2] = [Blackhole, RandomLoss];
+    /// machine has it (blackhole and random loss move their victim onto a network namespace of
+    /// its own; disk-full puts its state on a tmpfs that is then filled).
+    pub const RANDOM_ROOT: [Scenario; 3] = [Blackhole, RandomLoss, DiskFull];
 
+    /// The random schedule's faults of the face service, drawn too with `--kinds all` (the
+    /// schedule's swarm then runs on real images with a face service).
+    pub const RANDOM_FACES: [Scenario; 1] = [FaceOutage];
+
+    /// What the random schedule draws from by default: what any machine can run.
     pub const RANDOM: [Scenario; 10] = [
         AgentCrash,
         SlowConsumer,
@@ -149,6 +153,7 @@ impl Scenario {
                 | ClockSkew
                 | Blackhole
                 | RandomLoss
+                | DiskFull
         )
     }
 }
@@ -179,6 +184,8 @@ mod tests {
         assert!(Scenario::RANDOM
             .iter()
             .all(|s| !s.needs_root() && !s.needs_faces()));
+        assert!(Scenario::RANDOM_ROOT.iter().all(|s| s.needs_root()));
+        assert!(Scenario::RANDOM_FACES.iter().all(|s| s.needs_faces()));
         assert!(Scenario::parse("agent-crahs")
             .unwrap_err()
             .to_string()

@@ -125,18 +125,21 @@ mod tests {
             Scenario::RANDOM.len(),
             "ten minutes draw every kind"
         );
-        // With the root faults: the same kind of draw, those included (the test's seed has one
-        // in its first minute).
+        // With the root and face faults (`--kinds all`): the same kind of draw, those included
+        // (CI's seed, 1, has a blackhole, a disk-full and a face outage in its first minute).
         let all: Vec<Scenario> = Scenario::RANDOM
             .into_iter()
             .chain(Scenario::RANDOM_ROOT)
+            .chain(Scenario::RANDOM_FACES)
             .collect();
-        let root = draw(3, 1.0, 4, &all);
-        assert!(
-            root.iter()
-                .any(|p| Scenario::RANDOM_ROOT.contains(&p.fault)),
-            "{root:?}"
-        );
+        let root = draw(1, 1.0, 4, &all);
+        for kind in [
+            Scenario::Blackhole,
+            Scenario::DiskFull,
+            Scenario::FaceOutage,
+        ] {
+            assert!(root.iter().any(|p| p.fault == kind), "{kind}: {root:?}");
+        }
         assert!(root
             .iter()
             .filter(|p| p.fault.needs_root())

@@ -54,8 +54,9 @@ pub struct ChaosArgs {
     pub minutes: f64,
     /// With --random: `default` draws the faults any machine can run (crashes, stops, cuts,
     /// slow links, partitions, router and world crashes, power cuts, skewed clocks); `all` adds
-    /// those that need root (blackhole, random loss) where the machine has it, and lists them
-    /// as skipped where it does not.
+    /// those that need root (blackhole, random loss, disk-full) where the machine has it and
+    /// the face service's outage (the swarm then runs on real images with a face service),
+    /// and lists as skipped, with why, those the machine cannot run.
     #[arg(long, value_enum, default_value = "default")]
     pub kinds: RandomKinds,
 }

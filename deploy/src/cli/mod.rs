@@ -114,6 +114,9 @@ pub enum Sabotage {
     NoRoster,
     /// The agents take records stamped any time ahead: the attacks' frozen person is then held.
     NoFutureCheck,
+    /// The overload scenario's phantom gossip goes out in robot 0's name: the history checker
+    /// then finds messages robot 0 never said.
+    Impersonate,
 }
 
 #[cfg(feature = "chaos")]
@@ -130,6 +133,7 @@ impl Sabotage {
             Sabotage::NoKeyCheck => S::NoKeyCheck,
             Sabotage::NoRoster => S::NoRoster,
             Sabotage::NoFutureCheck => S::NoFutureCheck,
+            Sabotage::Impersonate => S::Impersonate,
         }
     }
 }

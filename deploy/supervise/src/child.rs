@@ -255,19 +255,32 @@ pub async fn stop_all<'a>(procs: impl IntoIterator<Item = &'a mut Proc>, grace: 
 
 /// A free TCP port on loopback (bound and released; the tiny race is acceptable for tests and
 /// single-host runs, and an explicit port can always be given).
-/// A free TCP port on loopback, never one this process was given before.
+/// A free TCP port on loopback for a child to listen on, never one this process was given
+/// before, and outside the kernel's ephemeral range.
 ///
-/// The port is bound and released, so the caller's process binds it later: the kernel may hand
-/// the same free port to the next `bind(0)` (2000 calls here return ~150 repeats). Two ports
-/// asked for back to back (a swarm's two radio routers) were then sometimes one: the second
-/// router could not listen and died, while the robots meant for it reached the first through
-/// the same port and everything else worked (a flaky chaos scenario with "7 of 8 processes
-/// up"). Ports already handed out are skipped.
+/// The port is checked and released, and the child binds it later. A port the kernel picked
+/// (`bind(0)`) is free for it to pick again before then: for the next `bind(0)` (2000 calls here
+/// return ~150 repeats), an in-process listener (a chaos proxy took its router's port, the
+/// router died and the harness waited on it forever) or any outgoing connection's source port.
+/// Two radio routers were sometimes given one port (a flaky chaos scenario, "7 of 8 processes
+/// up"). Below the ephemeral range (`ip_local_port_range`) the kernel never picks a port by
+/// itself, so only another such picker can take it, and this process never repeats one.
 pub fn free_port() -> anyhow::Result<u16> {
     static GIVEN: std::sync::Mutex<Option<std::collections::HashSet<u16>>> =
         std::sync::Mutex::new(None);
     let mut given = GIVEN.lock().unwrap_or_else(|p| p.into_inner());
     let given = given.get_or_insert_with(Default::default);
+    if let Some((lo, hi)) = below_ephemeral() {
+        let seed = std::collections::hash_map::RandomState::new();
+        for i in 0..4000u32 {
+            let draw = std::hash::BuildHasher::hash_one(&seed, i);
+            let port = lo + (draw % u64::from(hi - lo)) as u16;
+            if !given.contains(&port) && std::net::TcpListener::bind(("127.0.0.1", port)).is_ok() {
+                given.insert(port);
+                return Ok(port);
+            }
+        }
+    }
     for _ in 0..1000 {
         let l = std::net::TcpListener::bind("127.0.0.1:0").context("finding a free port")?;
         let port = l.local_addr()?.port();
@@ -276,6 +289,15 @@ pub fn free_port() -> anyhow::Result<u16> {
         }
     }
     anyhow::bail!("no free port on 127.0.0.1 that this process was not given already")
+}
+
+/// Up to 12 000 ports just below the kernel's ephemeral range (Linux: 32768-60999 by default),
+/// if it reads and leaves room above the privileged ports.
+fn below_ephemeral() -> Option<(u16, u16)> {
+    let range = std::fs::read_to_string("/proc/sys/net/ipv4/ip_local_port_range").ok()?;
+    let low: u16 = range.split_whitespace().next()?.parse().ok()?;
+    let start = low.checked_sub(12_000)?.max(1024);
+    (low > start + 1000).then_some((start, low))
 }
 
 /// Fail early, with a clear message, when a port is taken.
@@ -317,13 +339,18 @@ pub async fn open_router(
 
 #[cfg(test)]
 mod tests {
-    /// The kernel repeats ports across `bind(0)` calls (~150 in 2000 on Linux); this never does.
+    /// The kernel repeats ports across `bind(0)` calls (~150 in 2000 on Linux); this never does,
+    /// and never gives one the kernel would pick for a `bind(0)` of its own.
     #[test]
-    fn free_ports_are_never_handed_out_twice() {
+    fn free_ports_are_never_handed_out_twice_nor_ephemeral() {
         let mut seen = std::collections::HashSet::new();
+        let ephemeral_from = super::below_ephemeral().map(|(_, low)| low);
         for _ in 0..2000 {
             let p = super::free_port().unwrap();
             assert!(seen.insert(p), "port {p} handed out twice");
+            if let Some(low) = ephemeral_from {
+                assert!(p < low, "port {p} is in the ephemeral range");
+            }
         }
     }
 }

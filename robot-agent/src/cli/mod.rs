@@ -67,7 +67,7 @@ pub struct AgentArgs {
     /// chaos` audits).
     #[arg(long = "history-dir")]
     pub history_dir: Option<PathBuf>,
-    /// Sabotage, for the chaos checker's own failure test: ignore all incoming gossip.
+    /// Sabotage, for the chaos checker's own failure test: take gossip in, merge none of it.
     #[arg(long = "chaos-drop-gossip", hide = true)]
     pub chaos_drop_gossip: bool,
     /// Sabotage, for the flood attack's failure test: check every gossiped record's signature

@@ -35,7 +35,6 @@ pub(super) struct AgentLoop {
     waits: Waits,
     clock_offset_ms: i64,
     cell_size: f64,
-    drop_gossip: bool,
 }
 
 impl AgentLoop {
@@ -66,7 +65,6 @@ impl AgentLoop {
             waits: Waits::default(),
             clock_offset_ms: setup.clock_offset_ms,
             cell_size: setup.cell_size,
-            drop_gossip: setup.drop_gossip,
         }
     }
 
@@ -186,10 +184,9 @@ impl AgentLoop {
                 if self.cell.is_some() && self.cell != self.first_cell {
                     self.stats.gossip_after_cell_change += 1;
                 }
-                if !self.drop_gossip {
-                    self.driver
-                        .handle(&mut self.brain, Event::Gossip(g), now, &mut self.body);
-                }
+                self.driver
+                    .handle(&mut self.brain, Event::Gossip(g), now, &mut self.body);
+                self.body.flush_heard();
             }
             Inbound::Identified { frame_id, people } => {
                 let event = Event::Identified { frame_id, people };

@@ -1,5 +1,6 @@
 //! The brain's body over Zenoh: every action becomes a message on a bounded queue, never a wait.
 
+use super::history_file::Entry;
 use super::tasks::{Logged, Outbound};
 use protocol::{Belief, CameraFrame, Cell, Command, Gossip, PersonId, RobotId, SimTime};
 use robot_agent::Body;
@@ -26,10 +27,31 @@ pub(super) struct ShellBody {
     pub frame: Option<CameraFrame>,
     pub commands: mpsc::Sender<Outbound>,
     pub radio: mpsc::Sender<(Cell, Gossip, Logged)>,
-    pub beliefs: mpsc::Sender<Belief>,
+    /// Beliefs and the gossip heard, in the brain's order, for the beliefs task.
+    pub beliefs: mpsc::Sender<Entry>,
     pub beliefs_queued: u64,
     pub face: mpsc::Sender<CameraFrame>,
     pub counts: ShellCounts,
+    /// A gossip message just taken in, written with the table it leads to (if it changes it):
+    /// the two reach the history, or a crash, together.
+    pub heard: Option<protocol::GossipNote>,
+}
+
+impl ShellBody {
+    /// After the brain took a message in: one that changed nothing is written alone.
+    pub fn flush_heard(&mut self) {
+        if let Some(note) = self.heard.take() {
+            self.queue(Entry::Heard(note, self.now));
+        }
+    }
+
+    fn queue(&mut self, e: Entry) -> bool {
+        let queued = self.beliefs.try_send(e).is_ok();
+        if queued {
+            self.beliefs_queued += 1;
+        }
+        queued
+    }
 }
 
 impl Body for ShellBody {
@@ -56,11 +78,16 @@ impl Body for ShellBody {
     }
 
     fn belief(&mut self, b: Belief) {
-        if self.beliefs.try_send(b).is_err() {
+        let heard = self.heard.take();
+        if !self.queue(Entry::Table(b, heard)) {
             self.counts.beliefs_shed += 1;
-        } else {
-            self.beliefs_queued += 1;
         }
+    }
+
+    fn heard(&mut self, note: protocol::GossipNote) {
+        // A note shed with a full queue costs the checker one check, nothing else.
+        self.flush_heard();
+        self.heard = Some(note);
     }
 
     fn identify(&mut self, frame_id: u64) -> Option<Vec<PersonId>> {

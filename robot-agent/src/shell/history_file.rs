@@ -1,9 +1,13 @@
 //! `--history-dir`: every change of the records table appended as a JSON line (see
-//! `protocol::history`), by the beliefs task, before the belief is published: what the chaos
-//! checker audits. Each batch is one `write` to an append-only file, so `kill -9` leaves at
-//! most a torn last line.
+//! `protocol::history`), by the beliefs task, before the belief is published, and every gossip
+//! message as a digest: heard, in order with the tables (by the beliefs task); said, by the
+//! radio task just before it goes out. What the chaos checker audits. Each batch is one `write`
+//! to an append-only file, so `kill -9` leaves at most a torn last line.
 
-use protocol::{history_file_name, Belief, HistoryLine, RobotId};
+use protocol::{
+    history_file_name, records_digest, Belief, Gossip, GossipNote, GossipWay, HistoryLine, RobotId,
+    SimTime,
+};
 use std::fs::{File, OpenOptions};
 use std::io::Write;
 use std::path::Path;
@@ -11,6 +15,22 @@ use std::path::Path;
 pub struct HistoryFile {
     file: File,
     path: std::path::PathBuf,
+    robot: RobotId,
+}
+
+/// What the beliefs task writes down, in the brain's order.
+pub enum Entry {
+    /// A table, and the gossip message taken in that led to it: written (and lost to a crash)
+    /// together.
+    Table(Belief, Option<GossipNote>),
+    /// A gossip message taken in that changed nothing, at this robot's time.
+    Heard(GossipNote, SimTime),
+}
+
+fn wall_ms() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_millis() as u64)
 }
 
 impl HistoryFile {
@@ -23,34 +43,74 @@ impl HistoryFile {
             .append(true)
             .open(&path)
             .map_err(|e| anyhow::anyhow!("cannot open history file {}: {e}", path.display()))?;
-        Ok(HistoryFile { file, path })
+        Ok(HistoryFile { file, path, robot })
     }
 
-    /// Append the tables of `beliefs`, in order.
-    pub fn append(&mut self, beliefs: &[Belief]) {
-        let wall_ms = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.as_millis() as u64);
+    /// Append the tables and heard gossip of `entries`, in order.
+    pub fn append(&mut self, entries: &[Entry]) {
+        let wall_ms = wall_ms();
+        let heard = |note: &GossipNote, at: SimTime| HistoryLine {
+            robot: self.robot,
+            wall_ms,
+            at,
+            records: Vec::new(),
+            gossip: Some(*note),
+        };
+        let mut lines = Vec::new();
+        for e in entries {
+            match e {
+                Entry::Table(b, note) => {
+                    lines.extend(note.as_ref().map(|n| heard(n, b.at)));
+                    lines.push(HistoryLine {
+                        robot: b.robot,
+                        wall_ms,
+                        at: b.at,
+                        records: b
+                            .records
+                            .iter()
+                            .map(|r| protocol::Record {
+                                signature: None,
+                                ..r.clone()
+                            })
+                            .collect(),
+                        gossip: None,
+                    });
+                }
+                Entry::Heard(note, at) => lines.push(heard(note, *at)),
+            }
+        }
         let mut text = String::new();
-        for b in beliefs {
-            let line = HistoryLine {
-                robot: b.robot,
-                wall_ms,
-                at: b.at,
-                records: b
-                    .records
-                    .iter()
-                    .map(|r| protocol::Record {
-                        signature: None,
-                        ..r.clone()
-                    })
-                    .collect(),
-            };
+        for line in lines {
             if let Ok(json) = serde_json::to_string(&line) {
                 text.push_str(&json);
                 text.push('\n');
             }
         }
+        self.write(&text);
+    }
+
+    /// Write down a gossip message this robot is about to send.
+    pub fn said(&mut self, g: &Gossip) {
+        let line = HistoryLine {
+            robot: self.robot,
+            wall_ms: wall_ms(),
+            at: g.sent_at,
+            records: Vec::new(),
+            gossip: Some(GossipNote {
+                way: GossipWay::Said,
+                sender: g.sender,
+                digest: records_digest(&g.records),
+                records: g.records.len() as u32,
+                refused: 0,
+            }),
+        };
+        if let Ok(mut json) = serde_json::to_string(&line) {
+            json.push('\n');
+            self.write(&json);
+        }
+    }
+
+    fn write(&mut self, text: &str) {
         if let Err(e) = self.file.write_all(text.as_bytes()) {
             tracing::warn!(path = %self.path.display(), error = %e, "cannot append to the history");
         }

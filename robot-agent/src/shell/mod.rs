@@ -26,7 +26,7 @@ use body::{ShellBody, ShellCounts};
 use counters::Counters;
 use gossip_in::GossipSink;
 pub(crate) use gossip_in::Inbound;
-use protocol::{Belief, CameraFrame, FloorPlan, KeySpace, RobotId, SensorReading, SimTime};
+use protocol::{CameraFrame, FloorPlan, KeySpace, RobotId, SensorReading, SimTime};
 use robot_agent::{BrainConfig, BrainStats};
 use serde::Serialize;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -68,8 +68,6 @@ pub struct AgentSetup {
     pub state_dir: Option<std::path::PathBuf>,
     /// Where to append every change of the records table (the chaos checker's input).
     pub history_dir: Option<std::path::PathBuf>,
-    /// Sabotage for the checker's own failure test: ignore all incoming gossip.
-    pub drop_gossip: bool,
     /// Sabotage for disk-full's failure test: the records writer gives up after a failed save.
     pub no_save_retry: bool,
     /// Simulated power loss: the state file's disk dies at this operation (see `disk::PowerCut`).
@@ -142,7 +140,7 @@ pub async fn run(
     let (camera_tx, camera_rx) = watch::channel::<Option<CameraFrame>>(None);
     let (in_tx, in_rx) = mpsc::channel::<Inbound>(INBOX);
     let (out_tx, out_rx) = mpsc::channel::<Outbound>(OUTBOX);
-    let (belief_tx, belief_rx) = mpsc::channel::<Belief>(BELIEF_QUEUE);
+    let (belief_tx, belief_rx) = mpsc::channel::<history_file::Entry>(BELIEF_QUEUE);
     let (face_tx, face_rx) = mpsc::channel::<CameraFrame>(FACE_QUEUE);
     let (radio_tx, radio_rx) = mpsc::channel(RADIO_QUEUE);
     // How many beliefs the beliefs task has saved and logged: gossip waits for the beliefs
@@ -179,6 +177,7 @@ pub async fn run(
         beliefs_queued: 0,
         face: face_tx,
         counts: ShellCounts::default(),
+        heard: None,
     };
     let sink = GossipSink {
         me: id,
@@ -235,7 +234,7 @@ struct TaskInputs {
     out_rx: mpsc::Receiver<Outbound>,
     radio_rx: mpsc::Receiver<(protocol::Cell, protocol::Gossip, tasks::Logged)>,
     logged_rx: watch::Receiver<u64>,
-    belief_rx: mpsc::Receiver<Belief>,
+    belief_rx: mpsc::Receiver<history_file::Entry>,
     logged_tx: watch::Sender<u64>,
     face_rx: mpsc::Receiver<CameraFrame>,
     inbox: mpsc::Sender<Inbound>,
@@ -254,6 +253,9 @@ impl Tasks {
         t: TaskInputs,
     ) -> Tasks {
         let keys = &setup.keys;
+        let history = t
+            .history
+            .map(|h| std::sync::Arc::new(std::sync::Mutex::new(h)));
         let face = face_client::Client::new(
             session.clone(),
             keys.clone(),
@@ -274,6 +276,7 @@ impl Tasks {
                 t.radio_rx,
                 t.logged_rx,
                 counters.gossip_unlogged.clone(),
+                history.clone(),
             )),
             beliefs: tokio::spawn(tasks::publish_beliefs(
                 session.clone(),
@@ -281,7 +284,7 @@ impl Tasks {
                 t.belief_rx,
                 tasks::BeliefFiles {
                     state: t.state,
-                    history: t.history,
+                    history,
                     retry_failed_saves: !setup.no_save_retry,
                 },
                 counters.save_failures.clone(),

@@ -1,7 +1,8 @@
 //! The agent's output tasks: commands and poses (the outbox), gossip (the radio outbox, behind
 //! the beliefs it carries), beliefs (saved, logged, then published).
 
-use super::{history_file, records_file, ros2};
+use super::history_file::{Entry, HistoryFile};
+use super::{records_file, ros2};
 use protocol::{Belief, Cell, Command, Gossip, KeySpace, PoseReport};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
@@ -31,11 +32,15 @@ pub(super) struct Logged {
     pub queued: tokio::time::Instant,
 }
 
+/// The history file, shared by the beliefs task (tables, gossip heard) and the radio outbox
+/// (gossip said).
+pub(super) type SharedHistory = Arc<std::sync::Mutex<HistoryFile>>;
+
 /// Where the beliefs task writes: the state file, the history, and whether a failed save is
 /// retried (always, but for disk-full's sabotage).
 pub(super) struct BeliefFiles {
     pub state: Option<records_file::StateFile>,
-    pub history: Option<history_file::HistoryFile>,
+    pub history: Option<SharedHistory>,
     pub retry_failed_saves: bool,
 }
 
@@ -50,14 +55,14 @@ pub(super) struct BeliefFiles {
 pub(super) async fn publish_beliefs(
     session: Session,
     keys: KeySpace,
-    mut rx: mpsc::Receiver<Belief>,
+    mut rx: mpsc::Receiver<Entry>,
     files: BeliefFiles,
     save_failures: Arc<AtomicU64>,
     logged_count: watch::Sender<u64>,
 ) {
     let retry_failed_saves = files.retry_failed_saves;
     let mut file = files.state.map(Arc::new);
-    let history = files.history.map(|h| Arc::new(std::sync::Mutex::new(h)));
+    let history = files.history;
     let (puts, mut to_put) = mpsc::channel::<Belief>(BELIEF_PUTS);
     let publisher = tokio::spawn(async move {
         while let Some(b) = to_put.recv().await {
@@ -82,7 +87,11 @@ pub(super) async fn publish_beliefs(
         while let Ok(b) = rx.try_recv() {
             batch.push(b);
         }
-        if let (Some(_), Some(last)) = (&file, batch.last()) {
+        let newest = batch.iter().rev().find_map(|e| match e {
+            Entry::Table(b, _) => Some(b),
+            Entry::Heard(..) => None,
+        });
+        if let (Some(_), Some(last)) = (&file, newest) {
             unsaved = Some(last.records.clone());
         }
         if let (Some(f), Some(records)) = (&file, unsaved.take()) {
@@ -107,19 +116,25 @@ pub(super) async fn publish_beliefs(
                 }
             }
         }
+        let n = batch.len() as u64;
         if let Some(h) = &history {
-            let (h, logged) = (h.clone(), batch.clone());
-            let _ = tokio::task::spawn_blocking(move || {
+            let h = h.clone();
+            let logged = std::mem::take(&mut batch);
+            batch = tokio::task::spawn_blocking(move || {
                 h.lock().expect("history").append(&logged);
+                logged
             })
-            .await;
+            .await
+            .unwrap_or_default();
         }
-        logged_count.send_modify(|n| *n += batch.len() as u64);
+        logged_count.send_modify(|c| *c += n);
         // Publishing goes on in its own task: a slow link must not hold up the files (and so
         // the gossip that waits for them). Only a backlog of a whole queue waits here.
-        for b in batch.drain(..) {
-            if puts.send(b).await.is_err() {
-                break;
+        for e in batch.drain(..) {
+            if let Entry::Table(b, _) = e {
+                if puts.send(b).await.is_err() {
+                    break;
+                }
             }
         }
     }
@@ -135,6 +150,7 @@ pub(super) async fn radio_outbox(
     mut rx: mpsc::Receiver<(Cell, Gossip, Logged)>,
     mut logged: watch::Receiver<u64>,
     unlogged: Arc<AtomicU64>,
+    history: Option<SharedHistory>,
 ) {
     while let Some((cell, g, after)) = rx.recv().await {
         // A disk that hangs must not silence the robot: each round waits at most
@@ -143,6 +159,10 @@ pub(super) async fn radio_outbox(
         let deadline = after.queued + LOG_BEFORE_GOSSIP;
         if !matches!(tokio::time::timeout_at(deadline, wait).await, Ok(Ok(_))) {
             unlogged.fetch_add(1, Ordering::Relaxed);
+        }
+        // Written down before it goes out: whoever hears it, this robot's history has it.
+        if let Some(h) = &history {
+            h.lock().expect("history").said(&g);
         }
         if let Err(e) = put(&radio, &keys.gossip(cell), &g).await {
             tracing::debug!(error = %e, "gossip publish failed");

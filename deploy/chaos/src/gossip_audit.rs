@@ -1,0 +1,364 @@
+//! The history checker's audit of what was said: every agent writes down each gossip message
+//! it sends (before it goes out) and each it takes in (just before the table it led to), as a
+//! digest of the records (`protocol::GossipNote`). From those lines, against the tables the
+//! same histories hold:
+//! - **unsaid**: a robot gossiped a table it never held (no table of its history has the
+//!   message's digest);
+//! - **forged**: a robot took in a message in the name of a robot of the swarm that never said
+//!   it (altered on the way, or sent by someone else under its id);
+//! - **unmerged**: a robot took in a message and refused none of its records, yet the table it
+//!   held after does not hold each of them (or a fresher record of the person).
+//!
+//! Senders without a history (the harness's phantom and hostile robots) are not audited. A line
+//! is judged once its sender's history has moved past it: a said line is written before the
+//! message goes out, so once the sender wrote anything later than a heard line, a said line
+//! for it would be there; a gossiped table is logged by the beliefs task before the round (or
+//! within 2 s, when the disk is slow), so once that task wrote a line [`GRACE_MS`] after a said
+//! line, its table would be there.
+
+use super::history::Violation;
+use protocol::{records_digest, GossipNote, GossipWay, HistoryLine, Record, RobotId, SimTime};
+use std::collections::{HashMap, HashSet};
+
+/// Wall ms of the sender's own progress after which a said line's table must be logged.
+const GRACE_MS: u64 = 2_500;
+
+/// A heard message whose merge is checked once its sender's table is known.
+struct Merge {
+    receiver: u32,
+    sender: u32,
+    digest: u64,
+    at: SimTime,
+    wall_ms: u64,
+    /// The receiver's table right after taking it in.
+    after: Vec<Record>,
+}
+
+/// A heard message waiting for the line after it (its table, if it changed anything).
+struct Awaiting {
+    note: GossipNote,
+    at: SimTime,
+    wall_ms: u64,
+}
+
+#[derive(Default)]
+pub struct GossipAudit {
+    /// Robots that keep a history (only their names are audited).
+    writers: HashSet<u32>,
+    /// Every table each robot logged, by digest.
+    tables: HashMap<(u32, u64), Vec<Record>>,
+    said: HashSet<(u32, u64)>,
+    /// Said lines not matched to a table yet: (robot, digest, at, wall ms).
+    said_open: Vec<(u32, u64, SimTime, u64)>,
+    /// Heard lines whose sender's said line is not seen yet: (receiver, sender, digest, at, wall ms).
+    heard_open: Vec<(u32, u32, u64, SimTime, u64)>,
+    awaiting: HashMap<u32, Awaiting>,
+    merges: Vec<Merge>,
+    /// Each writer's newest line (any), and newest table or heard line (its beliefs task), wall ms.
+    newest_of: HashMap<u32, u64>,
+    newest_logged_of: HashMap<u32, u64>,
+    /// Each robot's newest said digest.
+    latest_said: HashMap<u32, u64>,
+    pub said_lines: u64,
+    pub heard_lines: u64,
+}
+
+fn violation(kind: &str, robots: Vec<u32>, sender: u32, at: SimTime, person: &str) -> Violation {
+    Violation {
+        kind: kind.into(),
+        person: person.into(),
+        robots,
+        seen_by: sender,
+        location: 0,
+        seen_at_ms: at.0,
+    }
+}
+
+impl GossipAudit {
+    /// A line of robot `h.robot`'s history; `held` is that robot's table before it.
+    pub fn add(&mut self, h: &HistoryLine, held: Option<&Vec<Record>>) {
+        let r = h.robot.0;
+        self.writers.insert(r);
+        let newest = self.newest_of.entry(r).or_default();
+        *newest = (*newest).max(h.wall_ms);
+        if h.gossip.is_none_or(|n| n.way == GossipWay::Heard) {
+            let logged = self.newest_logged_of.entry(r).or_default();
+            *logged = (*logged).max(h.wall_ms);
+        }
+        match h.gossip {
+            Some(n) if n.way == GossipWay::Said => {
+                self.said_lines += 1;
+                self.said.insert((r, n.digest));
+                self.latest_said.insert(r, n.digest);
+                self.said_open.push((r, n.digest, h.at, h.wall_ms));
+            }
+            Some(n) => {
+                self.heard_lines += 1;
+                // The one before took nothing that changed the table.
+                if let Some(a) = self.awaiting.remove(&r) {
+                    self.merged(r, a, held.cloned().unwrap_or_default());
+                }
+                if n.sender.0 != r {
+                    self.heard_open
+                        .push((r, n.sender.0, n.digest, h.at, h.wall_ms));
+                }
+                if n.refused == 0 {
+                    self.awaiting.insert(
+                        r,
+                        Awaiting {
+                            note: n,
+                            at: h.at,
+                            wall_ms: h.wall_ms,
+                        },
+                    );
+                }
+            }
+            None => {
+                self.tables
+                    .insert((r, records_digest(&h.records)), h.records.clone());
+                if let Some(a) = self.awaiting.remove(&r) {
+                    // Written with the message's table in one batch, at the same time.
+                    let after = if a.at == h.at {
+                        h.records.clone()
+                    } else {
+                        held.cloned().unwrap_or_default()
+                    };
+                    self.merged(r, a, after);
+                }
+            }
+        }
+    }
+
+    fn merged(&mut self, receiver: u32, a: Awaiting, after: Vec<Record>) {
+        self.merges.push(Merge {
+            receiver,
+            sender: a.note.sender.0,
+            digest: a.note.digest,
+            at: a.at,
+            wall_ms: a.wall_ms,
+            after,
+        });
+    }
+
+    /// What the lines read so far show, each reported once: lines still within their grace are
+    /// kept for the next call. `tables` are every robot's latest (for heard lines nothing followed).
+    pub fn violations(&mut self, tables: &HashMap<u32, Vec<Record>>) -> Vec<Violation> {
+        let mut out = Vec::new();
+        for (r, a) in std::mem::take(&mut self.awaiting) {
+            let after = tables.get(&r).cloned().unwrap_or_default();
+            self.merged(r, a, after);
+        }
+        let wall_of = |map: &HashMap<u32, u64>, r: u32| map.get(&r).copied().unwrap_or(0);
+        let (newest, logged) = (&self.newest_of, &self.newest_logged_of);
+        let tables_known = &self.tables;
+        self.said_open.retain(|&(r, d, at, wall)| {
+            if tables_known.contains_key(&(r, d)) {
+                return false;
+            }
+            if wall_of(logged, r) > wall + GRACE_MS {
+                out.push(violation("unsaid", vec![r], r, at, ""));
+                return false;
+            }
+            true
+        });
+        let (writers, said) = (&self.writers, &self.said);
+        self.heard_open.retain(|&(r, s, d, at, wall)| {
+            if !writers.contains(&s) || said.contains(&(s, d)) {
+                return false;
+            }
+            if wall_of(newest, s) > wall {
+                out.push(violation("forged", vec![r], s, at, ""));
+                return false;
+            }
+            true
+        });
+        self.merges.retain(|m| {
+            if !writers.contains(&m.sender) {
+                return false;
+            }
+            let Some(told) = tables_known.get(&(m.sender, m.digest)) else {
+                // Never held: reported as unsaid or forged; else its table is still to come.
+                return wall_of(logged, m.sender) <= m.wall_ms + GRACE_MS;
+            };
+            if let Some(missing) = told.iter().find(|s| {
+                m.after
+                    .iter()
+                    .find(|h| h.person == s.person)
+                    .is_none_or(|h| h.freshness_cmp(s).is_lt())
+            }) {
+                out.push(violation(
+                    "unmerged",
+                    vec![m.receiver],
+                    m.sender,
+                    m.at,
+                    &missing.person.0,
+                ));
+            }
+            false
+        });
+        out
+    }
+
+    /// Every live robot said (its latest gossip carries) each of the `owed` sightings, or a
+    /// fresher record: the swarm's agreement checked from what its robots told, not only from
+    /// what they hold.
+    pub fn untold(&self, live: &[RobotId], owed: &[Record]) -> Vec<Violation> {
+        let mut out = Vec::new();
+        for robot in live {
+            let told = self
+                .latest_said
+                .get(&robot.0)
+                .and_then(|d| self.tables.get(&(robot.0, *d)));
+            for s in owed {
+                let said = told.is_some_and(|t| {
+                    t.iter()
+                        .any(|h| h.person == s.person && !h.freshness_cmp(s).is_lt())
+                });
+                if !said {
+                    out.push(Violation {
+                        kind: "untold".into(),
+                        person: s.person.0.clone(),
+                        robots: vec![robot.0],
+                        seen_by: s.seen_by.0,
+                        location: s.location.0.into(),
+                        seen_at_ms: s.seen_at.0,
+                    });
+                }
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use protocol::LocationId;
+
+    fn rec(person: &str, at: u64, by: u32) -> Record {
+        Record {
+            person: person.into(),
+            location: LocationId(1),
+            seen_at: SimTime(at),
+            seen_by: RobotId(by),
+            signature: None,
+        }
+    }
+
+    fn table(robot: u32, at: u64, wall_ms: u64, records: Vec<Record>) -> HistoryLine {
+        HistoryLine {
+            robot: RobotId(robot),
+            wall_ms,
+            at: SimTime(at),
+            records,
+            gossip: None,
+        }
+    }
+
+    fn note(
+        robot: u32,
+        at: u64,
+        wall_ms: u64,
+        way: GossipWay,
+        sender: u32,
+        of: &[Record],
+    ) -> HistoryLine {
+        HistoryLine {
+            robot: RobotId(robot),
+            wall_ms,
+            at: SimTime(at),
+            records: Vec::new(),
+            gossip: Some(GossipNote {
+                way,
+                sender: RobotId(sender),
+                digest: records_digest(of),
+                records: of.len() as u32,
+                refused: 0,
+            }),
+        }
+    }
+
+    /// Feeds lines as History does (each robot's table before the line beside it).
+    fn feed(a: &mut GossipAudit, held: &mut HashMap<u32, Vec<Record>>, lines: &[HistoryLine]) {
+        for h in lines {
+            a.add(h, held.get(&h.robot.0));
+            if h.gossip.is_none() {
+                held.insert(h.robot.0, h.records.clone());
+            }
+        }
+    }
+
+    #[test]
+    fn an_honest_exchange_passes_and_every_lie_is_named() {
+        let alice = vec![rec("alice", 1000, 0)];
+        let (mut a, mut held) = (GossipAudit::default(), HashMap::new());
+        feed(
+            &mut a,
+            &mut held,
+            &[
+                table(0, 1000, 0, alice.clone()),
+                note(0, 1100, 10, GossipWay::Said, 0, &alice),
+                table(1, 900, 0, vec![]),
+                note(1, 1150, 20, GossipWay::Heard, 0, &alice),
+                table(1, 1150, 20, alice.clone()),
+                note(1, 1200, 30, GossipWay::Said, 1, &alice),
+            ],
+        );
+        assert!(a.violations(&held).is_empty());
+        assert!(a.untold(&[RobotId(0), RobotId(1)], &alice).is_empty());
+
+        // Robot 2 takes robot 0's table in and keeps nothing; robot 3 hears robot 0 say what it
+        // never said; robot 0 says a table it never held; robot 2 never tells alice.
+        let bob = vec![rec("bob", 1300, 9)];
+        let carol = vec![rec("carol", 1300, 9)];
+        feed(
+            &mut a,
+            &mut held,
+            &[
+                table(2, 900, 40, vec![]),
+                note(2, 1300, 40, GossipWay::Heard, 0, &alice),
+                note(2, 1310, 41, GossipWay::Said, 2, &[]),
+                note(3, 1300, 42, GossipWay::Heard, 0, &carol),
+                note(0, 1400, 43, GossipWay::Said, 0, &bob),
+                // Later lines: the grace for the ones above runs out.
+                table(0, 9000, 10_000, alice.clone()),
+            ],
+        );
+        let v = a.violations(&held);
+        let kinds: Vec<(&str, u32)> = v.iter().map(|v| (v.kind.as_str(), v.robots[0])).collect();
+        assert!(kinds.contains(&("unmerged", 2)), "{v:?}");
+        assert!(kinds.contains(&("forged", 3)), "{v:?}");
+        assert!(kinds.contains(&("unsaid", 0)), "{v:?}");
+        assert_eq!(v.len(), 3, "{v:?}");
+        assert!(a.violations(&held).is_empty(), "each reported once");
+        let untold = a.untold(&[RobotId(1), RobotId(2)], &alice);
+        assert_eq!(untold.len(), 1, "{untold:?}");
+        assert_eq!(
+            (untold[0].kind.as_str(), untold[0].robots[0]),
+            ("untold", 2)
+        );
+    }
+
+    #[test]
+    fn a_message_with_refused_records_or_from_a_stranger_is_not_audited() {
+        let alice = vec![rec("alice", 1000, 0)];
+        let (mut a, mut held) = (GossipAudit::default(), HashMap::new());
+        let mut refused = note(1, 1150, 20, GossipWay::Heard, 0, &alice);
+        if let Some(n) = refused.gossip.as_mut() {
+            n.refused = 1;
+        }
+        feed(
+            &mut a,
+            &mut held,
+            &[
+                table(0, 1000, 0, alice.clone()),
+                note(0, 1100, 10, GossipWay::Said, 0, &alice),
+                table(1, 900, 0, vec![]),
+                refused,
+                note(1, 1160, 21, GossipWay::Heard, 5000, &alice),
+                table(1, 9000, 10_000, vec![]),
+            ],
+        );
+        assert!(a.violations(&held).is_empty());
+    }
+}
