@@ -13,10 +13,12 @@ pub struct HistoryLine {
     pub wall_ms: u64,
     /// Simulated time of the change (of the message, for a gossip line).
     pub at: SimTime,
-    /// The whole table after the change (signatures left out); empty on a gossip line.
+    /// The whole table after the change (signatures left out). On a heard line, the table the
+    /// message led to (one line, so a crash keeps both or neither), empty if it changed
+    /// nothing; empty on a said line.
     #[serde(default)]
     pub records: Vec<Record>,
-    /// Set on a gossip line instead of a table.
+    /// Set on a gossip line.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gossip: Option<GossipNote>,
 }
@@ -46,6 +48,10 @@ pub struct GossipNote {
     /// every record of it, or fresher.
     #[serde(default)]
     pub refused: u32,
+    /// Said: sent before the beliefs before it were logged (the disk held them up past the
+    /// agent's wait), so its table may be missing from a history cut short by a crash.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub unlogged: bool,
 }
 
 /// A digest of a set of records that does not depend on their order nor on their signatures

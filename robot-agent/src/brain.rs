@@ -396,6 +396,7 @@ impl Brain {
             digest: protocol::records_digest(&g.records),
             records: g.records.len() as u32,
             refused: 0,
+            unlogged: false,
         });
         let refused_before = self.stats.records_refused();
         if g.records.len() > self.cfg.max_persons {

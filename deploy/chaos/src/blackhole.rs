@@ -17,7 +17,7 @@ impl Harness {
     pub(super) async fn blackhole(&mut self) -> anyhow::Result<FaultRow> {
         let victim = 1.min(self.agents.len() - 1);
         let away = self
-            .move_to_own_host(victim, std::process::id() + 1)
+            .move_to_own_host(victim, std::process::id() + 1, true)
             .await?;
         let host = &away.host;
         host.set_loss(1.0)?;
@@ -49,7 +49,7 @@ impl Harness {
                 reconnect,
             )
             .await;
-        self.bring_home(victim, away).await?;
+        self.bring_home(victim, away, true).await?;
         row
     }
 }

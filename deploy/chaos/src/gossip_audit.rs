@@ -17,13 +17,16 @@
 //! line, its table would be there.
 
 use super::history::Violation;
-use protocol::{records_digest, GossipNote, GossipWay, HistoryLine, Record, RobotId, SimTime};
+use protocol::{records_digest, GossipWay, HistoryLine, Record, RobotId, SimTime};
 use std::collections::{HashMap, HashSet};
 
 /// Wall ms of the sender's own progress after which a said line's table must be logged.
 const GRACE_MS: u64 = 2_500;
+/// Wall ms of a robot's own progress after which its older tables are forgotten (its latest
+/// said one is kept): bounded memory over a long soak.
+const KEEP_TABLES_MS: u64 = 120_000;
 
-/// A heard message whose merge is checked once its sender's table is known.
+/// A heard message whose sender's table was not known yet when it was read.
 struct Merge {
     receiver: u32,
     sender: u32,
@@ -34,31 +37,25 @@ struct Merge {
     after: Vec<Record>,
 }
 
-/// A heard message waiting for the line after it (its table, if it changed anything).
-struct Awaiting {
-    note: GossipNote,
-    at: SimTime,
-    wall_ms: u64,
-}
-
 #[derive(Default)]
 pub struct GossipAudit {
     /// Robots that keep a history (only their names are audited).
     writers: HashSet<u32>,
-    /// Every table each robot logged, by digest.
-    tables: HashMap<(u32, u64), Vec<Record>>,
+    /// The tables each robot logged (by digest), with when.
+    tables: HashMap<(u32, u64), (u64, Vec<Record>)>,
     said: HashSet<(u32, u64)>,
     /// Said lines not matched to a table yet: (robot, digest, at, wall ms).
     said_open: Vec<(u32, u64, SimTime, u64)>,
     /// Heard lines whose sender's said line is not seen yet: (receiver, sender, digest, at, wall ms).
     heard_open: Vec<(u32, u32, u64, SimTime, u64)>,
-    awaiting: HashMap<u32, Awaiting>,
     merges: Vec<Merge>,
     /// Each writer's newest line (any), and newest table or heard line (its beliefs task), wall ms.
     newest_of: HashMap<u32, u64>,
     newest_logged_of: HashMap<u32, u64>,
     /// Each robot's newest said digest.
     latest_said: HashMap<u32, u64>,
+    /// Violations found as lines came, not reported yet.
+    found: Vec<Violation>,
     pub said_lines: u64,
     pub heard_lines: u64,
 }
@@ -74,6 +71,16 @@ fn violation(kind: &str, robots: Vec<u32>, sender: u32, at: SimTime, person: &st
     }
 }
 
+/// The first record of `told` that `after` holds neither as is nor fresher.
+fn missing<'a>(told: &'a [Record], after: &[Record]) -> Option<&'a Record> {
+    told.iter().find(|s| {
+        after
+            .iter()
+            .find(|h| h.person == s.person)
+            .is_none_or(|h| h.freshness_cmp(s).is_lt())
+    })
+}
+
 impl GossipAudit {
     /// A line of robot `h.robot`'s history; `held` is that robot's table before it.
     pub fn add(&mut self, h: &HistoryLine, held: Option<&Vec<Record>>) {
@@ -85,69 +92,69 @@ impl GossipAudit {
             let logged = self.newest_logged_of.entry(r).or_default();
             *logged = (*logged).max(h.wall_ms);
         }
-        match h.gossip {
-            Some(n) if n.way == GossipWay::Said => {
-                self.said_lines += 1;
-                self.said.insert((r, n.digest));
-                self.latest_said.insert(r, n.digest);
+        let Some(n) = h.gossip else {
+            self.table(r, h);
+            return;
+        };
+        if n.way == GossipWay::Said {
+            self.said_lines += 1;
+            self.said.insert((r, n.digest));
+            self.latest_said.insert(r, n.digest);
+            if !n.unlogged {
                 self.said_open.push((r, n.digest, h.at, h.wall_ms));
             }
-            Some(n) => {
-                self.heard_lines += 1;
-                // The one before took nothing that changed the table.
-                if let Some(a) = self.awaiting.remove(&r) {
-                    self.merged(r, a, held.cloned().unwrap_or_default());
-                }
-                if n.sender.0 != r {
-                    self.heard_open
-                        .push((r, n.sender.0, n.digest, h.at, h.wall_ms));
-                }
-                if n.refused == 0 {
-                    self.awaiting.insert(
-                        r,
-                        Awaiting {
-                            note: n,
-                            at: h.at,
-                            wall_ms: h.wall_ms,
-                        },
-                    );
-                }
-            }
-            None => {
-                self.tables
-                    .insert((r, records_digest(&h.records)), h.records.clone());
-                if let Some(a) = self.awaiting.remove(&r) {
-                    // Written with the message's table in one batch, at the same time.
-                    let after = if a.at == h.at {
-                        h.records.clone()
-                    } else {
-                        held.cloned().unwrap_or_default()
-                    };
-                    self.merged(r, a, after);
-                }
+            return;
+        }
+        self.heard_lines += 1;
+        // A heard line carries the table it led to, or none if it changed nothing.
+        let after = if h.records.is_empty() {
+            held.cloned().unwrap_or_default()
+        } else {
+            self.table(r, h);
+            h.records.clone()
+        };
+        if n.sender.0 != r {
+            self.heard_open
+                .push((r, n.sender.0, n.digest, h.at, h.wall_ms));
+        }
+        if n.refused == 0 {
+            let m = Merge {
+                receiver: r,
+                sender: n.sender.0,
+                digest: n.digest,
+                at: h.at,
+                wall_ms: h.wall_ms,
+                after,
+            };
+            if !self.judge(&m) {
+                self.merges.push(m);
             }
         }
     }
 
-    fn merged(&mut self, receiver: u32, a: Awaiting, after: Vec<Record>) {
-        self.merges.push(Merge {
-            receiver,
-            sender: a.note.sender.0,
-            digest: a.note.digest,
-            at: a.at,
-            wall_ms: a.wall_ms,
-            after,
-        });
+    fn table(&mut self, r: u32, h: &HistoryLine) {
+        self.tables.insert(
+            (r, records_digest(&h.records)),
+            (h.wall_ms, h.records.clone()),
+        );
     }
 
-    /// What the lines read so far show, each reported once: lines still within their grace are
-    /// kept for the next call. `tables` are every robot's latest (for heard lines nothing followed).
-    pub fn violations(&mut self, tables: &HashMap<u32, Vec<Record>>) -> Vec<Violation> {
-        let mut out = Vec::new();
-        for (r, a) in std::mem::take(&mut self.awaiting) {
-            let after = tables.get(&r).cloned().unwrap_or_default();
-            self.merged(r, a, after);
+    /// Judge a merge whose sender's table is known (false: not known yet).
+    fn judge(&mut self, m: &Merge) -> bool {
+        let Some((_, told)) = self.tables.get(&(m.sender, m.digest)) else {
+            return false;
+        };
+        if let Some(s) = missing(told, &m.after) {
+            let v = violation("unmerged", vec![m.receiver], m.sender, m.at, &s.person.0);
+            self.found.push(v);
         }
+        true
+    }
+
+    /// What the lines read so far show, each reported once: lines whose sender has not moved
+    /// past them yet are kept for the next call.
+    pub fn violations(&mut self) -> Vec<Violation> {
+        let mut out = std::mem::take(&mut self.found);
         let wall_of = |map: &HashMap<u32, u64>, r: u32| map.get(&r).copied().unwrap_or(0);
         let (newest, logged) = (&self.newest_of, &self.newest_logged_of);
         let tables_known = &self.tables;
@@ -172,29 +179,20 @@ impl GossipAudit {
             }
             true
         });
-        self.merges.retain(|m| {
-            if !writers.contains(&m.sender) {
-                return false;
+        for m in std::mem::take(&mut self.merges) {
+            if !self.writers.contains(&m.sender) || self.judge(&m) {
+                continue;
             }
-            let Some(told) = tables_known.get(&(m.sender, m.digest)) else {
-                // Never held: reported as unsaid or forged; else its table is still to come.
-                return wall_of(logged, m.sender) <= m.wall_ms + GRACE_MS;
-            };
-            if let Some(missing) = told.iter().find(|s| {
-                m.after
-                    .iter()
-                    .find(|h| h.person == s.person)
-                    .is_none_or(|h| h.freshness_cmp(s).is_lt())
-            }) {
-                out.push(violation(
-                    "unmerged",
-                    vec![m.receiver],
-                    m.sender,
-                    m.at,
-                    &missing.person.0,
-                ));
+            // Never held: reported as unsaid or forged; else its table is still to come.
+            if wall_of(&self.newest_logged_of, m.sender) <= m.wall_ms + GRACE_MS {
+                self.merges.push(m);
             }
-            false
+        }
+        out.extend(std::mem::take(&mut self.found));
+        // Forget old tables, but each robot's latest said one (what `untold` reads).
+        let (newest, latest) = (&self.newest_of, &self.latest_said);
+        self.tables.retain(|(r, d), (wall, _)| {
+            latest.get(r) == Some(d) || *wall + KEEP_TABLES_MS > wall_of(newest, *r)
         });
         out
     }
@@ -208,7 +206,8 @@ impl GossipAudit {
             let told = self
                 .latest_said
                 .get(&robot.0)
-                .and_then(|d| self.tables.get(&(robot.0, *d)));
+                .and_then(|d| self.tables.get(&(robot.0, *d)))
+                .map(|(_, t)| t);
             for s in owed {
                 let said = told.is_some_and(|t| {
                     t.iter()
@@ -233,7 +232,7 @@ impl GossipAudit {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use protocol::LocationId;
+    use protocol::{GossipNote, LocationId};
 
     fn rec(person: &str, at: u64, by: u32) -> Record {
         Record {
@@ -274,7 +273,23 @@ mod tests {
                 digest: records_digest(of),
                 records: of.len() as u32,
                 refused: 0,
+                unlogged: false,
             }),
+        }
+    }
+
+    /// A heard line carrying the table it led to.
+    fn heard_then(
+        robot: u32,
+        at: u64,
+        wall_ms: u64,
+        sender: u32,
+        of: &[Record],
+        after: Vec<Record>,
+    ) -> HistoryLine {
+        HistoryLine {
+            records: after,
+            ..note(robot, at, wall_ms, GossipWay::Heard, sender, of)
         }
     }
 
@@ -282,7 +297,7 @@ mod tests {
     fn feed(a: &mut GossipAudit, held: &mut HashMap<u32, Vec<Record>>, lines: &[HistoryLine]) {
         for h in lines {
             a.add(h, held.get(&h.robot.0));
-            if h.gossip.is_none() {
+            if h.gossip.is_none() || !h.records.is_empty() {
                 held.insert(h.robot.0, h.records.clone());
             }
         }
@@ -299,12 +314,11 @@ mod tests {
                 table(0, 1000, 0, alice.clone()),
                 note(0, 1100, 10, GossipWay::Said, 0, &alice),
                 table(1, 900, 0, vec![]),
-                note(1, 1150, 20, GossipWay::Heard, 0, &alice),
-                table(1, 1150, 20, alice.clone()),
+                heard_then(1, 1150, 20, 0, &alice, alice.clone()),
                 note(1, 1200, 30, GossipWay::Said, 1, &alice),
             ],
         );
-        assert!(a.violations(&held).is_empty());
+        assert!(a.violations().is_empty());
         assert!(a.untold(&[RobotId(0), RobotId(1)], &alice).is_empty());
 
         // Robot 2 takes robot 0's table in and keeps nothing; robot 3 hears robot 0 say what it
@@ -324,13 +338,13 @@ mod tests {
                 table(0, 9000, 10_000, alice.clone()),
             ],
         );
-        let v = a.violations(&held);
+        let v = a.violations();
         let kinds: Vec<(&str, u32)> = v.iter().map(|v| (v.kind.as_str(), v.robots[0])).collect();
         assert!(kinds.contains(&("unmerged", 2)), "{v:?}");
         assert!(kinds.contains(&("forged", 3)), "{v:?}");
         assert!(kinds.contains(&("unsaid", 0)), "{v:?}");
         assert_eq!(v.len(), 3, "{v:?}");
-        assert!(a.violations(&held).is_empty(), "each reported once");
+        assert!(a.violations().is_empty(), "each reported once");
         let untold = a.untold(&[RobotId(1), RobotId(2)], &alice);
         assert_eq!(untold.len(), 1, "{untold:?}");
         assert_eq!(
@@ -359,6 +373,6 @@ mod tests {
                 table(1, 9000, 10_000, vec![]),
             ],
         );
-        assert!(a.violations(&held).is_empty());
+        assert!(a.violations().is_empty());
     }
 }

@@ -108,7 +108,8 @@ impl History {
     fn add(&mut self, h: HistoryLine) {
         self.gossip
             .add(&h, self.tables.get(&h.robot).map(|(_, t)| t));
-        if h.gossip.is_some() {
+        // A gossip line holds a table only when it is a heard one that changed it.
+        if h.gossip.is_some() && h.records.is_empty() {
             return;
         }
         for r in &h.records {
@@ -146,12 +147,7 @@ impl History {
 
     /// What the gossip lines read so far show (each reported once).
     pub fn gossip_violations(&mut self) -> Vec<Violation> {
-        let tables = self
-            .tables
-            .iter()
-            .map(|(r, (_, t))| (r.0, t.clone()))
-            .collect();
-        self.gossip.violations(&tables)
+        self.gossip.violations()
     }
 
     /// Sightings up to `cut` missing from a live agent's latest table (nor superseded there).

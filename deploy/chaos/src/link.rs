@@ -64,7 +64,9 @@ impl Harness {
     /// loss, and once the loss stops its gossip flows at once. Injected: packets dropped.
     pub(super) async fn random_loss(&mut self) -> anyhow::Result<FaultRow> {
         let victim = 1.min(self.agents.len() - 1);
-        let away = self.move_to_own_host(victim, std::process::id()).await?;
+        let away = self
+            .move_to_own_host(victim, std::process::id(), true)
+            .await?;
         let host = &away.host;
         let poses_before = self
             .seen
@@ -107,7 +109,7 @@ impl Harness {
             poses_after > poses_before,
             "robot {victim} fell silent under 30 % loss (poses {poses_before} then {poses_after})"
         );
-        self.bring_home(victim, away).await?;
+        self.bring_home(victim, away, true).await?;
         self.finish(
             Scenario::RandomLoss.name(),
             dropped,
@@ -119,10 +121,15 @@ impl Harness {
 
     /// Move agent `victim` onto a host of its own (network namespace `tag`), reaching the swarm
     /// through forwarders on our end of the veth pair; returns once it is heard from there.
+    /// With `wait_heard`, until the agent is heard from its new host. The random schedule does
+    /// not wait: another fault of the epoch (its radio router down) may hold the agent's start
+    /// up until that fault heals, which comes after this one's start; the epoch's end waits
+    /// for every process to be heard instead.
     pub(super) async fn move_to_own_host(
         &mut self,
         victim: usize,
         tag: u32,
+        wait_heard: bool,
     ) -> anyhow::Result<OwnHost> {
         let host = netns::LossyHost::create(tag)?;
         let body = proxy::Proxy::start_on(host.host_ip, socket_of(&self.launcher.recipe.endpoint)?)
@@ -135,9 +142,11 @@ impl Harness {
                 .agent_in(victim, &host, &body.endpoint(), &radio.endpoint())?;
         let t = Instant::now();
         anyhow::ensure!(
-            self.heard_after(&format!("robot-{victim}"), t)
-                .await
-                .is_some(),
+            !wait_heard
+                || self
+                    .heard_after(&format!("robot-{victim}"), t)
+                    .await
+                    .is_some(),
             "the agent in its own network namespace was never heard"
         );
         Ok(OwnHost {
@@ -147,10 +156,20 @@ impl Harness {
     }
 
     /// Back to its normal host (the records stay in its state dir).
-    pub(super) async fn bring_home(&mut self, victim: usize, away: OwnHost) -> anyhow::Result<()> {
+    /// With `wait_heard`, until it is heard there (see [`Harness::move_to_own_host`]).
+    pub(super) async fn bring_home(
+        &mut self,
+        victim: usize,
+        away: OwnHost,
+        wait_heard: bool,
+    ) -> anyhow::Result<()> {
         Self::kill9(&mut self.agents[victim]).await;
         drop(away);
-        self.respawn_agent(victim).await?;
+        if wait_heard {
+            self.respawn_agent(victim).await?;
+        } else {
+            self.agents[victim] = self.launcher.agent(victim)?;
+        }
         Ok(())
     }
 

@@ -122,7 +122,7 @@ impl Harness {
                 let tag = std::process::id()
                     .wrapping_mul(8)
                     .wrapping_add(v as u32 + 2);
-                let away = self.move_to_own_host(v, tag).await?;
+                let away = self.move_to_own_host(v, tag, false).await?;
                 away.host.set_loss(if p.fault == Scenario::Blackhole {
                     1.0
                 } else {
@@ -181,7 +181,7 @@ impl Harness {
                 let v = self.victim(p)?;
                 if let Some(away) = self.away.remove(&v) {
                     away.host.clear_loss()?;
-                    self.bring_home(v, away).await?;
+                    self.bring_home(v, away, false).await?;
                 }
             }
             Scenario::DiskFull => {

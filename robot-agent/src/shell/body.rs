@@ -35,13 +35,19 @@ pub(super) struct ShellBody {
     /// A gossip message just taken in, written with the table it leads to (if it changes it):
     /// the two reach the history, or a crash, together.
     pub heard: Option<protocol::GossipNote>,
+    /// A table was shed (the queue full): the next gossip round writes its table first, so
+    /// nothing leaves the robot that its files do not hold.
+    pub table_unqueued: bool,
 }
 
 impl ShellBody {
-    /// After the brain took a message in: one that changed nothing is written alone.
+    /// After the brain took a message in: one that changed nothing is written alone, with room
+    /// to spare only (a note must never crowd a table out of the queue).
     pub fn flush_heard(&mut self) {
         if let Some(note) = self.heard.take() {
-            self.queue(Entry::Heard(note, self.now));
+            if self.beliefs.capacity() > self.beliefs.max_capacity() / 2 {
+                self.queue(Entry::Heard(note, self.now));
+            }
         }
     }
 
@@ -67,6 +73,18 @@ impl Body for ShellBody {
     }
 
     fn broadcast(&mut self, g: Gossip) {
+        if self.table_unqueued {
+            let table = Belief {
+                robot: self.id,
+                at: self.now,
+                records: g.records.clone(),
+            };
+            if !self.queue(Entry::Table(table, None)) {
+                self.counts.gossip_shed += 1;
+                return;
+            }
+            self.table_unqueued = false;
+        }
         let c = Cell::of(g.sender_pose.x, g.sender_pose.y, self.cell_size);
         let logged = Logged {
             beliefs_before: self.beliefs_queued,
@@ -81,6 +99,7 @@ impl Body for ShellBody {
         let heard = self.heard.take();
         if !self.queue(Entry::Table(b, heard)) {
             self.counts.beliefs_shed += 1;
+            self.table_unqueued = true;
         }
     }
 

@@ -56,29 +56,23 @@ impl HistoryFile {
             records: Vec::new(),
             gossip: Some(*note),
         };
-        let mut lines = Vec::new();
-        for e in entries {
-            match e {
-                Entry::Table(b, note) => {
-                    lines.extend(note.as_ref().map(|n| heard(n, b.at)));
-                    lines.push(HistoryLine {
-                        robot: b.robot,
-                        wall_ms,
-                        at: b.at,
-                        records: b
-                            .records
-                            .iter()
-                            .map(|r| protocol::Record {
-                                signature: None,
-                                ..r.clone()
-                            })
-                            .collect(),
-                        gossip: None,
-                    });
-                }
-                Entry::Heard(note, at) => lines.push(heard(note, *at)),
-            }
-        }
+        let lines = entries.iter().map(|e| match e {
+            Entry::Table(b, note) => HistoryLine {
+                robot: b.robot,
+                wall_ms,
+                at: b.at,
+                records: b
+                    .records
+                    .iter()
+                    .map(|r| protocol::Record {
+                        signature: None,
+                        ..r.clone()
+                    })
+                    .collect(),
+                gossip: *note,
+            },
+            Entry::Heard(note, at) => heard(note, *at),
+        });
         let mut text = String::new();
         for line in lines {
             if let Ok(json) = serde_json::to_string(&line) {
@@ -89,8 +83,9 @@ impl HistoryFile {
         self.write(&text);
     }
 
-    /// Write down a gossip message this robot is about to send.
-    pub fn said(&mut self, g: &Gossip) {
+    /// Write down a gossip message this robot is about to send (`unlogged`: the beliefs before
+    /// it are not all written yet).
+    pub fn said(&mut self, g: &Gossip, unlogged: bool) {
         let line = HistoryLine {
             robot: self.robot,
             wall_ms: wall_ms(),
@@ -102,6 +97,7 @@ impl HistoryFile {
                 digest: records_digest(&g.records),
                 records: g.records.len() as u32,
                 refused: 0,
+                unlogged,
             }),
         };
         if let Ok(mut json) = serde_json::to_string(&line) {

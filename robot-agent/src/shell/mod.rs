@@ -178,6 +178,7 @@ pub async fn run(
         face: face_tx,
         counts: ShellCounts::default(),
         heard: None,
+        table_unqueued: false,
     };
     let sink = GossipSink {
         me: id,

@@ -157,12 +157,13 @@ pub(super) async fn radio_outbox(
         // LOG_BEFORE_GOSSIP from when it was made, then goes anyway.
         let wait = logged.wait_for(|n| *n >= after.beliefs_before);
         let deadline = after.queued + LOG_BEFORE_GOSSIP;
-        if !matches!(tokio::time::timeout_at(deadline, wait).await, Ok(Ok(_))) {
+        let logged_first = matches!(tokio::time::timeout_at(deadline, wait).await, Ok(Ok(_)));
+        if !logged_first {
             unlogged.fetch_add(1, Ordering::Relaxed);
         }
         // Written down before it goes out: whoever hears it, this robot's history has it.
         if let Some(h) = &history {
-            h.lock().expect("history").said(&g);
+            h.lock().expect("history").said(&g, !logged_first);
         }
         if let Err(e) = put(&radio, &keys.gossip(cell), &g).await {
             tracing::debug!(error = %e, "gossip publish failed");
