@@ -52,8 +52,9 @@ pub struct GossipAudit {
     /// Each writer's newest line (any), and newest table or heard line (its beliefs task), wall ms.
     newest_of: HashMap<u32, u64>,
     newest_logged_of: HashMap<u32, u64>,
-    /// Each robot's newest said digest.
+    /// Each robot's newest said digest, and the simulated time it was sent at.
     latest_said: HashMap<u32, u64>,
+    latest_said_at: HashMap<u32, SimTime>,
     /// Violations found as lines came, not reported yet.
     found: Vec<Violation>,
     pub said_lines: u64,
@@ -100,6 +101,8 @@ impl GossipAudit {
             self.said_lines += 1;
             self.said.insert((r, n.digest));
             self.latest_said.insert(r, n.digest);
+            let at = self.latest_said_at.entry(r).or_default();
+            *at = (*at).max(h.at);
             if !n.unlogged {
                 self.said_open.push((r, n.digest, h.at, h.wall_ms));
             }
@@ -195,6 +198,13 @@ impl GossipAudit {
             latest.get(r) == Some(d) || *wall + KEEP_TABLES_MS > wall_of(newest, *r)
         });
         out
+    }
+
+    /// Every robot of `live` has said something sent after `t`: what it told up to `t` is in
+    /// the lines read (a said line is written as the message goes out).
+    pub fn said_after(&self, live: &[RobotId], t: SimTime) -> bool {
+        live.iter()
+            .all(|r| self.latest_said_at.get(&r.0).is_some_and(|at| *at > t))
     }
 
     /// Every live robot said (its latest gossip carries) each of the `owed` sightings, or a
@@ -320,6 +330,11 @@ mod tests {
         );
         assert!(a.violations().is_empty());
         assert!(a.untold(&[RobotId(0), RobotId(1)], &alice).is_empty());
+        // Caught up to 1100 ms: both said something sent later; not yet to 1150 (robot 0).
+        let both = [RobotId(0), RobotId(1)];
+        assert!(a.said_after(&both, SimTime(1099)));
+        assert!(!a.said_after(&both, SimTime(1150)));
+        assert!(!a.said_after(&[RobotId(7)], SimTime(0)), "never said");
 
         // Robot 2 takes robot 0's table in and keeps nothing; robot 3 hears robot 0 say what it
         // never said; robot 0 says a table it never held; robot 2 never tells alice.

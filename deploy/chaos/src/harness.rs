@@ -237,8 +237,8 @@ impl Harness {
 
     /// The history check from the moment a fault has healed: wait until every live agent holds
     /// every sighting made up to then (or something fresher), at most [`CONVERGE_PERIODS`]
-    /// gossip periods of simulated time. What is
-    /// still missing, and the wall ms it took (None: it never converged).
+    /// gossip periods of simulated time (judged once the histories hold what was said by then).
+    /// What is still missing, and the wall ms it took (None: it never converged).
     pub(super) async fn converge(
         &mut self,
     ) -> anyhow::Result<(Vec<super::history::Violation>, Option<f64>)> {
@@ -247,16 +247,15 @@ impl Harness {
         loop {
             self.history.refresh()?;
             let live = self.live_agents();
-            let mut lost = self.history.lost(&live, cut);
             // Held by all, and told by all: each live agent's latest gossip carries it too.
+            let lost = self.history.unconverged(&live, cut);
             if lost.is_empty() {
-                lost = self.history.untold(&live, cut);
-                if lost.is_empty() {
-                    return Ok((lost, Some(healed.elapsed().as_secs_f64() * 1000.0)));
-                }
+                return Ok((lost, Some(healed.elapsed().as_secs_f64() * 1000.0)));
             }
             let now = self.seen.lock().expect("seen").clock;
-            if now > converge_deadline(cut) || healed.elapsed() > CONVERGE_LIMIT {
+            let deadline = converge_deadline(cut);
+            let judged = now > deadline && self.history.caught_up(&live, deadline);
+            if judged || healed.elapsed() > CONVERGE_LIMIT {
                 return Ok((lost, None));
             }
             tokio::time::sleep(Duration::from_millis(20)).await;

@@ -145,6 +145,24 @@ impl History {
         self.gossip.untold(live, &self.owed(cut))
     }
 
+    /// What keeps `live` from having converged on the sightings up to `cut`: sightings a
+    /// table misses, else sightings a latest gossip did not carry. Empty: converged.
+    pub fn unconverged(&self, live: &[RobotId], cut: SimTime) -> Vec<Violation> {
+        let lost = self.lost(live, cut);
+        if lost.is_empty() {
+            self.untold(live, cut)
+        } else {
+            lost
+        }
+    }
+
+    /// Whether the lines read hold what every robot of `live` held and said up to `t`: each has
+    /// said something sent after it (its tables are logged before its gossip goes out). A
+    /// verdict at a deadline waits for this, or it would judge lines not written yet.
+    pub fn caught_up(&self, live: &[RobotId], t: SimTime) -> bool {
+        self.gossip.said_after(live, t)
+    }
+
     /// What the gossip lines read so far show (each reported once).
     pub fn gossip_violations(&mut self) -> Vec<Violation> {
         self.gossip.violations()

@@ -219,17 +219,18 @@ async fn partition_and_check(lan: &Lan, run: &str, dir: &Path) -> anyhow::Result
             tokio::time::sleep(Duration::from_millis(20)).await;
         }
     }
+    // Gossip's deadline counts from when the hosts reach each other again (the mesh's own
+    // reconnect, reported above, can take longer than the deadline itself).
+    let deadline = super::harness::converge_deadline(watch.lock().expect("watch").clock);
     let (violations, converged_ms) = loop {
         history.refresh()?;
-        let mut lost = history.lost(&all, cut);
+        let lost = history.unconverged(&all, cut);
         if lost.is_empty() {
-            lost = history.untold(&all, cut);
-            if lost.is_empty() {
-                break (lost, Some(healed.elapsed().as_secs_f64() * 1000.0));
-            }
+            break (lost, Some(healed.elapsed().as_secs_f64() * 1000.0));
         }
         let now = watch.lock().expect("watch").clock;
-        if now > super::harness::converge_deadline(cut) || healed.elapsed() > WAIT_LIMIT {
+        let judged = now > deadline && history.caught_up(&all, deadline);
+        if judged || healed.elapsed() > WAIT_LIMIT {
             break (lost, None);
         }
         tokio::time::sleep(Duration::from_millis(20)).await;
