@@ -454,12 +454,16 @@ impl Brain {
         let (Some(pose), false) = (self.pose, self.table.is_empty()) else {
             return;
         };
+        let mut records = self.table.to_vec();
+        if !self.cfg.relay_gossip {
+            records.retain(|r| r.seen_by == self.id);
+        }
         self.stats.gossip_sent += 1;
         out.push(Action::Broadcast(Gossip {
             sender: self.id,
             sender_pose: pose,
             sent_at: now,
-            records: self.table.to_vec(),
+            records,
         }));
     }
 

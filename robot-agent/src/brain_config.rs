@@ -40,6 +40,9 @@ pub struct BrainConfig {
     /// Merge what gossip brings (off only as the chaos checker's own sabotage: the robot takes
     /// gossip in and keeps none of it).
     pub merge_gossip: bool,
+    /// Gossip the whole table (off only as the chaos checker's own sabotage: the robot tells
+    /// its own sightings alone, relaying nothing it heard).
+    pub relay_gossip: bool,
     /// How the robot stamps its own sightings (*: hybrid).
     pub clock_rule: ClockRule,
 }
@@ -75,6 +78,7 @@ impl Default for BrainConfig {
             verify_all: false,
             note_gossip: false,
             merge_gossip: true,
+            relay_gossip: true,
             clock_rule: ClockRule::Hybrid,
         }
     }

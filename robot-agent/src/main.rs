@@ -108,6 +108,7 @@ fn brain(args: &AgentArgs, id: RobotId) -> anyhow::Result<BrainConfig> {
         // The history (what the chaos checker reads) records the gossip heard.
         note_gossip: args.history_dir.is_some(),
         merge_gossip: !args.chaos_drop_gossip,
+        relay_gossip: !args.chaos_no_relay,
         signer,
         sighting_keys,
         clock_rule: match args.clock_rule {

@@ -127,6 +127,32 @@ fn agent_crash() {
     scenario("agent-crash");
 }
 
+/// A sabotaged scenario's violations: there are some, each of one of `kinds` and naming only
+/// robots of `robots` (the sabotaged ones).
+fn caught_only<'a>(
+    f: &'a serde_json::Value,
+    kinds: &[&str],
+    robots: &[u64],
+) -> &'a [serde_json::Value] {
+    let violations = f["violations"].as_array().expect("violations");
+    assert!(!violations.is_empty(), "sabotage not caught: {f}");
+    for v in violations {
+        let kind = v["kind"].as_str().unwrap_or_default();
+        assert!(
+            kinds.contains(&kind),
+            "a {kind} violation, not one of {kinds:?}: {f}"
+        );
+        let named = v["robots"].as_array().expect("robots");
+        assert!(
+            named
+                .iter()
+                .all(|r| r.as_u64().is_some_and(|r| robots.contains(&r))),
+            "robots {named:?} named, only {robots:?} are sabotaged: {f}"
+        );
+    }
+    violations
+}
+
 /// The checker's own failure test: robot 1 taking gossip in and merging none of it must show
 /// as lost sightings naming robot 1 and, from its history's gossip lines, as messages heard and
 /// not merged; nothing may converge.
@@ -134,20 +160,31 @@ fn agent_crash() {
 fn the_history_checker_catches_an_agent_that_does_not_merge() {
     let r = chaos("agent-crash", &["--sabotage", "no-merge"]);
     let f = &r["faults"][0];
-    let violations = f["violations"].as_array().unwrap();
-    assert!(!violations.is_empty(), "sabotage not caught: {f}");
-    assert!(
-        violations
-            .iter()
-            .all(|v| (v["kind"] == "lost" || v["kind"] == "unmerged")
-                && v["robots"] == serde_json::json!([1])),
-        "{f}"
-    );
+    let violations = caught_only(f, &["lost", "unmerged"], &[1]);
     assert!(
         violations.iter().any(|v| v["kind"] == "unmerged"),
         "heard and not merged, from the gossip lines: {f}"
     );
     assert!(f["records_lost"].as_u64().unwrap() > 0, "{f}");
+    assert!(f["converged_ms"].is_null(), "{f}");
+}
+
+/// `untold`'s and `unsaid`'s failure test: robot 1 relaying nothing it heard still holds
+/// everything (every robot hears every other), so no table misses a sighting; but its gossip
+/// never carries the others' sightings, and what it says is no table it held. Only the audit of
+/// what was said can tell.
+#[test]
+fn the_history_checker_catches_an_agent_that_does_not_relay() {
+    let r = chaos("agent-crash", &["--sabotage", "no-relay"]);
+    let f = &r["faults"][0];
+    let violations = caught_only(f, &["untold", "unsaid"], &[1]);
+    for kind in ["untold", "unsaid"] {
+        assert!(
+            violations.iter().any(|v| v["kind"] == kind),
+            "no {kind}: {f}"
+        );
+    }
+    assert_eq!(f["records_lost"], 0, "{f}");
     assert!(f["converged_ms"].is_null(), "{f}");
 }
 
@@ -391,6 +428,40 @@ fn host_partition() {
     assert_eq!(f["counters"]["robots_heard_after_the_heal"], 6, "{f}");
 }
 
+/// The three hosts over QUIC with mutual TLS and the access control, each host holding only
+/// its own identities' certificates: the same partition, the same checks.
+#[test]
+fn secure_host_partition() {
+    if !root_available() {
+        return;
+    }
+    let r = chaos("secure-host-partition", &[]);
+    let f = &r["faults"][0];
+    assert_eq!(f["fault"], "secure-host-partition", "{r}");
+    assert!(
+        f["injected"].as_u64().unwrap() > 0,
+        "no packet dropped: {f}"
+    );
+    assert_eq!(f["survived"], 3, "{f}");
+    assert_eq!(f["violations"].as_array().map(Vec::len), Some(0), "{f}");
+    assert!(f["converged_ms"].as_f64().is_some(), "{f}");
+    assert_eq!(f["counters"]["robots_heard_after_the_heal"], 6, "{f}");
+}
+
+/// A host whose certificates come from another CA is refused by the others' routers: its
+/// robots are never heard, and the scenario fails naming them.
+#[test]
+fn secure_host_partition_refuses_a_host_of_another_ca() {
+    if !root_available() {
+        return;
+    }
+    let err = chaos_fails("secure-host-partition", &["--sabotage", "foreign-ca"]);
+    assert!(
+        err.contains("robots [4, 5] were never heard"),
+        "the foreign host's robots must be named: {err}"
+    );
+}
+
 /// host-partition's zero can fail: with the cut-off host's robots ignoring gossip (the
 /// sabotage), what the other hosts saw never reaches them, and the checker names them.
 #[test]
@@ -400,19 +471,7 @@ fn host_partition_catches_a_cut_host_that_does_not_merge() {
     }
     let r = chaos("host-partition", &["--sabotage", "no-merge"]);
     let f = &r["faults"][0];
-    let violations = f["violations"].as_array().unwrap();
-    assert!(!violations.is_empty(), "sabotage not caught: {f}");
-    assert!(
-        violations
-            .iter()
-            .all(|v| (v["kind"] == "lost" || v["kind"] == "unmerged")
-                && v["robots"]
-                    .as_array()
-                    .unwrap()
-                    .iter()
-                    .all(|r| r == 4 || r == 5)),
-        "only the cut host's robots (4, 5) may miss sightings: {f}"
-    );
+    caught_only(f, &["lost", "unmerged"], &[4, 5]);
     assert!(f["converged_ms"].is_null(), "{f}");
 }
 

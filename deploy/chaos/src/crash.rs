@@ -62,6 +62,19 @@ impl Harness {
             .await
     }
 
+    /// Start the face service again, and wait until it answers.
+    pub(super) async fn restart_face(&mut self) -> anyhow::Result<()> {
+        let mut face = self.launcher.face()?;
+        swarm_supervise::distributed::wait_for_face_service(
+            &self.observer,
+            &self.keys,
+            std::slice::from_mut(&mut face),
+        )
+        .await?;
+        self.face = Some(face);
+        Ok(())
+    }
+
     /// The face service down for 30 simulated seconds: agents keep gossiping (their radio is
     /// heard during the outage), no sighting is made, and identification resumes once it is
     /// back. Reconnect: from the restart until the first new sighting.
@@ -83,14 +96,7 @@ impl Harness {
             })
             .count();
         let up_at = self.seen.lock().expect("seen").clock;
-        let mut face = self.launcher.face()?;
-        swarm_supervise::distributed::wait_for_face_service(
-            &self.observer,
-            &self.keys,
-            std::slice::from_mut(&mut face),
-        )
-        .await?;
-        self.face = Some(face);
+        self.restart_face().await?;
         let restarted = Instant::now();
         let resumed_at = self.seen.lock().expect("seen").clock;
         let mut reconnect = Vec::new();

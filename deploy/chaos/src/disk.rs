@@ -86,20 +86,9 @@ impl Harness {
     /// the saves the disk refused (the agent's own count).
     pub(super) async fn disk_full(&mut self) -> anyhow::Result<FaultRow> {
         let victim = 2 % self.agents.len();
-        Self::kill9(&mut self.agents[victim]).await;
-        let normal = self.state_file(&self.launcher.state_dir, victim);
-        let fs = Tmpfs::mount(
-            &self.launcher.state_dir.with_extension("full"),
-            FULL_DISK_BYTES,
-        )?;
+        let (fs, filler) = self.state_onto_full_disk(victim).await?;
         let there = self.state_file(&fs.path, victim);
-        std::fs::create_dir_all(there.parent().expect("in a folder"))?;
-        if normal.exists() {
-            std::fs::copy(&normal, &there)?;
-        }
         let before = std::fs::read(&there).unwrap_or_default();
-        let filler = fs.fill()?;
-        self.launcher.state_dir_of.insert(victim, fs.path.clone());
         let reconnect = self.respawn_agent(victim).await?;
         tokio::time::sleep(FULL_FOR).await;
         anyhow::ensure!(
@@ -124,12 +113,43 @@ impl Harness {
             row.injected > 0,
             "robot {victim} reported no failed save on a full disk"
         );
-        std::fs::copy(&there, &normal)?;
-        self.launcher.state_dir_of.remove(&victim);
-        drop(fs);
+        self.state_back_home(victim, fs)?;
         // Back on the normal disk, and heard, before the next scenario (or the RSS readout).
         self.respawn_agent(victim).await?;
         Ok(row)
+    }
+
+    /// The victim stopped (`kill -9`: what it saved is on disk) and its state moved to a
+    /// size-limited tmpfs of its own, then filled: its next start saves there, and fails.
+    /// The tmpfs, and the filler file whose removal makes room again.
+    async fn state_onto_full_disk(&mut self, victim: usize) -> anyhow::Result<(Tmpfs, PathBuf)> {
+        Self::kill9(&mut self.agents[victim]).await;
+        let normal = self.state_file(&self.launcher.state_dir, victim);
+        let fs = Tmpfs::mount(
+            &self
+                .launcher
+                .state_dir
+                .with_extension(format!("full-{victim}")),
+            FULL_DISK_BYTES,
+        )?;
+        let there = self.state_file(&fs.path, victim);
+        std::fs::create_dir_all(there.parent().expect("in a folder"))?;
+        if normal.exists() {
+            std::fs::copy(&normal, &there)?;
+        }
+        let filler = fs.fill()?;
+        self.launcher.state_dir_of.insert(victim, fs.path.clone());
+        Ok((fs, filler))
+    }
+
+    /// The (stopped) victim's table copied back from its tmpfs to the normal disk, which its
+    /// next start uses again; the tmpfs goes.
+    fn state_back_home(&mut self, victim: usize, fs: Tmpfs) -> anyhow::Result<()> {
+        let there = self.state_file(&fs.path, victim);
+        std::fs::copy(&there, self.state_file(&self.launcher.state_dir, victim))?;
+        self.launcher.state_dir_of.remove(&victim);
+        drop(fs);
+        Ok(())
     }
 
     /// Room again: the retried save lands, and the file at `there` holds the agent's table.
@@ -157,27 +177,11 @@ impl Harness {
         }
     }
 
-    /// The random schedule's disk-full: the victim restarted (`kill -9`: what it saved is on
-    /// disk) with its state on a tmpfs of its own, which is then filled.
+    /// The random schedule's disk-full: the victim restarted with its state on a full tmpfs.
     pub(super) async fn fill_disk_of(&mut self, victim: usize) -> anyhow::Result<()> {
-        Self::kill9(&mut self.agents[victim]).await;
-        let normal = self.state_file(&self.launcher.state_dir, victim);
-        let fs = Tmpfs::mount(
-            &self
-                .launcher
-                .state_dir
-                .with_extension(format!("full-{victim}")),
-            FULL_DISK_BYTES,
-        )?;
-        let there = self.state_file(&fs.path, victim);
-        std::fs::create_dir_all(there.parent().expect("in a folder"))?;
-        if normal.exists() {
-            std::fs::copy(&normal, &there)?;
-        }
-        let filler = fs.fill()?;
-        self.launcher.state_dir_of.insert(victim, fs.path.clone());
+        let full = self.state_onto_full_disk(victim).await?;
         self.agents[victim] = self.launcher.agent(victim)?;
-        self.full_disks.insert(victim, (fs, filler));
+        self.full_disks.insert(victim, full);
         Ok(())
     }
 
@@ -191,9 +195,7 @@ impl Harness {
         let there = self.state_file(&fs.path, victim);
         self.await_saved(victim, &there).await?;
         let _ = self.agents[victim].stop(Duration::from_secs(5)).await;
-        std::fs::copy(&there, self.state_file(&self.launcher.state_dir, victim))?;
-        self.launcher.state_dir_of.remove(&victim);
-        drop(fs);
+        self.state_back_home(victim, fs)?;
         self.agents[victim] = self.launcher.agent(victim)?;
         Ok(())
     }

@@ -242,27 +242,8 @@ impl GossipAudit {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use protocol::{GossipNote, LocationId};
-
-    fn rec(person: &str, at: u64, by: u32) -> Record {
-        Record {
-            person: person.into(),
-            location: LocationId(1),
-            seen_at: SimTime(at),
-            seen_by: RobotId(by),
-            signature: None,
-        }
-    }
-
-    fn table(robot: u32, at: u64, wall_ms: u64, records: Vec<Record>) -> HistoryLine {
-        HistoryLine {
-            robot: RobotId(robot),
-            wall_ms,
-            at: SimTime(at),
-            records,
-            gossip: None,
-        }
-    }
+    use crate::test_lines::{rec, table};
+    use protocol::GossipNote;
 
     fn note(
         robot: u32,

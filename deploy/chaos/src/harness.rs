@@ -124,6 +124,9 @@ impl Harness {
             sabotaged: spec
                 .sabotaged(super::Sabotage::NoMerge)
                 .then_some(1 % spec.robots),
+            no_relay: spec
+                .sabotaged(super::Sabotage::NoRelay)
+                .then_some(1 % spec.robots),
             physical_clock: spec.sabotaged(super::Sabotage::PhysicalClock),
             no_save_retry: spec.sabotaged(super::Sabotage::NoSaveRetry),
             state_dir_of: HashMap::new(),
@@ -368,6 +371,7 @@ impl Harness {
 
     /// Every process's peak resident memory (`VmHWM`), MB.
     /// Every running process's memory now.
+    /// Each process's memory now (its resident set, and the most it ever held).
     pub(super) fn memory(&self) -> Vec<super::report::ProcessMemory> {
         let mut procs: Vec<&Proc> = vec![&self.router, &self.world];
         procs.extend(self.radio.routers.iter());
@@ -387,17 +391,11 @@ impl Harness {
     }
 
     pub(super) fn peak_rss(&self) -> Vec<super::report::ProcessRss> {
-        let mut procs: Vec<&Proc> = vec![&self.router, &self.world];
-        procs.extend(self.radio.routers.iter());
-        procs.extend(self.face.iter());
-        procs.extend(self.agents.iter());
-        procs
+        self.memory()
             .into_iter()
-            .filter_map(|p| {
-                Some(super::report::ProcessRss {
-                    name: p.name.clone(),
-                    peak_rss_mb: p.usage()?.peak_rss_mb,
-                })
+            .map(|m| super::report::ProcessRss {
+                name: m.name,
+                peak_rss_mb: m.peak_rss_mb,
             })
             .collect()
     }

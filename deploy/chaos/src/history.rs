@@ -236,29 +236,11 @@ impl History {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use protocol::LocationId;
+    use crate::test_lines::{rec, table};
     use std::io::Write;
 
-    fn rec(person: &str, at: u64, by: u32) -> Record {
-        Record {
-            person: person.into(),
-            location: LocationId(1),
-            seen_at: SimTime(at),
-            seen_by: RobotId(by),
-            signature: None,
-        }
-    }
-
     fn line(robot: u32, at: u64, records: Vec<Record>) -> String {
-        serde_json::to_string(&HistoryLine {
-            robot: RobotId(robot),
-            wall_ms: 0,
-            at: SimTime(at),
-            records,
-            gossip: None,
-        })
-        .unwrap()
-            + "\n"
+        serde_json::to_string(&table(robot, at, 0, records)).unwrap() + "\n"
     }
 
     #[test]

@@ -5,6 +5,10 @@
 //! Zenoh's 10 s lease), reconnected, and the history checker must find every sighting made up
 //! to then in every robot on every host within 20 gossip periods.
 //!
+//! secure-host-partition is the same over QUIC with mutual TLS and the access control: one CA,
+//! `swarm certs --host` with the three addresses, each host handed only its identities'
+//! folders ([`super::hosts_certs`]), the robots of all hosts on one run nonce.
+//!
 //! The world runs on host 0, so host 2's robots have no body while cut off (no sensors reach
 //! them): what the partition tests is the routers' mesh losing a host and finding it again, and
 //! the records made on the other side reaching it afterwards.
@@ -16,7 +20,7 @@ use super::ChaosSpec;
 use super::Scenario;
 use protocol::{Belief, Clock, KeySpace, RobotId, SimTime};
 use std::collections::{BTreeMap, HashMap};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use swarm_supervise::child;
@@ -36,16 +40,30 @@ fn robots_of(k: usize) -> Vec<usize> {
     (k * ROBOTS_PER_HOST..(k + 1) * ROBOTS_PER_HOST).collect()
 }
 
-/// Host `k`'s compose file: what the user of host `k` would write.
-fn host_file(
-    k: usize,
-    lan: &Lan,
-    run: &str,
+/// What every host's file shares.
+struct HostRun<'a> {
+    lan: &'a Lan,
+    run: String,
     speed: f64,
     seed: u64,
-    dir: &Path,
+    dir: PathBuf,
     no_merge: bool,
-) -> anyhow::Result<String> {
+    /// Each host's certificate folder (secure-host-partition), and the run's nonce.
+    certs: Option<(Vec<PathBuf>, String)>,
+}
+
+/// The identities host `k` runs: its router, its robots, the world on host 0.
+fn identities_of(k: usize) -> Vec<String> {
+    let mut names = vec!["router".to_string()];
+    names.extend((k == 0).then(|| "world".to_string()));
+    names.extend(robots_of(k).iter().map(|id| format!("robot-{id}")));
+    names
+}
+
+/// Host `k`'s compose file: what the user of host `k` would write.
+fn host_file(k: usize, h: &HostRun) -> anyhow::Result<String> {
+    let (lan, run, speed, seed, dir, no_merge) =
+        (h.lan, &h.run, h.speed, h.seed, &h.dir, h.no_merge);
     let mut world_flags: world_service::cli::WorldArgs = swarm_args::defaults()?;
     world_flags.sim.perception = world_service::PerceptionKind::Parametric;
     let mut robot_flags: robot_agent::cli::AgentArgs = swarm_args::defaults()?;
@@ -54,6 +72,17 @@ fn host_file(
     // The sabotage: the cut-off host's robots ignore all gossip, so what the others saw never
     // reaches them after the heal (the checker must say so).
     robot_flags.chaos_drop_gossip = no_merge && k == VICTIM;
+    // Secure: one nonce for the robots of every host, or each refuses the others' sightings.
+    robot_flags.run_nonce = h.certs.as_ref().map(|(_, nonce)| nonce.clone());
+    let trust = match &h.certs {
+        Some((folders, _)) => format!("secure = \"{}\"\n", folders[k].display()),
+        None => String::new(),
+    };
+    let insecure = if h.certs.is_some() {
+        ""
+    } else {
+        "# The LAN exists only between this test's namespaces.\ninsecure = true\n"
+    };
     let toml_list = |words: Vec<String>| -> String {
         let quoted: Vec<String> = words.iter().map(|w| format!("{w:?}")).collect();
         format!("[{}]", quoted.join(", "))
@@ -66,11 +95,11 @@ fn host_file(
     Ok(format!(
         "run = \"{run}\"\nenv = \"A\"\nrobots = {robots}\nspeed = {speed}\nseed = {seed}\n\
          router_port = {PORT}\nrestart = \"on-failure\"\nmax_restarts = 3\n\
-         state_dir = \"{state}\"\n\n\
+         state_dir = \"{state}\"\n{trust}\n\
          [world]\nargs = {world_args}\n\n\
          [robot]\nargs = {robot_args}\n\n\
          [host]\naddress = \"{address}\"\npeers = [{peers}]\nrobot_ids = [{ids}]\nworld = {world}\n\
-         # The LAN exists only between this test's namespaces.\ninsecure = true\n",
+         {insecure}",
         robots = HOSTS * ROBOTS_PER_HOST,
         state = dir.join("state").display(),
         world_args = toml_list(world_flags.to_args()?),
@@ -82,29 +111,47 @@ fn host_file(
     ))
 }
 
-pub(super) async fn run(spec: &ChaosSpec) -> anyhow::Result<FaultRow> {
+/// host-partition (`secure`: secure-host-partition).
+pub(super) async fn run(spec: &ChaosSpec, secure: bool) -> anyhow::Result<FaultRow> {
     let bins = child::bin_dir(spec.bin_dir.as_deref())?;
     let swarm = child::binary(&bins, "swarm")?;
-    let lan = Lan::create(std::process::id() + 7, HOSTS)?;
+    let lan = Lan::create(std::process::id() + 7 + u32::from(secure), HOSTS)?;
     let run = format!("hosts-{}", std::process::id());
     let dir = std::env::temp_dir().join(format!("swarm-{run}"));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir)?;
+    let certs = if secure {
+        let addresses: Vec<String> = lan.hosts.iter().map(|h| h.1.to_string()).collect();
+        let needed: Vec<Vec<String>> = (0..HOSTS).map(identities_of).collect();
+        let foreign = spec.sabotaged(super::Sabotage::ForeignCa).then_some(VICTIM);
+        Some(super::hosts_certs::hand_out(
+            &dir.join("certs"),
+            &addresses,
+            HOSTS * ROBOTS_PER_HOST,
+            &needed,
+            foreign,
+        )?)
+    } else {
+        None
+    };
+    let h = HostRun {
+        lan: &lan,
+        run: run.clone(),
+        speed: spec.speed,
+        seed: spec.seed,
+        dir: dir.clone(),
+        no_merge: spec.sabotaged(super::Sabotage::NoMerge),
+        certs: certs.as_ref().map(|c| {
+            (
+                c.per_host.clone(),
+                format!("{:016x}", rand::random::<u64>()),
+            )
+        }),
+    };
     let mut ups = Vec::new();
     for k in 0..HOSTS {
         let file = dir.join(format!("host-{k}.toml"));
-        std::fs::write(
-            &file,
-            host_file(
-                k,
-                &lan,
-                &run,
-                spec.speed,
-                spec.seed,
-                &dir,
-                spec.sabotaged(super::Sabotage::NoMerge),
-            )?,
-        )?;
+        std::fs::write(&file, host_file(k, &h)?)?;
         let up = ProcSpec::new(
             format!("host-{k}"),
             20 + k,
@@ -120,7 +167,8 @@ pub(super) async fn run(spec: &ChaosSpec) -> anyhow::Result<FaultRow> {
         );
         ups.push(up.wrapped(&lan.exec(k)).spawn()?);
     }
-    let outcome = partition_and_check(&lan, &run, &dir).await;
+    let observer = certs.as_ref().map(|c| c.observer.clone());
+    let outcome = partition_and_check(&lan, &run, &dir, observer).await;
     let down: Vec<String> = ups
         .iter_mut()
         .filter_map(|p| p.try_status().map(|s| format!("{}: {s}", p.name)))
@@ -128,6 +176,9 @@ pub(super) async fn run(spec: &ChaosSpec) -> anyhow::Result<FaultRow> {
     child::stop_all(ups.iter_mut(), Duration::from_secs(10)).await;
     let _ = std::fs::remove_dir_all(&dir);
     let mut row = outcome?;
+    if secure {
+        row.fault = Scenario::SecureHostPartition.name().into();
+    }
     row.survived = ups.len() - down.len();
     row.down = down;
     Ok(row)
@@ -140,11 +191,23 @@ struct Watch {
     heard: HashMap<RobotId, Instant>,
 }
 
-async fn partition_and_check(lan: &Lan, run: &str, dir: &Path) -> anyhow::Result<FaultRow> {
+async fn partition_and_check(
+    lan: &Lan,
+    run: &str,
+    dir: &Path,
+    certs: Option<PathBuf>,
+) -> anyhow::Result<FaultRow> {
     let keys = KeySpace::new(run)?;
-    // The observer, on the LAN through host 0's router.
+    // The observer, on the LAN through host 0's router (as `observer`, when secure).
+    let proto = if certs.is_some() {
+        swarm_zenoh::secure::SECURE_PROTOCOL
+    } else {
+        "tcp"
+    };
     let observer = ZenohArgs {
-        connect: vec![format!("tcp/{}:{PORT}", lan.hosts[0].1)],
+        connect: vec![format!("{proto}/{}:{PORT}", lan.hosts[0].1)],
+        identity: certs.is_some().then(|| "observer".to_string()),
+        secure: certs,
         ..ZenohArgs::default()
     }
     .open()
@@ -171,13 +234,20 @@ async fn partition_and_check(lan: &Lan, run: &str, dir: &Path) -> anyhow::Result
     // Up when every robot on every host has made its table known to host 0's router.
     let started = Instant::now();
     loop {
-        let heard = watch.lock().expect("watch").heard.len();
-        if heard == all.len() {
+        let unheard: Vec<u32> = {
+            let w = watch.lock().expect("watch");
+            all.iter()
+                .filter(|r| !w.heard.contains_key(r))
+                .map(|r| r.0)
+                .collect()
+        };
+        if unheard.is_empty() {
             break;
         }
         anyhow::ensure!(
             started.elapsed() < WAIT_LIMIT,
-            "only {heard} of {} robots were heard across the hosts",
+            "robots {unheard:?} were never heard across the hosts (host 0 reaches {} of {})",
+            all.len() - unheard.len(),
             all.len()
         );
         tokio::time::sleep(Duration::from_millis(100)).await;

@@ -75,6 +75,8 @@ pub(super) struct Launcher {
     pub(super) world: WorldRun,
     /// Robot whose agent ignores all gossip (the checker's own failure test).
     pub(super) sabotaged: Option<usize>,
+    /// Robot whose agent relays nothing it heard (the gossip audit's failure test).
+    pub(super) no_relay: Option<usize>,
     /// Every agent stamps by its own clock alone (the clock-skew scenario's sabotage).
     pub(super) physical_clock: bool,
     /// Every agent's records writer gives up after a failed save (disk-full's sabotage).
@@ -100,6 +102,7 @@ impl Launcher {
                 .clone(),
         );
         a.chaos_drop_gossip = self.sabotaged == Some(id);
+        a.chaos_no_relay = self.no_relay == Some(id);
         if self.physical_clock {
             a.clock_rule = ClockRuleArg::Physical;
         }

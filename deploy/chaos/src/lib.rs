@@ -35,6 +35,7 @@ pub mod gossip_audit;
 mod harness;
 pub mod history;
 mod hosts;
+mod hosts_certs;
 mod input;
 mod lan;
 mod launcher;
@@ -47,6 +48,8 @@ pub mod report;
 pub mod scenario;
 pub mod schedule;
 mod stall;
+#[cfg(test)]
+mod test_lines;
 mod tmpfs;
 
 pub use report::{table, AttackRow, ChaosReport, FaultRow};
@@ -83,6 +86,13 @@ pub enum Sabotage {
     /// Robot 1's agent ignores all gossip (agent-crash; in host-partition, the cut host's
     /// robots): the history checker must report lost sightings.
     NoMerge,
+    /// Robot 1's agent gossips its own sightings alone, relaying nothing it heard: with every
+    /// robot in range each still holds everything (no `lost`), but the audit of what was said
+    /// must report robot 1 never telling the others' sightings (`untold`).
+    NoRelay,
+    /// secure-host-partition's host 2 gets its certificates from another CA: the mesh must
+    /// refuse it, so its robots are never heard.
+    ForeignCa,
     /// Agents stamp by their own clock alone: clock-skew must report outranked sightings.
     PhysicalClock,
     /// One first-come queue at the face service: face-flood must starve the robots.
@@ -164,7 +174,10 @@ pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
     };
     report.skipped = skipped;
     if wanted.contains(&Scenario::HostPartition) {
-        report.faults.push(hosts::run(&spec).await?);
+        report.faults.push(hosts::run(&spec, false).await?);
+    }
+    if wanted.contains(&Scenario::SecureHostPartition) {
+        report.faults.push(hosts::run(&spec, true).await?);
     }
     if wanted.contains(&Scenario::Attacks) {
         report.attacks = attacks::run(
@@ -272,7 +285,9 @@ async fn faults(spec: &ChaosSpec, wanted: &[Scenario]) -> anyhow::Result<ChaosRe
                     during_outage = Some(during);
                     row
                 }
-                Scenario::HostPartition | Scenario::Attacks => unreachable!("own swarm"),
+                Scenario::HostPartition | Scenario::SecureHostPartition | Scenario::Attacks => {
+                    unreachable!("own swarm")
+                }
             };
             faults.push(row);
         }

@@ -188,16 +188,7 @@ impl Harness {
                 let v = self.victim(p)?;
                 self.heal_disk_of(v).await?
             }
-            Scenario::FaceOutage => {
-                let mut face = self.launcher.face()?;
-                swarm_supervise::distributed::wait_for_face_service(
-                    &self.observer,
-                    &self.keys,
-                    std::slice::from_mut(&mut face),
-                )
-                .await?;
-                self.face = Some(face);
-            }
+            Scenario::FaceOutage => self.restart_face().await?,
             Scenario::PowerLoss | Scenario::ClockSkew => {
                 // A power cut not reached by now is a plain crash; a skewed clock is set right.
                 let v = self.victim(p)?;

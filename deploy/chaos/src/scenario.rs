@@ -30,6 +30,7 @@ pub enum Scenario {
     FaceFlood,
     FaceOutage,
     HostPartition,
+    SecureHostPartition,
     Attacks,
 }
 
@@ -37,7 +38,7 @@ use Scenario::*;
 
 impl Scenario {
     /// Every scenario, in the order the suite runs them.
-    pub const ALL: [Scenario; 23] = [
+    pub const ALL: [Scenario; 24] = [
         AgentCrash,
         WorldCrash,
         RouterCrash,
@@ -60,6 +61,7 @@ impl Scenario {
         FaceFlood,
         FaceOutage,
         HostPartition,
+        SecureHostPartition,
         Attacks,
     ];
 
@@ -111,6 +113,7 @@ impl Scenario {
             FaceFlood => "face-flood",
             FaceOutage => "face-outage",
             HostPartition => "host-partition",
+            SecureHostPartition => "secure-host-partition",
             Attacks => "attacks",
         }
     }
@@ -128,7 +131,10 @@ impl Scenario {
 
     /// Needs root: network namespaces, iptables or a tmpfs mount.
     pub fn needs_root(self) -> bool {
-        matches!(self, DiskFull | RandomLoss | Blackhole | HostPartition)
+        matches!(
+            self,
+            DiskFull | RandomLoss | Blackhole | HostPartition | SecureHostPartition
+        )
     }
 
     /// Runs the world on real images with a face service.
@@ -138,7 +144,7 @@ impl Scenario {
 
     /// Runs on a swarm of its own, not the suite's shared one.
     pub fn own_swarm(self) -> bool {
-        matches!(self, HostPartition | Attacks)
+        matches!(self, HostPartition | SecureHostPartition | Attacks)
     }
 
     /// Hits one robot: the random schedule draws a victim for it.

@@ -92,6 +92,12 @@ pub enum RandomKinds {
 pub enum Sabotage {
     /// Robot 1's agent ignores all gossip (in host-partition: the cut-off host's robots).
     NoMerge,
+    /// Robot 1's agent gossips its own sightings alone (relays nothing it heard): the audit of
+    /// what was said then finds it never telling the others' sightings.
+    NoRelay,
+    /// secure-host-partition's host 2 gets its certificates from another CA: the mesh refuses
+    /// it, and the scenario fails naming its robots.
+    ForeignCa,
     /// Every agent stamps its sightings by its own clock alone (`--clock-rule physical`): under
     /// clock-skew, stale records then outrank fresher sightings.
     PhysicalClock,
@@ -125,6 +131,8 @@ impl Sabotage {
         use crate::chaos::Sabotage as S;
         match self {
             Sabotage::NoMerge => S::NoMerge,
+            Sabotage::NoRelay => S::NoRelay,
+            Sabotage::ForeignCa => S::ForeignCa,
             Sabotage::PhysicalClock => S::PhysicalClock,
             Sabotage::FifoFace => S::FifoFace,
             Sabotage::VerifyAll => S::VerifyAll,

@@ -70,6 +70,10 @@ pub struct AgentArgs {
     /// Sabotage, for the chaos checker's own failure test: take gossip in, merge none of it.
     #[arg(long = "chaos-drop-gossip", hide = true)]
     pub chaos_drop_gossip: bool,
+    /// Sabotage, for the gossip audit's failure test: gossip only this robot's own sightings
+    /// (relay none of what it heard).
+    #[arg(long = "chaos-no-relay", hide = true)]
+    pub chaos_no_relay: bool,
     /// Sabotage, for the flood attack's failure test: check every gossiped record's signature
     /// (no verification budget, no one record per person per message).
     #[arg(long = "chaos-verify-all", hide = true)]

@@ -184,12 +184,16 @@ pub fn ensure_for(dir: &Path, robots: usize, needed: &[String]) -> anyhow::Resul
         tracing::info!(dir = %dir.display(), robots, "making certificates");
         return make_certs(dir, &identities(robots), &[], DEFAULT_DAYS);
     }
+    // A host of a multi-host swarm holds only its identities' folders, not the CA.
+    let hands_out = dir.join(secure::CA_DIR).is_dir();
+    let handed = !needed.is_empty() && needed.iter().all(|n| dir.join(n).is_dir());
     anyhow::ensure!(
-        dir.join(secure::CA_DIR).is_dir(),
-        "{} is not a swarm's certificate folder (no ca/ in it): make one with `swarm certs --out \
-         DIR --robots {robots}` (folders of the older layout, one file per identity, must be made \
-         again)",
-        dir.display()
+        hands_out || handed,
+        "{} is not a swarm's certificate folder (no ca/ in it, nor a folder for each of {}): make \
+         one with `swarm certs --out DIR --robots {robots}`, or copy this host the DIR/<identity> \
+         folders it runs (folders of the older layout, one file per identity, must be made again)",
+        dir.display(),
+        needed.join(", ")
     );
     for name in needed {
         let own = CertDir::of(dir, name);
