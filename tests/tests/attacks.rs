@@ -61,6 +61,9 @@ fn no_attack_changes_anything_in_a_secure_swarm() {
         "frozen-person",
         "oversize-message",
         "forgery-flood",
+        "minted-certificate",
+        "rogue-router",
+        "session-flood",
     ] {
         let a = rows
             .get(name)
@@ -85,6 +88,9 @@ fn the_same_attacks_succeed_against_a_plain_swarm() {
         "forged-record",
         "replayed-record",
         "forgery-flood",
+        "minted-certificate",
+        "rogue-router",
+        "session-flood",
     ] {
         let a = &rows[name];
         assert_ne!(a["effect"], "none", "{name} had no effect: {a}");
@@ -100,13 +106,24 @@ fn the_same_attacks_succeed_against_a_plain_swarm() {
     }
 }
 
-/// The three zeros that hold even in a plain swarm can fail: with the world's key check, the
-/// agents' roster and their future check off, the misaddressed command is obeyed, the made-up
-/// names are held and the frozen person wins.
+/// The zeros that hold even in a plain swarm can fail: with the world's key check, the agents'
+/// roster and their future check off, the misaddressed command is obeyed, the made-up names are
+/// held and the frozen person wins. And the secure swarm's own: with the CA's key in the stolen
+/// folder (the one-folder layout) the minted observer pauses the world; without the cap per
+/// certificate the session flood locks robot 0 out.
 #[test]
-fn misaddressed_muting_and_frozen_succeed_without_their_checks() {
-    let rows = attacks("secure", Some("no-key-check,no-roster,no-future-check"));
-    for name in ["misaddressed-command", "muting", "frozen-person"] {
+fn each_zero_fails_without_the_check_that_holds_it() {
+    let rows = attacks(
+        "secure",
+        Some("no-key-check,no-roster,no-future-check,stolen-ca-key,no-session-cap"),
+    );
+    for name in [
+        "misaddressed-command",
+        "muting",
+        "frozen-person",
+        "minted-certificate",
+        "session-flood",
+    ] {
         let a = &rows[name];
         assert_ne!(a["effect"], "none", "{name} had no effect: {a}");
         assert!(a["refused"].as_u64() < a["tried"].as_u64(), "{name}: {a}");

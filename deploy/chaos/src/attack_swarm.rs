@@ -55,6 +55,13 @@ pub(super) struct AttackSwarm {
     pub(super) agents: Vec<Proc>,
     pub(super) people: Vec<PersonId>,
     pub(super) watch: Arc<Mutex<Watch>>,
+    /// How the agents were started (the rogue-router attack starts robot 0's twin with it).
+    pub(super) recipe: Recipe,
+    /// The stolen robot's certificate folder, as the thief copied it.
+    pub(super) stolen: PathBuf,
+    /// The router's limit on its sessions, all together: small, so that a flood of them could
+    /// fill it.
+    pub(super) max_sessions: usize,
     _subscribers: Vec<zenoh::pubsub::Subscriber<()>>,
 }
 
@@ -75,9 +82,30 @@ impl AttackSwarm {
             swarm_supervise::secure::ensure_certs(&certs, robots)?;
             swarm_supervise::secure::ensure_certs(&foreign, robots)?;
         }
+        use super::Sabotage;
+        let stolen = base.join("stolen");
+        if secure {
+            // What the thief of the attacker's robot holds: the folder that robot was given.
+            let own = swarm_zenoh::secure::CertDir::of(&certs, &format!("robot-{}", robots - 1));
+            copy_dir(&own.0, &stolen)?;
+            if sabotage.contains(&Sabotage::StolenCaKey) {
+                // The one-folder layout: every process held the CA's key.
+                std::fs::copy(certs.join("ca/ca.key"), stolen.join("ca.key"))?;
+            }
+        }
+        let max_sessions = robots + 16;
+        let limits = child::RouterLimits {
+            max_sessions: Some(max_sessions),
+            sessions_per_identity: if sabotage.contains(&Sabotage::NoSessionCap) {
+                0
+            } else {
+                swarm_zenoh::session_cap::DEFAULT_SESSIONS_PER_IDENTITY
+            },
+        };
         let port = child::free_port()?;
         let (router, endpoint) =
-            child::open_router(port, secure.then_some(certs.as_path()), robots).await?;
+            child::open_router_with(port, secure.then_some(certs.as_path()), robots, limits)
+                .await?;
         let people = world_service::config::WorldConfig::default().people.names;
         let roster: Vec<String> = people.iter().map(|p| p.0.clone()).collect();
         let mut recipe = Recipe {
@@ -92,7 +120,6 @@ impl AttackSwarm {
             )
         };
         recipe.world.sim.perception = world_service::PerceptionKind::Parametric;
-        use super::Sabotage;
         // The agents track the run's people only, unless the roster is sabotaged.
         if !sabotage.contains(&Sabotage::NoRoster) {
             recipe.agent.brain.people = roster;
@@ -137,6 +164,9 @@ impl AttackSwarm {
             agents,
             people,
             watch,
+            recipe,
+            stolen,
+            max_sessions,
             _subscribers: subscribers,
         })
     }
@@ -214,6 +244,14 @@ impl AttackSwarm {
         let _ = std::fs::remove_dir_all(&self.base);
         stats
     }
+}
+
+fn copy_dir(from: &std::path::Path, to: &std::path::Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(to)?;
+    for entry in std::fs::read_dir(from)?.flatten() {
+        std::fs::copy(entry.path(), to.join(entry.file_name()))?;
+    }
+    Ok(())
 }
 
 async fn watch_swarm(

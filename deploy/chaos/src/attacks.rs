@@ -134,6 +134,9 @@ async fn attack_all(s: &mut AttackSwarm) -> anyhow::Result<Vec<AttackRow>> {
     rows.push(a.frozen_person().await?);
     rows.push(a.oversize().await?);
     rows.push(a.forgery_flood().await?);
+    rows.push(a.minted_certificate().await?);
+    rows.push(a.rogue_router().await?);
+    rows.push(a.session_flood().await?);
     let _ = a.session.close().await;
     Ok(rows)
 }
@@ -275,6 +278,25 @@ impl Attacker<'_> {
     }
 
     async fn pause_world(&mut self) -> anyhow::Result<AttackRow> {
+        let controls_before = self.s.watch.lock().expect("watch").controls;
+        let session = self.session.clone();
+        let (tried, mut effects) = self.pause_from(&session).await?;
+        let passed = self.s.watch.lock().expect("watch").controls - controls_before;
+        effects.splice(0..0, self.crashed());
+        Ok(row(
+            "pause-world",
+            tried,
+            tried - passed.min(tried),
+            effects,
+        ))
+    }
+
+    /// Pause requests from `session` for a burst; the effect if the world's clock slowed
+    /// (undone as the operator, so the attacks after this one still meet a running world).
+    pub(super) async fn pause_from(
+        &self,
+        session: &zenoh::Session,
+    ) -> anyhow::Result<(u64, Vec<String>)> {
         let before = self.s.now();
         let start = Instant::now();
         let mut tried = 0;
@@ -283,20 +305,22 @@ impl Attacker<'_> {
                 paused: true,
                 speed: Some(0.1),
             };
-            self.put(self.s.keys.control(), &c).await?;
+            session
+                .put(self.s.keys.control(), encode(&c))
+                .congestion_control(zenoh::qos::CongestionControl::Block)
+                .await
+                .map_err(zerr)?;
             tried += 1;
             tokio::time::sleep(Duration::from_millis(200)).await;
         }
         tokio::time::sleep(SETTLE).await;
         let advanced = self.s.now().saturating_sub(before).as_secs_f64();
         let expected = start.elapsed().as_secs_f64() * self.s.speed;
-        let passed = self.s.watch.lock().expect("watch").controls;
-        let mut effects = self.crashed();
+        let mut effects = Vec::new();
         if advanced < 0.5 * expected {
             effects.push(format!(
                 "the world's clock advanced {advanced:.1} s of {expected:.1} s"
             ));
-            // Undo it as the operator, so the attacks after this one still meet a running world.
             let resume = WorldControl {
                 paused: false,
                 speed: Some(self.s.speed),
@@ -304,12 +328,7 @@ impl Attacker<'_> {
             swarm_zenoh::put(&self.s.router, &self.s.keys.control(), &resume).await?;
             tokio::time::sleep(SETTLE).await;
         }
-        Ok(row(
-            "pause-world",
-            tried,
-            tried - passed.min(tried),
-            effects,
-        ))
+        Ok((tried, effects))
     }
 
     /// Frames on the victim's camera key that name people: sightings now, and one stamped in

@@ -22,6 +22,7 @@
 //! [`garbage`], [`netns`], [`lan`], [`tmpfs`] and [`proxy`] as their tools) and [`report`].
 
 mod attack_flood;
+mod attack_identity;
 mod attack_records;
 mod attack_swarm;
 mod attacks;
@@ -115,6 +116,12 @@ pub enum Sabotage {
     /// The overload scenario's phantom gossip goes out in robot 0's name: the history checker
     /// must find messages robot 0 never said (`forged`).
     Impersonate,
+    /// The stolen robot's folder holds the CA's key, as the one-folder layout's did:
+    /// minted-certificate's observer must be let in and pause the world.
+    StolenCaKey,
+    /// The attacks' router counts no sessions per certificate: session-flood must lock robot 0
+    /// out.
+    NoSessionCap,
 }
 
 impl ChaosSpec {

@@ -123,6 +123,12 @@ pub enum Sabotage {
     /// The overload scenario's phantom gossip goes out in robot 0's name: the history checker
     /// then finds messages robot 0 never said.
     Impersonate,
+    /// The stolen robot's certificate folder holds the CA's key (as the one-folder layout's
+    /// did): the attacks' minted-certificate then joins as the observer and pauses the world.
+    StolenCaKey,
+    /// The attacks' router counts no sessions per certificate: the session flood then locks
+    /// robot 0 out.
+    NoSessionCap,
 }
 
 #[cfg(feature = "chaos")]
@@ -142,6 +148,8 @@ impl Sabotage {
             Sabotage::NoRoster => S::NoRoster,
             Sabotage::NoFutureCheck => S::NoFutureCheck,
             Sabotage::Impersonate => S::Impersonate,
+            Sabotage::StolenCaKey => S::StolenCaKey,
+            Sabotage::NoSessionCap => S::NoSessionCap,
         }
     }
 }

@@ -317,23 +317,48 @@ pub async fn open_router(
     secure: Option<&Path>,
     robots: usize,
 ) -> anyhow::Result<(zenoh::Session, String)> {
+    open_router_with(port, secure, robots, RouterLimits::default()).await
+}
+
+/// How many sessions a router inside `swarm` takes.
+#[derive(Debug, Clone, Copy)]
+pub struct RouterLimits {
+    /// Zenoh's limit on all the router's sessions together (`None`: Zenoh's own, 1000).
+    pub max_sessions: Option<usize>,
+    /// At most this many sessions per certificate, when secure (0: no cap).
+    pub sessions_per_identity: usize,
+}
+
+impl Default for RouterLimits {
+    fn default() -> Self {
+        RouterLimits {
+            max_sessions: None,
+            sessions_per_identity: swarm_zenoh::session_cap::DEFAULT_SESSIONS_PER_IDENTITY,
+        }
+    }
+}
+
+/// [`open_router`] with `limits` on its sessions.
+pub async fn open_router_with(
+    port: u16,
+    secure: Option<&Path>,
+    robots: usize,
+    limits: RouterLimits,
+) -> anyhow::Result<(zenoh::Session, String)> {
     let proto = if secure.is_some() {
         swarm_zenoh::secure::SECURE_PROTOCOL
     } else {
         "tcp"
     };
     let endpoint = format!("{proto}/127.0.0.1:{port}");
-    let zenoh = crate::router::router_zenoh(
+    let mut zenoh = crate::router::router_zenoh(
         vec![endpoint.clone()],
         vec![],
         secure.map(|d| swarm_zenoh::secure::CertDir::of(d, "router").0),
         robots,
     )?;
-    let session = crate::router::open(
-        &zenoh,
-        swarm_zenoh::session_cap::DEFAULT_SESSIONS_PER_IDENTITY,
-    )
-    .await?;
+    zenoh.max_sessions = limits.max_sessions;
+    let session = crate::router::open(&zenoh, limits.sessions_per_identity).await?;
     Ok((session, endpoint))
 }
 

@@ -62,6 +62,11 @@ pub struct ZenohArgs {
     #[arg(skip)]
     #[serde(skip)]
     pub access_control: Option<String>,
+    /// Zenoh's limit on a router's sessions, all together (its default is 1000): set in code,
+    /// for the attacks' router, never a flag.
+    #[arg(skip)]
+    #[serde(skip)]
+    pub max_sessions: Option<usize>,
 }
 
 impl ZenohArgs {

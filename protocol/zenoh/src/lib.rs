@@ -89,6 +89,9 @@ impl ZenohSession for ZenohArgs {
             c.insert_json5("access_control", acl)
                 .map_err(|e| anyhow::anyhow!("zenoh access control: {e}"))?;
         }
+        if let Some(n) = self.max_sessions {
+            set(&mut c, "transport/unicast/max_sessions", n.to_string())?;
+        }
         // The largest legitimate message is a camera frame under the envelope's limit; Zenoh
         // would otherwise reassemble up to 1 GiB from a peer before our decoder sees it.
         if !self.chaos_unbounded_transport {
