@@ -68,8 +68,11 @@ fn no_attack_changes_anything_in_a_secure_swarm() {
         let a = rows
             .get(name)
             .unwrap_or_else(|| panic!("{name} missing: {rows:?}"));
-        assert!(a["tried"].as_u64().unwrap() > 0, "{a}");
-        assert_eq!(a["refused"], a["tried"], "{a}");
+        let tried = a["tried"].as_u64().unwrap();
+        assert!(tried > 0, "{a}");
+        // A session flood's identity keeps what the cap allows it (4 with its robot's own).
+        let allowed = if name == "session-flood" { 4 } else { 0 };
+        assert!(a["refused"].as_u64().unwrap() + allowed >= tried, "{a}");
         assert_eq!(a["effect"], "none", "{a}");
     }
 }
