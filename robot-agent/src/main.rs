@@ -177,6 +177,7 @@ async fn run(args: AgentArgs) -> anyhow::Result<()> {
             history_dir: args.history_dir.clone(),
             power_cut: args.chaos_power_cut,
             no_save_retry: args.chaos_no_save_retry,
+            leak_kib: args.chaos_leak_kib,
             clock_offset_ms: args.clock_offset_ms,
             body: match args.body {
                 BodyKind::Native => shell::BodyLink::Native,

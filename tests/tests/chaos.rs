@@ -364,11 +364,12 @@ fn random_schedule() {
     }
 }
 
-/// The random schedule with the faults that need root or the face service drawn too (`--kinds
-/// all`, the swarm on real images with a face service): seed 1 draws a blackhole, a disk-full and
-/// a face outage among crashes, cuts and a skewed clock; every epoch converges.
+/// A five-minute soak (the hour-long one is in docs/reliability.md): the random schedule with
+/// the faults that need root or the face service drawn too (`--kinds all`, the swarm on real
+/// images with a face service). Seed 1 draws blackholes, disk-fulls and face outages among
+/// crashes, cuts and skewed clocks; every epoch converges, and memory does not grow.
 #[test]
-fn random_schedule_with_root_faults() {
+fn soak_with_every_fault_kind() {
     if !root_available() {
         return;
     }
@@ -379,7 +380,7 @@ fn random_schedule_with_root_faults() {
             "--seed",
             "1",
             "--minutes",
-            "1",
+            "5",
             "--kinds",
             "all",
         ],
@@ -405,7 +406,78 @@ fn random_schedule_with_root_faults() {
         assert!(f["converged_ms"].as_f64().is_some(), "{f}");
         assert_eq!(f["survived"], f["processes"], "{f}");
     }
+    if let Some(grew) = memory_grew(&r["memory_over_time"]) {
+        panic!("{grew}: {}", r["memory_over_time"]);
+    }
 }
+
+/// Whether any process's memory grew over the schedule: its resident memory in the last third
+/// of the samples against its median in the first (a respawned process starts again low, so
+/// growth is judged on what it holds, not on its peak).
+fn memory_grew(samples: &serde_json::Value) -> Option<String> {
+    let samples = samples.as_array()?;
+    let third = samples.len() / 3;
+    if third == 0 {
+        return Some(format!("only {} memory samples", samples.len()));
+    }
+    let rss = |part: &[serde_json::Value], name: &str| -> Vec<f64> {
+        part.iter()
+            .flat_map(|s| s["processes"].as_array().into_iter().flatten())
+            .filter(|p| p["name"] == name)
+            .filter_map(|p| p["rss_mb"].as_f64())
+            .collect()
+    };
+    let names: std::collections::BTreeSet<&str> = samples[0]["processes"]
+        .as_array()?
+        .iter()
+        .filter_map(|p| p["name"].as_str())
+        .collect();
+    for name in names {
+        let mut early = rss(&samples[..third], name);
+        let late = rss(&samples[samples.len() - third..], name);
+        early.sort_by(f64::total_cmp);
+        let (Some(&median), Some(&worst)) = (
+            early.get(early.len() / 2),
+            late.iter().max_by(|a, b| a.total_cmp(b)),
+        ) else {
+            continue;
+        };
+        if worst > GROWTH_FACTOR * median + GROWTH_SLACK_MB {
+            return Some(format!(
+                "{name} grew: {median:.1} MB early (median), {worst:.1} MB late"
+            ));
+        }
+    }
+    None
+}
+
+/// The memory check can fail: with every agent leaking 32 KiB per sensor reading, the same
+/// check on a one-minute schedule names an agent that grew.
+#[test]
+fn the_soak_catches_a_leaking_agent() {
+    let r = chaos(
+        "",
+        &[
+            "--random",
+            "--seed",
+            "7",
+            "--minutes",
+            "1",
+            "--sabotage",
+            "leak",
+        ],
+    );
+    let grew = memory_grew(&r["memory_over_time"]);
+    assert!(
+        grew.as_deref().is_some_and(|g| g.starts_with("robot-")),
+        "no agent seen growing: {grew:?}, {}",
+        r["memory_over_time"]
+    );
+}
+
+/// How much more a process may hold late in a soak than early, before it counts as growth.
+const GROWTH_FACTOR: f64 = 1.5;
+const GROWTH_SLACK_MB: f64 = 24.0;
 
 /// Three hosts (network namespaces on one LAN), each started with `swarm up --file host-K.toml`
 /// and a `[host]` section, routers meshed, the world on host 0; host 2 cut off the LAN for 15 s

@@ -20,6 +20,9 @@ pub(super) const RECONNECT_LIMIT: Duration = Duration::from_secs(30);
 /// earlier sighting (K of the checker; measured K is at most 2 in every scenario). An agent that
 /// does not merge can only catch up by seeing everyone itself, which takes far longer.
 pub(super) const CONVERGE_PERIODS: u64 = 20;
+/// KiB an agent holds on to per sensor reading under the leak sabotage: ~19 MiB a simulated
+/// minute (~190 MiB a wall minute at 10x), far more than a soak's memory check lets pass.
+const LEAK_KIB: usize = 32;
 /// The chaos agents' gossip period (their default), simulated ms.
 const GOSSIP_PERIOD_MS: u64 = 1000;
 
@@ -129,6 +132,11 @@ impl Harness {
                 .then_some(1 % spec.robots),
             physical_clock: spec.sabotaged(super::Sabotage::PhysicalClock),
             no_save_retry: spec.sabotaged(super::Sabotage::NoSaveRetry),
+            leak_kib: if spec.sabotaged(super::Sabotage::Leak) {
+                LEAK_KIB
+            } else {
+                0
+            },
             state_dir_of: HashMap::new(),
             extra_of: HashMap::new(),
         };

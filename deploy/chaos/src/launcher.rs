@@ -81,6 +81,8 @@ pub(super) struct Launcher {
     pub(super) physical_clock: bool,
     /// Every agent's records writer gives up after a failed save (disk-full's sabotage).
     pub(super) no_save_retry: bool,
+    /// KiB every agent leaks per sensor reading (the leak sabotage).
+    pub(super) leak_kib: usize,
     /// Robots whose state lives elsewhere (the disk-full scenario's tmpfs).
     pub(super) state_dir_of: HashMap<usize, PathBuf>,
     /// What a scenario does to one robot's next start (a power cut, a clock offset).
@@ -107,6 +109,7 @@ impl Launcher {
             a.clock_rule = ClockRuleArg::Physical;
         }
         a.chaos_no_save_retry = self.no_save_retry;
+        a.chaos_leak_kib = self.leak_kib;
         match self.extra_of.get(&id) {
             Some(AgentFault::PowerCut(op)) => a.chaos_power_cut = Some(*op),
             Some(AgentFault::ClockOffset(ms)) => a.clock_offset_ms = *ms,

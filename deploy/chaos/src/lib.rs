@@ -122,6 +122,9 @@ pub enum Sabotage {
     /// The attacks' router counts no sessions per certificate: session-flood must lock robot 0
     /// out.
     NoSessionCap,
+    /// Every agent holds on to 32 KiB more with every sensor reading: a soak's memory must be
+    /// seen growing.
+    Leak,
 }
 
 impl ChaosSpec {

@@ -129,6 +129,9 @@ pub enum Sabotage {
     /// The attacks' router counts no sessions per certificate: the session flood then locks
     /// robot 0 out.
     NoSessionCap,
+    /// Every agent holds on to 32 KiB more with every sensor reading (a leak): the memory
+    /// samples of a random schedule then grow.
+    Leak,
 }
 
 #[cfg(feature = "chaos")]
@@ -150,6 +153,7 @@ impl Sabotage {
             Sabotage::Impersonate => S::Impersonate,
             Sabotage::StolenCaKey => S::StolenCaKey,
             Sabotage::NoSessionCap => S::NoSessionCap,
+            Sabotage::Leak => S::Leak,
         }
     }
 }

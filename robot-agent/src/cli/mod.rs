@@ -82,6 +82,10 @@ pub struct AgentArgs {
     /// (a full disk), stop saving the records table at all.
     #[arg(long = "chaos-no-save-retry", hide = true)]
     pub chaos_no_save_retry: bool,
+    /// Sabotage, for the soak's memory check: hold on to this many KiB more with every sensor
+    /// reading (a leak).
+    #[arg(long = "chaos-leak-kib", hide = true, default_value_t = 0)]
+    pub chaos_leak_kib: usize,
     /// Fault injection: the power goes at the N-th operation on the state file's disk (a save
     /// is 4: write, fsync, rename, fsync of the folder); what survives is left on disk, then abort.
     #[arg(long = "chaos-power-cut", hide = true, value_name = "N")]

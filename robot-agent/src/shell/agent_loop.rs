@@ -35,6 +35,9 @@ pub(super) struct AgentLoop {
     waits: Waits,
     clock_offset_ms: i64,
     cell_size: f64,
+    /// The leak sabotage (`--chaos-leak-kib`): what it holds, and how much more per reading.
+    leaked: Vec<Vec<u8>>,
+    leak_kib: usize,
 }
 
 impl AgentLoop {
@@ -65,6 +68,8 @@ impl AgentLoop {
             waits: Waits::default(),
             clock_offset_ms: setup.clock_offset_ms,
             cell_size: setup.cell_size,
+            leaked: Vec::new(),
+            leak_kib: setup.leak_kib,
         }
     }
 
@@ -110,6 +115,10 @@ impl AgentLoop {
         self.body.now = reading.at;
         let (now, id) = (self.body.now, self.id);
         self.stats.sensor_readings += 1;
+        if self.leak_kib > 0 {
+            // Written, so the pages are resident.
+            self.leaked.push(vec![1; self.leak_kib * 1024]);
+        }
         if let Some(records) = self.remembered.take() {
             let n = records.len();
             self.brain.restore(records, now);

@@ -70,6 +70,8 @@ pub struct AgentSetup {
     pub history_dir: Option<std::path::PathBuf>,
     /// Sabotage for disk-full's failure test: the records writer gives up after a failed save.
     pub no_save_retry: bool,
+    /// Sabotage for the soak's memory check: KiB held on to with every sensor reading.
+    pub leak_kib: usize,
     /// Simulated power loss: the state file's disk dies at this operation (see `disk::PowerCut`).
     pub power_cut: Option<u64>,
     /// This robot's clock offset from the one it reads, ms (`--clock-offset-ms`).
