@@ -53,6 +53,14 @@ impl Harness {
             // Zenoh's reconnection takes wall seconds (up to ~2 s for a router link), which at
             // 10x are more simulated periods than K. How long it took is the reconnect column.
             let reconnect = self.everyone_heard(Instant::now()).await;
+            if let Some(face) = self.face.as_mut() {
+                swarm_supervise::distributed::wait_for_face_service(
+                    &self.observer,
+                    &self.keys,
+                    std::slice::from_mut(face),
+                )
+                .await?;
+            }
             let mut row = self
                 .finish("random", faults.len() as u64, self.processes(), reconnect)
                 .await?;
@@ -188,7 +196,9 @@ impl Harness {
                 let v = self.victim(p)?;
                 self.heal_disk_of(v).await?
             }
-            Scenario::FaceOutage => self.restart_face().await?,
+            // Started, not waited for: the body router may be down under another fault of the
+            // epoch, whose heal is queued after this one (the epoch's end waits for an answer).
+            Scenario::FaceOutage => self.face = Some(self.launcher.face()?),
             Scenario::PowerLoss | Scenario::ClockSkew => {
                 // A power cut not reached by now is a plain crash; a skewed clock is set right.
                 let v = self.victim(p)?;
