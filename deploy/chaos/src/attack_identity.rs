@@ -243,7 +243,7 @@ impl Attacker<'_> {
 
     /// Sessions in the stolen identity (plain ones against the plain swarm) until the router's
     /// session limit would be full many times over; then robot 0 opens one more session, as a
-    /// restarted agent would. Held sessions are those still connected a moment after opening.
+    /// restarted agent would. Held sessions are those the router keeps connected.
     pub(super) async fn session_flood(&mut self) -> anyhow::Result<AttackRow> {
         let attempts = self.s.max_sessions + 8;
         let name = format!("robot-{}", self.s.attacker().0);
@@ -269,11 +269,17 @@ impl Attacker<'_> {
                 sessions.push(s);
             }
         }
-        tokio::time::sleep(Duration::from_secs(1)).await;
-        let held = sessions
-            .iter()
-            .filter(|s| s.info().routers_zid().wait().next().is_some())
-            .count() as u64;
+        // What the router keeps: the fewest connected over a second (a session the cap closes
+        // reconnects by itself and is counted for the moment until the cap closes it again).
+        let mut held = u64::MAX;
+        for _ in 0..5 {
+            tokio::time::sleep(Duration::from_millis(250)).await;
+            let connected = sessions
+                .iter()
+                .filter(|s| s.info().routers_zid().wait().next().is_some())
+                .count() as u64;
+            held = held.min(connected);
+        }
         let victim = open_within(config(&format!("robot-{}", VICTIM.0))?).await;
         let locked_out = victim.is_none();
         if let Some(v) = victim {
