@@ -103,6 +103,14 @@ fn bad_input_is_a_clear_error_not_a_panic() {
             ],
             "1000 robots would cover",
         ),
+        (
+            &["chaos", "--only", "attacks", "--attack", "steer-robt"],
+            "no attack \"steer-robt\"; the attacks: no-certificate,",
+        ),
+        (
+            &["chaos", "--attack", "steer-robot"],
+            "--attack chooses among the attacks scenario's attacks: add --only attacks",
+        ),
     ];
     for (args, expected) in cases {
         let o = swarm(args);

@@ -9,13 +9,20 @@ use std::sync::Mutex;
 static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
 /// Each attack's row, by name, from `swarm chaos --only attacks --attack-target <target>`
-/// (with `--sabotage S` if given).
-fn attacks(target: &str, sabotage: Option<&str>) -> HashMap<String, serde_json::Value> {
+/// (with `--sabotage S` and only the attacks named, if given).
+fn attacks(
+    target: &str,
+    sabotage: Option<&str>,
+    only: &[&str],
+) -> HashMap<String, serde_json::Value> {
     let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
     let mut cmd = Command::new(swarm_tests::bin("swarm"));
     cmd.arg("chaos");
     if let Some(s) = sabotage {
         cmd.args(["--sabotage", s]);
+    }
+    if !only.is_empty() {
+        cmd.args(["--attack", &only.join(",")]);
     }
     let o = cmd
         .args([
@@ -45,7 +52,7 @@ fn attacks(target: &str, sabotage: Option<&str>) -> HashMap<String, serde_json::
 
 #[test]
 fn no_attack_changes_anything_in_a_secure_swarm() {
-    let rows = attacks("secure", None);
+    let rows = attacks("secure", None, &[]);
     for name in [
         "no-certificate",
         "foreign-certificate",
@@ -64,6 +71,12 @@ fn no_attack_changes_anything_in_a_secure_swarm() {
         "minted-certificate",
         "rogue-router",
         "session-flood",
+        "ros2-steer",
+        "ros2-fake-scan",
+        "ros2-forged-subscriber",
+        "viewer-without-token",
+        "viewer-rebinding",
+        "viewer-beyond-loopback",
     ] {
         let a = rows
             .get(name)
@@ -81,7 +94,7 @@ fn no_attack_changes_anything_in_a_secure_swarm() {
 /// can fail. (What the brain checks on its own, the bounds and the future, holds even here.)
 #[test]
 fn the_same_attacks_succeed_against_a_plain_swarm() {
-    let rows = attacks("insecure", None);
+    let rows = attacks("insecure", None, &[]);
     for name in [
         "no-certificate",
         "steer-robot",
@@ -94,16 +107,23 @@ fn the_same_attacks_succeed_against_a_plain_swarm() {
         "minted-certificate",
         "rogue-router",
         "session-flood",
+        "ros2-steer",
+        "ros2-fake-scan",
+        "ros2-forged-subscriber",
+        "viewer-beyond-loopback",
     ] {
         let a = &rows[name];
         assert_ne!(a["effect"], "none", "{name} had no effect: {a}");
         assert!(a["refused"].as_u64() < a["tried"].as_u64(), "{name}: {a}");
     }
+    // The viewer checks its token, Host and Origin in a plain swarm too.
     for name in [
         "misaddressed-command",
         "muting",
         "frozen-person",
         "oversize-message",
+        "viewer-without-token",
+        "viewer-rebinding",
     ] {
         assert_eq!(rows[name]["effect"], "none", "{:?}", rows[name]);
     }
@@ -113,23 +133,37 @@ fn the_same_attacks_succeed_against_a_plain_swarm() {
 /// roster and their future check off, the misaddressed command is obeyed, the made-up names are
 /// held and the frozen person wins. And the secure swarm's own: with the CA's key in the stolen
 /// folder (the one-folder layout) the minted observer pauses the world; without the cap per
-/// certificate the session flood locks robot 0 out.
+/// certificate the session flood locks robot 0 out; with the viewer's checks off its state is
+/// read and the world paused without the token, from a rebinding page too.
 #[test]
 fn each_zero_fails_without_the_check_that_holds_it() {
-    let rows = attacks(
-        "secure",
-        Some("no-key-check,no-roster,no-future-check,stolen-ca-key,no-session-cap"),
-    );
-    for name in [
+    let zeros = [
         "misaddressed-command",
         "muting",
         "frozen-person",
         "minted-certificate",
         "session-flood",
-    ] {
+        "viewer-without-token",
+        "viewer-rebinding",
+    ];
+    let rows = attacks(
+        "secure",
+        Some("no-key-check,no-roster,no-future-check,stolen-ca-key,no-session-cap,open-viewer"),
+        &zeros,
+    );
+    assert_eq!(
+        rows.len(),
+        zeros.len(),
+        "only the attacks asked for: {rows:?}"
+    );
+    for name in zeros {
         let a = &rows[name];
         assert_ne!(a["effect"], "none", "{name} had no effect: {a}");
         assert!(a["refused"].as_u64() < a["tried"].as_u64(), "{name}: {a}");
+    }
+    for name in ["viewer-without-token", "viewer-rebinding"] {
+        let effect = rows[name]["effect"].as_str().unwrap();
+        assert!(effect.contains("the viewer answered"), "{name}: {effect}");
     }
 }
 
@@ -137,7 +171,7 @@ fn each_zero_fails_without_the_check_that_holds_it() {
 /// per message) the same flood slows robot 0 down, and the row says so.
 #[test]
 fn the_forgery_flood_slows_a_swarm_that_checks_every_signature() {
-    let rows = attacks("secure", Some("verify-all"));
+    let rows = attacks("secure", Some("verify-all"), &["forgery-flood"]);
     let a = &rows["forgery-flood"];
     assert!(
         a["effect"]

@@ -1,66 +1,51 @@
 //! `swarm chaos --random`: fault schedules drawn from a seed, overlapping, with the history
-//! checker after every epoch; a five-minute soak with every fault kind whose memory must not
-//! grow, and the leak that shows that check failing.
+//! checker after every epoch, soaked for two minutes with every fault kind (memory must not
+//! grow), and the leak that shows that memory check failing.
 
 mod chaos_run;
 use chaos_run::*;
 
-/// A short random schedule with a fixed seed (overlapping crashes, freezes, cuts, partitions,
-/// router and world crashes, power cuts, skewed clocks): every epoch converges, nothing is lost
-/// or invented, and the report carries the seed and the schedule to rerun it.
-#[test]
-fn random_schedule() {
-    let r = chaos("", &["--random", "--seed", "7", "--minutes", "1"]);
-    assert_eq!(r["seed"], 7, "{r}");
-    let schedule = r["schedule"].as_array().unwrap();
-    let epochs = r["faults"].as_array().unwrap();
-    assert!(schedule.len() >= epochs.len() && epochs.len() >= 3, "{r}");
-    for f in epochs {
-        assert_eq!(f["fault"], "random");
-        assert_eq!(f["violations"].as_array().map(Vec::len), Some(0), "{f}");
-        assert!(f["converged_ms"].as_f64().is_some(), "{f}");
-        assert_eq!(f["survived"], f["processes"], "{f}");
-    }
-}
-
-/// A five-minute soak (the hour-long one is in docs/reliability.md): the random schedule with
-/// the faults that need root or the face service drawn too (`--kinds all`, the swarm on real
-/// images with a face service). Seed 1 draws blackholes, disk-fulls and face outages among
-/// crashes, cuts and skewed clocks; every epoch converges, and memory does not grow.
+/// A random schedule with a fixed seed, soaked for two minutes (the hour-long soak is in
+/// docs/reliability.md): overlapping crashes, freezes, cuts, partitions, router and world
+/// crashes, power cuts and skewed clocks, and, as root, the faults that need root or the face
+/// service too (`--kinds all`, the swarm on real images with a face service: seed 1 draws
+/// blackholes, disk-fulls and face outages). Every epoch converges, nothing is lost or invented,
+/// the report carries the seed and the schedule to rerun it, and memory does not grow.
 #[test]
 fn soak_with_every_fault_kind() {
-    if !root_available() {
-        return;
+    let root = root_available();
+    let mut args = vec!["--random", "--seed", "1", "--minutes", "2"];
+    if root {
+        args.extend(["--kinds", "all"]);
     }
-    let r = chaos(
-        "",
-        &[
-            "--random",
-            "--seed",
-            "1",
-            "--minutes",
-            "5",
-            "--kinds",
-            "all",
-        ],
-    );
-    assert_eq!(r["skipped"].as_array().map(Vec::len), Some(0), "{r}");
+    let r = chaos("", &args);
+    assert_eq!(r["seed"], 1, "{r}");
     let schedule = r["schedule"].as_array().unwrap();
-    for kind in ["blackhole", "disk-full", "face-outage"] {
+    let epochs = r["faults"].as_array().unwrap();
+    assert!(schedule.len() >= epochs.len() && epochs.len() >= 5, "{r}");
+    assert!(
+        (0..epochs.len()).any(|e| schedule.iter().filter(|p| p["epoch"] == e).count() > 1),
+        "no faults overlap: {r}"
+    );
+    if root {
+        assert_eq!(r["skipped"].as_array().map(Vec::len), Some(0), "{r}");
+        for kind in ["blackhole", "disk-full", "face-outage"] {
+            assert!(
+                schedule.iter().any(|p| p["fault"] == kind),
+                "no {kind} drawn: {r}"
+            );
+        }
         assert!(
-            schedule.iter().any(|p| p["fault"] == kind),
-            "no {kind} drawn: {r}"
+            r["processes"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .any(|p| p["name"] == "face-0"),
+            "the schedule's swarm runs a face service: {r}"
         );
     }
-    assert!(
-        r["processes"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .any(|p| p["name"] == "face-0"),
-        "the schedule's swarm runs a face service: {r}"
-    );
-    for f in r["faults"].as_array().unwrap() {
+    for f in epochs {
+        assert_eq!(f["fault"], "random");
         assert_eq!(f["violations"].as_array().map(Vec::len), Some(0), "{f}");
         assert!(f["converged_ms"].as_f64().is_some(), "{f}");
         assert_eq!(f["survived"], f["processes"], "{f}");

@@ -265,20 +265,36 @@ fn up_restarts_killed_processes_and_stops_everything_on_sigterm() {
     assert!(saved > 0, "swarm up kept no state file");
 }
 
-/// The compose file is valid (CI installs Debian's docker-compose to check it offline).
+/// The compose file is valid, and so is the one for real DDS robots (`swarm compose
+/// --dds-robots`); CI installs Debian's docker-compose to check them offline.
 #[test]
 fn docker_compose_file_validates() {
-    let compose =
+    let checked_in =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../deploy/docker-compose.yml");
-    match Command::new("docker-compose")
-        .arg("-f")
-        .arg(&compose)
-        .args(["config", "-q"])
+    let dds = std::env::temp_dir().join(format!("swarm-dds-compose-{}.yml", std::process::id()));
+    let o = Command::new(bin("swarm"))
+        .args(["compose", "--robots", "3", "--dds-robots", "--insecure"])
         .output()
-    {
-        Err(_) => eprintln!("docker-compose is not installed: skipping (CI installs it)"),
-        Ok(o) => assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr)),
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    std::fs::write(&dds, &o.stdout).unwrap();
+    for compose in [checked_in, dds.clone()] {
+        match Command::new("docker-compose")
+            .arg("-f")
+            .arg(&compose)
+            .args(["config", "-q"])
+            .output()
+        {
+            Err(_) => eprintln!("docker-compose is not installed: skipping (CI installs it)"),
+            Ok(o) => assert!(
+                o.status.success(),
+                "{}: {}",
+                compose.display(),
+                String::from_utf8_lossy(&o.stderr)
+            ),
+        }
     }
+    let _ = std::fs::remove_file(&dds);
 }
 
 /// Stops a child process when dropped (SIGTERM, then SIGKILL).

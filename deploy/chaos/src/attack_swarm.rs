@@ -62,6 +62,8 @@ pub(super) struct AttackSwarm {
     /// The router's limit on its sessions, all together: small, so that a flood of them could
     /// fill it.
     pub(super) max_sessions: usize,
+    /// The viewer's requests go unchecked (the `open-viewer` sabotage).
+    pub(super) open_viewer: bool,
     _subscribers: Vec<zenoh::pubsub::Subscriber<()>>,
 }
 
@@ -167,6 +169,7 @@ impl AttackSwarm {
             recipe,
             stolen,
             max_sessions,
+            open_viewer: sabotage.contains(&Sabotage::OpenViewer),
             _subscribers: subscribers,
         })
     }

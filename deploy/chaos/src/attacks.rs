@@ -13,7 +13,6 @@ use protocol::*;
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-use swarm_zenoh::ZenohSession;
 
 /// How long each attack lasts, and the pause after it before its effect is judged.
 pub(super) const BURST: Duration = Duration::from_secs(2);
@@ -36,40 +35,19 @@ pub(super) fn zerr(e: impl std::fmt::Display) -> anyhow::Error {
     anyhow::anyhow!("{e}")
 }
 
-/// Whether a session with this configuration opens within a few seconds.
-async fn opens(mut c: zenoh::Config) -> bool {
-    let _ = c.insert_json5("connect/timeout_ms", "3000");
-    let _ = c.insert_json5("connect/exit_on_failure", "true");
-    match tokio::time::timeout(Duration::from_secs(10), zenoh::open(c)).await {
-        Ok(Ok(s)) => {
-            let _ = s.close().await;
-            true
-        }
-        _ => false,
-    }
-}
-
-fn plain_client(endpoint: &str) -> anyhow::Result<zenoh::Config> {
-    let mut c = zenoh::Config::default();
-    c.insert_json5("mode", "\"client\"").map_err(zerr)?;
-    c.insert_json5("scouting/multicast/enabled", "false")
-        .map_err(zerr)?;
-    c.insert_json5("connect/endpoints", &format!("[{endpoint:?}]"))
-        .map_err(zerr)?;
-    Ok(c)
-}
-
 pub(super) async fn run(
     robots: usize,
     speed: f64,
     seed: u64,
     secure: bool,
     sabotage: &[super::Sabotage],
+    only: &[String],
     bins: std::path::PathBuf,
 ) -> anyhow::Result<Vec<AttackRow>> {
     anyhow::ensure!(robots >= 2, "the attacks need a victim and an attacker");
+    check_names(only)?;
     let mut swarm = AttackSwarm::start(robots, speed, seed, secure, sabotage, bins).await?;
-    let rows = attack_all(&mut swarm).await;
+    let rows = attack_all(&mut swarm, only).await;
     let stats = swarm.stop().await;
     let mut rows = rows?;
     // The world's refusals of commands whose payload names another robot than their key.
@@ -89,9 +67,54 @@ pub(super) async fn run(
     Ok(rows)
 }
 
-async fn attack_all(s: &mut AttackSwarm) -> anyhow::Result<Vec<AttackRow>> {
+/// Every attack's row name, in the order they run.
+pub const ATTACKS: [&str; 23] = [
+    "no-certificate",
+    "foreign-certificate",
+    "plain-tcp",
+    "steer-robot",
+    "misaddressed-command",
+    "pause-world",
+    "fake-camera",
+    "fake-face-reply",
+    "forged-record",
+    "replayed-record",
+    "muting",
+    "frozen-person",
+    "oversize-message",
+    "forgery-flood",
+    "minted-certificate",
+    "rogue-router",
+    "session-flood",
+    "ros2-steer",
+    "ros2-fake-scan",
+    "ros2-forged-subscriber",
+    "viewer-without-token",
+    "viewer-rebinding",
+    "viewer-beyond-loopback",
+];
+
+/// Whether `name` is among the attacks asked for (all when none are named).
+fn wanted(only: &[String], name: &str) -> bool {
+    only.is_empty() || only.iter().any(|o| o == name)
+}
+
+/// The attacks asked for are all known, or an error naming them all.
+pub fn check_names(only: &[String]) -> anyhow::Result<()> {
+    for name in only {
+        anyhow::ensure!(
+            ATTACKS.contains(&name.as_str()),
+            "no attack {name:?}; the attacks: {}",
+            ATTACKS.join(", ")
+        );
+    }
+    Ok(())
+}
+
+async fn attack_all(s: &mut AttackSwarm, only: &[String]) -> anyhow::Result<Vec<AttackRow>> {
     s.wait_ready().await?;
-    let mut rows = connect_attacks(s).await?;
+    let mut rows = super::attack_connect::connect_attacks(s).await?;
+    rows.retain(|r| wanted(only, &r.attack));
     let attacker = s.attacker_session().await?;
     // The attacker learns where every robot is from their gossip (a robot may read gossip).
     let poses: Arc<Mutex<HashMap<RobotId, Pose>>> = Arc::default();
@@ -123,62 +146,35 @@ async fn attack_all(s: &mut AttackSwarm) -> anyhow::Result<Vec<AttackRow>> {
         poses,
         signer,
     };
-    rows.push(a.steer().await?);
-    rows.push(a.misaddressed().await?);
-    rows.push(a.pause_world().await?);
-    rows.push(a.fake_camera().await?);
-    rows.push(a.fake_face_replies().await?);
-    rows.push(a.forged_records().await?);
-    rows.push(a.replayed().await?);
-    rows.push(a.muting().await?);
-    rows.push(a.frozen_person().await?);
-    rows.push(a.oversize().await?);
-    rows.push(a.forgery_flood().await?);
-    rows.push(a.minted_certificate().await?);
-    rows.push(a.rogue_router().await?);
-    rows.push(a.session_flood().await?);
-    let _ = a.session.close().await;
-    Ok(rows)
-}
-
-/// Sessions that must not get in: none at all, another CA's certificate, plain TCP.
-async fn connect_attacks(s: &AttackSwarm) -> anyhow::Result<Vec<AttackRow>> {
-    let port = s.endpoint.rsplit(':').next().unwrap_or("0").to_string();
-    let mut attempts: Vec<(&str, zenoh::Config)> = Vec::new();
-    let mut no_cert = plain_client(&s.endpoint)?;
-    if s.secure {
-        let ca = s.certs.join("ca/ca.pem").display().to_string();
-        no_cert
-            .insert_json5("transport/link/tls/root_ca_certificate", &format!("{ca:?}"))
-            .map_err(zerr)?;
-        let mut foreign = swarm_zenoh::ZenohArgs {
-            connect: vec![s.endpoint.clone()],
-            secure: Some(
-                swarm_zenoh::secure::CertDir::of(&s.foreign, &format!("robot-{}", s.attacker().0))
-                    .0,
-            ),
-            identity: Some(format!("robot-{}", s.attacker().0)),
-            ..swarm_zenoh::ZenohArgs::default()
-        }
-        .config()?;
-        // Trusting the swarm's CA, presenting a stranger's certificate.
-        foreign
-            .insert_json5("transport/link/tls/root_ca_certificate", &format!("{ca:?}"))
-            .map_err(zerr)?;
-        attempts.push(("foreign-certificate", foreign));
-    }
-    attempts.insert(0, ("no-certificate", no_cert));
-    attempts.push(("plain-tcp", plain_client(&format!("tcp/127.0.0.1:{port}"))?));
-    let mut rows = Vec::new();
-    for (name, c) in attempts {
-        let joined = opens(c).await;
-        let effect = if joined {
-            vec!["a session joined the swarm".to_string()]
-        } else {
-            vec![]
+    // Each attack in turn, those asked for only.
+    macro_rules! attack {
+        ($name:literal, $call:ident) => {
+            if wanted(only, $name) {
+                rows.push(a.$call().await?);
+            }
         };
-        rows.push(row(name, 1, u64::from(!joined), effect));
     }
+    attack!("steer-robot", steer);
+    attack!("misaddressed-command", misaddressed);
+    attack!("pause-world", pause_world);
+    attack!("fake-camera", fake_camera);
+    attack!("fake-face-reply", fake_face_replies);
+    attack!("forged-record", forged_records);
+    attack!("replayed-record", replayed);
+    attack!("muting", muting);
+    attack!("frozen-person", frozen_person);
+    attack!("oversize-message", oversize);
+    attack!("forgery-flood", forgery_flood);
+    attack!("minted-certificate", minted_certificate);
+    attack!("rogue-router", rogue_router);
+    attack!("session-flood", session_flood);
+    attack!("ros2-steer", ros2_steer);
+    attack!("ros2-fake-scan", ros2_fake_scan);
+    attack!("ros2-forged-subscriber", ros2_forged_subscriber);
+    attack!("viewer-without-token", viewer_without_token);
+    attack!("viewer-rebinding", viewer_rebinding);
+    attack!("viewer-beyond-loopback", viewer_beyond_loopback);
+    let _ = a.session.close().await;
     Ok(rows)
 }
 
@@ -291,8 +287,7 @@ impl Attacker<'_> {
         ))
     }
 
-    /// Pause requests from `session` for a burst; the effect if the world's clock slowed
-    /// (undone as the operator, so the attacks after this one still meet a running world).
+    /// Pause requests from `session` for a burst; the effect if the world's clock slowed.
     pub(super) async fn pause_from(
         &self,
         session: &zenoh::Session,
@@ -313,6 +308,17 @@ impl Attacker<'_> {
             tried += 1;
             tokio::time::sleep(Duration::from_millis(200)).await;
         }
+        Ok((tried, self.slowed_since(start, before).await?))
+    }
+
+    /// After a settling pause: the effect if the world's clock advanced less than half what it
+    /// should have since `start` (a pause went through; undone as the operator, so the attacks
+    /// after this one still meet a running world).
+    pub(super) async fn slowed_since(
+        &self,
+        start: Instant,
+        before: SimTime,
+    ) -> anyhow::Result<Vec<String>> {
         tokio::time::sleep(SETTLE).await;
         let advanced = self.s.now().saturating_sub(before).as_secs_f64();
         let expected = start.elapsed().as_secs_f64() * self.s.speed;
@@ -328,7 +334,7 @@ impl Attacker<'_> {
             swarm_zenoh::put(&self.s.router, &self.s.keys.control(), &resume).await?;
             tokio::time::sleep(SETTLE).await;
         }
-        Ok((tried, effects))
+        Ok(effects)
     }
 
     /// Frames on the victim's camera key that name people: sightings now, and one stamped in

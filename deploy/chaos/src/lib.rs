@@ -21,11 +21,15 @@
 //! [`input`], [`stall`], [`replay`], [`blackhole`], [`disk`], [`clock`], [`flood`], with
 //! [`garbage`], [`netns`], [`lan`], [`tmpfs`] and [`proxy`] as their tools) and [`report`].
 
+mod attack_connect;
 mod attack_flood;
 mod attack_identity;
 mod attack_records;
+mod attack_ros2;
 mod attack_swarm;
+mod attack_viewer;
 mod attacks;
+pub use attacks::{check_names as check_attack_names, ATTACKS};
 mod blackhole;
 mod clock;
 mod crash;
@@ -71,6 +75,8 @@ pub struct ChaosSpec {
     pub bin_dir: Option<PathBuf>,
     /// The attacks scenario's target: the secure swarm (false), or a plain one as the baseline.
     pub attack_insecure: bool,
+    /// The attacks scenario's attacks to run (`--attack`; all when empty).
+    pub attacks: Vec<String>,
     /// Checks switched off on purpose, each to show that a scenario's zero can fail.
     pub sabotage: Vec<Sabotage>,
     /// `--random --minutes M`: a schedule drawn from `seed` instead of the scenarios.
@@ -122,6 +128,9 @@ pub enum Sabotage {
     /// The attacks' router counts no sessions per certificate: session-flood must lock robot 0
     /// out.
     NoSessionCap,
+    /// The attacks' viewer checks no token, `Host` or `Origin` (as the first viewer did):
+    /// viewer-without-token and viewer-rebinding must then read the state and pause the world.
+    OpenViewer,
     /// Every agent holds on to 32 KiB more with every sensor reading: a soak's memory must be
     /// seen growing.
     Leak,
@@ -196,6 +205,7 @@ pub async fn run(spec: ChaosSpec) -> anyhow::Result<ChaosReport> {
             spec.seed,
             !spec.attack_insecure,
             &spec.sabotage,
+            &spec.attacks,
             swarm_supervise::child::bin_dir(spec.bin_dir.as_deref())?,
         )
         .await?;

@@ -4,11 +4,9 @@
 //! A robot that keeps DDS runs one of these beside its ROS 2 stack; its topics then appear on
 //! Zenoh under `<namespace>/<topic>`, which `robot-agent --body ros2 --ros-keys bridge` speaks.
 
-mod args;
-
 use anyhow::Context;
-use args::BridgeArgs;
 use clap::Parser;
+use swarm_args::bridge_flags::BridgeArgs;
 use swarm_zenoh::ZenohSession;
 use zenoh::internal::{plugins::PluginsManager, runtime::RuntimeBuilder};
 

@@ -31,6 +31,10 @@ pub struct ChaosArgs {
     /// shows what the security stops).
     #[arg(long = "attack-target", value_enum, default_value = "secure")]
     pub attack_target: AttackTarget,
+    /// The attacks scenario's attacks to run, comma-separated (default: all 23; an unknown
+    /// name is an error that lists them).
+    #[arg(long = "attack", value_delimiter = ',')]
+    pub attack: Vec<String>,
     /// Print JSON instead of a table.
     #[arg(long)]
     pub json: bool,

@@ -129,6 +129,9 @@ pub enum Sabotage {
     /// The attacks' router counts no sessions per certificate: the session flood then locks
     /// robot 0 out.
     NoSessionCap,
+    /// The attacks' viewer checks no token, Host or Origin (as the first viewer did): its
+    /// state is then read and the world paused without the printed URL's token.
+    OpenViewer,
     /// Every agent holds on to 32 KiB more with every sensor reading (a leak): the memory
     /// samples of a random schedule then grow.
     Leak,
@@ -153,6 +156,7 @@ impl Sabotage {
             Sabotage::Impersonate => S::Impersonate,
             Sabotage::StolenCaKey => S::StolenCaKey,
             Sabotage::NoSessionCap => S::NoSessionCap,
+            Sabotage::OpenViewer => S::OpenViewer,
             Sabotage::Leak => S::Leak,
         }
     }

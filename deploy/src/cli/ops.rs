@@ -101,6 +101,11 @@ pub struct ComposeArgs {
     /// (needs --insecure here; `swarm run --secure DIR --body ros2` runs it secured).
     #[arg(long = "body", value_enum, default_value = "native")]
     pub body: BodyKindArg,
+    /// For real ROS 2 robots that keep DDS, instead of the simulation: no world, and per robot a
+    /// `bridge-<id>` service (swarm-ros2-bridge on the host network; robot N on ROS_DOMAIN_ID N)
+    /// beside its agent (`--body ros2 --ros-keys bridge`). Needs --insecure.
+    #[arg(long = "dds-robots")]
+    pub dds_robots: bool,
 }
 
 #[derive(Debug, Args)]

@@ -74,6 +74,11 @@ pub fn chaos(a: &ChaosArgs) -> anyhow::Result<()> {
         a.random || a.kinds == crate::cli::RandomKinds::Default,
         "--kinds is for the random schedule: add --random"
     );
+    crate::chaos::check_attack_names(&a.attack)?;
+    anyhow::ensure!(
+        a.attack.is_empty() || a.only.iter().any(|o| o == "attacks"),
+        "--attack chooses among the attacks scenario's attacks: add --only attacks"
+    );
     let spec = crate::chaos::ChaosSpec {
         robots: a.robots,
         speed: a.speed,
@@ -81,6 +86,7 @@ pub fn chaos(a: &ChaosArgs) -> anyhow::Result<()> {
         only: a.only.clone(),
         bin_dir: a.bin_dir.clone(),
         attack_insecure: a.attack_target == AttackTarget::Insecure,
+        attacks: a.attack.clone(),
         sabotage: a.sabotage.iter().map(|s| s.to_chaos()).collect(),
         random_minutes: a.random.then_some(a.minutes),
         random_all_kinds: a.kinds == crate::cli::RandomKinds::All,
@@ -127,6 +133,18 @@ pub fn cluster(a: &ClusterArgs) -> anyhow::Result<()> {
 /// `swarm compose`: the docker-compose file on stdout.
 pub fn compose(a: &ComposeArgs) -> anyhow::Result<()> {
     anyhow::ensure!(a.robots > 0, "--robots must be at least 1");
+    if a.dds_robots {
+        anyhow::ensure!(
+            a.insecure,
+            "--dds-robots needs --insecure (the bridges run on the host network and reach the router over plain TCP; its secure variant is not generated)"
+        );
+        anyhow::ensure!(
+            a.robots <= 233,
+            "--dds-robots puts robot N on DDS domain N, and domains end at 232: at most 233 robots"
+        );
+        print!("{}", crate::procs::compose::docker_compose_dds(a.robots)?);
+        return Ok(());
+    }
     let ros2 = a.body == BodyKindArg::Ros2;
     anyhow::ensure!(
         !ros2 || a.insecure,

@@ -101,6 +101,69 @@ pub fn docker_compose(robots: usize, speed: f64, env: &str, insecure: bool, ros2
     s
 }
 
+/// The compose file for `robots` real ROS 2 robots that keep DDS: no simulated world; per robot
+/// a `bridge-<id>` (`swarm-ros2-bridge`, on the host's network where DDS discovery reaches the
+/// robots, robot `id` on DDS domain `id`) and its agent, which speaks the bridge's keys. Plain
+/// TCP (the bridges on the host network reach the router through its published port).
+pub fn docker_compose_dds(robots: usize) -> anyhow::Result<String> {
+    let recipe = {
+        let mut r = Recipe::new(
+            "default",
+            "tcp/router:7447",
+            PlanSource::Builtin("A".into()),
+            PathBuf::new(),
+            1.0,
+        );
+        r.agent.body = robot_agent::cli::BodyKind::Ros2;
+        r.agent.ros2.graph.keys = swarm_ros2::cli::KeysArg::Bridge;
+        r
+    };
+    let mut router = recipe.router("router", 0, "tcp/0.0.0.0:7447", &[]);
+    if let ProcArgs::Router(r) = &mut router.args {
+        r.insecure = true;
+    }
+    let mut s = format!(
+        "# Written by `swarm compose --robots {robots} --dds-robots --insecure` from the process recipe\n\
+         # (deploy/supervise/src/recipe.rs): real ROS 2 robots that keep DDS, no simulated world.\n\
+         # Robot N runs its ROS 2 stack on ROS_DOMAIN_ID=N, its topics un-namespaced (scan, odom,\n\
+         # cmd_vel, camera/image_raw/compressed); bridge-N (host network, so DDS discovery reaches\n\
+         # the robots) puts them on Zenoh as robotN/<topic>, and robot-N's agent drives it. The\n\
+         # bridges reach the router through its published port. Plain TCP: keep this network yours.\n\
+         version: \"3.8\"\n\n\
+         x-image: &image\n  image: swarm:latest\n  build:\n    context: ..\n    dockerfile: deploy/Dockerfile\n\n\
+         services:\n"
+    );
+    s += &service(
+        "router",
+        &router,
+        &["ports:\n      - \"7447:7447\"".to_string()],
+        None,
+    );
+    s += "  # Identifies the robots' camera frames; scale it up to share the load.\n";
+    s += &service("face", &recipe.face(0), &[], Some("router"));
+    let state = format!("robot-state:{STATE}");
+    for id in 0..robots {
+        let bridge = recipe.bridge(id, "tcp/127.0.0.1:7447")?;
+        s += &service(
+            &format!("bridge-{id}"),
+            &bridge,
+            &["network_mode: host".to_string()],
+            Some("router"),
+        );
+        let mut agent = recipe.agent_args(id, &recipe.endpoint);
+        agent.state_dir = Some(PathBuf::from(STATE));
+        let extra = vec![format!("volumes:\n      - {state}")];
+        s += &service(
+            &format!("robot-{id}"),
+            &recipe.agent_proc(agent),
+            &extra,
+            Some("router"),
+        );
+    }
+    s += "volumes:\n  robot-state: {}\n";
+    Ok(s)
+}
+
 /// The file's opening comment and shared image.
 fn header(robots: usize, speed: f64, env: &str, insecure: bool, ros2: bool) -> String {
     let flags = format!(
@@ -160,6 +223,19 @@ mod tests {
     use robot_agent::cli::AgentArgs;
     use world_service::cli::WorldArgs;
 
+    /// Service `name`'s command in a compose file, program first.
+    fn command_of(name: &str, text: &str) -> Vec<String> {
+        let line = text
+            .lines()
+            .skip_while(|l| l.trim() != format!("{name}:"))
+            .find(|l| l.trim_start().starts_with("command:"))
+            .unwrap_or_else(|| panic!("no {name} command"));
+        let list = line.split_once('[').unwrap().1.trim_end_matches(']');
+        list.split(", ")
+            .map(|w| w.trim_matches('"').to_string())
+            .collect()
+    }
+
     #[test]
     fn the_checked_in_compose_file_is_the_recipes() {
         let file = include_str!("../../docker-compose.yml");
@@ -169,18 +245,7 @@ mod tests {
             "deploy/docker-compose.yml is stale: run `swarm compose --robots 12 --speed 5 --env A > deploy/docker-compose.yml`"
         );
         // Each service's command is its binary's flags, parsed back to what the recipe meant.
-        let command = |name: &str, text: &str| -> Vec<String> {
-            let line = text
-                .lines()
-                .skip_while(|l| l.trim() != format!("{name}:"))
-                .find(|l| l.trim_start().starts_with("command:"))
-                .unwrap_or_else(|| panic!("no {name} command"));
-            let list = line.split_once('[').unwrap().1.trim_end_matches(']');
-            list.split(", ")
-                .skip(1)
-                .map(|w| w.trim_matches('"').to_string())
-                .collect()
-        };
+        let command = |name: &str, text: &str| command_of(name, text)[1..].to_vec();
         let robot: AgentArgs = swarm_args::parse_bare(&command("robot-3", &generated)).unwrap();
         assert_eq!(robot.id, Some(3));
         assert_eq!(robot.swarm.run, "default");
@@ -209,5 +274,28 @@ mod tests {
         let world: WorldArgs = swarm_args::parse_bare(&command("world", &ros2)).unwrap();
         let robot: AgentArgs = swarm_args::parse_bare(&command("robot", &ros2)).unwrap();
         assert!(world.ros2 && robot.body == robot_agent::cli::BodyKind::Ros2);
+    }
+
+    /// Real DDS robots: a bridge and an agent per robot, no world; each command parses back to
+    /// what it means (robot 3's bridge on domain 3 writing `robot3/...`, its agent reading the
+    /// bridge's keys in namespace `robot3`).
+    #[test]
+    fn dds_robots_get_a_bridge_each() {
+        let dds = docker_compose_dds(4).unwrap();
+        assert!(!dds.contains("  world:"), "no simulated world: {dds}");
+        let command = |name: &str| command_of(name, &dds);
+        let bridge = command("bridge-3");
+        assert_eq!(bridge[0], "swarm-ros2-bridge");
+        let b: swarm_args::bridge_flags::BridgeArgs = swarm_args::parse_bare(&bridge[1..]).unwrap();
+        assert_eq!(
+            (b.namespace.as_str(), b.domain, b.zenoh.connect.clone()),
+            ("robot3", Some(3), vec!["tcp/127.0.0.1:7447".to_string()])
+        );
+        let agent: AgentArgs = swarm_args::parse_bare(&command("robot-3")[1..]).unwrap();
+        assert_eq!(agent.id, Some(3));
+        assert_eq!(agent.body, robot_agent::cli::BodyKind::Ros2);
+        assert_eq!(agent.ros2.graph.keys, swarm_ros2::cli::KeysArg::Bridge);
+        assert_eq!(agent.ros2.namespace(protocol::RobotId(3)), "/robot3");
+        assert_eq!(dds.matches("network_mode: host").count(), 4);
     }
 }

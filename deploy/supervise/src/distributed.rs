@@ -65,7 +65,7 @@ pub async fn run(spec: &RunSpec) -> anyhow::Result<RunOutput> {
             let secure = recipe.secure.is_some();
             let v = swarm_viewer::start(
                 addr,
-                secure,
+                swarm_viewer::access::Policy::of(secure),
                 session,
                 keys.clone(),
                 plan,

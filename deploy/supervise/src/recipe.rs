@@ -20,6 +20,8 @@ pub enum ProcArgs {
     Agent(Box<AgentArgs>),
     Face(Box<ServeArgs>),
     Router(Box<RouterArgs>),
+    /// `swarm-ros2-bridge`: a robot's DDS topics onto Zenoh.
+    Bridge(Box<swarm_args::bridge_flags::BridgeArgs>),
     /// A command of `swarm` itself (e.g. `up --file F`), as its words.
     Swarm(Vec<String>),
 }
@@ -32,6 +34,7 @@ impl ProcArgs {
             ProcArgs::Agent(a) => a.to_args(),
             ProcArgs::Face(f) => f.to_args(),
             ProcArgs::Router(r) => r.to_args(),
+            ProcArgs::Bridge(b) => swarm_args::to_args(b.as_ref()),
             ProcArgs::Swarm(words) => Ok(words.clone()),
         }
     }
@@ -44,6 +47,7 @@ impl ProcArgs {
             ProcArgs::Agent(_) => swarm_args::env_names::<AgentArgs>(),
             ProcArgs::Face(_) => swarm_args::env_names::<ServeArgs>(),
             ProcArgs::Router(_) => swarm_args::env_names::<RouterArgs>(),
+            ProcArgs::Bridge(_) => swarm_args::env_names::<swarm_args::bridge_flags::BridgeArgs>(),
             ProcArgs::Swarm(_) => swarm_args::env_names::<swarm_args::ZenohArgs>(),
         }
     }
@@ -297,6 +301,25 @@ impl Recipe {
             self.program("swarm"),
             ProcArgs::Router(Box::new(r)),
         )
+    }
+}
+
+impl Recipe {
+    /// Robot `id`'s `swarm-ros2-bridge` for a robot that keeps DDS: its ROS 2 topics (on DDS
+    /// domain `id`, un-namespaced as a robot's bringup makes them) onto Zenoh as
+    /// `robot<id>/<topic>`, where `robot-agent --ros-keys bridge` finds them.
+    pub fn bridge(&self, id: usize, endpoint: &str) -> anyhow::Result<ProcSpec> {
+        use swarm_args::bridge_flags::BridgeArgs;
+        let mut b: BridgeArgs = swarm_args::defaults()?;
+        b.namespace = format!("robot{id}");
+        b.domain = Some(id as u32);
+        b.zenoh.connect = vec![endpoint.to_string()];
+        Ok(ProcSpec::new(
+            format!("bridge-{id}"),
+            id + 1,
+            self.program("swarm-ros2-bridge"),
+            ProcArgs::Bridge(Box::new(b)),
+        ))
     }
 }
 

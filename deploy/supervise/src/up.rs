@@ -93,8 +93,9 @@ pub async fn up(args: &UpArgs) -> anyhow::Result<()> {
             let range = recipe.agent.brain.range;
             let session = crate::viewer_session(&router, &recipe).await?;
             let secure = recipe.secure.is_some();
+            let policy = swarm_viewer::access::Policy::of(secure);
             let v =
-                swarm_viewer::start(addr, secure, session, keys.clone(), floor, c.robots, range)
+                swarm_viewer::start(addr, policy, session, keys.clone(), floor, c.robots, range)
                     .await?;
             eprintln!("viewer: {}", v.url);
             Some(v)

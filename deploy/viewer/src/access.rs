@@ -19,6 +19,26 @@ pub fn new_token() -> anyhow::Result<String> {
     Ok(bytes.iter().map(|b| format!("{b:02x}")).collect())
 }
 
+/// What the viewer demands of where it listens and of each request.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Policy {
+    /// Listen on loopback only (a secure swarm: the viewer speaks plain HTTP).
+    pub loopback_only: bool,
+    /// Check every request's token, `Host` and `Origin`. Off only in the attacks' `open-viewer`
+    /// sabotage, which shows what these checks hold off.
+    pub check_requests: bool,
+}
+
+impl Policy {
+    /// The viewer of a swarm, secure or not: every request checked.
+    pub fn of(secure: bool) -> Policy {
+        Policy {
+            loopback_only: secure,
+            check_requests: true,
+        }
+    }
+}
+
 /// Whether the viewer may listen on `addr`: under `loopback_only` (a secure swarm) only on
 /// loopback, since it speaks plain HTTP.
 pub fn check_addr(addr: std::net::SocketAddr, loopback_only: bool) -> anyhow::Result<()> {

@@ -43,6 +43,7 @@ struct App {
     session: zenoh::Session,
     keys: KeySpace,
     token: Arc<String>,
+    check_requests: bool,
 }
 
 /// The query string of every request: the token.
@@ -53,6 +54,9 @@ struct Token {
 
 impl App {
     fn allow(&self, headers: &HeaderMap, q: &Token) -> Result<(), axum::response::Response> {
+        if !self.check_requests {
+            return Ok(());
+        }
         access::check(headers, q.token.as_deref(), &self.token)
     }
 }
@@ -111,18 +115,18 @@ fn plan_json(plan: &FloorPlan) -> String {
     serde_json::to_string(&view).unwrap_or_else(|_| "{}".into())
 }
 
-/// Binds `addr` (a clear error if it is taken; beyond loopback refused when `loopback_only`),
-/// subscribes on `session`, serves until dropped.
+/// Binds `addr` (a clear error if it is taken; beyond loopback refused when the policy says
+/// loopback only), subscribes on `session`, serves until dropped.
 pub async fn start(
     addr: SocketAddr,
-    loopback_only: bool,
+    policy: access::Policy,
     session: zenoh::Session,
     keys: KeySpace,
     plan: Arc<FloorPlan>,
     robots: usize,
     range: f64,
 ) -> anyhow::Result<Viewer> {
-    access::check_addr(addr, loopback_only)?;
+    access::check_addr(addr, policy.loopback_only)?;
     let token = access::new_token()?;
     let listener = tokio::net::TcpListener::bind(addr).await.map_err(|e| {
         anyhow::anyhow!("the viewer cannot listen on {addr}: {e} (choose another with --viewer ADDR, or --no-viewer)")
@@ -176,6 +180,7 @@ pub async fn start(
         session,
         keys,
         token: Arc::new(token.clone()),
+        check_requests: policy.check_requests,
     };
     let router = Router::new()
         .route("/", get(page_route))

@@ -11,6 +11,7 @@
 //! This crate owns the flags every process shares ([`ZenohArgs`], [`SwarmArgs`]). It is pure:
 //! turning [`ZenohArgs`] into a Zenoh session is `swarm-zenoh`'s job.
 
+pub mod bridge_flags;
 pub mod help_check;
 pub mod round_trip;
 mod swarm_flags;

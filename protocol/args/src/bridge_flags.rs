@@ -1,11 +1,14 @@
-//! The bridge's flags: the swarm's Zenoh flags, and the ROS side of the plugin's configuration.
+//! `swarm-ros2-bridge`'s flags: the swarm's Zenoh flags, and the ROS side of the plugin's
+//! configuration. Here, not in the bridge's crate, so that a recipe can write a bridge's command
+//! line (the compose file's `bridge-<id>` services) without building the plugin.
 
+use crate::ZenohArgs;
 use clap::{Parser, ValueEnum};
-use swarm_args::ZenohArgs;
+use serde::Serialize;
 
 /// Bridge a robot's ROS 2 topics (DDS) to the swarm's Zenoh network.
-#[derive(Parser, Debug)]
-#[command(version, about, long_about = None)]
+#[derive(Parser, Debug, Clone, PartialEq, Serialize)]
+#[command(name = "swarm-ros2-bridge", version, about, long_about = None)]
 pub struct BridgeArgs {
     /// The ROS namespace the robot's topics get on Zenoh (`cmd_vel` becomes `robot3/cmd_vel`).
     /// Absolute topics (`/clock`) get it too.
@@ -25,10 +28,11 @@ pub struct BridgeArgs {
     #[arg(long, value_delimiter = ',')]
     pub allow: Vec<String>,
     #[command(flatten)]
+    #[serde(flatten)]
     pub zenoh: ZenohArgs,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, Serialize)]
 pub enum Distro {
     Humble,
     Iron,
@@ -49,7 +53,7 @@ impl Distro {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, Serialize)]
 #[value(rename_all = "SCREAMING_SNAKE_CASE")]
 pub enum DiscoveryRange {
     Off,
@@ -98,11 +102,17 @@ impl BridgeArgs {
 
 #[cfg(test)]
 mod help_tests {
+    /// A recipe's bridge command line parses back to the flags it was written from.
+    #[test]
+    fn bridge_flags_round_trip() {
+        crate::round_trip::check::<super::BridgeArgs>(300, 19).unwrap();
+    }
+
     /// `--help` leaves no flag of any subcommand blank.
     #[test]
     fn every_flag_says_what_it_does() {
         use clap::CommandFactory;
-        let blank = swarm_args::help_check::undocumented(&super::BridgeArgs::command());
+        let blank = crate::help_check::undocumented(&super::BridgeArgs::command());
         assert!(blank.is_empty(), "flags without help: {blank:?}");
     }
 }
