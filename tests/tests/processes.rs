@@ -265,23 +265,32 @@ fn up_restarts_killed_processes_and_stops_everything_on_sigterm() {
     assert!(saved > 0, "swarm up kept no state file");
 }
 
-/// The compose file is valid, and so is the one for real DDS robots (`swarm compose
-/// --dds-robots`); CI installs Debian's docker-compose to check them offline.
+/// The compose file is valid, and so are the ones for real DDS robots (`swarm compose
+/// --dds-robots`, secure and `--insecure`); CI installs Debian's docker-compose to check them
+/// offline.
 #[test]
 fn docker_compose_file_validates() {
     let checked_in =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../deploy/docker-compose.yml");
-    let dds = std::env::temp_dir().join(format!("swarm-dds-compose-{}.yml", std::process::id()));
-    let o = Command::new(bin("swarm"))
-        .args(["compose", "--robots", "3", "--dds-robots", "--insecure"])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    std::fs::write(&dds, &o.stdout).unwrap();
-    for compose in [checked_in, dds.clone()] {
+    let mut files = vec![checked_in];
+    let mut written = Vec::new();
+    for (tag, flags) in [("dds", &["--insecure"][..]), ("dds-secure", &[][..])] {
+        let path =
+            std::env::temp_dir().join(format!("swarm-{tag}-compose-{}.yml", std::process::id()));
+        let o = Command::new(bin("swarm"))
+            .args(["compose", "--robots", "3", "--dds-robots"])
+            .args(flags)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        std::fs::write(&path, &o.stdout).unwrap();
+        files.push(path.clone());
+        written.push(path);
+    }
+    for compose in &files {
         match Command::new("docker-compose")
             .arg("-f")
-            .arg(&compose)
+            .arg(compose)
             .args(["config", "-q"])
             .output()
         {
@@ -294,7 +303,9 @@ fn docker_compose_file_validates() {
             ),
         }
     }
-    let _ = std::fs::remove_file(&dds);
+    for path in written {
+        let _ = std::fs::remove_file(path);
+    }
 }
 
 /// Stops a child process when dropped (SIGTERM, then SIGKILL).

@@ -80,34 +80,41 @@ struct Outcome {
 }
 
 /// The rclpy robot subscribing `cmd_type`, its bridge on `distro`, the agent with
-/// `--ros-distro agent_distro` (None: left out).
+/// `--ros-distro agent_distro` (None: left out); with `certs` (a `swarm certs --bridges`
+/// folder), mutual TLS and the router's access control, each process with its own identity.
 fn drive(
     tag: &str,
     cmd_type: &str,
     distro: &str,
     agent_distro: Option<&str>,
     clock: bool,
+    certs: Option<&Path>,
 ) -> Option<Outcome> {
     let py = ros_python()?;
     let ns = Netns::create(tag)?;
     // The namespace is ours alone: the router's port cannot be taken.
-    let endpoint = "tcp/127.0.0.1:7447";
-    let _router = Reaper(
-        ns.command(bin("swarm"))
-            .args(["router", "--listen", endpoint])
-            .stdout(Stdio::null())
-            .spawn()
-            .unwrap(),
-    );
-    let _bridge = Reaper(
-        ns.command(bin("swarm-ros2-bridge"))
-            .args(["--namespace", "robot3", "--connect", endpoint])
-            .args(["--discovery-range", "LOCALHOST", "--ros-distro", distro])
-            .stdout(Stdio::null())
-            .spawn()
-            .unwrap(),
-    );
+    let endpoint = if certs.is_some() {
+        "quic/127.0.0.1:7447"
+    } else {
+        "tcp/127.0.0.1:7447"
+    };
+    let secure = |c: &mut Command, identity: &str| {
+        if let Some(dir) = certs {
+            c.arg("--secure").arg(dir.join(identity));
+        }
+    };
+    let mut router = ns.command(bin("swarm"));
+    router.args(["router", "--listen", endpoint, "--robots", "4"]);
+    secure(&mut router, "router");
+    let _router = Reaper(router.stdout(Stdio::null()).spawn().unwrap());
+    let mut bridge = ns.command(bin("swarm-ros2-bridge"));
+    bridge
+        .args(["--namespace", "robot3", "--connect", endpoint])
+        .args(["--discovery-range", "LOCALHOST", "--ros-distro", distro]);
+    secure(&mut bridge, "bridge-3");
+    let _bridge = Reaper(bridge.stdout(Stdio::null()).spawn().unwrap());
     let mut agent = ns.command(bin("robot-agent"));
+    secure(&mut agent, "robot-3");
     if let Some(d) = agent_distro {
         agent.args(["--ros-distro", d]);
     }
@@ -155,11 +162,19 @@ fn drive(
 /// It drove the real robot: commands arrived, it turned away from the wall it faced, never hit
 /// it, and nothing it received was refused.
 fn check(tag: &str, cmd_type: &str, distro: &str, agent_distro: Option<&str>, clock: bool) {
+    checked(
+        drive(tag, cmd_type, distro, agent_distro, clock, None),
+        cmd_type,
+        clock,
+    );
+}
+
+fn checked(outcome: Option<Outcome>, cmd_type: &str, clock: bool) {
     let Some(Outcome {
         robot,
         agent,
         agent_stderr,
-    }) = drive(tag, cmd_type, distro, agent_distro, clock)
+    }) = outcome
     else {
         return;
     };
@@ -222,12 +237,53 @@ fn humble_style_twist_adopted() {
 /// the void (what it did before: 0 of 38 commands arrived).
 #[test]
 fn distro_mismatch_stops_the_agent() {
-    let Some(o) = drive("mm", "twist", "jazzy", Some("jazzy"), false) else {
+    let Some(o) = drive("mm", "twist", "jazzy", Some("jazzy"), false, None) else {
         return;
     };
     assert!(o.agent.is_none(), "the agent ran on: {:?}", o.agent);
     assert_names_both_cmd_vel_types(&o.agent_stderr);
     assert_eq!(o.robot["commands"], 0, "{}", o.robot);
+}
+
+/// A secure DDS robot, as `swarm compose --dds-robots` deploys it: the bridge is `bridge-3`
+/// (`swarm certs --bridges`), the agent `robot-3`, over QUIC with mutual TLS, and the router's
+/// access control lets each through to robot 3's topics only (the agent, without `--ros-distro`,
+/// adopts `cmd_vel`'s type from the bridge's route token through it). Revoked, the same bridge gets
+/// nothing through: no command reaches the robot.
+#[test]
+fn secure_bridge_under_access_control() {
+    if ros_python().is_none() {
+        return;
+    }
+    let certs = std::env::temp_dir().join(format!("swarm-ros2-certs-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&certs);
+    let swarm = |args: &[&str]| {
+        let o = Command::new(bin("swarm")).args(args).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    let dir = certs.to_str().unwrap();
+    swarm(&["certs", "--out", dir, "--robots", "4", "--bridges"]);
+    checked(
+        drive("sec", "twist-stamped", "jazzy", None, false, Some(&certs)),
+        "twist-stamped",
+        false,
+    );
+    swarm(&["certs", "revoke", dir, "bridge-3"]);
+    let revoked = drive(
+        "rev",
+        "twist-stamped",
+        "jazzy",
+        Some("jazzy"),
+        false,
+        Some(&certs),
+    );
+    let _ = std::fs::remove_dir_all(&certs);
+    let Some(o) = revoked else { return };
+    assert_eq!(
+        o.robot["commands"], 0,
+        "a revoked bridge got commands through: {}",
+        o.robot
+    );
 }
 
 /// The simulated fleet seen from ROS 2: `swarm run --body ros2 --ros-keys bridge` (the world

@@ -30,7 +30,13 @@ fn main() -> std::process::ExitCode {
 }
 
 async fn run(args: BridgeArgs) -> anyhow::Result<()> {
-    let mut config = args.zenoh.config()?;
+    // Under --secure the bridge is its robot's (`bridge-<id>` for namespace `robot<id>`).
+    let zenoh = if args.zenoh.secure.is_some() {
+        args.zenoh.identified_as(&args.identity()?)?
+    } else {
+        args.zenoh.clone()
+    };
+    let mut config = zenoh.config()?;
     let set = |c: &mut zenoh::Config, key: &str, value: String| {
         c.insert_json5(key, &value)
             .map_err(|e| anyhow::anyhow!("bridge config {key} = {value}: {e}"))

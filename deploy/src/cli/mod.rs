@@ -62,7 +62,8 @@ pub enum Command {
     /// A Zenoh router only (one per host in a multi-host swarm; the compose file's `router`).
     Router(crate::procs::router::RouterArgs),
     /// Make a certificate authority and one folder per identity of a swarm (router, world, face,
-    /// observer, robot-<id>; the common name is the identity) for --secure, or revoke one.
+    /// observer, robot-<id>, with --bridges bridge-<id>; the common name is the identity) for
+    /// --secure, or revoke one.
     Certs(CertsArgs),
     /// Benchmarks.
     #[command(subcommand)]

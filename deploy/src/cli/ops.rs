@@ -25,7 +25,7 @@ pub enum CertsAction {
 pub struct RevokeArgs {
     /// The swarm's certificate folder (made by `swarm certs --out DIR`).
     pub dir: PathBuf,
-    /// The identity to revoke: robot-<id>, world, face or observer.
+    /// The identity to revoke: robot-<id>, bridge-<id>, world, face or observer.
     pub identity: String,
 }
 
@@ -45,6 +45,10 @@ pub struct MakeCertsArgs {
     /// Days each identity's certificate is valid (the CA: ten years).
     #[arg(long, default_value_t = crate::secure::DEFAULT_DAYS)]
     pub days: u32,
+    /// Also a `bridge-<id>` identity per robot, for robots that keep DDS behind a
+    /// `swarm-ros2-bridge` (`swarm compose --dds-robots`): it may speak only its robot's ROS topics.
+    #[arg(long)]
+    pub bridges: bool,
 }
 
 #[derive(Debug, Args)]
@@ -103,7 +107,8 @@ pub struct ComposeArgs {
     pub body: BodyKindArg,
     /// For real ROS 2 robots that keep DDS, instead of the simulation: no world, and per robot a
     /// `bridge-<id>` service (swarm-ros2-bridge on the host network; robot N on ROS_DOMAIN_ID N)
-    /// beside its agent (`--body ros2 --ros-keys bridge`). Needs --insecure.
+    /// beside its agent (`--body ros2 --ros-keys bridge`). Secure unless --insecure: each
+    /// bridge is `bridge-<id>` (`swarm certs --bridges`), kept to its robot's topics.
     #[arg(long = "dds-robots")]
     pub dds_robots: bool,
 }

@@ -135,14 +135,13 @@ pub fn compose(a: &ComposeArgs) -> anyhow::Result<()> {
     anyhow::ensure!(a.robots > 0, "--robots must be at least 1");
     if a.dds_robots {
         anyhow::ensure!(
-            a.insecure,
-            "--dds-robots needs --insecure (the bridges run on the host network and reach the router over plain TCP; its secure variant is not generated)"
-        );
-        anyhow::ensure!(
             a.robots <= 233,
             "--dds-robots puts robot N on DDS domain N, and domains end at 232: at most 233 robots"
         );
-        print!("{}", crate::procs::compose::docker_compose_dds(a.robots)?);
+        print!(
+            "{}",
+            crate::procs::compose::docker_compose_dds(a.robots, a.insecure)?
+        );
         return Ok(());
     }
     let ros2 = a.body == BodyKindArg::Ros2;
@@ -177,14 +176,23 @@ pub fn certs(a: &CertsArgs) -> anyhow::Result<()> {
     let (Some(out), Some(robots)) = (&m.out, m.robots) else {
         anyhow::bail!("swarm certs needs --out DIR and --robots N");
     };
-    crate::secure::make_certs(out, &crate::secure::identities(robots), &m.hosts, m.days)?;
+    let mut names = crate::secure::identities(robots);
+    if m.bridges {
+        names.extend(crate::secure::bridge_identities(robots));
+    }
+    crate::secure::make_certs(out, &names, &m.hosts, m.days)?;
     println!(
         "wrote {0}/ca/ (the CA: keep it off the robots) and {0}/<identity>/ for router, world, \
-         face, observer and robot-0..robot-{1}, valid {2} days; give each process only its own \
+         face, observer and robot-0..robot-{1}{3}, valid {2} days; give each process only its own \
          folder (robot-agent --secure {0}/robot-0)",
         out.display(),
         robots.saturating_sub(1),
-        m.days
+        m.days,
+        if m.bridges {
+            format!(" and bridge-0..bridge-{}", robots.saturating_sub(1))
+        } else {
+            String::new()
+        }
     );
     Ok(())
 }

@@ -103,62 +103,92 @@ pub fn docker_compose(robots: usize, speed: f64, env: &str, insecure: bool, ros2
 
 /// The compose file for `robots` real ROS 2 robots that keep DDS: no simulated world; per robot
 /// a `bridge-<id>` (`swarm-ros2-bridge`, on the host's network where DDS discovery reaches the
-/// robots, robot `id` on DDS domain `id`) and its agent, which speaks the bridge's keys. Plain
-/// TCP (the bridges on the host network reach the router through its published port).
-pub fn docker_compose_dds(robots: usize) -> anyhow::Result<String> {
+/// robots, robot `id` on DDS domain `id`) and its agent, which speaks the bridge's keys. The
+/// bridges reach the router through its published port. Secure unless `insecure`: each bridge
+/// is `bridge-<id>` (`swarm certs --bridges`), which the router keeps to its robot's topics.
+pub fn docker_compose_dds(robots: usize, insecure: bool) -> anyhow::Result<String> {
+    let proto = if insecure {
+        "tcp"
+    } else {
+        swarm_zenoh::secure::SECURE_PROTOCOL
+    };
     let recipe = {
-        let mut r = Recipe::new(
-            "default",
-            "tcp/router:7447",
-            PlanSource::Builtin("A".into()),
-            PathBuf::new(),
-            1.0,
-        );
+        let mut r = Recipe {
+            secure: (!insecure).then(|| PathBuf::from(CERTS)),
+            ..Recipe::new(
+                "default",
+                &format!("{proto}/router:7447"),
+                PlanSource::Builtin("A".into()),
+                PathBuf::new(),
+                1.0,
+            )
+        };
         r.agent.body = robot_agent::cli::BodyKind::Ros2;
         r.agent.ros2.graph.keys = swarm_ros2::cli::KeysArg::Bridge;
         r
     };
-    let mut router = recipe.router("router", 0, "tcp/0.0.0.0:7447", &[]);
+    let mut router = recipe.router("router", 0, &format!("{proto}/0.0.0.0:7447"), &[]);
     if let ProcArgs::Router(r) = &mut router.args {
-        r.insecure = true;
+        if insecure {
+            r.insecure = true;
+        } else {
+            r.secure = Some(PathBuf::from(CERTS).join("router"));
+            r.robots = robots;
+        }
     }
+    let volumes = |identity: &str| -> Vec<String> {
+        (!insecure)
+            .then(|| certs_of(identity))
+            .into_iter()
+            .collect()
+    };
+    let flags = if insecure { " --insecure" } else { "" };
+    let layout = if insecure {
+        "# Plain TCP: keep this network yours.\n".to_string()
+    } else {
+        format!(
+            "# Mutual TLS over QUIC and access control per role: make the certificates first,\n\
+             #   swarm certs --out deploy/certs --robots {robots} --bridges --host router\n\
+             # Each service mounts only its own identity's folder; bridge-N may speak only robotN's topics.\n"
+        )
+    };
     let mut s = format!(
-        "# Written by `swarm compose --robots {robots} --dds-robots --insecure` from the process recipe\n\
+        "# Written by `swarm compose --robots {robots} --dds-robots{flags}` from the process recipe\n\
          # (deploy/supervise/src/recipe.rs): real ROS 2 robots that keep DDS, no simulated world.\n\
          # Robot N runs its ROS 2 stack on ROS_DOMAIN_ID=N, its topics un-namespaced (scan, odom,\n\
          # cmd_vel, camera/image_raw/compressed); bridge-N (host network, so DDS discovery reaches\n\
          # the robots) puts them on Zenoh as robotN/<topic>, and robot-N's agent drives it. The\n\
-         # bridges reach the router through its published port. Plain TCP: keep this network yours.\n\
+         # bridges reach the router through its published port.\n\
+         {layout}\
          version: \"3.8\"\n\n\
          x-image: &image\n  image: swarm:latest\n  build:\n    context: ..\n    dockerfile: deploy/Dockerfile\n\n\
          services:\n"
     );
-    s += &service(
-        "router",
-        &router,
-        &["ports:\n      - \"7447:7447\"".to_string()],
-        None,
-    );
+    let port = if insecure {
+        "7447:7447"
+    } else {
+        "7447:7447/udp"
+    };
+    let mut router_extra = vec![format!("ports:\n      - \"{port}\"")];
+    router_extra.extend(volumes("router"));
+    s += &service("router", &router, &router_extra, None);
     s += "  # Identifies the robots' camera frames; scale it up to share the load.\n";
-    s += &service("face", &recipe.face(0), &[], Some("router"));
+    s += &service("face", &recipe.face(0), &volumes("face"), Some("router"));
     let state = format!("robot-state:{STATE}");
     for id in 0..robots {
-        let bridge = recipe.bridge(id, "tcp/127.0.0.1:7447")?;
-        s += &service(
-            &format!("bridge-{id}"),
-            &bridge,
-            &["network_mode: host".to_string()],
-            Some("router"),
-        );
+        let bridge = recipe.bridge(id, &format!("{proto}/127.0.0.1:7447"))?;
+        let mut extra = vec!["network_mode: host".to_string()];
+        extra.extend(volumes(&format!("bridge-{id}")));
+        s += &service(&format!("bridge-{id}"), &bridge, &extra, Some("router"));
+        let name = format!("robot-{id}");
         let mut agent = recipe.agent_args(id, &recipe.endpoint);
         agent.state_dir = Some(PathBuf::from(STATE));
-        let extra = vec![format!("volumes:\n      - {state}")];
-        s += &service(
-            &format!("robot-{id}"),
-            &recipe.agent_proc(agent),
-            &extra,
-            Some("router"),
-        );
+        let extra = vec![if insecure {
+            format!("volumes:\n      - {state}")
+        } else {
+            format!("{}\n      - {state}", certs_of(&name))
+        }];
+        s += &service(&name, &recipe.agent_proc(agent), &extra, Some("router"));
     }
     s += "volumes:\n  robot-state: {}\n";
     Ok(s)
@@ -281,7 +311,7 @@ mod tests {
     /// bridge's keys in namespace `robot3`).
     #[test]
     fn dds_robots_get_a_bridge_each() {
-        let dds = docker_compose_dds(4).unwrap();
+        let dds = docker_compose_dds(4, true).unwrap();
         assert!(!dds.contains("  world:"), "no simulated world: {dds}");
         let command = |name: &str| command_of(name, &dds);
         let bridge = command("bridge-3");
@@ -297,5 +327,34 @@ mod tests {
         assert_eq!(agent.ros2.graph.keys, swarm_ros2::cli::KeysArg::Bridge);
         assert_eq!(agent.ros2.namespace(protocol::RobotId(3)), "/robot3");
         assert_eq!(dds.matches("network_mode: host").count(), 4);
+        assert!(!dds.contains("/certs"));
+    }
+
+    /// Secure DDS robots: each bridge is `bridge-<id>` with its own folder and reaches the router
+    /// over QUIC at loopback (the router's certificate names it); each agent has its own folder.
+    #[test]
+    fn secure_dds_robots_bridge_as_their_own_identity() {
+        let dds = docker_compose_dds(4, false).unwrap();
+        let command = |name: &str| command_of(name, &dds);
+        let b: swarm_args::bridge_flags::BridgeArgs =
+            swarm_args::parse_bare(&command("bridge-2")[1..]).unwrap();
+        assert_eq!(b.identity().unwrap(), "bridge-2");
+        assert_eq!(
+            (b.zenoh.secure.as_deref(), b.zenoh.connect.clone()),
+            (
+                Some(std::path::Path::new("/certs/bridge-2")),
+                vec!["quic/127.0.0.1:7447".to_string()]
+            )
+        );
+        assert!(dds.contains("./certs/bridge-2:/certs/bridge-2:ro"));
+        let agent: AgentArgs = swarm_args::parse_bare(&command("robot-2")[1..]).unwrap();
+        assert_eq!(
+            agent.zenoh.secure.as_deref(),
+            Some(std::path::Path::new("/certs/robot-2"))
+        );
+        assert!(dds.contains("./certs/robot-2:/certs/robot-2:ro"));
+        assert!(!dds.contains("--insecure") && !dds.contains("tcp/"));
+        assert!(!dds.contains("./certs:") && !dds.contains("./certs/ca"));
+        assert!(dds.contains("--bridges"));
     }
 }

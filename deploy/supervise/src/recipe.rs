@@ -313,7 +313,7 @@ impl Recipe {
         let mut b: BridgeArgs = swarm_args::defaults()?;
         b.namespace = format!("robot{id}");
         b.domain = Some(id as u32);
-        b.zenoh.connect = vec![endpoint.to_string()];
+        b.zenoh = self.zenoh(&b.zenoh, endpoint, &b.identity()?);
         Ok(ProcSpec::new(
             format!("bridge-{id}"),
             id + 1,

@@ -76,6 +76,24 @@ impl BridgeArgs {
         Ok(ns)
     }
 
+    /// Who this bridge is in a secure swarm: `bridge-<id>` for namespace `robot<id>` (its
+    /// certificate's name, which the router's access control keeps to that namespace's topics).
+    pub fn identity(&self) -> anyhow::Result<String> {
+        let ns = self.ros_namespace()?;
+        let id = ns
+            .strip_prefix("/robot")
+            .and_then(|n| n.parse::<u32>().ok())
+            .filter(|id| ns == format!("/robot{id}"))
+            .ok_or_else(|| {
+                anyhow::anyhow!(
+                    "--namespace {}: with --secure a bridge serves one robot, namespace robot<id> \
+                     (its certificate is bridge-<id>: `swarm certs --bridges`)",
+                    self.namespace
+                )
+            })?;
+        Ok(format!("bridge-{id}"))
+    }
+
     /// The plugin's settings (`plugins/ros2dds/<key>` = JSON5 value) these flags give.
     pub fn plugin_settings(&self) -> anyhow::Result<Vec<(&'static str, String)>> {
         let mut out = vec![("namespace", format!("{:?}", self.ros_namespace()?))];
@@ -106,6 +124,28 @@ mod help_tests {
     #[test]
     fn bridge_flags_round_trip() {
         crate::round_trip::check::<super::BridgeArgs>(300, 19).unwrap();
+    }
+
+    #[test]
+    fn a_secure_bridge_is_its_robots() {
+        use clap::Parser;
+        let parse = |ns: &str| {
+            super::BridgeArgs::try_parse_from([
+                "swarm-ros2-bridge",
+                "--namespace",
+                ns,
+                "--connect",
+                "tcp/127.0.0.1:7447",
+            ])
+            .unwrap()
+            .identity()
+        };
+        assert_eq!(parse("robot3").unwrap(), "bridge-3");
+        assert_eq!(parse("/robot12/").unwrap(), "bridge-12");
+        for bad in ["/", "robot", "robotx", "robot03", "robot3/arm", "fleet"] {
+            let e = parse(bad).unwrap_err().to_string();
+            assert!(e.contains("robot<id>"), "{bad}: {e}");
+        }
     }
 
     /// `--help` leaves no flag of any subcommand blank.

@@ -7,6 +7,7 @@
 //! | `world` | `robot/*/{sensors,camera}`, `clock`, `truth/**` | `robot/*/cmd`, `control` | |
 //! | `face` | | | answers `face/identify` |
 //! | `observer` | `control` | everything | asks `face/identify` |
+//! | `bridge-<id>` (`swarm certs --bridges`) | its robot's ROS topics, bridge layout (`robot<id>/**`) | the same | |
 //! | `router` (another host's) | relays everything; its own access control checks its processes | | |
 //!
 //! A robot on ROS 2 (`--body ros2`, namespace `robot<id>`) also speaks its own ROS topics, in
@@ -199,6 +200,19 @@ fn ros2_robot_rules(name: &str, id: usize) -> Vec<Value> {
     v
 }
 
+/// The keys of robot `id`'s `swarm-ros2-bridge` (`bridge-<id>`, namespace `robot<id>`): it
+/// stands for the robot's own ROS 2 stack, so it may put and subscribe to anything in that
+/// namespace (the bridge layout's keys only, never rmw_zenoh's or the swarm's) and declare and
+/// watch the route tokens of that namespace's topics (`@/<zid>/@ros2_lv/<kind>/robot3§scan/..`).
+fn ros2_bridge_rules(name: &str, id: usize) -> Vec<Value> {
+    let ns = format!("robot{id}");
+    let own = vec![format!("{ns}/**")];
+    let mut v = role_rules(name, own.clone(), own, vec![], vec![]);
+    let routes = vec![format!("@/*/@ros2_lv/*/{ns}§$*/**")];
+    v.extend(liveliness_rules(name, routes.clone(), routes));
+    v
+}
+
 /// The world's ROS 2 keys when it poses as the fleet: every robot's (`robot$*`) sensors and the
 /// clock out, every `cmd_vel` in, any ROS token.
 fn ros2_world_rules() -> Vec<Value> {
@@ -261,6 +275,8 @@ pub fn router_access_control(robots: usize, revoked: &[String]) -> Value {
             .chain(ros2_robot_rules(&name, id))
             .collect(),
         );
+        let bridge = format!("bridge-{id}");
+        role(&bridge, ros2_bridge_rules(&bridge, id));
     }
     role(
         "world",
@@ -354,6 +370,41 @@ mod tests {
                 assert!(ids.contains(&r), "{r}");
             }
         }
+    }
+
+    /// A bridge speaks for its own robot's namespace only, never a swarm key or rmw_zenoh's.
+    #[test]
+    fn a_bridge_speaks_only_for_its_own_robot() {
+        let acl = router_access_control(4, &[]);
+        let rules = acl["rules"].as_array().unwrap();
+        let ke = |k: &str| zenoh::key_expr::KeyExpr::try_from(k.to_string()).unwrap();
+        let bridge3: Vec<_> = rules
+            .iter()
+            .filter(|r| r["id"].as_str().unwrap().starts_with("bridge-3-"))
+            .flat_map(|r| r["key_exprs"].as_array().unwrap().clone())
+            .map(|k| ke(k.as_str().unwrap()))
+            .collect();
+        assert!(!bridge3.is_empty());
+        let reaches = |key: &str| bridge3.iter().any(|k| k.intersects(&ke(key)));
+        for yes in [
+            "robot3/scan",
+            "robot3/cmd_vel",
+            "robot3/camera/image_raw/compressed",
+            "@/9f1c/@ros2_lv/MS/robot3§cmd_vel/geometry_msgs§msg§Twist/q",
+        ] {
+            assert!(reaches(yes), "{yes}");
+        }
+        for no in [
+            "robot30/scan",
+            "robot2/cmd_vel",
+            "swarm/robot3/robot/3/cmd",
+            "0/robot3/cmd_vel/geometry_msgs::msg::dds_::Twist_/h",
+            "@/9f1c/@ros2_lv/MS/robot30§cmd_vel/t/q",
+            "@ros2_lv/0/a/b/c/MS/%/%robot3/n/%robot3%cmd_vel/t/h/q",
+        ] {
+            assert!(!reaches(no), "{no}");
+        }
+        assert!(acl["subjects"].to_string().contains("\"bridge-3\""));
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! `swarm certs`: a certificate authority and one folder per identity of the swarm (`router`,
-//! `world`, `face`, `observer`, `robot-<id>`), the common name being the identity so the router's
-//! access control knows who is speaking. ECDSA P-256, through `rcgen`.
+//! `world`, `face`, `observer`, `robot-<id>`; with `--bridges` also `bridge-<id>`), the common
+//! name being the identity so the router's access control knows who is speaking. ECDSA P-256,
+//! through `rcgen`.
 //!
 //! ```text
 //! CERTS/ca/{ca.pem, ca.key}             the CA: stays with whoever makes certificates
@@ -39,6 +40,12 @@ pub fn identities(robots: usize) -> Vec<String> {
         .map(|s| s.to_string())
         .chain((0..robots).map(|id| format!("robot-{id}")))
         .collect()
+}
+
+/// The identities of the `swarm-ros2-bridge`s of robots `0..robots` (`bridge-<id>`), for robots
+/// that keep DDS; each may speak only its robot's ROS topics (namespace `robot<id>`).
+pub fn bridge_identities(robots: usize) -> Vec<String> {
+    (0..robots).map(|id| format!("bridge-{id}")).collect()
 }
 
 fn write_private(path: &Path, text: &str) -> anyhow::Result<()> {

@@ -5,7 +5,7 @@ pub mod acl;
 pub mod certs;
 
 pub use acl::router_access_control;
-pub use certs::{ensure_certs, identities, make_certs, revoke, DEFAULT_DAYS};
+pub use certs::{bridge_identities, ensure_certs, identities, make_certs, revoke, DEFAULT_DAYS};
 
 /// A fresh nonce for a run (64 bits, hex): the agents' signatures name it, so records signed in
 /// another run with the same certificates are refused.
