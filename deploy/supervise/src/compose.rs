@@ -20,32 +20,35 @@ fn certs_of(identity: &str) -> String {
     format!("volumes:\n      - ./certs/{identity}:{CERTS}/{identity}:ro")
 }
 
-/// The compose file for `robots` robots at `speed` x real time on environment `env`; with
-/// `ros2`, the world poses as ROS 2 TurtleBots and the robots speak only ROS 2 to it.
-pub fn docker_compose(robots: usize, speed: f64, env: &str, insecure: bool, ros2: bool) -> String {
-    let proto = if insecure {
+/// QUIC (mutual TLS) unless `insecure`.
+fn protocol_of(insecure: bool) -> &'static str {
+    if insecure {
         "tcp"
     } else {
         swarm_zenoh::secure::SECURE_PROTOCOL
-    };
-    let mut recipe = Recipe {
+    }
+}
+
+/// The recipe every service of a compose file comes from: the router at `router:7447`, the
+/// certificates under `/certs` unless `insecure`, the binaries on the image's PATH.
+fn compose_recipe(plan: PlanSource, speed: f64, insecure: bool) -> Recipe {
+    Recipe {
         secure: (!insecure).then(|| PathBuf::from(CERTS)),
         ..Recipe::new(
             "default",
-            &format!("{proto}/router:7447"),
-            PlanSource::Builtin(env.to_string()),
-            // Inside the image the binaries are on PATH.
+            &format!("{}/router:7447", protocol_of(insecure)),
+            plan,
             PathBuf::new(),
             speed,
         )
-    };
-    // Images to the face service: the whole system, as deployed.
-    recipe.world.sim.perception = world_service::PerceptionKind::Images;
-    recipe.world.ros2 = ros2;
-    if ros2 {
-        recipe.agent.body = robot_agent::cli::BodyKind::Ros2;
     }
-    let mut router = recipe.router("router", 0, &format!("{proto}/0.0.0.0:7447"), &[]);
+}
+
+/// The router listening on every address: plain when asked for, else with its own folder and
+/// access control for `robots`.
+fn compose_router(recipe: &Recipe, robots: usize, insecure: bool) -> ProcSpec {
+    let listen = format!("{}/0.0.0.0:7447", protocol_of(insecure));
+    let mut router = recipe.router("router", 0, &listen, &[]);
     if let ProcArgs::Router(r) = &mut router.args {
         if insecure {
             // Asked for: plain TCP on the compose network.
@@ -55,12 +58,29 @@ pub fn docker_compose(robots: usize, speed: f64, env: &str, insecure: bool, ros2
             r.robots = robots;
         }
     }
-    let volumes = |identity: &str| -> Vec<String> {
-        (!insecure)
-            .then(|| certs_of(identity))
-            .into_iter()
-            .collect()
-    };
+    router
+}
+
+/// The volume lines of a service that needs only its identity's folder (none when `insecure`).
+fn volumes_of(identity: &str, insecure: bool) -> Vec<String> {
+    (!insecure)
+        .then(|| certs_of(identity))
+        .into_iter()
+        .collect()
+}
+
+/// The compose file for `robots` robots at `speed` x real time on environment `env`; with
+/// `ros2`, the world poses as ROS 2 TurtleBots and the robots speak only ROS 2 to it.
+pub fn docker_compose(robots: usize, speed: f64, env: &str, insecure: bool, ros2: bool) -> String {
+    let mut recipe = compose_recipe(PlanSource::Builtin(env.to_string()), speed, insecure);
+    // Images to the face service: the whole system, as deployed.
+    recipe.world.sim.perception = world_service::PerceptionKind::Images;
+    recipe.world.ros2 = ros2;
+    if ros2 {
+        recipe.agent.body = robot_agent::cli::BodyKind::Ros2;
+    }
+    let router = compose_router(&recipe, robots, insecure);
+    let volumes = |identity: &str| volumes_of(identity, insecure);
     let world = recipe.world(WorldRun {
         robots,
         seed: 1,
@@ -107,41 +127,12 @@ pub fn docker_compose(robots: usize, speed: f64, env: &str, insecure: bool, ros2
 /// bridges reach the router through its published port. Secure unless `insecure`: each bridge
 /// is `bridge-<id>` (`swarm certs --bridges`), which the router keeps to its robot's topics.
 pub fn docker_compose_dds(robots: usize, insecure: bool) -> anyhow::Result<String> {
-    let proto = if insecure {
-        "tcp"
-    } else {
-        swarm_zenoh::secure::SECURE_PROTOCOL
-    };
-    let recipe = {
-        let mut r = Recipe {
-            secure: (!insecure).then(|| PathBuf::from(CERTS)),
-            ..Recipe::new(
-                "default",
-                &format!("{proto}/router:7447"),
-                PlanSource::Builtin("A".into()),
-                PathBuf::new(),
-                1.0,
-            )
-        };
-        r.agent.body = robot_agent::cli::BodyKind::Ros2;
-        r.agent.ros2.graph.keys = swarm_ros2::cli::KeysArg::Bridge;
-        r
-    };
-    let mut router = recipe.router("router", 0, &format!("{proto}/0.0.0.0:7447"), &[]);
-    if let ProcArgs::Router(r) = &mut router.args {
-        if insecure {
-            r.insecure = true;
-        } else {
-            r.secure = Some(PathBuf::from(CERTS).join("router"));
-            r.robots = robots;
-        }
-    }
-    let volumes = |identity: &str| -> Vec<String> {
-        (!insecure)
-            .then(|| certs_of(identity))
-            .into_iter()
-            .collect()
-    };
+    let proto = protocol_of(insecure);
+    let mut recipe = compose_recipe(PlanSource::Builtin("A".into()), 1.0, insecure);
+    recipe.agent.body = robot_agent::cli::BodyKind::Ros2;
+    recipe.agent.ros2.graph.keys = swarm_ros2::cli::KeysArg::Bridge;
+    let router = compose_router(&recipe, robots, insecure);
+    let volumes = |identity: &str| volumes_of(identity, insecure);
     let flags = if insecure { " --insecure" } else { "" };
     let layout = if insecure {
         "# Plain TCP: keep this network yours.\n".to_string()
