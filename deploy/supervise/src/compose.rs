@@ -61,6 +61,18 @@ fn compose_router(recipe: &Recipe, robots: usize, insecure: bool) -> ProcSpec {
     router
 }
 
+/// The router's service: its port published (QUIC is UDP) and, when secure, its own folder.
+fn router_service(router: &ProcSpec, insecure: bool) -> String {
+    let port = if insecure {
+        "7447:7447"
+    } else {
+        "7447:7447/udp"
+    };
+    let mut extra = vec![format!("ports:\n      - \"{port}\"")];
+    extra.extend(volumes_of("router", insecure));
+    service("router", router, &extra, None)
+}
+
 /// The volume lines of a service that needs only its identity's folder (none when `insecure`).
 fn volumes_of(identity: &str, insecure: bool) -> Vec<String> {
     (!insecure)
@@ -88,14 +100,7 @@ pub fn docker_compose(robots: usize, speed: f64, env: &str, insecure: bool, ros2
     });
     let face = recipe.face(0);
     let mut s = header(robots, speed, env, insecure, ros2);
-    let port = if insecure {
-        "7447:7447"
-    } else {
-        "7447:7447/udp"
-    };
-    let mut router_extra = vec![format!("ports:\n      - \"{port}\"")];
-    router_extra.extend(volumes("router"));
-    s += &service("router", &router, &router_extra, None);
+    s += &router_service(&router, insecure);
     s += &service("world", &world, &volumes("world"), Some("router"));
     s += "  # Identifies the robots' camera frames; scale it up to share the load.\n";
     s += &service("face", &face, &volumes("face"), Some("router"));
@@ -155,14 +160,7 @@ pub fn docker_compose_dds(robots: usize, insecure: bool) -> anyhow::Result<Strin
          x-image: &image\n  image: swarm:latest\n  build:\n    context: ..\n    dockerfile: deploy/Dockerfile\n\n\
          services:\n"
     );
-    let port = if insecure {
-        "7447:7447"
-    } else {
-        "7447:7447/udp"
-    };
-    let mut router_extra = vec![format!("ports:\n      - \"{port}\"")];
-    router_extra.extend(volumes("router"));
-    s += &service("router", &router, &router_extra, None);
+    s += &router_service(&router, insecure);
     s += "  # Identifies the robots' camera frames; scale it up to share the load.\n";
     s += &service("face", &recipe.face(0), &volumes("face"), Some("router"));
     let state = format!("robot-state:{STATE}");
