@@ -119,10 +119,10 @@ fn brain(args: &AgentArgs, id: RobotId) -> anyhow::Result<BrainConfig> {
     })
 }
 
-#[tokio::main]
-async fn main() -> ExitCode {
+fn main() -> ExitCode {
     swarm_zenoh::init_logging();
-    swarm_zenoh::exit_code(run(AgentArgs::parse()).await)
+    let args = AgentArgs::parse();
+    swarm_zenoh::exit_code(swarm_zenoh::threads::block_on(args.threads, run(args)))
 }
 
 async fn run(args: AgentArgs) -> anyhow::Result<()> {

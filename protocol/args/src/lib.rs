@@ -15,9 +15,11 @@ pub mod bridge_flags;
 pub mod help_check;
 pub mod round_trip;
 mod swarm_flags;
+mod threads_flag;
 mod to_args;
 mod zenoh_flags;
 
 pub use swarm_flags::SwarmArgs;
+pub use threads_flag::Threads;
 pub use to_args::{defaults, env_names, parse, parse_bare, to_args};
 pub use zenoh_flags::{Mode, ZenohArgs};

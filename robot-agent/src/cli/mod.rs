@@ -113,6 +113,11 @@ pub struct AgentArgs {
     /// session as everything else).
     #[arg(long = "radio-connect", value_delimiter = ',')]
     pub radio_connect: Vec<String>,
+    /// Where Zenoh and the agent's tasks run: `one` thread for both (a message costs one
+    /// wakeup: what lets 100 agents share 2 cores), or Zenoh's own `pools` and a Tokio runtime
+    /// beside them. A ZENOH_RUNTIME you set is kept either way.
+    #[arg(long, value_enum, default_value = "one")]
+    pub threads: swarm_args::Threads,
     /// What the agent drives: the swarm's own keys (the world-service), or a ROS 2 robot over
     /// Zenoh (rmw_zenoh or zenoh-bridge-ros2dds; see the --ros-* flags).
     #[arg(long, value_enum, default_value = "native")]
