@@ -12,6 +12,7 @@
 //! Their modules are re-exported under the names this crate has always used.
 
 pub mod bench;
+pub mod bench_keepup;
 pub mod bench_net;
 pub mod cli;
 pub mod commands;

@@ -149,4 +149,18 @@ pub struct KeepupArgs {
     /// Directory holding world-service and robot-agent (default: beside swarm).
     #[arg(long = "bin-dir")]
     pub bin_dir: Option<PathBuf>,
+    /// Another build's world-service and robot-agent (e.g. of the commit before a change): every
+    /// point runs with them too, each run just before the current binaries' run, and a second
+    /// table gives the medians and current / baseline.
+    #[arg(long = "baseline-bin-dir")]
+    pub baseline_bin_dir: Option<PathBuf>,
+    /// Runs per point, of each set of binaries.
+    #[arg(long, default_value_t = 1)]
+    pub repeats: usize,
+    /// The agents' --threads (default: the agent's own).
+    #[arg(long = "agent-threads", value_enum)]
+    pub agent_threads: Option<swarm_args::Threads>,
+    /// Print the rows as JSON instead of tables.
+    #[arg(long)]
+    pub json: bool,
 }

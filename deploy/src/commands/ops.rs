@@ -37,15 +37,26 @@ pub fn bench_net(a: &NetArgs) -> anyhow::Result<()> {
 /// `swarm bench keepup`: the table of what each swarm size kept up with.
 pub fn keepup(a: &KeepupArgs) -> anyhow::Result<()> {
     block_on(async {
-        let rows = crate::bench_net::keepup(
-            &a.robots,
-            &a.speeds,
-            a.wall_seconds,
-            a.robots_per_copy,
-            a.bin_dir.clone(),
-        )
+        use crate::bench_keepup as k;
+        let rows = k::keepup(&k::KeepupPlan {
+            sizes: a.robots.clone(),
+            speeds: a.speeds.clone(),
+            wall_seconds: a.wall_seconds,
+            robots_per_copy: a.robots_per_copy,
+            bin_dir: a.bin_dir.clone(),
+            baseline_bin_dir: a.baseline_bin_dir.clone(),
+            repeats: a.repeats,
+            agent_threads: a.agent_threads,
+        })
         .await?;
-        print!("{}", crate::bench_net::keepup_table(&rows));
+        if a.json {
+            println!("{}", serde_json::to_string_pretty(&rows)?);
+            return Ok(());
+        }
+        print!("{}", k::keepup_table(&rows));
+        if a.baseline_bin_dir.is_some() {
+            print!("\n{}", k::comparison_table(&rows));
+        }
         Ok(())
     })
 }

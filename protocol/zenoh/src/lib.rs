@@ -142,44 +142,6 @@ pub async fn put<T: Serialize>(session: &Session, key: &str, msg: &T) -> anyhow:
         .context("zenoh")
 }
 
-/// Publishers declared once per key, for the keys a process puts on again and again (a robot's
-/// commands and poses, the world's sensor readings per robot): a put on a declared publisher
-/// skips parsing and resolving its key, which is most of what a small message costs Zenoh.
-#[derive(Default)]
-pub struct Publishers {
-    by_key: std::collections::HashMap<String, zenoh::pubsub::Publisher<'static>>,
-}
-
-/// More keys than this and the cache starts again (keys of a run are few: cells, robots).
-const MAX_PUBLISHERS: usize = 4096;
-
-impl Publishers {
-    /// Publish `msg` on `key` in the current envelope, as [`put`] does, declaring the key's
-    /// publisher the first time.
-    pub async fn put<T: Serialize>(
-        &mut self,
-        session: &Session,
-        key: String,
-        msg: &T,
-    ) -> anyhow::Result<()> {
-        if !self.by_key.contains_key(&key) {
-            if self.by_key.len() >= MAX_PUBLISHERS {
-                self.by_key.clear();
-            }
-            let p = session
-                .declare_publisher(key.clone())
-                .await
-                .map_err(|e| anyhow::anyhow!("declaring a publisher on {key}: {e}"))?;
-            self.by_key.insert(key.clone(), p);
-        }
-        self.by_key[&key]
-            .put(protocol::encode(msg))
-            .await
-            .map_err(|e| anyhow::anyhow!("put {key}: {e}"))
-            .context("zenoh")
-    }
-}
-
 /// Counts of what arrived and what was refused, per process.
 #[derive(Debug, Default)]
 pub struct InputStats {

@@ -7,7 +7,7 @@ use protocol::{Belief, Cell, Command, Gossip, KeySpace, PoseReport};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
-use swarm_zenoh::{put_reliable, Publishers};
+use swarm_zenoh::{put, put_reliable};
 use tokio::sync::{mpsc, watch};
 use zenoh::Session;
 
@@ -152,7 +152,6 @@ pub(super) async fn radio_outbox(
     unlogged: Arc<AtomicU64>,
     history: Option<SharedHistory>,
 ) {
-    let mut publishers = Publishers::default();
     while let Some((cell, g, after)) = rx.recv().await {
         // A disk that hangs must not silence the robot: each round waits at most
         // LOG_BEFORE_GOSSIP from when it was made, then goes anyway.
@@ -166,7 +165,7 @@ pub(super) async fn radio_outbox(
         if let Some(h) = &history {
             h.lock().expect("history").said(&g, !logged_first);
         }
-        if let Err(e) = publishers.put(&radio, keys.gossip(cell), &g).await {
+        if let Err(e) = put(&radio, &keys.gossip(cell), &g).await {
             tracing::debug!(error = %e, "gossip publish failed");
         }
     }
@@ -185,15 +184,14 @@ pub(super) async fn outbox(
     mut cmd_out: CmdOut,
     body_sent: Arc<AtomicU64>,
 ) {
-    let mut publishers = Publishers::default();
     while let Some(msg) = rx.recv().await {
         let result = match (&msg, &mut cmd_out) {
             (Outbound::Cmd(c), CmdOut::Native) => {
                 body_sent.fetch_add(protocol::encode(c).len() as u64, Ordering::Relaxed);
-                publishers.put(&session, keys.cmd(c.robot), c).await
+                put(&session, &keys.cmd(c.robot), c).await
             }
             (Outbound::Cmd(c), CmdOut::Ros2(p)) => p.publish(&session, c).await,
-            (Outbound::Pose(p), _) => publishers.put(&session, keys.pose(p.robot), p).await,
+            (Outbound::Pose(p), _) => put(&session, &keys.pose(p.robot), p).await,
         };
         if let Err(e) = result {
             tracing::debug!(error = %e, "publish failed");
