@@ -142,9 +142,9 @@ pub async fn keepup(plan: &KeepupPlan) -> anyhow::Result<Vec<KeepUp>> {
                         progress: false,
                     };
                     let cpu_before = swarm_zenoh::own_cpu_seconds();
-                    let out = distributed::run(&spec)
-                        .await
-                        .with_context(|| format!("the {label} binaries at {robots} robots, {speed}x"))?;
+                    let out = distributed::run(&spec).await.with_context(|| {
+                        format!("the {label} binaries at {robots} robots, {speed}x")
+                    })?;
                     let router_cpu_s = swarm_zenoh::own_cpu_seconds() - cpu_before;
                     let mut row = keepup_row(&out, robots, copies, speed, router_cpu_s)?;
                     row.binaries = label.to_string();
@@ -321,4 +321,59 @@ pub fn comparison_table(rows: &[KeepUp]) -> String {
         );
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(binaries: &str, cpu: f64, commands: f64) -> KeepUp {
+        KeepUp {
+            binaries: binaries.into(),
+            robots: 100,
+            floor_copies: 9,
+            target_speed: 10.0,
+            achieved_speed: 10.0,
+            late_ticks: 0,
+            max_lag_ms: 0.0,
+            command_ratio: commands,
+            gossip_heard_per_sim_s: 1.0,
+            agent_rss_mb: 15.0,
+            agent_cpu_ms_per_sim_s: cpu,
+            agents_cores: cpu,
+            router_cores: 0.4,
+            world_cores: 0.1,
+            keeps_up: true,
+            limit: None,
+        }
+    }
+
+    #[test]
+    fn the_comparison_is_of_medians() {
+        let rows = [
+            row("baseline", 1.5, 0.5),
+            row("current", 1.0, 0.9),
+            row("baseline", 9.0, 0.6),
+            row("current", 1.2, 1.0),
+            row("baseline", 1.4, 0.4),
+            row("current", 0.1, 0.8),
+        ];
+        let table = comparison_table(&rows);
+        let last: Vec<&str> = table
+            .lines()
+            .last()
+            .unwrap()
+            .split('|')
+            .map(str::trim)
+            .collect();
+        assert_eq!(
+            &last[1..8],
+            ["100", "10", "3", "1.50", "1.00", "0.67", "0.50"],
+            "{table}"
+        );
+        assert!(
+            comparison_table(&rows[1..2]).lines().count() == 2,
+            "no baseline, no row"
+        );
+    }
 }

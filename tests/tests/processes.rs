@@ -324,10 +324,13 @@ impl Drop for KillOnDrop {
 }
 
 /// `swarm bench keepup` on tiled floors: the plan it writes is the one every process reads, and
-/// a row reports the copies and the gossip each agent heard. (Whether it keeps up depends on the
-/// machine; not asserted.)
+/// a row reports the copies and the gossip each agent heard. With a baseline (here the same
+/// binaries) every point runs with both, baseline first; the agents run on Zenoh's own thread
+/// pools (`--threads pools`), the path every other test here leaves out. (Whether it keeps up
+/// depends on the machine; not asserted.)
 #[test]
 fn keepup_runs_the_swarm_on_tiled_copies() {
+    let bin_dir = bin("swarm").parent().unwrap().to_path_buf();
     let o = Command::new(bin("swarm"))
         .args([
             "bench",
@@ -340,7 +343,12 @@ fn keepup_runs_the_swarm_on_tiled_copies() {
             "2",
             "--robots-per-copy",
             "2",
+            "--agent-threads",
+            "pools",
+            "--json",
+            "--baseline-bin-dir",
         ])
+        .arg(&bin_dir)
         .env("RUST_LOG", "warn")
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
@@ -354,18 +362,29 @@ fn keepup_runs_the_swarm_on_tiled_copies() {
         "{out}{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    let row: Vec<&str> = out
-        .lines()
-        .last()
-        .unwrap()
-        .split('|')
-        .map(str::trim)
+    let rows: Vec<serde_json::Value> = serde_json::from_str(&out).unwrap();
+    let who: Vec<&str> = rows
+        .iter()
+        .map(|r| r["binaries"].as_str().unwrap())
         .collect();
-    assert_eq!(&row[1..3], ["4", "2"], "4 robots on 2 copies: {out}");
-    let heard: f64 = row[8].parse().unwrap();
-    assert!(heard.is_finite() && heard >= 0.0, "{out}");
-    let achieved: f64 = row[4].parse().unwrap();
-    assert!(achieved > 0.0, "the world ran: {out}");
+    assert_eq!(who, ["baseline", "current"], "{out}");
+    for r in &rows {
+        assert_eq!(
+            (r["robots"].as_u64(), r["floor_copies"].as_u64()),
+            (Some(4), Some(2)),
+            "4 robots on 2 copies: {out}"
+        );
+        let heard = r["gossip_heard_per_sim_s"].as_f64().unwrap();
+        assert!(heard.is_finite() && heard >= 0.0, "{out}");
+        assert!(
+            r["achieved_speed"].as_f64().unwrap() > 0.0,
+            "the world ran: {out}"
+        );
+        assert!(
+            r["command_ratio"].as_f64().unwrap() > 0.0,
+            "agents on Zenoh's pools drive their robots: {out}"
+        );
+    }
     let plans = std::env::temp_dir().join(format!("swarm-keepup-plans-{pid}"));
     assert!(!plans.exists(), "the tiled plans are removed");
 }
