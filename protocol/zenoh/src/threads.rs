@@ -12,6 +12,9 @@
 use std::future::Future;
 pub use swarm_args::Threads;
 
+/// The variable Zenoh reads its pools' layout from, when it starts its first pool.
+const ZENOH_RUNTIME: &str = "ZENOH_RUNTIME";
+
 /// `ZENOH_RUNTIME` for [`Threads::One`]: every Zenoh pool handed over to app, one worker.
 pub const ONE_THREAD_RUNTIME: &str = "(app: (worker_threads: 1), rx: (handover: app), tx: (handover: app), acc: (handover: app), net: (handover: app))";
 
@@ -24,10 +27,10 @@ where
 {
     match threads {
         Threads::One => {
-            if std::env::var_os(zenoh_runtime_env()).is_none() {
-                // SAFETY: called before any thread of this process is started (Zenoh reads the
-                // variable when it first starts a pool, which is below).
-                std::env::set_var(zenoh_runtime_env(), ONE_THREAD_RUNTIME);
+            if std::env::var_os(ZENOH_RUNTIME).is_none() {
+                // Set while the process has one thread, before the spawn below starts Zenoh's
+                // first pool (which is when Zenoh reads it).
+                std::env::set_var(ZENOH_RUNTIME, ONE_THREAD_RUNTIME);
             }
             use zenoh::internal::runtime::ZRuntime;
             let task = ZRuntime::Application.spawn(main);
@@ -42,8 +45,4 @@ where
             .map_err(|e| anyhow::anyhow!("cannot start the Tokio runtime: {e}"))?
             .block_on(main),
     }
-}
-
-fn zenoh_runtime_env() -> &'static str {
-    "ZENOH_RUNTIME"
 }
