@@ -127,6 +127,12 @@ impl AttackSwarm {
             recipe.agent.brain.people = roster;
         }
         recipe.agent.chaos_verify_all = sabotage.contains(&Sabotage::VerifyAll);
+        if recipe.agent.chaos_verify_all {
+            // On one thread an agent that cannot keep up stops reading its socket, and the
+            // router drops the flood for it: a second defence, which the sabotage lifts too
+            // (Zenoh's own pools read on while the brain checks).
+            recipe.agent.threads = swarm_args::Threads::Pools;
+        }
         recipe.world.chaos_no_key_check = sabotage.contains(&Sabotage::NoKeyCheck);
         recipe.bind_run()?;
         let run_binding = protocol::sighting::run_id(&run, recipe.agent.run_nonce.as_deref());

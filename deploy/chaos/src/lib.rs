@@ -104,7 +104,8 @@ pub enum Sabotage {
     PhysicalClock,
     /// One first-come queue at the face service: face-flood must starve the robots.
     FifoFace,
-    /// Agents check every gossiped signature: the forgery flood must slow the victims.
+    /// Agents check every gossiped signature, on Zenoh's own thread pools (so the socket is
+    /// read on while the brain checks): the forgery flood must slow the victims.
     VerifyAll,
     /// An agent's records writer gives up after its first failed save: disk-full must find
     /// the file never saved once the disk has room again.
