@@ -53,10 +53,6 @@ impl KeySpace {
     pub fn cmd(&self, robot: RobotId) -> String {
         format!("{}/robot/{}/cmd", self.prefix, robot.0)
     }
-    /// All robots' commands, for the world to subscribe once.
-    pub fn all_cmds(&self) -> String {
-        format!("{}/robot/*/cmd", self.prefix)
-    }
     /// The robot a per-robot key of this run names (`.../robot/<id>/...`), if it is one.
     pub fn robot_of(&self, key: &str) -> Option<RobotId> {
         let rest = key.strip_prefix(&self.prefix)?.strip_prefix("/robot/")?;

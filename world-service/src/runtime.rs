@@ -236,19 +236,28 @@ impl Inputs {
         // A command obeys the robot its key names: one robot's session may not steer another
         // by naming it in the payload (access control then decides who may use which key).
         let misaddressed = Arc::new(AtomicU64::new(0));
-        let (m, k) = (misaddressed.clone(), keys.clone());
         let fleet = match ros2 {
             Some(graph) => Some(Fleet::start(session, robots, graph, cmd_tx.clone()).await?),
             None => None,
         };
-        let cmds = subscribe_keyed(session, keys.all_cmds(), &input, move |key, c: Command| {
-            if !check_keys || k.robot_of(key) == Some(c.robot) {
-                let _ = cmd_tx.try_send(c);
-            } else {
-                m.fetch_add(1, Ordering::Relaxed);
-            }
-        })
-        .await?;
+        // One subscription per robot, not one to `robot/*/cmd`: a router then holds each
+        // command's key and keeps its route, where a wildcard alone leaves it matching every
+        // command against its whole table of keys (a quarter of a 100-robot router's time).
+        // Commands for robots this world does not have are not taken in at all.
+        let mut subscribers = Vec::with_capacity(robots + 1);
+        for robot in (0..robots as u32).map(protocol::RobotId) {
+            let (cmd_tx, m, k) = (cmd_tx.clone(), misaddressed.clone(), keys.clone());
+            let cmd = subscribe_keyed(session, keys.cmd(robot), &input, move |key, c: Command| {
+                if !check_keys || k.robot_of(key) == Some(c.robot) {
+                    let _ = cmd_tx.try_send(c);
+                } else {
+                    m.fetch_add(1, Ordering::Relaxed);
+                }
+            })
+            .await?;
+            subscribers.push(cmd);
+        }
+        drop(cmd_tx);
         // Operator control (pause, speed): the latest request wins.
         let (control_tx, control) = tokio::sync::watch::channel(protocol::WorldControl {
             paused: false,
@@ -263,13 +272,14 @@ impl Inputs {
             },
         )
         .await?;
+        subscribers.push(ctl);
         Ok(Inputs {
             input,
             commands,
             misaddressed,
             control,
             fleet,
-            _subscribers: vec![cmds, ctl],
+            _subscribers: subscribers,
         })
     }
 
