@@ -168,16 +168,16 @@ fn each_zero_fails_without_the_check_that_holds_it() {
 }
 
 /// The flood's zero can fail: with every signature checked (no budget, no one record per person
-/// per message) the same flood slows robot 0 down, and the row says so.
+/// per message) the same flood costs robot 0 a core, or slows it down where it gets less, and
+/// the row says so.
 #[test]
 fn the_forgery_flood_slows_a_swarm_that_checks_every_signature() {
     let rows = attacks("secure", Some("verify-all"), &["forgery-flood"]);
     let a = &rows["forgery-flood"];
+    let effect = a["effect"].as_str().unwrap();
     assert!(
-        a["effect"]
-            .as_str()
-            .unwrap()
-            .contains("commands per control step under the flood"),
+        effect.contains("cores under the flood")
+            || effect.contains("commands per control step under the flood"),
         "{a}"
     );
 }
