@@ -9,10 +9,14 @@ use serde::Serialize;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
-use swarm_zenoh::{put, put_reliable, shutdown_signal, subscribe, subscribe_keyed, InputStats};
+use swarm_zenoh::{
+    declare_key, put, put_declared, put_reliable, shutdown_signal, subscribe, subscribe_keyed,
+    InputStats,
+};
 use tokio::sync::mpsc;
 use tokio::time::Instant;
 use world_service::{CameraSchedule, FrameContent, PerceptionModel, World};
+use zenoh::key_expr::KeyExpr;
 use zenoh::Session;
 
 pub struct Pace {
@@ -69,8 +73,8 @@ pub async fn run(
     .await?;
     let mut out = Outputs {
         session,
-        keys: &keys,
         fleet: inputs.fleet.take(),
+        robot_keys: RobotKeys::declare(session, &keys, world.robot_count()).await?,
     };
     let mut speed = pace.speed;
     let dt_s = world.config().dt_ms as f64 / 1000.0;
@@ -302,8 +306,27 @@ impl Inputs {
 /// Where sensor readings and camera frames go: the swarm's keys, or the ROS 2 fleet's topics.
 struct Outputs<'a> {
     session: &'a Session,
-    keys: &'a KeySpace,
     fleet: Option<Fleet>,
+    robot_keys: RobotKeys,
+}
+
+/// The keys published for every robot on every tick, declared once. The world's session holds
+/// a key per robot (its command subscriptions), and a plain key's put would be matched against
+/// all of them: at 100 robots that doubled the world's CPU.
+struct RobotKeys {
+    sensors: Vec<KeyExpr<'static>>,
+    camera: Vec<KeyExpr<'static>>,
+}
+
+impl RobotKeys {
+    async fn declare(session: &Session, keys: &KeySpace, robots: usize) -> anyhow::Result<Self> {
+        let (mut sensors, mut camera) = (Vec::new(), Vec::new());
+        for id in (0..robots as u32).map(protocol::RobotId) {
+            sensors.push(declare_key(session, keys.sensors(id)).await?);
+            camera.push(declare_key(session, keys.camera(id)).await?);
+        }
+        Ok(RobotKeys { sensors, camera })
+    }
 }
 
 /// Every robot's sensors this tick, and the camera frames that are due.
@@ -315,7 +338,7 @@ async fn sense(
     out: &mut Outputs<'_>,
     stats: &mut WorldStats,
 ) -> anyhow::Result<()> {
-    let (session, keys) = (out.session, out.keys);
+    let session = out.session;
     let now = world.now();
     if let Some(f) = out.fleet.as_mut() {
         // Before the sensors: an agent reads unstamped messages against the latest clock.
@@ -325,7 +348,7 @@ async fn sense(
         let reading = world.sensors(id)?;
         match out.fleet.as_mut() {
             Some(f) => f.sensors(session, &reading).await?,
-            None => put(session, &keys.sensors(id), &reading).await?,
+            None => put_declared(session, &out.robot_keys.sensors[id.0 as usize], &reading).await?,
         }
         if !camera.due(id.0 as usize, now) {
             continue;
@@ -350,7 +373,7 @@ async fn sense(
         };
         match out.fleet.as_mut() {
             Some(f) => f.camera(session, &frame).await?,
-            None => put(session, &keys.camera(id), &frame).await?,
+            None => put_declared(session, &out.robot_keys.camera[id.0 as usize], &frame).await?,
         }
         stats.frames += 1;
     }

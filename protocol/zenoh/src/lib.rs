@@ -142,6 +142,31 @@ pub async fn put<T: Serialize>(session: &Session, key: &str, msg: &T) -> anyhow:
         .context("zenoh")
 }
 
+/// `key`, declared to the session once: a put on it is then routed from the session's table
+/// entry for it, where a plain key's put is matched against every key the session holds.
+pub async fn declare_key(
+    session: &Session,
+    key: String,
+) -> anyhow::Result<zenoh::key_expr::KeyExpr<'static>> {
+    session
+        .declare_keyexpr(key.clone())
+        .await
+        .map_err(|e| anyhow::anyhow!("declaring the key {key}: {e}"))
+}
+
+/// [`put`] on a key made by [`declare_key`].
+pub async fn put_declared<T: Serialize>(
+    session: &Session,
+    key: &zenoh::key_expr::KeyExpr<'static>,
+    msg: &T,
+) -> anyhow::Result<()> {
+    session
+        .put(key, protocol::encode(msg))
+        .await
+        .map_err(|e| anyhow::anyhow!("put {key}: {e}"))
+        .context("zenoh")
+}
+
 /// Counts of what arrived and what was refused, per process.
 #[derive(Debug, Default)]
 pub struct InputStats {
