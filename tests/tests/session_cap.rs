@@ -141,6 +141,19 @@ async fn robot0_is_routed(dir: &Path, port: u16) -> bool {
     ok
 }
 
+/// The sessions that still have their router; the others are closed for good.
+async fn still_connected(held: Vec<zenoh::Session>) -> Vec<zenoh::Session> {
+    let mut still = Vec::new();
+    for s in held {
+        if s.info().routers_zid().await.next().is_some() {
+            still.push(s);
+        } else {
+            let _ = s.close().await;
+        }
+    }
+    still
+}
+
 /// `ATTEMPTS` sessions as robot 3, 50 at a time. The attacker keeps every session the router
 /// keeps; one the router closed is dropped (a closed Zenoh client would otherwise reconnect on
 /// its own forever, and each costs ~10 MB here). Then robot 0 tries its luck, while the attacker
@@ -163,15 +176,17 @@ async fn flood_then(dir: &Path, port: u16) -> (usize, bool) {
         // The cap closes a session right after it is made: give it the time, then keep only
         // the sessions still connected.
         tokio::time::sleep(Duration::from_millis(200)).await;
-        let mut still = Vec::new();
-        for s in held {
-            if s.info().routers_zid().await.next().is_some() {
-                still.push(s);
-            } else {
-                let _ = s.close().await;
-            }
+        held = still_connected(held).await;
+    }
+    // A close the router has sent may not have reached its session yet on a loaded machine:
+    // count once the number connected has stopped falling.
+    for _ in 0..20 {
+        let before = held.len();
+        tokio::time::sleep(Duration::from_millis(250)).await;
+        held = still_connected(held).await;
+        if held.len() == before {
+            break;
         }
-        held = still;
     }
     let kept = held.len();
     let routed = robot0_is_routed(dir, port).await;
