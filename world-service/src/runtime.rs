@@ -10,8 +10,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 use swarm_zenoh::{
-    declare_key, put, put_declared, put_reliable, shutdown_signal, subscribe, subscribe_keyed,
-    InputStats,
+    declare_key, put, put_declared, put_reliable, shutdown_signal, subscribe, InputStats,
 };
 use tokio::sync::mpsc;
 use tokio::time::Instant;
@@ -250,9 +249,10 @@ impl Inputs {
         // Commands for robots this world does not have are not taken in at all.
         let mut subscribers = Vec::with_capacity(robots + 1);
         for robot in (0..robots as u32).map(protocol::RobotId) {
-            let (cmd_tx, m, k) = (cmd_tx.clone(), misaddressed.clone(), keys.clone());
-            let cmd = subscribe_keyed(session, keys.cmd(robot), &input, move |key, c: Command| {
-                if !check_keys || k.robot_of(key) == Some(c.robot) {
+            let (cmd_tx, m) = (cmd_tx.clone(), misaddressed.clone());
+            // The key this subscription names is `robot`'s: no need to parse it per command.
+            let cmd = subscribe(session, keys.cmd(robot), &input, move |c: Command| {
+                if !check_keys || c.robot == robot {
                     let _ = cmd_tx.try_send(c);
                 } else {
                     m.fetch_add(1, Ordering::Relaxed);
